@@ -1,0 +1,31 @@
+# Two commands: `make demo` (the main job) and `make test` (the suite).
+# Each creates and fills the virtual environment when it is missing.
+PYTHON ?= python3
+VENV   ?= .venv
+PY     := $(VENV)/bin/python
+
+.PHONY: demo test eval train bench clean
+
+$(VENV)/.installed: pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	# CPU build of torch first, so Stable-Baselines3 does not pull a CUDA build
+	$(PY) -m pip install --quiet torch==2.13.0
+	$(PY) -m pip install --quiet -e ".[test]"
+	touch $@
+
+demo: $(VENV)/.installed
+	$(VENV)/bin/selfdisc demo
+
+test: $(VENV)/.installed
+	$(PY) -m pytest -q
+
+eval: $(VENV)/.installed
+	$(VENV)/bin/selfdisc eval --out docs
+
+bench: $(VENV)/.installed
+	$(PY) benchmarks/env_speed.py
+	$(PY) benchmarks/perception_speed.py
+
+clean:
+	rm -rf $(VENV) build *.egg-info

@@ -1,0 +1,1 @@
+"""Agents, evaluation and the command line (``selfdisc_gym.agents``)."""

@@ -1,0 +1,1 @@
+"""The perception stack (``selfdisc_gym.wrappers``): pure numpy / OpenCV, no pybullet, no env import."""
