@@ -1,0 +1,207 @@
+"""Scoring perception against the simulator's ground truth (the paper's section V-D, Fig. 7).
+
+These functions read ``info["seg"]`` and the other ground-truth keys, so they live in ``agents/`` and
+never in the perception path. Declared choices (``METHOD.md``, "Evaluation protocol"):
+
+- A pixel is *self* where P(S) > 0.6, *out* where P(S) < 0.4, *unknown* otherwise.
+- Ground truth: seg label 1 (the robot) is self, every other pixel (background, objects) is out.
+- Confusion rows are percentages of each true class: self row (self, out, unknown), out row
+  (out, self, unknown). Three levels: the visual field without top-down
+  (``pixel_self_visual``), with top-down (``pixel_self``), and the protoobject level.
+- Protoobject level: each working-memory protoobject labels the pixels of its mask by its own P(self)
+  with the same thresholds; only *attended* pixels (under at least one mask) are scored, pixels under
+  no protoobject are left out (the level's coverage is reported beside it). Where masks overlap, the
+  protoobject in the lowest slot labels the pixel.
+- E = tp / (tp + fp + fn) on the self class with unknown counted as not self (the self mask's IoU);
+  a frame with no true and no detected self pixel has no E and is skipped.
+- Matching: a protoobject is matched to the seg label holding the plurality of its mask pixels (ties
+  go to the lower label, so background wins a tie). A usable object is *discovered* at the first step
+  a protoobject matched to it has P(usable) > 0.5; a protoobject matched to anything else (a fixed
+  object, a sticker, the background or the robot) passing 0.5 is a *false discovery*, counted once per
+  (episode, label).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Iterable, Mapping, Sequence
+
+import numpy as np
+
+#: predicted-class codes; also the column order of the self row
+SELF, OUT, UNKNOWN = 0, 1, 2
+#: code for pixels no protoobject covers (protoobject level only)
+UNATTENDED = -1
+#: the three scored levels, as named in results.json
+LEVELS = ("visual_field", "top_down", "protoobject")
+
+
+@dataclass(frozen=True)
+class MetricsConfig:
+    """Thresholds and labels of the scoring protocol."""
+
+    self_threshold: float = 0.6  # P(S) above -> self; METHOD.md "Evaluation protocol" (declared choice)
+    out_threshold: float = 0.4  # P(S) below -> out; METHOD.md "Evaluation protocol" (declared choice)
+    usable_threshold: float = 0.5  # P(usable) above -> discovered; METHOD.md "Evaluation protocol"
+    background_label: int = 0  # seg label of the background; ARCHITECTURE.md info["seg"]
+    robot_label: int = 1  # seg label of the robot (the true self); ARCHITECTURE.md info["seg"]
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.out_threshold <= self.self_threshold <= 1.0:
+            raise ValueError(
+                f"thresholds: expected 0 <= out_threshold <= self_threshold <= 1, got "
+                f"out_threshold={self.out_threshold}, self_threshold={self.self_threshold}"
+            )
+
+
+DEFAULT = MetricsConfig()
+
+
+def _check_map(name: str, arr: Any, shape: tuple[int, ...] | None = None) -> np.ndarray:
+    a = np.asarray(arr)
+    if a.ndim != 2:
+        raise ValueError(f"{name}: expected a 2-D (H, W) array, got shape {a.shape}")
+    if shape is not None and a.shape != shape:
+        raise ValueError(f"{name}: expected shape {shape} (the shape of info['seg']), got {a.shape}")
+    return a
+
+
+def classify(p_self: np.ndarray, config: MetricsConfig = DEFAULT) -> np.ndarray:
+    """Per-pixel class codes (SELF, OUT, UNKNOWN) of a P(self) map by the 0.6 / 0.4 thresholds."""
+    p = np.asarray(p_self, dtype=np.float32)
+    if not np.isfinite(p).all():
+        raise ValueError("p_self: expected finite probabilities, got NaN or inf")
+    codes = np.full(p.shape, UNKNOWN, dtype=np.int8)
+    codes[p > config.self_threshold] = SELF
+    codes[p < config.out_threshold] = OUT
+    return codes
+
+
+def confusion_counts(pred: np.ndarray, true_self: np.ndarray) -> np.ndarray:
+    """Pixel counts (2, 3): rows true (self, out), columns predicted (self, out, unknown).
+
+    Pixels whose code is UNATTENDED (negative) are not counted.
+    """
+    pred = np.asarray(pred)
+    true_self = np.asarray(true_self, dtype=bool)
+    if pred.shape != true_self.shape:
+        raise ValueError(f"pred: expected the shape of true_self {true_self.shape}, got {pred.shape}")
+    scored = pred >= 0
+    idx = np.where(true_self[scored], 0, 3) + pred[scored].astype(np.int64)
+    return np.bincount(idx, minlength=6).reshape(2, 3).astype(np.int64)
+
+
+def matching_e(counts: np.ndarray) -> float | None:
+    """E = tp / (tp + fp + fn) on self (section V-D), unknown counted as not self; None if 0 / 0."""
+    c = np.asarray(counts)
+    tp = int(c[0, SELF])
+    fn = int(c[0, OUT] + c[0, UNKNOWN])
+    fp = int(c[1, SELF])
+    den = tp + fp + fn
+    return None if den == 0 else tp / den
+
+
+def confusion_rows(counts: np.ndarray) -> dict[str, dict[str, float | None]]:
+    """Percentages of each true class, in the results.json layout (None for an empty class)."""
+    c = np.asarray(counts, dtype=np.float64)
+
+    def pct(row: int, col: int) -> float | None:
+        n = c[row].sum()
+        return None if n == 0 else float(100.0 * c[row, col] / n)
+
+    return {
+        "self": {"self": pct(0, SELF), "out": pct(0, OUT), "unknown": pct(0, UNKNOWN)},
+        "out": {"out": pct(1, OUT), "self": pct(1, SELF), "unknown": pct(1, UNKNOWN)},
+    }
+
+
+def protoobject_prediction(
+    protoobjects: Sequence[Mapping[str, Any]], shape: tuple[int, int], config: MetricsConfig = DEFAULT
+) -> np.ndarray:
+    """Pixel codes at the protoobject level: each mask's pixels take the class of its P(self).
+
+    Pixels under no mask are UNATTENDED; where masks overlap the lowest slot wins.
+    """
+    pred = np.full(shape, UNATTENDED, dtype=np.int8)
+    order = sorted(protoobjects, key=lambda po: int(po["slot"]), reverse=True)  # lowest slot written last
+    for po in order:
+        mask = _check_map("protoobject mask", po["mask"], shape).astype(bool, copy=False)
+        p = float(po["p_self"])
+        code = SELF if p > config.self_threshold else OUT if p < config.out_threshold else UNKNOWN
+        pred[mask] = code
+    return pred
+
+
+def match_label(mask: np.ndarray, seg: np.ndarray) -> int | None:
+    """The seg label holding the plurality of the mask's pixels (ties -> lower label); None if empty."""
+    labels = seg[np.asarray(mask, dtype=bool)]
+    if labels.size == 0:
+        return None
+    if labels.min() < 0:
+        raise ValueError(f"seg: expected labels >= 0, got {int(labels.min())}")
+    return int(np.argmax(np.bincount(labels)))
+
+
+class DiscoveryTracker:
+    """Discovery and false discovery over one episode (section V-B, Fig. 7 last column).
+
+    ``objects`` is ``info["objects"]`` (dicts with ``label``, ``name``, ``kind``, ``usable``).
+    """
+
+    def __init__(self, objects: Iterable[Mapping[str, Any]], config: MetricsConfig = DEFAULT) -> None:
+        self.config = config
+        self.objects = {int(o["label"]): dict(o) for o in objects}
+        self.usable = sorted(lbl for lbl, o in self.objects.items() if bool(o["usable"]))
+        #: label -> (first step, protoobject id) of discovery
+        self.discovered: dict[int, tuple[int, int]] = {}
+        #: label -> (first step, protoobject id) of a false discovery
+        self.false: dict[int, tuple[int, int]] = {}
+        self.false_ids: set[int] = set()
+        self.steps_to_all: int | None = None if self.usable else 0
+
+    def describe(self, label: int) -> str:
+        if label in self.objects:
+            o = self.objects[label]
+            return f"{o['name']} ({o['kind']})"
+        return "the robot" if label == self.config.robot_label else "the background"
+
+    def update(
+        self, step: int, protoobjects: Sequence[Mapping[str, Any]], seg: np.ndarray
+    ) -> list[tuple[str, int, int]]:
+        """Match every protoobject; return new events ("discovered" | "false", label, protoobject id)."""
+        events: list[tuple[str, int, int]] = []
+        for po in protoobjects:
+            if float(po["p_usable"]) <= self.config.usable_threshold:
+                continue
+            label = match_label(po["mask"], seg)
+            if label is None:
+                continue
+            pid = int(po["id"])
+            if label in self.usable:
+                if label not in self.discovered:
+                    self.discovered[label] = (step, pid)
+                    events.append(("discovered", label, pid))
+            else:
+                self.false_ids.add(pid)
+                if label not in self.false:
+                    self.false[label] = (step, pid)
+                    events.append(("false", label, pid))
+        if self.steps_to_all is None and len(self.discovered) == len(self.usable):
+            self.steps_to_all = step
+        return events
+
+
+def object_traces_step(
+    protoobjects: Sequence[Mapping[str, Any]], seg: np.ndarray, labels: Iterable[int]
+) -> dict[int, tuple[float, float, float]]:
+    """For each label, (p_self, p_usable, p_moving) of its matched protoobject with the highest
+    P(usable) this step; NaNs where no protoobject is matched to it."""
+    best: dict[int, tuple[float, float, float]] = {int(lbl): (np.nan, np.nan, np.nan) for lbl in labels}
+    for po in protoobjects:
+        label = match_label(po["mask"], seg)
+        if label is None or label not in best:
+            continue
+        row = (float(po["p_self"]), float(po["p_usable"]), float(po["p_moving"]))
+        if np.isnan(best[label][1]) or row[1] > best[label][1]:
+            best[label] = row
+    return best
