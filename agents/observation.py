@@ -1,0 +1,109 @@
+"""What a learned policy sees: the perception outputs and proprioception, never raw pixels.
+
+`PolicyObservation` is the one place that decides the policy's input. It keeps, from the observation of
+`SelfPerception` (see ``ARCHITECTURE.md``, "Contract: the wrapper"):
+
+- ``self_map`` (1, Gh, Gw): P(self) per grid node with top-down (the paper's Eqs. 6-8 plus section IV-C),
+- ``objects`` (K, 8): the working memory's rows ``[valid, cx, cy, w, h, p_self, p_usable, p_moving]``
+  (Eqs. 3 and 5),
+- ``body_moving`` (1,) and ``touching`` (1,): P(B_M) (Eq. 1) and P(T) (Eq. 2),
+- ``joint_pos`` and ``joint_vel`` (n_joints,), and ``ee_uv`` (2,): the robot's own kinematics.
+
+Joint positions and velocities are rescaled from their Box bounds to [-1, 1] when the bounds are finite,
+and the end effector's pixel becomes a fraction of the image (the unit of the object table's ``cx``,
+``cy``), clipped to [-1, 2] because it may lie outside the image. Everything is float32, so
+Stable-Baselines3's ``MultiInputPolicy`` flattens each key into its MLP (``CombinedExtractor``; float
+maps are not treated as images). Ground truth from ``info`` never enters.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+#: Keys the policy observes by default, in this order.
+POLICY_KEYS: tuple[str, ...] = (
+    "self_map", "objects", "body_moving", "touching", "joint_pos", "joint_vel", "ee_uv",
+)
+#: Keys rescaled from their finite Box bounds to [-1, 1].
+_BOUNDED_KEYS = ("joint_pos", "joint_vel")
+#: Range of the end effector's pixel as a fraction of the image (it may be out of view).
+_EE_RANGE = (-1.0, 2.0)
+
+
+class PolicyObservation(gym.ObservationWrapper):
+    """Reduce the `SelfPerception` observation to the policy's input (a Dict of float32 Boxes).
+
+    Args:
+        env: an env whose observation is the `SelfPerception` Dict (it must hold every key of ``keys``).
+        keys: the observation keys to keep; ``"image"`` is accepted for a pixel policy but is not a
+            default.
+
+    Raises:
+        ValueError: the observation space is not a Dict, or a key is missing or not a Box.
+    """
+
+    def __init__(self, env: gym.Env, keys: tuple[str, ...] | list[str] = POLICY_KEYS) -> None:
+        super().__init__(env)
+        space = env.observation_space
+        if not isinstance(space, spaces.Dict):
+            raise ValueError(f"PolicyObservation: observation_space must be a Dict, got {type(space).__name__}")
+        keys = tuple(keys)
+        if not keys:
+            raise ValueError("PolicyObservation: keys must name at least one observation key")
+        missing = [k for k in keys if k not in space.spaces]
+        if missing:
+            raise ValueError(
+                f"PolicyObservation: observation keys {missing} missing; expected the SelfPerception keys "
+                f"{list(POLICY_KEYS)}, got {list(space.spaces)}"
+            )
+        self.keys = keys
+        self._scale: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        out: dict[str, spaces.Space] = {}
+        for key in keys:
+            sub = space.spaces[key]
+            if not isinstance(sub, spaces.Box):
+                raise ValueError(f"PolicyObservation: observation key {key!r} must be a Box, got {type(sub).__name__}")
+            if key == "image":
+                out[key] = sub  # uint8 image, left to SB3's NatureCNN
+            elif key == "ee_uv":
+                height, width = self._image_size(space)
+                self._scale[key] = (np.zeros(2, np.float32), np.array([width, height], np.float32))
+                out[key] = spaces.Box(*_EE_RANGE, shape=sub.shape, dtype=np.float32)
+            elif key in _BOUNDED_KEYS and np.all(np.isfinite(sub.low)) and np.all(np.isfinite(sub.high)):
+                centre = ((sub.high + sub.low) / 2).astype(np.float32)
+                half = np.maximum((sub.high - sub.low) / 2, 1e-6).astype(np.float32)
+                self._scale[key] = (centre, half)
+                out[key] = spaces.Box(-1.0, 1.0, shape=sub.shape, dtype=np.float32)
+            else:
+                out[key] = spaces.Box(
+                    sub.low.astype(np.float32), sub.high.astype(np.float32), shape=sub.shape, dtype=np.float32
+                )
+        self.observation_space = spaces.Dict(out)
+
+    @staticmethod
+    def _image_size(space: spaces.Dict) -> tuple[int, int]:
+        """(height, width) of the camera image, from the ``image`` key (the unit of ``ee_uv``)."""
+        image = space.spaces.get("image")
+        if image is None or len(image.shape) != 3:
+            raise ValueError("PolicyObservation: 'ee_uv' needs an 'image' key of shape (H, W, 3) to scale it")
+        return int(image.shape[0]), int(image.shape[1])
+
+    def observation(self, observation: dict[str, Any]) -> dict[str, np.ndarray]:
+        """The policy's input for one observation of the wrapped env (fresh arrays, float32)."""
+        out: dict[str, np.ndarray] = {}
+        for key in self.keys:
+            value = np.asarray(observation[key])
+            if key == "image":
+                out[key] = value.copy()
+                continue
+            value = value.astype(np.float32, copy=True)
+            if key in self._scale:
+                offset, scale = self._scale[key]
+                value = (value - offset) / scale
+            box = self.observation_space.spaces[key]
+            out[key] = np.clip(value, box.low, box.high).astype(np.float32)
+        return out

@@ -1,0 +1,40 @@
+"""Draw a training scene for every episode from a fixed list, with the wrapper's own generator.
+
+`SceneSampler` passes ``options={"scene": name}`` to the wrapped env's ``reset`` (the environment's
+contract, ``ARCHITECTURE.md``). The generator is seeded from the first seeded ``reset`` so that a worker
+seeded with the same number draws the same sequence of scenes; ``random`` layouts themselves come from
+the environment's own generator.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+
+class SceneSampler(gym.Wrapper):
+    """Reset the wrapped env into a scene drawn uniformly from ``scenes`` (unless options name one).
+
+    Raises:
+        ValueError: ``scenes`` is empty or holds something that is not a non-empty string.
+    """
+
+    def __init__(self, env: gym.Env, scenes: list[str] | tuple[str, ...]) -> None:
+        super().__init__(env)
+        scenes = tuple(scenes)
+        if not scenes or not all(isinstance(s, str) and s for s in scenes):
+            raise ValueError(f"SceneSampler: scenes must be a non-empty list of scene names, got {scenes!r}")
+        self.scenes = scenes
+        self._rng = np.random.default_rng()
+        self.scene: str | None = None
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict]:
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        options = dict(options or {})
+        if "scene" not in options:
+            options["scene"] = self.scenes[int(self._rng.integers(len(self.scenes)))]
+        self.scene = options["scene"] if isinstance(options["scene"], str) else None
+        return self.env.reset(seed=seed, options=options)
