@@ -38,6 +38,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from selfdisc_gym.agents.action_repeat import ActionRepeat
 from selfdisc_gym.agents.discovery_log import DiscoveryLog
 from selfdisc_gym.agents.observation import POLICY_KEYS, PolicyObservation
 from selfdisc_gym.agents.scene_sampler import SceneSampler
@@ -81,12 +82,13 @@ class TrainSettings:
     """Everything one training run depends on (written to ``train.json``)."""
 
     algo: str = "ppo"  # "ppo" (default) or "sac"
-    timesteps: int = 100_000  # environment steps, summed over workers
+    timesteps: int = 100_000  # policy decisions (SB3 timesteps) over all workers; frames = timesteps * action_repeat
     seed: int = 0  # seeds the algorithm and the workers (worker i gets seed + i)
     out: Path = Path("runs/train")  # output directory
     scenes: tuple[str, ...] = TRAIN_SCENES  # training scenes, one drawn per episode
     n_envs: int = 2  # SubprocVecEnv workers (1: DummyVecEnv in-process)
     episode_steps: int = 300  # training episode length (TimeLimit); the evaluation uses 900
+    action_repeat: int = 1  # frames each policy action is held (ActionRepeat; LearnedPolicy replays it)
     eval_scenes: tuple[str, ...] = EVAL_SCENES  # held-out scenes of the training-time evaluation
     eval_seeds: tuple[int, ...] = EVAL_SEEDS  # held-out seeds of the training-time evaluation
     eval_steps: int = 450  # steps per held-out evaluation episode
@@ -142,8 +144,8 @@ def policy_env(base: gym.Env, keys: Sequence[str] = POLICY_KEYS) -> gym.Env:
     return PolicyObservation(DiscoveryLog(base), keys=tuple(keys))
 
 
-def _worker_env(factory: Callable[[], gym.Env], monitor: bool = True) -> gym.Env:
-    """Worker entry point: limit native threads, build the env, add SB3's Monitor."""
+def _worker_env(factory: Callable[[], gym.Env], action_repeat: int = 1, monitor: bool = True) -> gym.Env:
+    """Worker entry point: limit native threads, build the env, hold actions, add SB3's Monitor."""
     try:
         import cv2
 
@@ -151,6 +153,8 @@ def _worker_env(factory: Callable[[], gym.Env], monitor: bool = True) -> gym.Env
     except ImportError:  # pragma: no cover - opencv is a dependency
         pass
     env = policy_env(factory())
+    if action_repeat > 1:
+        env = ActionRepeat(env, action_repeat)
     if monitor:
         from stable_baselines3.common.monitor import Monitor
 
@@ -158,13 +162,13 @@ def _worker_env(factory: Callable[[], gym.Env], monitor: bool = True) -> gym.Env
     return env
 
 
-def make_vec_env(factory: Callable[[], gym.Env], n_envs: int) -> Any:
+def make_vec_env(factory: Callable[[], gym.Env], n_envs: int, action_repeat: int = 1) -> Any:
     """`SubprocVecEnv` of ``n_envs`` workers (forkserver), or an in-process `DummyVecEnv` for one."""
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
     if n_envs < 1:
         raise ValueError(f"n_envs must be >= 1, got {n_envs}")
-    fns = [functools.partial(_worker_env, factory) for _ in range(n_envs)]
+    fns = [functools.partial(_worker_env, factory, action_repeat) for _ in range(n_envs)]
     return DummyVecEnv(fns) if n_envs == 1 else SubprocVecEnv(fns)
 
 
@@ -215,7 +219,7 @@ def train(
 
     algo_class = {"ppo": PPO, "sac": SAC}[settings.algo]
     started = time.perf_counter()
-    venv = make_vec_env(factory, settings.n_envs)
+    venv = make_vec_env(factory, settings.n_envs, settings.action_repeat)
     try:
         model = algo_class(
             "MultiInputPolicy",
@@ -226,6 +230,8 @@ def train(
             device="cpu",
             **params,
         )
+        # saved with the model (SB3 stores public attributes), read back by load_policy
+        model.selfdisc = {"action_repeat": settings.action_repeat, "command": command_for(settings)}
         reward_log = RewardPartsCallback(settings.intrinsic_weight)
         episodes = [(scene, seed) for scene in settings.eval_scenes for seed in settings.eval_seeds]
         evaluation = DiscoveryEvalCallback(
@@ -234,6 +240,7 @@ def train(
             settings.eval_steps,
             settings.eval_freq if settings.eval_freq > 0 else settings.timesteps + 1,
             out / "eval",
+            action_repeat=settings.action_repeat,
         )
         checkpoints = CheckpointCallback(
             save_freq=max(1, settings.checkpoint_freq // settings.n_envs),
@@ -319,18 +326,33 @@ def _algo_of(path: Path) -> Any:
 
 
 class LearnedPolicy:
-    """A trained SB3 model as a callable on the `SelfPerception` observation (deterministic actions)."""
+    """A trained SB3 model as a callable on the `SelfPerception` observation (deterministic actions).
 
-    def __init__(self, model: Any, observation: PolicyObservation) -> None:
+    Each action is held for ``action_repeat`` calls, as in training (`ActionRepeat`); `reset` starts a
+    fresh hold, so call it at the start of every episode.
+    """
+
+    def __init__(self, model: Any, observation: PolicyObservation | None, action_repeat: int = 1) -> None:
+        if action_repeat < 1:
+            raise ValueError(f"LearnedPolicy: action_repeat must be >= 1, got {action_repeat}")
         self.model = model
         self.observation = observation
+        self.action_repeat = int(action_repeat)
+        self._held: np.ndarray | None = None
+        self._left = 0
 
     def __call__(self, obs: dict[str, Any]) -> np.ndarray:
-        action, _ = self.model.predict(self.observation.observation(obs), deterministic=True)
-        return np.asarray(action, dtype=np.float32).reshape(self.model.action_space.shape)
+        if self._left == 0 or self._held is None:
+            policy_obs = obs if self.observation is None else self.observation.observation(obs)
+            action, _ = self.model.predict(policy_obs, deterministic=True)
+            self._held = np.asarray(action, dtype=np.float32).reshape(self.model.action_space.shape)
+            self._left = self.action_repeat
+        self._left -= 1
+        return self._held.copy()
 
     def reset(self, seed: int | None = None) -> None:
-        """Nothing to reset (the policy is memoryless); present for the naive motion's interface."""
+        """Start a new episode: the next call decides afresh (the policy has no other memory)."""
+        self._held, self._left = None, 0
 
 
 def load_policy(path: str | Path, env: gym.Env) -> Callable[[dict[str, Any]], np.ndarray]:
@@ -358,7 +380,8 @@ def load_policy(path: str | Path, env: gym.Env) -> Callable[[dict[str, Any]], np
         want, got = model.observation_space.spaces[key].shape, observation.observation_space.spaces[key].shape
         if want != got:
             raise ValueError(f"load_policy: observation key {key!r} has shape {got}, the policy expects {want}")
-    return LearnedPolicy(model, observation)
+    meta = getattr(model, "selfdisc", None) or {}
+    return LearnedPolicy(model, observation, int(meta.get("action_repeat", 1)))
 
 
 # ------------------------------------------------------------------------------------------------- CLI
@@ -405,12 +428,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of `selfdisc train`."""
     d = TrainSettings()
     parser.add_argument("--algo", choices=sorted(HYPERPARAMS), default=d.algo, help="RL algorithm (default: %(default)s)")
-    parser.add_argument("--timesteps", type=int, default=d.timesteps, help="environment steps (default: %(default)s)")
+    parser.add_argument("--timesteps", type=int, default=d.timesteps, help="policy decisions over all workers (SB3 timesteps; frames = timesteps x action repeat) (default: %(default)s)")
     parser.add_argument("--seed", type=int, default=d.seed, help="seed of the learner and workers (default: %(default)s)")
     parser.add_argument("--out", type=Path, default=d.out, help="output directory (default: %(default)s)")
     parser.add_argument("--scenes", type=_names, default=d.scenes, help="training scenes, comma-separated (default: " + ",".join(d.scenes) + ")")
     parser.add_argument("--n-envs", type=int, default=d.n_envs, help="SubprocVecEnv workers (default: %(default)s)")
     parser.add_argument("--episode-steps", type=int, default=d.episode_steps, help="training episode length (default: %(default)s)")
+    parser.add_argument("--action-repeat", type=int, default=d.action_repeat, help="frames each action is held (default: %(default)s)")
     parser.add_argument("--eval-scenes", type=_names, default=d.eval_scenes, help="held-out scenes for the evaluation callback (default: " + ",".join(d.eval_scenes) + ")")
     parser.add_argument("--eval-seeds", type=_seeds, default=d.eval_seeds, help="held-out seeds (default: " + ",".join(map(str, d.eval_seeds)) + ")")
     parser.add_argument("--eval-steps", type=int, default=d.eval_steps, help="steps per held-out episode (default: %(default)s)")
@@ -435,6 +459,7 @@ def settings_from_args(args: argparse.Namespace) -> TrainSettings:
         scenes=tuple(args.scenes),
         n_envs=args.n_envs,
         episode_steps=args.episode_steps,
+        action_repeat=args.action_repeat,
         eval_scenes=tuple(args.eval_scenes),
         eval_seeds=tuple(args.eval_seeds),
         eval_steps=args.eval_steps,

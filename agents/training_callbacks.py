@@ -111,7 +111,7 @@ def summarize(runs: Sequence[dict[str, Any]]) -> dict[str, Any]:
 
 
 def run_discovery_episodes(
-    act: Callable[[Any], np.ndarray],
+    act: Callable[[Any], np.ndarray],  # the policy; its reset() is called per episode when it has one
     env: gym.Env,
     episodes: Sequence[tuple[str, int]],
     max_steps: int,
@@ -126,6 +126,8 @@ def run_discovery_episodes(
     results = []
     for scene, seed in episodes:
         obs, info = env.reset(seed=int(seed), options={"scene": scene})
+        if hasattr(act, "reset"):
+            act.reset()
         for _ in range(max_steps):
             obs, _, terminated, truncated, info = env.step(act(obs))
             if terminated or truncated or (stop_when_all and info["discovery"]["steps_to_all"] is not None):
@@ -145,6 +147,7 @@ class DiscoveryEvalCallback(BaseCallback):
         max_steps: steps per evaluation episode.
         eval_freq: environment steps (summed over workers) between evaluations.
         out_dir: where ``evaluations.json`` and ``best_model.zip`` go.
+        action_repeat: frames each action is held, as in training.
     """
 
     def __init__(
@@ -154,6 +157,7 @@ class DiscoveryEvalCallback(BaseCallback):
         max_steps: int,
         eval_freq: int,
         out_dir: Path,
+        action_repeat: int = 1,
         verbose: int = 0,
     ) -> None:
         super().__init__(verbose)
@@ -166,6 +170,7 @@ class DiscoveryEvalCallback(BaseCallback):
         self.max_steps = int(max_steps)
         self.eval_freq = int(eval_freq)
         self.out_dir = Path(out_dir)
+        self.action_repeat = int(action_repeat)
         self.env: gym.Env | None = None
         self.history: list[dict[str, Any]] = []
         self._last_eval = 0
@@ -176,10 +181,11 @@ class DiscoveryEvalCallback(BaseCallback):
         if self.env is None:
             self.env = self.make_env()
 
-        def act(obs: Any) -> np.ndarray:
-            return self.model.predict(obs, deterministic=True)[0]
+        from selfdisc_gym.agents.train import LearnedPolicy
 
-        runs = run_discovery_episodes(act, self.env, self.episodes, self.max_steps)
+        # the evaluation env already gives the policy's observation; hold actions as in training
+        policy = LearnedPolicy(self.model, None, self.action_repeat)
+        runs = run_discovery_episodes(policy, self.env, self.episodes, self.max_steps)
         summary = summarize(runs)
         summary["timesteps"] = int(self.num_timesteps)
         self.logger.record("eval/discovery_rate", summary["rate"])

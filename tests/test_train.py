@@ -104,7 +104,7 @@ def synthetic_factory() -> gym.Env:
 def synthetic_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
     out = tmp_path_factory.mktemp("train_synthetic")
     settings = TrainSettings(
-        timesteps=256, out=out, n_envs=1, eval_freq=128, checkpoint_freq=128, eval_steps=40,
+        timesteps=256, out=out, n_envs=1, action_repeat=2, eval_freq=128, checkpoint_freq=128, eval_steps=40,
         eval_scenes=("held-out",), eval_seeds=(7, 8), progress_bar=False,
         hyperparams=(("n_steps", 64), ("batch_size", 32), ("n_epochs", 2)),
     )
@@ -148,9 +148,11 @@ def test_load_policy_acts_on_the_perception_observation(synthetic_run: tuple[Pat
     out, _ = synthetic_run
     env = SyntheticPerceptionEnv()
     policy = load_policy(out / "model.zip", env)
+    assert policy.action_repeat == 2  # read back from the saved model
     obs, _ = env.reset(seed=3)
     action = policy(obs)
     assert action.shape == (6,) and action.dtype == np.float32 and np.all(np.isfinite(action))
+    policy.reset()
     assert np.array_equal(action, policy(obs)), "deterministic actions expected"
 
 
@@ -205,3 +207,69 @@ def test_scene_sampler_draws_the_same_scenes_for_the_same_seed() -> None:
 def test_command_for_lists_only_changed_options() -> None:
     settings = TrainSettings(timesteps=5000, scenes=("random",), hyperparams=(("n_steps", 64),))
     assert command_for(settings) == "selfdisc train --timesteps 5000 --scenes random --hp n_steps=64"
+
+
+def _zoo_scalars(text: str) -> dict[str, str]:
+    """Top-level scalar hyperparameters of the SelfDiscover-v0 block of an rl-zoo3 yml (no yaml needed)."""
+    import re
+
+    return dict(re.findall(r"^  (\w+): (.+)$", text, flags=re.MULTILINE))
+
+
+def test_rl_zoo_hyperparameters_match_selfdisc_train_defaults() -> None:
+    import ast
+
+    from selfdisc_gym.agents.train import HYPERPARAMS
+
+    text = (Path(__file__).parents[1] / "hyperparams" / "ppo.yml").read_text()
+    scalars = _zoo_scalars(text)
+    assert scalars["policy"].strip("'\"") == "MultiInputPolicy"
+    for name, value in HYPERPARAMS["ppo"].items():
+        if name == "policy_kwargs":
+            zoo = eval(ast.literal_eval(scalars[name]), {"dict": dict})  # "dict(...)" as rl-zoo3 reads it
+            assert zoo == value
+        else:
+            assert float(scalars[name].replace("!!float ", "")) == float(value), name
+    assert "selfdisc_gym.wrappers.SelfPerception" in text
+    assert "selfdisc_gym.agents.observation.PolicyObservation" in text
+
+
+def test_rl_zoo_hyperparameter_file_loads_in_rl_zoo3() -> None:
+    pytest.importorskip("rl_zoo3", reason="rl_zoo3 is optional; not installed")
+    import yaml
+
+    from rl_zoo3.utils import get_wrapper_class
+
+    conf = yaml.safe_load((Path(__file__).parents[1] / "hyperparams" / "ppo.yml").read_text())["SelfDiscover-v0"]
+    assert get_wrapper_class(conf) is not None
+
+
+def test_action_repeat_holds_the_action_and_sums_the_reward_parts() -> None:
+    from selfdisc_gym.agents.action_repeat import ActionRepeat
+
+    env = ActionRepeat(SyntheticPerceptionEnv(), 3)
+    env.reset(seed=0)
+    obs, reward, _, _, info = env.step(np.array([1, -0.6, 0, 0, 0, 0], np.float32))
+    assert np.allclose(obs["ee_uv"], [60 + 24, 85 - 3 * 4.8])  # three frames of 8 px, 4.8 px
+    assert np.isclose(reward, 0.15) and np.isclose(info["intrinsic_reward"], 0.15)  # three touches of +0.05
+    assert np.isclose(info["intrinsic_terms"]["usability_gain"], 0.15)
+    with pytest.raises(ValueError, match="repeat"):
+        ActionRepeat(SyntheticPerceptionEnv(), 0)
+
+
+def test_learned_policy_holds_each_decision_for_action_repeat_calls() -> None:
+    from selfdisc_gym.agents.train import LearnedPolicy
+
+    class Counter:
+        action_space = spaces.Box(-1, 1, (6,), np.float32)
+        calls = 0
+
+        def predict(self, obs: Any, deterministic: bool = True) -> tuple[np.ndarray, None]:
+            self.calls += 1
+            return np.full(6, self.calls / 10, np.float32), None
+
+    policy = LearnedPolicy(Counter(), None, action_repeat=3)
+    actions = [policy({})[0] for _ in range(7)]
+    assert np.allclose(actions, [0.1, 0.1, 0.1, 0.2, 0.2, 0.2, 0.3])
+    policy.reset()
+    assert np.isclose(policy({})[0], 0.4)
