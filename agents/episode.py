@@ -1,0 +1,266 @@
+"""One scored episode: the naive (or any) policy drives the wrapped env; every step is scored.
+
+``EpisodeScorer`` accumulates, per step, only what the evaluation reports: the confusion counts of
+the three levels (all frames, and the one-frame-per-second subset the paper used: every
+``sample_every``-th step), E per frame with the arm's true motion, discovery events, and the short
+traces the Fig. 2 / Fig. 3 plots need. ``Snapshots`` keeps the raw arrays of a few frames (one per
+second and the discovery moments) of the runs that make the pictures; nothing is drawn per step.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
+
+from selfdisc_gym.agents.metrics import (
+    DEFAULT,
+    LEVELS,
+    DiscoveryTracker,
+    MetricsConfig,
+    classify,
+    confusion_counts,
+    matching_e,
+    object_traces_step,
+    protoobject_prediction,
+)
+
+#: 30 Hz control: one frame per second is every 30th step (section V-D samples one image a second)
+STEPS_PER_SECOND = 30
+
+
+def _round(x: float, nd: int = 4) -> float | None:
+    return None if x is None or not np.isfinite(x) else round(float(x), nd)
+
+
+class EpisodeScorer:
+    """Per-step scoring of one episode against ``info`` ground truth (see ``metrics``)."""
+
+    def __init__(
+        self,
+        objects: Sequence[Mapping[str, Any]],
+        config: MetricsConfig = DEFAULT,
+        sample_every: int = STEPS_PER_SECOND,
+    ) -> None:
+        if sample_every < 1:
+            raise ValueError(f"sample_every: expected a positive number of steps, got {sample_every}")
+        self.config = config
+        self.sample_every = sample_every
+        self.objects = [dict(o) for o in objects]
+        self.discovery = DiscoveryTracker(self.objects, config)
+        self.counts = {lvl: np.zeros((2, 3), np.int64) for lvl in LEVELS}
+        self.counts_1hz = {lvl: np.zeros((2, 3), np.int64) for lvl in LEVELS}
+        self.true_totals = np.zeros(2, np.int64)  # true self / out pixels over all frames
+        self.e: dict[str, list[float | None]] = {"visual_field": [], "top_down": []}
+        self.steps: list[int] = []
+        self.arm_moving: list[bool] = []
+        self.p_body_moving: list[float] = []
+        self.p_touch: list[float] = []
+        self.touching: list[list[int]] = []
+        self.labels = [int(o["label"]) for o in self.objects]
+        self.object_traces: dict[int, list[tuple[float, float, float]]] = {lbl: [] for lbl in self.labels}
+        self.events: list[dict[str, Any]] = []
+
+    def update(self, step: int, info: Mapping[str, Any]) -> list[tuple[str, int, int]]:
+        """Score one step's ``info``; return the new discovery events."""
+        seg = np.asarray(info["seg"])
+        perception = info["perception"]
+        true_self = seg == self.config.robot_label
+        preds = {
+            "visual_field": classify(perception["pixel_self_visual"], self.config),
+            "top_down": classify(perception["pixel_self"], self.config),
+            "protoobject": protoobject_prediction(perception["protoobjects"], seg.shape, self.config),
+        }
+        sampled = step % self.sample_every == 0
+        for lvl, pred in preds.items():
+            c = confusion_counts(pred, true_self)
+            self.counts[lvl] += c
+            if sampled:
+                self.counts_1hz[lvl] += c
+            if lvl in self.e:
+                self.e[lvl].append(matching_e(c))
+        n_self = int(true_self.sum())
+        self.true_totals += (n_self, true_self.size - n_self)
+        self.steps.append(step)
+        self.arm_moving.append(bool(info["arm_moving"]))
+        self.p_body_moving.append(float(perception["p_body_moving"]))
+        self.p_touch.append(float(perception["p_touch"]))
+        self.touching.append([int(t) for t in info.get("touching", [])])
+        for lbl, row in object_traces_step(perception["protoobjects"], seg, self.labels).items():
+            self.object_traces[lbl].append(row)
+        events = self.discovery.update(step, perception["protoobjects"], seg)
+        for kind, lbl, pid in events:
+            self.events.append({"step": step, "event": kind, "label": lbl, "what": self.discovery.describe(lbl),
+                                "protoobject_id": pid})
+        return events
+
+    def result(self) -> dict[str, Any]:
+        """The JSON-ready record of the episode."""
+        d = self.discovery
+        objects = []
+        for o in self.objects:
+            lbl = int(o["label"])
+            found = d.discovered.get(lbl)
+            objects.append({**{k: o[k] for k in ("label", "name", "kind", "usable")},
+                            "discovered_step": None if found is None else found[0],
+                            "falsely_usable": lbl in d.false})
+        sampled = [i for i, s in enumerate(self.steps) if s % self.sample_every == 0]
+        return {
+            "n_steps": len(self.steps),
+            "sample_every": self.sample_every,
+            "levels": {lvl: {"counts": self.counts[lvl].tolist(), "counts_1hz": self.counts_1hz[lvl].tolist()}
+                       for lvl in LEVELS},
+            "true_pixels": {"self": int(self.true_totals[0]), "out": int(self.true_totals[1])},
+            "E": {lvl: [_round(x) for x in v] for lvl, v in self.e.items()},
+            "sampled_index": sampled,
+            "arm_moving": self.arm_moving,
+            "objects": objects,
+            "usable_total": len(d.usable),
+            "discovered": len(d.discovered),
+            "false": [{"label": lbl, "what": d.describe(lbl), "step": s, "protoobject_id": pid}
+                      for lbl, (s, pid) in sorted(d.false.items())],
+            "false_protoobjects": len(d.false_ids),
+            "steps_to_all": d.steps_to_all,
+            "events": self.events,
+            "traces": {
+                "step": self.steps,
+                "p_body_moving": [_round(x) for x in self.p_body_moving],
+                "p_touch": [_round(x) for x in self.p_touch],
+                "touching": self.touching,
+                "objects": {str(lbl): {k: [_round(r[i]) for r in rows] for i, k in
+                                       enumerate(("p_self", "p_usable", "p_moving"))}
+                            for lbl, rows in self.object_traces.items()},
+            },
+        }
+
+
+class Snapshots:
+    """Raw arrays of selected frames (every ``every``-th step and event steps) for the pictures."""
+
+    def __init__(self, every: int = STEPS_PER_SECOND) -> None:
+        self.every = every
+        self.frames: list[dict[str, Any]] = []
+
+    def maybe_add(self, step: int, obs: Mapping[str, Any], info: Mapping[str, Any], event: bool) -> None:
+        if step % self.every != 0 and not event:
+            return
+        per = info["perception"]
+        self.frames.append({
+            "step": step,
+            "image": np.array(obs["image"], np.uint8),
+            "pixel_self": np.asarray(per["pixel_self"], np.float16),
+            "pixel_self_visual": np.asarray(per["pixel_self_visual"], np.float16),
+            "saliency": np.asarray(per.get("saliency", np.zeros_like(per["pixel_self"])), np.float16),
+            "protoobjects": [{"slot": int(p["slot"]), "id": int(p["id"]), "mask": np.array(p["mask"], bool),
+                              "p_self": float(p["p_self"]), "p_usable": float(p["p_usable"]),
+                              "p_moving": float(p["p_moving"]), "bbox": tuple(float(v) for v in p["bbox"])}
+                             for p in per["protoobjects"]],
+            "p_body_moving": float(per["p_body_moving"]),
+            "p_touch": float(per["p_touch"]),
+            "arm_moving": bool(info["arm_moving"]),
+            "touching": [int(t) for t in info.get("touching", [])],
+            "event": bool(event),
+        })
+
+    def save(self, path: str) -> None:
+        """One compressed .npz; masks packed per frame, padded to the largest memory."""
+        if not self.frames:
+            return
+        k = max(1, max(len(f["protoobjects"]) for f in self.frames))
+        h, w = self.frames[0]["image"].shape[:2]
+        n = len(self.frames)
+        masks = np.zeros((n, k, h, w), bool)
+        table = np.full((n, k, 10), np.nan, np.float32)  # slot, id, p_self, p_usable, p_moving, bbox x y w h, valid
+        for i, f in enumerate(self.frames):
+            for j, p in enumerate(f["protoobjects"]):
+                masks[i, j] = p["mask"]
+                table[i, j] = (p["slot"], p["id"], p["p_self"], p["p_usable"], p["p_moving"], *p["bbox"], 1.0)
+        np.savez_compressed(
+            path,
+            step=np.array([f["step"] for f in self.frames]),
+            image=np.stack([f["image"] for f in self.frames]),
+            pixel_self=np.stack([f["pixel_self"] for f in self.frames]),
+            pixel_self_visual=np.stack([f["pixel_self_visual"] for f in self.frames]),
+            saliency=np.stack([f["saliency"] for f in self.frames]),
+            masks=np.packbits(masks, axis=-1),
+            width=np.array(w),
+            table=table,
+            scalars=np.array([[f["p_body_moving"], f["p_touch"], f["arm_moving"], f["event"]] for f in self.frames],
+                             np.float32),
+        )
+
+
+def load_snapshots(path: str) -> list[dict[str, Any]]:
+    """The frames saved by ``Snapshots.save``, in the same dict layout as ``info['perception']``."""
+    with np.load(path) as z:
+        w = int(z["width"])
+        masks = np.unpackbits(z["masks"], axis=-1, count=w).astype(bool)
+        frames = []
+        for i, step in enumerate(z["step"]):
+            pos = []
+            for j in range(z["table"].shape[1]):
+                row = z["table"][i, j]
+                if not row[9] == 1.0:
+                    continue
+                pos.append({"slot": int(row[0]), "id": int(row[1]), "p_self": float(row[2]),
+                            "p_usable": float(row[3]), "p_moving": float(row[4]),
+                            "bbox": tuple(float(v) for v in row[5:9]), "mask": masks[i, j]})
+            pb, pt, moving, event = z["scalars"][i]
+            frames.append({"step": int(step), "image": z["image"][i],
+                           "pixel_self": z["pixel_self"][i].astype(np.float32),
+                           "pixel_self_visual": z["pixel_self_visual"][i].astype(np.float32),
+                           "saliency": z["saliency"][i].astype(np.float32), "protoobjects": pos,
+                           "p_body_moving": float(pb), "p_touch": float(pt), "arm_moving": bool(moving),
+                           "event": bool(event)})
+    return frames
+
+
+def run_episode(
+    env: Any,
+    policy: Callable[[Any], np.ndarray],
+    scene: Any,
+    seed: int,
+    steps: int,
+    config: MetricsConfig = DEFAULT,
+    on_step: Callable[[int, Any, Mapping[str, Any], list], None] | None = None,
+    snapshots: Snapshots | None = None,
+) -> dict[str, Any]:
+    """Reset ``env`` (the wrapped env) on ``scene`` with ``seed``, act ``steps`` times, score each step.
+
+    Stops early if the env terminates or truncates (the registered limit is 900 steps).
+    """
+    if steps < 1:
+        raise ValueError(f"steps: expected a positive number of steps, got {steps}")
+    t0 = time.perf_counter()
+    obs, info = env.reset(seed=seed, options={"scene": scene})
+    if hasattr(policy, "reset"):
+        policy.reset(seed=seed)
+    scorer = EpisodeScorer(info["objects"], config)
+    t_reset = time.perf_counter() - t0
+    t_policy = 0.0
+    t_env = 0.0
+    t_score = 0.0
+    for step in range(1, steps + 1):
+        a0 = time.perf_counter()
+        action = policy(obs)
+        a1 = time.perf_counter()
+        obs, _reward, terminated, truncated, info = env.step(action)
+        a2 = time.perf_counter()
+        events = scorer.update(step, info)
+        if snapshots is not None:
+            snapshots.maybe_add(step, obs, info, bool(events))
+        if on_step is not None:
+            on_step(step, obs, info, events)
+        a3 = time.perf_counter()
+        t_policy += a1 - a0
+        t_env += a2 - a1
+        t_score += a3 - a2
+        if terminated or truncated:
+            break
+    record = scorer.result()
+    wall = time.perf_counter() - t0
+    record["timing"] = {"wall_s": round(wall, 3), "reset_s": round(t_reset, 3), "policy_s": round(t_policy, 3),
+                        "env_and_perception_s": round(t_env, 3), "scoring_s": round(t_score, 3),
+                        "steps_per_s": round(record["n_steps"] / max(wall - t_reset, 1e-9), 2)}
+    return record

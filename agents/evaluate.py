@@ -1,0 +1,218 @@
+"""``selfdisc eval``: the paper's experiments (section V) in simulation, scored against ground truth.
+
+Runs each policy (default: the naive motion) with the perception wrapper on every scene and seed, and
+the illusion scene with the first policy, with the environment's default noise. Each finished run
+(scene, seed, policy) is saved as ``OUT/runs/<scene>__s<seed>__<policy>.json`` as soon as it ends
+(``--resume`` skips the ones already there); the runs of the first seed with the first policy also
+keep a few raw frames (``.frames.npz``) for the pictures. At the end: ``OUT/results.json`` (the schema
+of ARCHITECTURE.md plus spread, one-frame-per-second figures, per-policy comparison, timings),
+``OUT/results.md`` (the Fig. 7 table beside the paper's) and ``OUT/figures/fig*.png``.
+
+Example::
+
+    selfdisc eval --out docs --seeds 3 --report-name RESULTS.md
+    selfdisc eval --scenes paper-1,paper-4 --seeds 0,5 --policy naive,random --steps 300
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import time
+from typing import Any
+
+from selfdisc_gym.agents.episode import Snapshots, load_snapshots, run_episode
+from selfdisc_gym.agents.policies import make_policy, policy_name
+
+DEFAULT_SCENES = "paper-1..paper-10"
+ILLUSION = "illusion"
+
+
+def parse_scenes(text: str) -> list[str]:
+    """"paper-1..paper-10" ranges and comma-separated names -> list of scene names."""
+    scenes: list[str] = []
+    for item in (s.strip() for s in text.split(",")):
+        if not item:
+            continue
+        m = re.fullmatch(r"(.*?)(\d+)\.\.(.*?)(\d+)", item)
+        if ".." in item:
+            if m is None or m.group(1) != m.group(3) or int(m.group(2)) > int(m.group(4)):
+                raise ValueError(f"--scenes: expected a range like 'paper-1..paper-10', got {item!r}")
+            scenes += [f"{m.group(1)}{i}" for i in range(int(m.group(2)), int(m.group(4)) + 1)]
+        else:
+            scenes.append(item)
+    if not scenes:
+        raise ValueError(f"--scenes: expected at least one scene name, got {text!r}")
+    return list(dict.fromkeys(scenes))
+
+
+def parse_seeds(text: str) -> list[int]:
+    """"3" -> seeds 0, 1, 2; "4,7" (or "7,") -> exactly those seeds."""
+    try:
+        if "," not in text:
+            n = int(text)
+            if n < 1:
+                raise ValueError
+            return list(range(n))
+        seeds = [int(s) for s in text.split(",") if s.strip()]
+    except ValueError:
+        raise ValueError(f"--seeds: expected a count N >= 1 or a comma-separated list of seeds >= 0, got {text!r}")
+    if not seeds or min(seeds) < 0:
+        raise ValueError(f"--seeds: expected seeds >= 0, got {text!r}")
+    return list(dict.fromkeys(seeds))
+
+
+def parse_policies(text: str) -> list[tuple[str, str]]:
+    """Comma-separated specs -> (name, spec); a path is "learned" ("learned_2" for a second one)."""
+    specs = [s.strip() for s in text.split(",") if s.strip()]
+    if not specs:
+        raise ValueError(f"--policy: expected 'naive', 'random' or a model path, got {text!r}")
+    out: list[tuple[str, str]] = []
+    for spec in dict.fromkeys(specs):
+        name = policy_name(spec)
+        if name == "learned" and not os.path.isfile(spec):
+            raise ValueError(f"--policy: {spec!r} is neither 'naive' nor 'random' nor an existing model file "
+                             "(expected the path of a .zip saved by `selfdisc train`)")
+        n = sum(1 for nm, _ in out if nm.split("_")[0] == name)
+        out.append((name if n == 0 else f"{name}_{n + 1}", spec))
+    return out
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--out", default="results", help="output directory (default: results/)")
+    parser.add_argument("--scenes", default=DEFAULT_SCENES, help="comma-separated scenes or ranges (default: %(default)s)")
+    parser.add_argument("--seeds", default="3", help="a count N (seeds 0..N-1) or a comma-separated list (default: 3)")
+    parser.add_argument("--steps", type=int, default=900, help="steps per run at 30 Hz (default: 900 = 30 s, the registered limit)")
+    parser.add_argument("--policy", default="naive",
+                        help="comma-separated: naive, random, or a saved SB3 model path; the first makes the "
+                             "Fig. 7 table (default: naive)")
+    parser.add_argument("--resume", action="store_true", help="skip runs already saved in OUT/runs/")
+    parser.add_argument("--no-illusion", action="store_true", help="skip the illusion scene")
+    parser.add_argument("--report-name", default="results.md", help="name of the Markdown report in OUT (default: results.md)")
+
+
+def _command(args: argparse.Namespace) -> str:
+    parts = ["selfdisc eval", f"--out {args.out}", f"--scenes {args.scenes}", f"--seeds {args.seeds}",
+             f"--steps {args.steps}", f"--policy {args.policy}"]
+    if args.no_illusion:
+        parts.append("--no-illusion")
+    if args.report_name != "results.md":
+        parts.append(f"--report-name {args.report_name}")
+    return " ".join(parts)
+
+
+def make_env(steps: int) -> Any:
+    """The registered env (default noise) inside the perception wrapper."""
+    import gymnasium as gym
+
+    import selfdisc_gym  # noqa: F401  (registration)
+    from selfdisc_gym.wrappers import SelfPerception
+
+    return SelfPerception(gym.make("SelfDiscover-v0", max_episode_steps=steps))
+
+
+def _load_done(path: str, spec: str, steps: int, need_frames: bool) -> dict[str, Any] | None:
+    if not os.path.exists(path) or (need_frames and not os.path.exists(path[:-5] + ".frames.npz")):
+        return None
+    try:
+        with open(path) as f:
+            rec = json.load(f)
+    except (OSError, json.JSONDecodeError):
+        return None
+    return rec if rec.get("policy_spec") == spec and rec.get("steps_requested") == steps else None
+
+
+def run(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from selfdisc_gym.agents import plots, report
+
+    t_start = time.perf_counter()
+    if args.steps < 1:
+        raise ValueError(f"--steps: expected a positive number of steps, got {args.steps}")
+    scenes = parse_scenes(args.scenes)
+    seeds = parse_seeds(args.seeds)
+    policies = parse_policies(args.policy)
+    runs_dir = os.path.join(args.out, "runs")
+    fig_dir = os.path.join(args.out, "figures")
+    os.makedirs(runs_dir, exist_ok=True)
+
+    plan: list[tuple[str, int, str, str, bool]] = []  # scene, seed, name, spec, keep frames
+    for k, (name, spec) in enumerate(policies):
+        for scene in scenes:
+            for seed in seeds:
+                plan.append((scene, seed, name, spec, k == 0 and seed == seeds[0]))
+    if not args.no_illusion:
+        name, spec = policies[0]
+        plan += [(ILLUSION, seed, name, spec, seed == seeds[0]) for seed in seeds]
+
+    records: dict[str, dict[str, Any]] = {}
+    todo = []
+    for scene, seed, name, spec, frames in plan:
+        key = f"{scene}__s{seed}__{name}"
+        path = os.path.join(runs_dir, key + ".json")
+        done = _load_done(path, spec, args.steps, frames) if args.resume else None
+        if done is not None:
+            records[key] = done
+        else:
+            todo.append((key, path, scene, seed, name, spec, frames))
+
+    env = make_env(args.steps) if todo else None
+    bar = tqdm(total=len(todo) * args.steps, unit="step", desc="selfdisc eval", dynamic_ncols=True, mininterval=0.5)
+    if len(records):
+        bar.write(f"resuming: {len(records)} of {len(plan)} runs already saved in {runs_dir}")
+    try:
+        for key, path, scene, seed, name, spec, frames in todo:
+            bar.set_postfix_str(f"{scene} seed {seed} {name}")
+            policy = make_policy(spec, env, seed)
+            snaps = Snapshots() if frames else None
+            done_steps = [0]
+
+            def tick(step: int, _obs: Any, _info: Any, _events: list, done_steps: list = done_steps) -> None:
+                if step % 10 == 0:
+                    bar.update(step - done_steps[0])
+                    done_steps[0] = step
+
+            rec = run_episode(env, policy, scene, seed, args.steps, on_step=tick, snapshots=snaps)
+            bar.update(args.steps - done_steps[0])
+            rec.update({"key": key, "scene": scene, "seed": seed, "policy": name, "policy_spec": spec,
+                        "steps_requested": args.steps})
+            if snaps is not None:
+                snaps.save(path[:-5] + ".frames.npz")
+            tmp = path + ".tmp"
+            with open(tmp, "w") as f:
+                json.dump(rec, f, allow_nan=False)
+            os.replace(tmp, path)  # a run file is either whole or absent
+            records[key] = rec
+    finally:
+        bar.close()
+        if env is not None:
+            env.close()
+
+    first = policies[0][0]
+    paper_runs = [records[f"{sc}__s{sd}__{first}"] for sc in scenes for sd in seeds]
+    illusion_runs = [] if args.no_illusion else [records[f"{ILLUSION}__s{sd}__{first}"] for sd in seeds]
+    by_policy = {name: [records[f"{sc}__s{sd}__{name}"] for sc in scenes for sd in seeds] for name, _ in policies}
+    snapshots = {}
+    for scene, seed, name, _spec, frames in plan:
+        key = f"{scene}__s{seed}__{name}"
+        npz = os.path.join(runs_dir, key + ".frames.npz")
+        if frames and os.path.exists(npz):
+            snapshots[key] = load_snapshots(npz)
+    written = plots.make_all(fig_dir, paper_runs, snapshots, illusion_runs)
+    settings = {"command": _command(args), "scenes": scenes, "seeds": seeds, "steps": args.steps,
+                "policies": [spec for _, spec in policies], "n_runs_paper": len(paper_runs),
+                "resumed_runs": len(plan) - len(todo), "eval_wall_s": round(time.perf_counter() - t_start, 1)}
+    results = report.aggregate(paper_runs, illusion_runs, by_policy, settings)
+    report.write_json(os.path.join(args.out, "results.json"), results)
+    with open(os.path.join(args.out, args.report_name), "w") as f:
+        f.write(report.markdown(results, settings["command"], written))
+    short = [k for k, t in results["targets"].items() if not t["met"]]
+    print(f"wrote {os.path.join(args.out, 'results.json')}, {os.path.join(args.out, args.report_name)} and "
+          f"{len(written)} figures in {fig_dir} ({settings['eval_wall_s']:.0f} s)")
+    d = results["discovery"]
+    print(f"discovery: {d['discovered']} of {d['total']}, false {d['false']}; "
+          f"short of the paper on: {', '.join(short) if short else 'nothing'}")
+    return 0

@@ -1,0 +1,308 @@
+"""From scored runs to ``results.json`` and ``results.md`` (the paper's Fig. 7 table beside ours).
+
+Aggregation (declared): a run is one (scene, seed, policy) episode. Confusion rows are pooled over the
+frames of a run, then averaged over runs (the paper: "mean values for all experiments"); E is averaged
+over the frames of a run with the arm moving (resp. still), then over runs. The spread is the standard
+deviation over runs; the frame-level standard deviation of E (the paper's "±") is reported beside it.
+Every figure is given for all frames and for one frame per second (every 30th step), the paper's
+sampling. Discovery counts usable objects over the paper scenes' runs; illusion flags come from the
+illusion scene's runs (truck usable in every run, sticker usable in any).
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Any, Iterable, Mapping, Sequence
+
+import numpy as np
+
+from selfdisc_gym.agents.metrics import LEVELS, confusion_rows
+
+#: the paper's Fig. 7 (naive motion, 10 experiments); METHOD.md "Evaluation protocol"
+PAPER = {
+    "visual_field": {"self": {"self": 60.59, "out": 12.96, "unknown": 26.45},
+                     "out": {"out": 94.26, "self": 1.10, "unknown": 4.64},
+                     "E_moving": 0.595, "E_moving_sd": 0.107, "E_still": 0.483, "E_still_sd": 0.083},
+    "top_down": {"self": {"self": 74.87, "out": 2.11, "unknown": 23.02},
+                 "out": {"out": 92.0, "self": 2.12, "unknown": 5.88},
+                 "E_moving": 0.615, "E_moving_sd": 0.096, "E_still": 0.513, "E_still_sd": 0.116},
+    "protoobject": {"self": {"self": 81.9, "out": 11.9, "unknown": 6.1},
+                    "out": {"out": 74.3, "self": 20.8, "unknown": 4.8}},
+    "discovery": {"discovered": 12, "total": 13, "rate": 12 / 13, "false": 0},
+}
+LEVEL_TITLES = {"visual_field": "visual field", "top_down": "with top-down", "protoobject": "protoobject"}
+
+
+def _mean_sd(values: Iterable[float | None]) -> tuple[float | None, float | None, int]:
+    v = np.array([x for x in values if x is not None], np.float64)
+    if v.size == 0:
+        return None, None, 0
+    sd = float(v.std(ddof=1)) if v.size > 1 else 0.0
+    return float(v.mean()), sd, int(v.size)
+
+
+def _e_of_run(rec: Mapping[str, Any], lvl: str, moving: bool, sampled: bool) -> tuple[float | None, list[float]]:
+    es = rec["E"][lvl]
+    idx = rec["sampled_index"] if sampled else range(len(es))
+    vals = [es[i] for i in idx if rec["arm_moving"][i] == moving and es[i] is not None]
+    return (float(np.mean(vals)) if vals else None), vals
+
+
+def _level_figures(records: Sequence[Mapping[str, Any]], lvl: str, sampled: bool) -> dict[str, Any]:
+    key = "counts_1hz" if sampled else "counts"
+    per_run = [confusion_rows(np.array(r["levels"][lvl][key])) for r in records]
+    out: dict[str, Any] = {}
+    spread: dict[str, Any] = {}
+    for row in ("self", "out"):
+        out[row], spread[row] = {}, {}
+        for col in (("self", "out", "unknown") if row == "self" else ("out", "self", "unknown")):
+            m, sd, _ = _mean_sd(pr[row][col] for pr in per_run)
+            out[row][col], spread[row][col] = m, sd
+    if lvl in records[0]["E"]:
+        for moving, name in ((True, "E_moving"), (False, "E_still")):
+            run_means, frames = [], []
+            for r in records:
+                m, vals = _e_of_run(r, lvl, moving, sampled)
+                run_means.append(m)
+                frames.extend(vals)
+            m, sd, n = _mean_sd(run_means)
+            out[name], spread[name] = m, sd
+            out[name + "_frame_sd"] = float(np.std(frames)) if frames else None
+            out[name + "_frames"] = len(frames)
+    out["spread"] = spread
+    return out
+
+
+def aggregate(
+    records: Sequence[Mapping[str, Any]],
+    illusion: Sequence[Mapping[str, Any]],
+    by_policy: Mapping[str, Sequence[Mapping[str, Any]]],
+    settings: Mapping[str, Any],
+) -> dict[str, Any]:
+    """results.json: ARCHITECTURE.md's keys (layers, discovery, illusion) plus the extensions."""
+    if not records:
+        raise ValueError("records: expected at least one scored run of the paper scenes")
+    layers: dict[str, Any] = {}
+    for lvl in LEVELS:
+        fig = _level_figures(records, lvl, sampled=False)
+        fig["per_second"] = _level_figures(records, lvl, sampled=True)
+        layers[lvl] = fig
+    tot_self = sum(r["true_pixels"]["self"] for r in records)
+    tot_out = sum(r["true_pixels"]["out"] for r in records)
+    att = np.sum([np.array(r["levels"]["protoobject"]["counts"]) for r in records], axis=0)
+    layers["protoobject"]["coverage"] = {
+        "self": float(100 * att[0].sum() / tot_self) if tot_self else None,
+        "out": float(100 * att[1].sum() / tot_out) if tot_out else None,
+    }
+    discovered = sum(r["discovered"] for r in records)
+    total = sum(r["usable_total"] for r in records)
+    per_run_rate = [r["discovered"] / r["usable_total"] for r in records if r["usable_total"]]
+    discovery = {
+        "discovered": int(discovered), "total": int(total),
+        "rate": float(discovered / total) if total else None,
+        "false": int(sum(len(r["false"]) for r in records)),
+        "false_protoobjects": int(sum(r["false_protoobjects"] for r in records)),
+        "rate_spread": _mean_sd(per_run_rate)[1],
+        "per_run": [{"scene": r["scene"], "seed": r["seed"], "discovered": r["discovered"],
+                     "total": r["usable_total"], "false": [f["what"] for f in r["false"]],
+                     "steps_to_all": r["steps_to_all"]} for r in records],
+    }
+    results: dict[str, Any] = {"layers": layers, "discovery": discovery, "illusion": illusion_flags(illusion)}
+    results["policies"] = {name: policy_figures(recs) for name, recs in by_policy.items()}
+    results["paper"] = PAPER
+    results["targets"] = targets(results)
+    wall = [r["timing"]["wall_s"] for rs in by_policy.values() for r in rs] + [r["timing"]["wall_s"] for r in illusion]
+    sps = [r["timing"]["steps_per_s"] for rs in by_policy.values() for r in rs] + \
+          [r["timing"]["steps_per_s"] for r in illusion]
+    results["timings"] = {"runs": len(wall), "run_wall_s_total": round(float(np.sum(wall)), 1),
+                          "run_wall_s_median": round(float(np.median(wall)), 2),
+                          "steps_per_s_median": round(float(np.median(sps)), 1)}
+    results["settings"] = dict(settings)
+    return results
+
+
+def illusion_flags(runs: Sequence[Mapping[str, Any]]) -> dict[str, Any] | None:
+    """truck_usable: the truck discovered in every illusion run; sticker_usable: passed 0.5 in any."""
+    if not runs:
+        return None
+    truck, sticker, per = [], [], []
+    for r in runs:
+        t = [o for o in r["objects"] if "truck" in str(o["name"]).lower()]
+        s = [o for o in r["objects"] if o["kind"] == "sticker"]
+        t_ok = bool(t) and all(o["discovered_step"] is not None for o in t)
+        s_bad = any(o["falsely_usable"] for o in s)
+        truck.append(t_ok)
+        sticker.append(s_bad)
+        per.append({"seed": r["seed"], "truck_usable": t_ok, "sticker_usable": s_bad,
+                    "truck_step": next((o["discovered_step"] for o in t), None),
+                    "false": [f["what"] for f in r["false"]]})
+    return {"truck_usable": all(truck), "sticker_usable": any(sticker), "runs": per}
+
+
+def policy_figures(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """discovery_rate, median_steps_to_all (None if over half the runs never find all), false."""
+    total = sum(r["usable_total"] for r in records)
+    found = sum(r["discovered"] for r in records)
+    steps = [np.inf if r["steps_to_all"] is None else r["steps_to_all"] for r in records]
+    med = float(np.median(steps)) if steps else np.inf
+    return {"discovery_rate": float(found / total) if total else None,
+            "median_steps_to_all": None if not np.isfinite(med) else med,
+            "false": int(sum(len(r["false"]) for r in records)),
+            "runs": len(records), "discovered": int(found), "total": int(total)}
+
+
+def targets(results: Mapping[str, Any]) -> dict[str, Any]:
+    """Each target of the issue against the paper's figure: ours, paper's, met."""
+    t: dict[str, Any] = {}
+    for lvl in LEVELS:
+        ours, paper = results["layers"][lvl], PAPER[lvl]
+        t[f"{lvl}.self_correct"] = _cmp(ours["self"]["self"], paper["self"]["self"])
+        t[f"{lvl}.out_correct"] = _cmp(ours["out"]["out"], paper["out"]["out"])
+    for name in ("E_moving", "E_still"):
+        t[f"top_down.{name}"] = _cmp(results["layers"]["top_down"][name], PAPER["top_down"][name])
+    d = results["discovery"]
+    t["discovery.rate"] = _cmp(d["rate"], PAPER["discovery"]["rate"])
+    t["discovery.no_false"] = {"ours": d["false"], "paper": 0, "met": d["false"] == 0}
+    ill = results["illusion"]
+    if ill is not None:
+        t["illusion.truck_usable"] = {"ours": ill["truck_usable"], "paper": True, "met": ill["truck_usable"]}
+        t["illusion.sticker_not_usable"] = {"ours": not ill["sticker_usable"], "paper": True,
+                                            "met": not ill["sticker_usable"]}
+    return t
+
+
+def _cmp(ours: float | None, paper: float) -> dict[str, Any]:
+    return {"ours": ours, "paper": paper, "met": ours is not None and ours >= paper}
+
+
+def write_json(path: str, results: Mapping[str, Any]) -> None:
+    with open(path, "w") as f:
+        json.dump(results, f, indent=1, allow_nan=False)
+        f.write("\n")
+
+
+def _f(x: float | None, nd: int = 1) -> str:
+    return "n/a" if x is None else f"{x:.{nd}f}"
+
+
+def _ms(m: float | None, sd: float | None, nd: int = 1) -> str:
+    return "n/a" if m is None else f"{m:.{nd}f} ± {_f(sd, nd)}"
+
+
+def _row(fig: Mapping[str, Any], row: str, nd: int = 1) -> str:
+    cols = ("self", "out", "unknown") if row == "self" else ("out", "self", "unknown")
+    return " / ".join(_ms(fig[row][c], fig["spread"][row][c], nd) for c in cols)
+
+
+def _paper_row(p: Mapping[str, Any], row: str) -> str:
+    cols = ("self", "out", "unknown") if row == "self" else ("out", "self", "unknown")
+    return " / ".join(f"{p[row][c]:.2f}" for c in cols)
+
+
+def markdown(results: Mapping[str, Any], command: str, figures: Sequence[str]) -> str:
+    """results.md: the Fig. 7 table, ours beside the paper's, the 1 Hz figure, shortfalls in words."""
+    s = results["settings"]
+    L = results["layers"]
+    lines = [
+        "# Results: the paper's experiments in simulation",
+        "",
+        f"Made by `{command}` ({s['n_runs_paper']} runs of the paper scenes: scenes {', '.join(s['scenes'])}; "
+        f"seeds {', '.join(map(str, s['seeds']))}; {s['steps']} steps = {s['steps'] / 30:.0f} s at 30 Hz per "
+        f"run; policy `{s['policies'][0]}`; the environment's default noise).",
+        "",
+        "Scoring (declared in `agents/metrics.py` and `agents/report.py`): ground truth is the renderer's "
+        "segmentation (robot = self, everything else = out); a pixel is self where P(S) > 0.6, out where "
+        "P(S) < 0.4, unknown otherwise. Rows are % of each true class; out row's first column is the "
+        "correct-out share. E = tp/(tp+fp+fn) on self, unknown counted as not self. Protoobject level: the "
+        "pixels of the working-memory masks take their protoobject's class by its P(self); only attended "
+        "pixels are scored (coverage below). Figures are means over runs ± the standard deviation over runs; "
+        "E's frame-level standard deviation (the paper's ±) in brackets.",
+        "",
+        "## Fig. 7, every frame",
+        "",
+    ]
+    lines += _table(L, per_second=False)
+    lines += ["", "## Fig. 7, one frame per second (every 30th step, the paper's sampling)", ""]
+    lines += _table({lvl: L[lvl]["per_second"] for lvl in LEVELS}, per_second=True)
+    cov = L["protoobject"]["coverage"]
+    lines += ["", f"Protoobject-level coverage: {_f(cov['self'])} % of true self pixels and {_f(cov['out'])} % of "
+                  "true out pixels lie under a working-memory mask; the rest is not scored at that level.", ""]
+    d = results["discovery"]
+    pd = PAPER["discovery"]
+    lines += ["## Object discovery", "",
+              f"Discovered {d['discovered']} of {d['total']} usable objects ({_f(100 * d['rate'] if d['rate'] is not None else None)} %; "
+              f"paper: {pd['discovered']} of {pd['total']}, {100 * pd['rate']:.2f} %), false discoveries: {d['false']} "
+              f"(distinct wrong labels per run; {d['false_protoobjects']} protoobjects in all; paper: 0). A usable "
+              "object is discovered when a protoobject matched to it (plurality of its mask pixels in the "
+              "segmentation) passes P(usable) > 0.5; a protoobject matched to a fixed object, a sticker, the "
+              "background or the robot passing 0.5 is a false discovery.", "",
+              "| scene | seed | discovered | false | steps to all |", "|---|---|---|---|---|"]
+    for r in d["per_run"]:
+        lines.append(f"| {r['scene']} | {r['seed']} | {r['discovered']} of {r['total']} | "
+                     f"{', '.join(r['false']) or '-'} | {r['steps_to_all'] if r['steps_to_all'] is not None else 'never'} |")
+    ill = results["illusion"]
+    lines += ["", "## Illusion scene", ""]
+    if ill is None:
+        lines.append("Not run (`--no-illusion`).")
+    else:
+        lines.append(f"Truck usable: {'yes' if ill['truck_usable'] else 'no'} (paper: yes); sticker usable: "
+                     f"{'yes' if ill['sticker_usable'] else 'no'} (paper: no).")
+        for r in ill["runs"]:
+            lines.append(f"- seed {r['seed']}: truck {'discovered at step ' + str(r['truck_step']) if r['truck_usable'] else 'not discovered'}; "
+                         f"sticker {'passed 0.5 (false)' if r['sticker_usable'] else 'stayed below 0.5'}; "
+                         f"false discoveries: {', '.join(r['false']) or 'none'}")
+    lines += ["", "## Policies", "", "| policy | discovery rate | median steps to all | false | runs |",
+              "|---|---|---|---|---|"]
+    for name, p in results["policies"].items():
+        med = "never (over half the runs)" if p["median_steps_to_all"] is None else f"{p['median_steps_to_all']:.0f}"
+        lines.append(f"| {name} | {_f(100 * p['discovery_rate'] if p['discovery_rate'] is not None else None)} % "
+                     f"({p['discovered']} of {p['total']}) | {med} | {p['false']} | {p['runs']} |")
+    lines += ["", "## Against the paper's figures", ""]
+    short = []
+    for key, t in results["targets"].items():
+        ok = "met" if t["met"] else "SHORT"
+        lines.append(f"- {key}: ours {_fmt(t['ours'])}, paper {_fmt(t['paper'])}: {ok}")
+        if not t["met"]:
+            short.append(key)
+    lines.append("")
+    if short:
+        lines.append(f"Falls short of the paper on {len(short)} figure(s): {', '.join(short)}. These are measured "
+                     "with the default noise and are not tuned to pass.")
+    else:
+        lines.append("Every figure reaches the paper's.")
+    tm = results["timings"]
+    lines += ["", "## Timings", "",
+              f"{tm['runs']} runs, {tm['run_wall_s_total']} s of run time in all, median {tm['run_wall_s_median']} s "
+              f"per run, median {tm['steps_per_s_median']} wrapped steps per second (environment + perception + "
+              "policy + scoring)."]
+    if "eval_wall_s" in s:
+        lines.append(f"Wall time of this evaluation: {s['eval_wall_s']:.0f} s.")
+    if figures:
+        lines += ["", "## Figures", ""]
+        lines += [f"![{f}](figures/{f})" for f in figures]
+    return "\n".join(lines) + "\n"
+
+
+def _fmt(x: Any) -> str:
+    if isinstance(x, bool) or x is None:
+        return str(x)
+    if isinstance(x, float):
+        return f"{x:.3f}" if x <= 1.0 else f"{x:.2f}"
+    return str(x)
+
+
+def _table(L: Mapping[str, Any], per_second: bool) -> list[str]:
+    lines = ["| level | row | ours: correct / wrong / unknown % | paper | E moving (ours) | E still (ours) | E paper mov / still |",
+             "|---|---|---|---|---|---|---|"]
+    for lvl in LEVELS:
+        fig, p = L[lvl], PAPER[lvl]
+        if "E_moving" in fig:
+            em = f"{_ms(fig['E_moving'], fig['spread']['E_moving'], 3)} [{_f(fig['E_moving_frame_sd'], 3)}]"
+            es = f"{_ms(fig['E_still'], fig['spread']['E_still'], 3)} [{_f(fig['E_still_frame_sd'], 3)}]"
+            ep = f"{p['E_moving']:.3f} ± {p['E_moving_sd']:.3f} / {p['E_still']:.3f} ± {p['E_still_sd']:.3f}"
+        else:
+            em = es = ep = "-"
+        lines.append(f"| {LEVEL_TITLES[lvl]} | self (self / out / unknown) | {_row(fig, 'self')} | "
+                     f"{_paper_row(p, 'self')} | {em} | {es} | {ep} |")
+        lines.append(f"| | out (out / self / unknown) | {_row(fig, 'out')} | {_paper_row(p, 'out')} | | | |")
+    return lines
