@@ -174,7 +174,8 @@ class Snapshots:
         table = np.full((n, k, 10), np.nan, np.float32)  # slot, id, p_self, p_usable, p_moving, bbox x y w h, valid
         for i, f in enumerate(self.frames):
             for j, p in enumerate(f["protoobjects"]):
-                masks[i, j] = p["mask"]
+                if np.size(p["mask"]):
+                    masks[i, j] = p["mask"]
                 table[i, j] = (p["slot"], p["id"], p["p_self"], p["p_usable"], p["p_moving"], *p["bbox"], 1.0)
         np.savez_compressed(
             path,

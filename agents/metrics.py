@@ -125,6 +125,8 @@ def protoobject_prediction(
     pred = np.full(shape, UNATTENDED, dtype=np.int8)
     order = sorted(protoobjects, key=lambda po: int(po["slot"]), reverse=True)  # lowest slot written last
     for po in order:
+        if np.size(po["mask"]) == 0:
+            continue
         mask = _check_map("protoobject mask", po["mask"], shape).astype(bool, copy=False)
         p = float(po["p_self"])
         code = SELF if p > config.self_threshold else OUT if p < config.out_threshold else UNKNOWN
@@ -134,7 +136,10 @@ def protoobject_prediction(
 
 def match_label(mask: np.ndarray, seg: np.ndarray) -> int | None:
     """The seg label holding the plurality of the mask's pixels (ties -> lower label); None if empty."""
-    labels = seg[np.asarray(mask, dtype=bool)]
+    mask = np.asarray(mask, dtype=bool)
+    if mask.size == 0:
+        return None
+    labels = seg[_check_map("protoobject mask", mask, seg.shape)]
     if labels.size == 0:
         return None
     if labels.min() < 0:

@@ -71,6 +71,7 @@ def protoobject_overlay(
 ) -> np.ndarray:
     """Figs. 4 and 6: the working memory's masks over the dimmed image, with slot numbers."""
     out = upscale((grey(image) * 0.6).astype(np.uint8), scale).astype(np.float32)
+    protoobjects = [po for po in protoobjects if np.size(po["mask"]) > 0]  # zero-size: not seen this frame
     for po in sorted(protoobjects, key=lambda q: int(q["slot"]), reverse=True):
         mask = upscale(np.asarray(po["mask"], np.uint8), scale).astype(bool)
         out[mask] = alpha * np.asarray(protoobject_colour(po, config), np.float32) + (1 - alpha) * out[mask]

@@ -90,9 +90,14 @@ def test_protoobject_level_scores_only_attended_pixels_and_lowest_slot_wins() ->
     np.testing.assert_array_equal(counts, [[2, 0, 0], [1, 4, 1]])
 
 
-def test_protoobject_mask_of_wrong_shape_is_rejected() -> None:
+def test_protoobject_mask_of_wrong_shape_is_rejected_and_zero_size_covers_nothing() -> None:
     with pytest.raises(ValueError, match="protoobject mask"):
         protoobject_prediction([_po(0, np.ones((3, 3), bool), 0.9)], (4, 4))
+    with pytest.raises(ValueError, match="protoobject mask"):
+        match_label(np.ones((3, 3), bool), np.zeros((4, 4), np.int32))
+    pred = protoobject_prediction([_po(0, np.zeros((0, 0), bool), 0.9)], (4, 4))
+    assert (pred == UNATTENDED).all()
+    assert match_label(np.zeros((0, 0), bool), np.zeros((4, 4), np.int32)) is None
 
 
 def test_match_label_takes_plurality_and_background_wins_ties() -> None:
