@@ -83,7 +83,8 @@ def fig3_self_usable(record: Mapping[str, Any], obj: Mapping[str, Any] | None, p
     a2.axhline(0.5, color="0.5", lw=0.6)
     for a in (a1, a2):
         a.set_ylim(-0.02, 1.02)
-        a.legend(loc="upper left", fontsize=7, ncol=4)
+        if a.get_legend_handles_labels()[0]:
+            a.legend(loc="upper left", fontsize=7, ncol=4)
     a1.set_title(f"Self and usability of one object over time (Eqs. 3, 5): {title}", fontsize=9)
     a2.set_xlabel("time (s)")
     fig.tight_layout()

@@ -108,6 +108,7 @@ def aggregate(
                      "steps_to_all": r["steps_to_all"]} for r in records],
     }
     results: dict[str, Any] = {"layers": layers, "discovery": discovery, "illusion": illusion_flags(illusion)}
+    results["per_scene"] = per_scene(records)
     results["policies"] = {name: policy_figures(recs) for name, recs in by_policy.items()}
     results["paper"] = PAPER
     results["targets"] = targets(results)
@@ -119,6 +120,28 @@ def aggregate(
                           "steps_per_s_median": round(float(np.median(sps)), 1)}
     results["settings"] = dict(settings)
     return results
+
+
+def per_scene(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """Correct shares and E (with top-down) per scene, averaged over that scene's runs: the diagnosis."""
+    scenes: dict[str, list[Mapping[str, Any]]] = {}
+    for r in records:
+        scenes.setdefault(r["scene"], []).append(r)
+    out: dict[str, Any] = {}
+    for scene, recs in scenes.items():
+        row: dict[str, Any] = {}
+        for lvl in LEVELS:
+            rows = [confusion_rows(np.array(r["levels"][lvl]["counts"])) for r in recs]
+            row[lvl] = {"self_correct": _mean_sd(x["self"]["self"] for x in rows)[0],
+                        "out_correct": _mean_sd(x["out"]["out"] for x in rows)[0]}
+        for moving, name in ((True, "E_moving"), (False, "E_still")):
+            row["top_down"][name] = _mean_sd(_e_of_run(r, "top_down", moving, False)[0] for r in recs)[0]
+        row["discovered"] = int(sum(r["discovered"] for r in recs))
+        row["total"] = int(sum(r["usable_total"] for r in recs))
+        row["false"] = int(sum(len(r["false"]) for r in recs))
+        row["runs"] = len(recs)
+        out[scene] = row
+    return out
 
 
 def illusion_flags(runs: Sequence[Mapping[str, Any]]) -> dict[str, Any] | None:
@@ -221,9 +244,16 @@ def markdown(results: Mapping[str, Any], command: str, figures: Sequence[str]) -
         "## Fig. 7, every frame",
         "",
     ]
-    lines += _table(L, per_second=False)
+    lines += _table(L)
     lines += ["", "## Fig. 7, one frame per second (every 30th step, the paper's sampling)", ""]
-    lines += _table({lvl: L[lvl]["per_second"] for lvl in LEVELS}, per_second=True)
+    lines += _table({lvl: L[lvl]["per_second"] for lvl in LEVELS})
+    lines += ["", "## Per scene (means over the scene's runs; correct shares %, self row / out row)", "",
+              "| scene | visual field | with top-down | protoobject | E top-down mov / still | discovered | false |",
+              "|---|---|---|---|---|---|---|"]
+    for scene, row in results["per_scene"].items():
+        cells = [f"{_f(row[lvl]['self_correct'])} / {_f(row[lvl]['out_correct'])}" for lvl in LEVELS]
+        lines.append(f"| {scene} | {' | '.join(cells)} | {_f(row['top_down']['E_moving'], 3)} / "
+                     f"{_f(row['top_down']['E_still'], 3)} | {row['discovered']} of {row['total']} | {row['false']} |")
     cov = L["protoobject"]["coverage"]
     lines += ["", f"Protoobject-level coverage: {_f(cov['self'])} % of true self pixels and {_f(cov['out'])} % of "
                   "true out pixels lie under a working-memory mask; the rest is not scored at that level.", ""]
@@ -291,7 +321,7 @@ def _fmt(x: Any) -> str:
     return str(x)
 
 
-def _table(L: Mapping[str, Any], per_second: bool) -> list[str]:
+def _table(L: Mapping[str, Any]) -> list[str]:
     lines = ["| level | row | ours: correct / wrong / unknown % | paper | E moving (ours) | E still (ours) | E paper mov / still |",
              "|---|---|---|---|---|---|---|"]
     for lvl in LEVELS:
