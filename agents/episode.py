@@ -26,6 +26,10 @@ from selfdisc_gym.agents.metrics import (
     protoobject_prediction,
 )
 
+#: an extension level: the protoobject level with unattended pixels filled from the top-down map
+FILLED = "protoobject_filled"
+SCORED = (*LEVELS, FILLED)
+
 #: 30 Hz control: one frame per second is every 30th step (section V-D samples one image a second)
 STEPS_PER_SECOND = 30
 
@@ -49,8 +53,8 @@ class EpisodeScorer:
         self.sample_every = sample_every
         self.objects = [dict(o) for o in objects]
         self.discovery = DiscoveryTracker(self.objects, config)
-        self.counts = {lvl: np.zeros((2, 3), np.int64) for lvl in LEVELS}
-        self.counts_1hz = {lvl: np.zeros((2, 3), np.int64) for lvl in LEVELS}
+        self.counts = {lvl: np.zeros((2, 3), np.int64) for lvl in SCORED}
+        self.counts_1hz = {lvl: np.zeros((2, 3), np.int64) for lvl in SCORED}
         self.true_totals = np.zeros(2, np.int64)  # true self / out pixels over all frames
         self.e: dict[str, list[float | None]] = {"visual_field": [], "top_down": []}
         self.steps: list[int] = []
@@ -72,6 +76,7 @@ class EpisodeScorer:
             "top_down": classify(perception["pixel_self"], self.config),
             "protoobject": protoobject_prediction(perception["protoobjects"], seg.shape, self.config),
         }
+        preds[FILLED] = np.where(preds["protoobject"] >= 0, preds["protoobject"], preds["top_down"])
         sampled = step % self.sample_every == 0
         for lvl, pred in preds.items():
             c = confusion_counts(pred, true_self)
@@ -110,7 +115,7 @@ class EpisodeScorer:
             "n_steps": len(self.steps),
             "sample_every": self.sample_every,
             "levels": {lvl: {"counts": self.counts[lvl].tolist(), "counts_1hz": self.counts_1hz[lvl].tolist()}
-                       for lvl in LEVELS},
+                       for lvl in SCORED},
             "true_pixels": {"self": int(self.true_totals[0]), "out": int(self.true_totals[1])},
             "E": {lvl: [_round(x) for x in v] for lvl, v in self.e.items()},
             "sampled_index": sampled,

@@ -91,6 +91,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--resume", action="store_true", help="skip runs already saved in OUT/runs/")
     parser.add_argument("--no-illusion", action="store_true", help="skip the illusion scene")
     parser.add_argument("--report-name", default="results.md", help="name of the Markdown report in OUT (default: results.md)")
+    parser.add_argument("--notes", default=None, help="a Markdown file appended to the report as hand-written notes")
 
 
 def _command(args: argparse.Namespace) -> str:
@@ -100,6 +101,8 @@ def _command(args: argparse.Namespace) -> str:
         parts.append("--no-illusion")
     if args.report_name != "results.md":
         parts.append(f"--report-name {args.report_name}")
+    if args.notes:
+        parts.append(f"--notes {args.notes}")
     return " ".join(parts)
 
 
@@ -130,6 +133,12 @@ def run(args: argparse.Namespace) -> int:
     from selfdisc_gym.agents import plots, report
 
     t_start = time.perf_counter()
+    notes = ""
+    if args.notes:
+        if not os.path.isfile(args.notes):
+            raise ValueError(f"--notes: expected an existing Markdown file, got {args.notes!r}")
+        with open(args.notes) as f:
+            notes = f.read()
     if args.steps < 1:
         raise ValueError(f"--steps: expected a positive number of steps, got {args.steps}")
     scenes = parse_scenes(args.scenes)
@@ -208,7 +217,7 @@ def run(args: argparse.Namespace) -> int:
     results = report.aggregate(paper_runs, illusion_runs, by_policy, settings)
     report.write_json(os.path.join(args.out, "results.json"), results)
     with open(os.path.join(args.out, args.report_name), "w") as f:
-        f.write(report.markdown(results, settings["command"], written))
+        f.write(report.markdown(results, settings["command"], written, notes))
     short = [k for k, t in results["targets"].items() if not t["met"]]
     print(f"wrote {os.path.join(args.out, 'results.json')}, {os.path.join(args.out, args.report_name)} and "
           f"{len(written)} figures in {fig_dir} ({settings['eval_wall_s']:.0f} s)")

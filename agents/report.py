@@ -90,6 +90,8 @@ def aggregate(
     tot_self = sum(r["true_pixels"]["self"] for r in records)
     tot_out = sum(r["true_pixels"]["out"] for r in records)
     att = np.sum([np.array(r["levels"]["protoobject"]["counts"]) for r in records], axis=0)
+    filled = _level_figures(records, "protoobject_filled", sampled=False)
+    layers["protoobject"]["filled_from_top_down"] = {k: filled[k] for k in ("self", "out", "spread")}
     layers["protoobject"]["coverage"] = {
         "self": float(100 * att[0].sum() / tot_self) if tot_self else None,
         "out": float(100 * att[1].sum() / tot_out) if tot_out else None,
@@ -168,10 +170,16 @@ def policy_figures(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     found = sum(r["discovered"] for r in records)
     steps = [np.inf if r["steps_to_all"] is None else r["steps_to_all"] for r in records]
     med = float(np.median(steps)) if steps else np.inf
+    perception: dict[str, Any] = {}
+    for lvl in LEVELS:
+        fig = _level_figures(records, lvl, sampled=False)
+        perception[lvl] = {"self_correct": fig["self"]["self"], "out_correct": fig["out"]["out"]}
+        if "E_moving" in fig:
+            perception[lvl].update(E_moving=fig["E_moving"], E_still=fig["E_still"])
     return {"discovery_rate": float(found / total) if total else None,
             "median_steps_to_all": None if not np.isfinite(med) else med,
             "false": int(sum(len(r["false"]) for r in records)),
-            "runs": len(records), "discovered": int(found), "total": int(total)}
+            "runs": len(records), "discovered": int(found), "total": int(total), "perception": perception}
 
 
 def targets(results: Mapping[str, Any]) -> dict[str, Any]:
@@ -222,7 +230,7 @@ def _paper_row(p: Mapping[str, Any], row: str) -> str:
     return " / ".join(f"{p[row][c]:.2f}" for c in cols)
 
 
-def markdown(results: Mapping[str, Any], command: str, figures: Sequence[str]) -> str:
+def markdown(results: Mapping[str, Any], command: str, figures: Sequence[str], notes: str = "") -> str:
     """results.md: the Fig. 7 table, ours beside the paper's, the 1 Hz figure, shortfalls in words."""
     s = results["settings"]
     L = results["layers"]
@@ -256,7 +264,10 @@ def markdown(results: Mapping[str, Any], command: str, figures: Sequence[str]) -
                      f"{_f(row['top_down']['E_still'], 3)} | {row['discovered']} of {row['total']} | {row['false']} |")
     cov = L["protoobject"]["coverage"]
     lines += ["", f"Protoobject-level coverage: {_f(cov['self'])} % of true self pixels and {_f(cov['out'])} % of "
-                  "true out pixels lie under a working-memory mask; the rest is not scored at that level.", ""]
+                  "true out pixels lie under a working-memory mask; the rest is not scored at that level. "
+                  "Filling the unattended pixels from the top-down map instead gives self row "
+                  f"{_row(L['protoobject']['filled_from_top_down'], 'self')}, out row "
+                  f"{_row(L['protoobject']['filled_from_top_down'], 'out')} (every frame).", ""]
     d = results["discovery"]
     pd = PAPER["discovery"]
     lines += ["## Object discovery", "",
@@ -281,12 +292,15 @@ def markdown(results: Mapping[str, Any], command: str, figures: Sequence[str]) -
             lines.append(f"- seed {r['seed']}: truck {'discovered at step ' + str(r['truck_step']) if r['truck_usable'] else 'not discovered'}; "
                          f"sticker {'passed 0.5 (false)' if r['sticker_usable'] else 'stayed below 0.5'}; "
                          f"false discoveries: {', '.join(r['false']) or 'none'}")
-    lines += ["", "## Policies", "", "| policy | discovery rate | median steps to all | false | runs |",
-              "|---|---|---|---|---|"]
+    lines += ["", "## Policies (same scenes and seeds)", "",
+              "| policy | discovery rate | median steps to all | false | self / out correct % (top-down) | "
+              "E top-down mov / still | runs |", "|---|---|---|---|---|---|---|"]
     for name, p in results["policies"].items():
         med = "never (over half the runs)" if p["median_steps_to_all"] is None else f"{p['median_steps_to_all']:.0f}"
+        td = p["perception"]["top_down"]
         lines.append(f"| {name} | {_f(100 * p['discovery_rate'] if p['discovery_rate'] is not None else None)} % "
-                     f"({p['discovered']} of {p['total']}) | {med} | {p['false']} | {p['runs']} |")
+                     f"({p['discovered']} of {p['total']}) | {med} | {p['false']} | {_f(td['self_correct'])} / "
+                     f"{_f(td['out_correct'])} | {_f(td['E_moving'], 3)} / {_f(td['E_still'], 3)} | {p['runs']} |")
     lines += ["", "## Against the paper's figures", ""]
     short = []
     for key, t in results["targets"].items():
@@ -310,6 +324,8 @@ def markdown(results: Mapping[str, Any], command: str, figures: Sequence[str]) -
     if figures:
         lines += ["", "## Figures", ""]
         lines += [f"![{f}](figures/{f})" for f in figures]
+    if notes.strip():
+        lines += ["", "## Notes (written by hand after the run, appended by `--notes`)", "", notes.strip()]
     return "\n".join(lines) + "\n"
 
 
