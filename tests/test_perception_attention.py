@@ -1,0 +1,89 @@
+"""Attention: saliency, protoobjects, working memory and O_M on synthetic frames."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from selfdisc_gym.wrappers import Attention, AttentionConfig
+
+H, W = 120, 160
+
+
+def _frame(objs: list[tuple[int, int, int, int, tuple[int, int, int]]], noise: float = 2.0,
+           seed: int = 0) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    img = np.full((H, W, 3), 110.0)
+    for x, y, w, h, rgb in objs:
+        img[y : y + h, x : x + w] = rgb
+    return np.clip(img + rng.normal(0.0, noise, img.shape), 0, 255).astype(np.uint8)
+
+
+RED = (210, 40, 40)
+GREEN = (40, 190, 60)
+BLUE = (40, 60, 200)
+
+
+def test_two_coloured_boxes_become_two_protoobjects_with_their_boxes() -> None:
+    att = Attention((H, W))
+    out = att.update(_frame([(20, 30, 20, 16, RED), (100, 70, 24, 20, GREEN)]))
+    assert out.valid.sum() == 2
+    boxes = sorted(tuple(b) for b in out.bbox[out.valid])
+    expected = [(20, 30, 20, 16), (100, 70, 24, 20)]
+    for got, exp in zip(boxes, expected):
+        assert np.abs(np.array(got) - np.array(exp)).max() <= 4, (got, exp)
+    assert len(set(out.ids[out.valid].tolist())) == 2
+    # saliency is high on the objects and zero on the background
+    assert out.saliency[35:42, 25:35].mean() > 0.3
+    assert out.saliency[5:20, 60:90].max() == 0.0
+    for i in np.flatnonzero(out.valid):
+        m = out.masks[i]
+        assert m.shape == (H, W) and m.dtype == bool and m.sum() > 100
+
+
+def test_moving_box_keeps_its_id_and_gets_p_moving_while_the_still_one_does_not() -> None:
+    att = Attention((H, W))
+    ids_red = set()
+    for k in range(30):
+        out = att.update(_frame([(20 + k, 30, 20, 16, RED), (100, 70, 24, 20, GREEN)], seed=k))
+        cx = out.centroid[:, 0]
+        red = int(np.flatnonzero(out.valid & (np.abs(out.centroid[:, 1] - 38) < 4))[0])
+        ids_red.add(int(out.ids[red]))
+    green = int(np.flatnonzero(out.valid & (np.abs(out.centroid[:, 1] - 80) < 4))[0])
+    assert len(ids_red) == 1
+    assert out.p_moving[red] > 0.9
+    assert out.p_moving[green] < 0.1
+    assert abs(cx[red] - (20 + 29 + 10)) < 3
+    assert out.motion.max() > 0.2  # frame differencing sees the moving edges (1 px per frame)...
+    assert out.motion[:, 45:].max() == 0.0  # ...and not the still box or the noise
+
+
+def test_lost_protoobject_frees_its_slot_and_a_new_one_gets_a_new_id() -> None:
+    cfg = AttentionConfig(max_missing=3, ior_frames=5)
+    att = Attention((H, W), cfg)
+    out = att.update(_frame([(20, 30, 20, 16, RED)]))
+    first_id = int(out.ids[out.valid][0])
+    for k in range(5):  # red gone
+        out = att.update(_frame([], seed=k + 1))
+    assert out.valid.sum() == 0
+    out = att.update(_frame([(100, 70, 24, 20, BLUE)], seed=9))
+    assert out.valid.sum() == 1 and int(out.ids[out.valid][0]) > first_id and out.new[out.valid].all()
+
+
+def test_inhibition_of_return_delays_reattending_a_freed_place() -> None:
+    cfg = AttentionConfig(max_missing=1, ior_frames=10)
+    att = Attention((H, W), cfg)
+    att.update(_frame([(20, 30, 20, 16, RED)]))
+    for k in range(3):
+        att.update(_frame([], seed=k + 1))
+    out = att.update(_frame([(20, 30, 20, 16, RED)], seed=7))  # back at the inhibited place
+    assert out.valid.sum() == 0
+    for k in range(12):
+        out = att.update(_frame([(20, 30, 20, 16, RED)], seed=10 + k))
+    assert out.valid.sum() == 1
+
+
+def test_working_memory_holds_at_most_k_slots() -> None:
+    cols = [RED, GREEN, BLUE, (220, 200, 40), (200, 40, 200), (40, 200, 200), (240, 140, 30), (120, 40, 180)]
+    objs = [(5 + 19 * i, 20 + 10 * (i % 3), 12, 12, c) for i, c in enumerate(cols)]
+    out = Attention((H, W)).update(_frame(objs))
+    assert out.valid.sum() == 6 and len(out.masks) == 6

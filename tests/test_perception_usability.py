@@ -1,0 +1,135 @@
+"""Usability (Eq. 5, Table II) and protoobject self (Eq. 3), including the paper's Fig. 3."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from selfdisc_gym.wrappers import TABLE_II, ProtoobjectConfig, UsabilityConfig
+from selfdisc_gym.wrappers.protoobject import protoobject_self_update
+from selfdisc_gym.wrappers.usability import (
+    P_S_GIVEN_U,
+    table_ii,
+    usability_tensor,
+    usability_update,
+)
+
+PU, PO = 1 / 8, 0.15
+#: METHOD.md "Layer 3", row by row: (B_M, T, O_M, P(O_M|..,U=1), P(O_M|..,U=0))
+METHOD_TABLE = [
+    (0, 0, 0, PU, PU),
+    (0, 1, 0, 0.08, PU),
+    (1, 0, 0, PU, PU),
+    (1, 1, 0, PO, 1 - PO),
+    (0, 0, 1, PU, PU),
+    (0, 1, 1, PU, PU),
+    (1, 0, 1, PU, PU),
+    (1, 1, 1, 1 - PO, PO),
+]
+
+
+@pytest.mark.parametrize("b, t, o, p1, p0", METHOD_TABLE)
+def test_table_ii_entry_matches_method(b: int, t: int, o: int, p1: float, p0: float) -> None:
+    assert table_ii(b, t, o, 1) == pytest.approx(p1)
+    assert table_ii(b, t, o, 0) == pytest.approx(p0)
+    assert TABLE_II[(b, t, o)] == pytest.approx((p1, p0))
+
+
+def test_table_ii_has_exactly_eight_entries_and_the_touching_moving_pair_is_a_distribution() -> None:
+    assert len(TABLE_II) == 8
+    for u in (0, 1):
+        assert table_ii(1, 1, 0, u) + table_ii(1, 1, 1, u) == pytest.approx(1.0)
+
+
+def test_p_s_given_u_is_table_ii() -> None:
+    np.testing.assert_allclose(P_S_GIVEN_U, [[0.5, 0.5], [0.53, 0.47]])
+
+
+def test_exact_form_tensor_is_table_times_p_s_given_u() -> None:
+    cfg = UsabilityConfig(s_term_needs_touch=False, self_motion_is_body=False)
+    k = usability_tensor(cfg)
+    for (b, t, o), (p1, p0) in TABLE_II.items():
+        for s in (0, 1):
+            assert k[1, b, t, o, s] == pytest.approx(p1 * P_S_GIVEN_U[1, s])
+            assert k[0, b, t, o, s] == pytest.approx(p0 * P_S_GIVEN_U[0, s])
+
+
+def _run_u(cfg: UsabilityConfig, frames: list[tuple[float, float, float, float]]) -> np.ndarray:
+    k = usability_tensor(cfg)
+    p = np.array([cfg.prior])
+    out = []
+    for bm, t, om, s in frames:
+        p = usability_update(p, bm, t, np.array([om]), np.array([s]), k, cfg)
+        out.append(p[0])
+    return np.array(out)
+
+
+def test_fig3_usable_rises_only_with_touch_and_arm_then_object_moving() -> None:
+    cfg = UsabilityConfig()
+    frames = (
+        [(0.99, 0.01, 0.02, 0.02)] * 60  # arm moves, no touch, object still (outbody)
+        + [(0.01, 0.01, 0.95, 0.02)] * 30  # object moves by itself, arm still, no touch
+        + [(0.99, 0.01, 0.95, 0.02)] * 30  # arm and object move, no touch
+        + [(0.99, 0.95, 0.95, 0.02)] * 10  # arm moves, touches, object moves: the causal pattern
+    )
+    p = _run_u(cfg, frames)
+    assert p[:120].max() <= cfg.prior + 1e-9
+    assert p[-1] > 0.9
+
+
+def test_fig3_usable_falls_when_touched_object_does_not_move_or_is_self() -> None:
+    cfg = UsabilityConfig()
+    up = [(0.99, 0.95, 0.95, 0.02)] * 10
+    still = [(0.99, 0.95, 0.02, 0.02)] * 10  # arm moves and touches, object stays still
+    p = _run_u(cfg, up + still)
+    assert p[9] > 0.9 and p[-1] < 0.1
+    selfish = [(0.99, 0.95, 0.95, 0.98)] * 40  # the "object" moves with the arm: it is self
+    p = _run_u(cfg, up + selfish)
+    assert p[-1] < p[9] and np.all(np.diff(p[10:]) <= 1e-12)
+
+
+def test_untouched_outbody_region_never_becomes_usable_but_would_under_the_printed_s_term() -> None:
+    frames = [(0.99, 0.01, 0.02, 0.02)] * 450 + [(0.01, 0.01, 0.0, 0.02)] * 450
+    assert _run_u(UsabilityConfig(), frames).max() < 0.5
+    printed = UsabilityConfig(s_term_needs_touch=False)
+    assert _run_u(printed, frames).max() > 0.5  # why the S term needs touch (usability.py docstring)
+
+
+def test_arm_touching_its_own_moving_part_is_not_usable() -> None:
+    frames = [(0.99, 0.95, 0.95, 0.95)] * 100
+    assert _run_u(UsabilityConfig(), frames).max() < 0.5
+    assert _run_u(UsabilityConfig(self_motion_is_body=False), frames).max() > 0.5
+
+
+def test_usability_posterior_stays_clamped() -> None:
+    cfg = UsabilityConfig()
+    p = _run_u(cfg, [(0.99, 0.95, 0.95, 0.02)] * 50 + [(0.99, 0.95, 0.02, 0.02)] * 50)
+    assert p.max() <= cfg.p_max + 1e-12 and p.min() >= cfg.p_min - 1e-12
+
+
+def _run_s(frames: list[tuple[float, float, float, float]], cfg: ProtoobjectConfig | None = None) -> np.ndarray:
+    cfg = cfg or ProtoobjectConfig()
+    p = np.array([cfg.prior])
+    out = []
+    for bm, t, om, vis in frames:
+        p = protoobject_self_update(p, np.array([om]), bm, t, np.array([vis]), cfg)
+        out.append(p[0])
+    return np.array(out)
+
+
+def test_eq3_object_moving_with_the_arm_becomes_self() -> None:
+    assert _run_s([(0.99, 0.01, 0.95, 0.5)] * 30)[-1] > 0.9
+
+
+def test_eq3_object_still_while_the_arm_moves_becomes_out() -> None:
+    assert _run_s([(0.99, 0.01, 0.02, 0.5)] * 30)[-1] < 0.1
+
+
+def test_eq3_motion_while_touching_is_no_evidence() -> None:
+    p = _run_s([(0.99, 1.0, 0.95, 0.5)] * 30)
+    np.testing.assert_allclose(p, 0.5)
+
+
+def test_eq3_low_level_field_pulls_the_prior() -> None:
+    p = _run_s([(0.01, 0.01, 0.0, 0.95)] * 60)  # no motion cue at all; visual field says self
+    assert p[-1] > 0.85

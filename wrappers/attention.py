@@ -1,0 +1,333 @@
+"""Attention: bottom-up saliency, protoobject segmentation and the working memory (section III-B).
+
+Per frame, on the whole image at once (numpy / OpenCV, no per-pixel Python), at a working
+resolution of ``work_width`` pixels across (the image is area-averaged down; masks and the saliency
+map are returned at full resolution):
+
+1. **Segments.** The image is smoothed, each pixel is labelled by colour (hue bin when saturated,
+   intensity bin otherwise) and the connected regions of equal label are the segments (pixels on a
+   label boundary belong to none). Segments smaller than ``min_area_frac`` or larger than
+   ``max_area_frac`` of the image (table, floor) are dropped.
+2. **Saliency** of each segment: a weighted sum of colour contrast (chroma distance to the image
+   mean), intensity contrast (lightness distance to the image mean), colour bias (similarity to
+   reference colours, or chroma when none are given) and optical flow (mean frame-difference motion
+   under the segment, from low-resolution frame differencing). The pixel saliency map is each
+   segment's score on its pixels, in [0, 1].
+3. **Working memory** of ``n_slots`` protoobjects. Each slot is associated with the segment that best
+   matches it by box overlap, centroid distance and colour; a slot unmatched for ``max_missing``
+   frames is freed, and its place is inhibited for ``ior_frames`` frames (inhibition of return), so
+   attention moves on. Free slots take the most salient unattended, uninhibited segments; when all
+   slots are taken, a candidate replaces the least salient slot only if it is ``replace_margin``
+   times more salient and that slot is at least ``min_age`` frames old.
+4. **O_M** per protoobject: a soft ramp of its centroid displacement over ``history`` frames, and
+   **V_M** per pixel: the frame-difference motion, raised to each moving protoobject's P(O_M) on its
+   mask (the protoobject saliency map with motion is the visual input of the self grid).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+__all__ = ["AttentionConfig", "Attention", "AttentionOutput"]
+
+
+@dataclass(frozen=True)
+class AttentionConfig:
+    """Parameters of saliency, segmentation and working memory (METHOD.md "Visual cues")."""
+
+    n_slots: int = 6  # working-memory capacity K; paper Figs. 4 and 6 (six tracked protoobjects)
+    work_width: int = 80  # width of the working resolution (pixels); chosen (speed), see METHOD.md "Left open"
+    blur: int = 3  # box blur (pixels) before labelling; chosen, see METHOD.md "Left open"
+    hue_bins: int = 12  # hue bins of chromatic pixels; chosen, idem
+    min_saturation: int = 70  # HSV saturation (0-255) above which a pixel is chromatic; chosen, idem
+    min_value: int = 40  # HSV value below which a pixel is dark (achromatic); chosen, idem
+    value_bins: int = 5  # lightness bins of achromatic pixels; chosen, idem
+    min_area_frac: float = 0.0008  # smallest segment, fraction of image area; chosen, idem
+    max_area_frac: float = 0.12  # largest segment (bigger is background); chosen, idem
+    w_colour: float = 0.3  # weight of colour contrast; chosen (saliency weights), idem
+    w_intensity: float = 0.2  # weight of intensity contrast; chosen, idem
+    w_bias: float = 0.2  # weight of colour bias; chosen, idem
+    w_motion: float = 0.3  # weight of optical flow (frame differencing); chosen, idem
+    reference_colours: tuple[tuple[int, int, int], ...] = ()  # RGB colour-bias references; chosen, idem
+    motion_low: float = 8.0  # colour-level difference read as no motion; chosen (flow threshold), idem
+    motion_high: float = 40.0  # colour-level difference read as full motion; chosen, idem
+    match_max_dist: float = 0.12  # centroid distance (fraction of image diagonal) for a match; chosen
+    match_max_colour: float = 40.0  # Lab distance for a match; chosen, idem
+    w_match_overlap: float = 1.0  # association weight of box IoU; chosen, idem
+    w_match_position: float = 1.0  # association weight of centroid closeness; chosen, idem
+    w_match_colour: float = 0.5  # association weight of colour closeness; chosen, idem
+    max_missing: int = 8  # frames a slot survives unmatched; chosen, idem
+    ior_frames: int = 30  # frames a freed place stays inhibited; chosen, idem
+    replace_margin: float = 1.5  # saliency ratio needed to replace a full memory's weakest slot; chosen
+    min_age: int = 30  # frames before a slot may be replaced; chosen, idem
+    min_saliency: float = 0.15  # segments below this score are not attended; chosen, idem
+    history: int = 5  # frames over which protoobject displacement is measured; chosen, idem
+    move_low: float = 0.8  # displacement (pixels at 160 wide) read as still; chosen, idem
+    move_high: float = 2.0  # displacement (pixels at 160 wide) read as moving; chosen, idem
+    area_change_max: float = 0.35  # relative area change above which displacement is occlusion; chosen
+
+    def __post_init__(self) -> None:
+        if self.n_slots < 1:
+            raise ValueError(f"AttentionConfig.n_slots must be >= 1, got {self.n_slots}")
+        if not 0 < self.min_area_frac < self.max_area_frac <= 1:
+            raise ValueError("AttentionConfig: 0 < min_area_frac < max_area_frac <= 1 is required")
+        if self.motion_high <= self.motion_low or self.move_high <= self.move_low:
+            raise ValueError("AttentionConfig: each *_high must exceed its *_low")
+        if self.history < 1 or self.work_width < 8:
+            raise ValueError("AttentionConfig: history >= 1 and work_width >= 8 are required")
+
+
+@dataclass
+class AttentionOutput:
+    """What attention reports for one frame."""
+
+    saliency: np.ndarray  # (H, W) float32 in [0, 1]
+    motion: np.ndarray  # (h, w) float32 frame-difference motion in [0, 1], working resolution
+    labels: np.ndarray  # (H, W) int32 segment label per pixel (0: none)
+    labels_work: np.ndarray  # (h, w) int32 segment labels at the working resolution
+    valid: np.ndarray  # (K,) bool
+    ids: np.ndarray  # (K,) int64 protoobject id (-1 when empty)
+    new: np.ndarray  # (K,) bool, slot got a new protoobject this frame
+    segment: np.ndarray  # (K,) int segment label of each slot this frame (0 when not seen)
+    bbox: np.ndarray  # (K, 4) float x, y, w, h pixels
+    centroid: np.ndarray  # (K, 2) float u, v pixels
+    area: np.ndarray  # (K,) float pixels
+    colour: np.ndarray  # (K, 3) float mean Lab
+    slot_saliency: np.ndarray  # (K,) float
+    p_moving: np.ndarray  # (K,) float P(O_M)
+    masks: list[np.ndarray] = field(default_factory=list)  # K (H, W) bool masks (empty when invalid)
+
+
+class Attention:
+    """Saliency, protoobject segmentation and a K-slot working memory on (H, W, 3) uint8 frames."""
+
+    def __init__(self, image_shape: tuple[int, int], config: AttentionConfig | None = None) -> None:
+        self.config = config or AttentionConfig()
+        self.h, self.w = int(image_shape[0]), int(image_shape[1])
+        self.ww = min(self.w, self.config.work_width)
+        self.wh = max(1, int(round(self.h * self.ww / self.w)))
+        self._to_full = (self.w / self.ww, self.h / self.wh)
+        self._diag = float(np.hypot(self.wh, self.ww))
+        self._px_scale = self.ww / 160.0
+        refs = self.config.reference_colours
+        if refs:
+            ref = np.asarray(refs, dtype=np.uint8).reshape(-1, 1, 3)
+            self._ref_lab = cv2.cvtColor(ref, cv2.COLOR_RGB2LAB).reshape(-1, 3).astype(np.float64)
+        else:
+            self._ref_lab = None
+        self.reset()
+
+    def reset(self) -> None:
+        k = self.config.n_slots
+        self._prev_grey: np.ndarray | None = None
+        self._next_id = 0
+        self.valid = np.zeros(k, dtype=bool)
+        self.ids = np.full(k, -1, dtype=np.int64)
+        self.bbox = np.zeros((k, 4))
+        self.centroid = np.zeros((k, 2))
+        self.area = np.zeros(k)
+        self.colour = np.zeros((k, 3))
+        self.sal = np.zeros(k)
+        self.age = np.zeros(k, dtype=np.int64)
+        self.missing = np.zeros(k, dtype=np.int64)
+        self._hist = np.zeros((k, self.config.history + 1, 2))
+        self._hist_area = np.zeros((k, self.config.history + 1))
+        self._hist_n = np.zeros(k, dtype=np.int64)
+        self._ior: list[tuple[np.ndarray, int]] = []  # (centre u, v), frames left
+
+    # -- per frame ---------------------------------------------------------------------------
+    def _motion(self, frame: np.ndarray) -> np.ndarray:
+        """Frame differencing: largest per-channel change of the smoothed colour frame."""
+        c = self.config
+        if self._prev_grey is None:
+            diff = np.zeros(frame.shape[:2], dtype=np.float32)
+        else:
+            diff = cv2.absdiff(frame, self._prev_grey).max(axis=2).astype(np.float32)
+        self._prev_grey = frame
+        return np.clip((diff - c.motion_low) / (c.motion_high - c.motion_low), 0.0, 1.0)
+
+    def _segments(self, img: np.ndarray) -> tuple[np.ndarray, int, np.ndarray, np.ndarray, np.ndarray]:
+        c = self.config
+        if self.ww != self.w:
+            img = cv2.resize(img, (self.ww, self.wh), interpolation=cv2.INTER_AREA)
+        sm = cv2.blur(img, (c.blur, c.blur)) if c.blur > 1 else img
+        hsv = cv2.cvtColor(sm, cv2.COLOR_RGB2HSV)
+        hue, sat, val = hsv[..., 0], hsv[..., 1], hsv[..., 2]
+        chroma = (sat >= c.min_saturation) & (val >= c.min_value)
+        hue_bin = (hue.astype(np.int32) * c.hue_bins) // 180
+        val_bin = c.hue_bins + (val.astype(np.int32) * c.value_bins) // 256
+        lab_id = np.where(chroma, hue_bin, val_bin)
+        edge = np.zeros(lab_id.shape, dtype=bool)
+        dh = lab_id[:, 1:] != lab_id[:, :-1]
+        dv = lab_id[1:, :] != lab_id[:-1, :]
+        edge[:, 1:] |= dh
+        edge[1:, :] |= dv
+        interior = (~edge).astype(np.uint8)
+        n, labels, stats, cents = cv2.connectedComponentsWithStats(interior, connectivity=4)
+        return labels, n, stats, cents, sm
+
+    def update(self, image: np.ndarray) -> AttentionOutput:
+        c = self.config
+        k = c.n_slots
+        labels, n, stats, cents, sm = self._segments(image)
+        lab = cv2.cvtColor(sm, cv2.COLOR_RGB2LAB)
+        motion = self._motion(sm)
+        flat = labels.ravel()
+        area = stats[:, cv2.CC_STAT_AREA].astype(np.float64)
+        total = float(self.wh * self.ww)
+        keep = (area >= c.min_area_frac * total) & (area <= c.max_area_frac * total)
+        keep[0] = False
+        lab_f = lab.reshape(-1, 3).astype(np.float64)
+        safe_area = np.maximum(area, 1.0)
+        mean_lab = np.stack(
+            [np.bincount(flat, weights=lab_f[:, i], minlength=n) for i in range(3)], axis=1
+        ) / safe_area[:, None]
+        seg_motion = np.bincount(flat, weights=motion.ravel().astype(np.float64), minlength=n) / safe_area
+        g = mean_lab.T @ area / total
+        colour_contrast = np.clip(np.hypot(mean_lab[:, 1] - g[1], mean_lab[:, 2] - g[2]) / 60.0, 0, 1)
+        intensity_contrast = np.clip(np.abs(mean_lab[:, 0] - g[0]) / 100.0, 0, 1)
+        if self._ref_lab is not None:
+            d = np.linalg.norm(mean_lab[:, None, :] - self._ref_lab[None], axis=2).min(axis=1)
+            bias = np.exp(-(d / 30.0) ** 2)
+        else:
+            bias = np.clip(np.hypot(mean_lab[:, 1] - 128.0, mean_lab[:, 2] - 128.0) / 60.0, 0, 1)
+        score = (c.w_colour * colour_contrast + c.w_intensity * intensity_contrast
+                 + c.w_bias * bias + c.w_motion * np.clip(seg_motion * 3.0, 0, 1))
+        score = np.where(keep, score, 0.0)
+
+        seg_ids = np.flatnonzero(keep)
+        seg_box = stats[seg_ids, :4].astype(np.float64)
+        seg_cent = cents[seg_ids]
+        seg_lab = mean_lab[seg_ids]
+        seg_score = score[seg_ids]
+        seg_area = area[seg_ids]
+
+        # -- associate slots with segments ------------------------------------------------------
+        assigned = np.full(k, -1, dtype=np.int64)  # index into seg_ids
+        taken = np.zeros(len(seg_ids), dtype=bool)
+        if self.valid.any() and len(seg_ids):
+            iou = _box_iou(self.bbox, seg_box)
+            dist = np.linalg.norm(self.centroid[:, None, :] - seg_cent[None], axis=2) / self._diag
+            cdist = np.linalg.norm(self.colour[:, None, :] - seg_lab[None], axis=2)
+            m = (c.w_match_overlap * iou + c.w_match_position * (1 - dist / c.match_max_dist)
+                 + c.w_match_colour * (1 - cdist / c.match_max_colour))
+            ok = (dist < c.match_max_dist) & (cdist < c.match_max_colour) & self.valid[:, None]
+            m = np.where(ok, m, -np.inf)
+            for _ in range(k):
+                i, j = np.unravel_index(int(np.argmax(m)), m.shape)
+                if not np.isfinite(m[i, j]):
+                    break
+                assigned[i] = j
+                taken[j] = True
+                m[i, :] = -np.inf
+                m[:, j] = -np.inf
+
+        # -- update matched, age unmatched ------------------------------------------------------
+        self._ior = [(p, t - 1) for p, t in self._ior if t > 1]
+        new = np.zeros(k, dtype=bool)
+        for i in range(k):
+            if not self.valid[i]:
+                continue
+            j = assigned[i]
+            if j >= 0:
+                self._set_slot(i, seg_box[j], seg_cent[j], seg_area[j], seg_lab[j], seg_score[j])
+                self.missing[i] = 0
+            else:
+                self.missing[i] += 1
+                if self.missing[i] > c.max_missing:
+                    self._ior.append((self.centroid[i].copy(), c.ior_frames))
+                    self.valid[i] = False
+                    self.ids[i] = -1
+            self.age[i] += 1
+
+        # -- fill free slots / replace weak ones with new salient segments ----------------------
+        cand = np.flatnonzero(~taken & (seg_score >= c.min_saliency))
+        if len(cand):
+            if self._ior:
+                centres = np.stack([p for p, _ in self._ior])
+                dd = np.linalg.norm(seg_cent[cand][:, None, :] - centres[None], axis=2) / self._diag
+                cand = cand[(dd >= c.match_max_dist).all(axis=1)]
+            if self.valid.any() and len(cand):  # not on an attended protoobject
+                inside = _box_iou(seg_box[cand], self.bbox[self.valid]) > 0.2
+                cand = cand[~inside.any(axis=1)]
+            cand = cand[np.argsort(-seg_score[cand], kind="stable")]
+            for j in cand:
+                free = np.flatnonzero(~self.valid)
+                if len(free):
+                    i = int(free[0])
+                else:
+                    weak = np.where(self.age >= c.min_age, self.sal, np.inf)
+                    i = int(np.argmin(weak))
+                    if not seg_score[j] > c.replace_margin * weak[i]:
+                        break
+                    self._ior.append((self.centroid[i].copy(), c.ior_frames))
+                self.valid[i] = True
+                self.ids[i] = self._next_id
+                self._next_id += 1
+                self.age[i] = 0
+                self.missing[i] = 0
+                self._hist_n[i] = 0
+                new[i] = True
+                assigned[i] = j
+                self._set_slot(i, seg_box[j], seg_cent[j], seg_area[j], seg_lab[j], seg_score[j])
+
+        # -- O_M per slot -----------------------------------------------------------------------
+        p_moving = self._slot_motion(assigned)
+        segment = np.where(assigned >= 0, seg_ids[np.maximum(assigned, 0)] if len(seg_ids) else 0, 0)
+        segment = np.where(self.valid, segment, 0)
+        full = labels if self.ww == self.w else cv2.resize(
+            labels, (self.w, self.h), interpolation=cv2.INTER_NEAREST)
+        saliency = np.clip(score, 0.0, 1.0).astype(np.float32)[full]
+        masks = [full == segment[i] if (self.valid[i] and segment[i] > 0) else np.zeros((0, 0), bool)
+                 for i in range(k)]
+        sx, sy = self._to_full
+        scale4 = np.array([sx, sy, sx, sy])
+        return AttentionOutput(
+            saliency=saliency, motion=motion, labels=full, labels_work=labels,
+            valid=self.valid.copy(), ids=self.ids.copy(), new=new, segment=segment,
+            bbox=self.bbox * scale4, centroid=self.centroid * scale4[:2], area=self.area * sx * sy,
+            colour=self.colour.copy(), slot_saliency=self.sal.copy(), p_moving=p_moving, masks=masks,
+        )
+
+    def _set_slot(self, i: int, box: np.ndarray, cent: np.ndarray, area: float, lab: np.ndarray,
+                  score: float) -> None:
+        self.bbox[i] = box
+        self.centroid[i] = cent
+        self.area[i] = area
+        self.colour[i] = lab
+        self.sal[i] = score
+        self._hist[i] = np.roll(self._hist[i], 1, axis=0)
+        self._hist_area[i] = np.roll(self._hist_area[i], 1)
+        self._hist[i, 0] = cent
+        self._hist_area[i, 0] = area
+        self._hist_n[i] += 1
+
+    def _slot_motion(self, assigned: np.ndarray) -> np.ndarray:
+        c = self.config
+        n = np.minimum(self._hist_n, c.history + 1)
+        idx = np.maximum(n - 1, 0)
+        rows = np.arange(c.n_slots)
+        disp = np.linalg.norm(self._hist[:, 0] - self._hist[rows, idx], axis=1) / self._px_scale
+        a0 = self._hist_area[:, 0]
+        a1 = self._hist_area[rows, idx]
+        area_change = np.abs(a0 - a1) / np.maximum(np.maximum(a0, a1), 1.0)
+        ramp = np.clip((disp - c.move_low) / (c.move_high - c.move_low), 0.0, 1.0)
+        ramp = np.where(area_change > c.area_change_max, 0.0, ramp)
+        seen = self.valid & (assigned >= 0) & (n >= 2)
+        return np.where(seen, ramp, 0.0)
+
+
+def _box_iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """IoU of boxes (x, y, w, h): a (n, 4), b (m, 4) -> (n, m)."""
+    ax0, ay0 = a[:, 0:1], a[:, 1:2]
+    ax1, ay1 = ax0 + a[:, 2:3], ay0 + a[:, 3:4]
+    bx0, by0 = b[None, :, 0], b[None, :, 1]
+    bx1, by1 = bx0 + b[None, :, 2], by0 + b[None, :, 3]
+    iw = np.clip(np.minimum(ax1, bx1) - np.maximum(ax0, bx0), 0, None)
+    ih = np.clip(np.minimum(ay1, by1) - np.maximum(ay0, by0), 0, None)
+    inter = iw * ih
+    union = a[:, 2:3] * a[:, 3:4] + b[None, :, 2] * b[None, :, 3] - inter
+    return inter / np.maximum(union, 1e-9)

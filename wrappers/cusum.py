@@ -1,0 +1,173 @@
+"""Arm moving, Eq. 1: a two-sided CUSUM mean-change detector per channel and the recursive P(B_M).
+
+Each channel (one accelerometer axis of one skin cell, or one joint velocity) runs the detector of
+the paper's section III-A, with the reading fixed in METHOD.md "Signals":
+
+    z   = (x - mu) / sigma
+    g+ <- max(0, g+ + z - nu),   g- <- max(0, g- - z - nu),   alarm when g+ > h or g- > h
+
+mu and sigma^2 start from a first window of samples; after an alarm both sums reset and
+mu = mean(window), sigma^2 = max(var(window), MIN_VARIANCE) are re-estimated from a ring buffer of
+the latest ``window`` samples (the paper's double-linked queue, footnote 3). With ``refresh_quiet``
+(a declared choice) the statistics are also re-estimated after ``window`` samples without an alarm:
+a variance estimated while the arm moved is inflated by the motion itself and would otherwise blind
+the detector to the next onset once the arm has stopped. The detector works on the samples
+themselves, not on their increments.
+
+Eq. 1 then fuses the per-channel alarms, assumed independent, in a recursive binary Bayes filter:
+
+    P(B_M^k) ∝ prod_i P(change_i | B_M^k) * P(B_M^{k-1})
+
+where change_i = 1 while channel i alarmed within the last ``hold`` samples (a short persistence, a
+declared choice: alarms are sparse in time even while the arm moves), with a small switching
+probability before each update (the paper's identity transition locks the
+belief at 0 or 1) and the belief clamped to [p_min, p_max]. All channels are processed at once with
+numpy; a non-finite sample is ignored on its channel (it neither enters the window nor alarms).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["MotionConfig", "CusumDetector", "ArmMotionFilter"]
+
+
+@dataclass(frozen=True)
+class MotionConfig:
+    """Parameters of the CUSUM detector and of the P(B_M) filter (Eq. 1)."""
+
+    window: int = 20  # samples in the initial / re-estimation window; chosen, see METHOD.md "Left open"
+    h: float = 8.0  # alarm threshold on g+ / g- (in sigmas); chosen, see METHOD.md "Left open"
+    nu: float = 0.75  # drift subtracted per sample (in sigmas); chosen, see METHOD.md "Left open"
+    refresh_quiet: bool = True  # also re-estimate after `window` quiet samples; chosen, module docstring
+    min_variance: float = 1e-4  # MIN_VARIANCE floor of sigma^2 (signal units^2); paper fn. 3, value chosen
+    hold: int = 3  # change_i = 1 while channel i alarmed within the last `hold` samples; chosen, idem
+    p_change_moving: float = 0.10  # P(change_i = 1 | B_M = 1) per channel; chosen, see METHOD.md "Left open"
+    p_change_still: float = 0.004  # P(change_i = 1 | B_M = 0) per channel (held false alarms); chosen, idem
+    max_channel_evidence: float = 8.0  # cap on |log-likelihood ratio| summed over channels per frame; chosen
+    p_switch: float = 0.02  # P(B_M^k != B_M^{k-1}); METHOD.md "Signals" (small switching probability)
+    p_min: float = 0.01  # lower clamp of P(B_M); METHOD.md "Signals"
+    p_max: float = 0.99  # upper clamp of P(B_M); METHOD.md "Signals"
+    prior: float = 0.5  # P(B_M) before any sample; chosen (no knowledge)
+
+    def __post_init__(self) -> None:
+        if self.hold < 1:
+            raise ValueError(f"MotionConfig.hold must be >= 1, got {self.hold}")
+        if self.window < 2:
+            raise ValueError(f"MotionConfig.window must be >= 2, got {self.window}")
+        if not (self.h > 0 and self.nu >= 0 and self.min_variance > 0):
+            raise ValueError("MotionConfig: h > 0, nu >= 0 and min_variance > 0 are required")
+        if not (0 < self.p_change_still < 1 and 0 < self.p_change_moving < 1):
+            raise ValueError("MotionConfig: change probabilities must lie in (0, 1)")
+        if not (0 < self.p_min < self.p_max < 1):
+            raise ValueError("MotionConfig: 0 < p_min < p_max < 1 is required")
+
+
+class CusumDetector:
+    """Two-sided CUSUM with windowed re-estimation, vectorised over ``n_channels`` channels."""
+
+    def __init__(self, n_channels: int, config: MotionConfig | None = None) -> None:
+        if n_channels < 1:
+            raise ValueError(f"CusumDetector needs at least one channel, got {n_channels}")
+        self.config = config or MotionConfig()
+        self.n_channels = int(n_channels)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the window, the statistics and the sums."""
+        w, n = self.config.window, self.n_channels
+        self._buf = np.full((w, n), np.nan)
+        self._idx = 0
+        self._n_valid = np.zeros(n, dtype=np.int64)
+        self.ready = np.zeros(n, dtype=bool)
+        self.mu = np.zeros(n)
+        self.sigma = np.ones(n)
+        self.g_pos = np.zeros(n)
+        self.g_neg = np.zeros(n)
+        self._quiet = np.zeros(n, dtype=np.int64)
+
+    def _estimate(self, channels: np.ndarray) -> None:
+        cols = self._buf[:, channels]
+        cnt = np.sum(np.isfinite(cols), axis=0)
+        safe = np.where(np.isfinite(cols), cols, 0.0)
+        mean = safe.sum(axis=0) / np.maximum(cnt, 1)
+        var = (np.where(np.isfinite(cols), (cols - mean) ** 2, 0.0)).sum(axis=0) / np.maximum(cnt, 1)
+        self.mu[channels] = mean
+        self.sigma[channels] = np.sqrt(np.maximum(var, self.config.min_variance))
+
+    def update(self, x: np.ndarray) -> np.ndarray:
+        """Feed one sample per channel; return (alarm, usable) boolean arrays of shape (n_channels,).
+
+        ``usable`` marks channels whose statistics are initialised and whose sample was finite.
+        """
+        x = np.asarray(x, dtype=np.float64).reshape(-1)
+        if x.shape[0] != self.n_channels:
+            raise ValueError(f"CusumDetector expected {self.n_channels} channels, got {x.shape[0]}")
+        cfg = self.config
+        finite = np.isfinite(x)
+        self._buf[self._idx] = np.where(finite, x, np.nan)
+        self._idx = (self._idx + 1) % cfg.window
+        self._n_valid += finite
+        usable = self.ready & finite
+        newly = ~self.ready & (self._n_valid >= cfg.window)
+        if newly.any():
+            self._estimate(np.flatnonzero(newly))
+            self.ready |= newly
+        z = np.where(usable, (np.where(finite, x, 0.0) - self.mu) / self.sigma, 0.0)
+        self.g_pos = np.where(usable, np.maximum(0.0, self.g_pos + z - cfg.nu), self.g_pos)
+        self.g_neg = np.where(usable, np.maximum(0.0, self.g_neg - z - cfg.nu), self.g_neg)
+        alarm = usable & ((self.g_pos > cfg.h) | (self.g_neg > cfg.h))
+        self._quiet = np.where(alarm, 0, self._quiet + usable)
+        if alarm.any():
+            idx = np.flatnonzero(alarm)
+            self.g_pos[idx] = 0.0
+            self.g_neg[idx] = 0.0
+            self._estimate(idx)
+        if cfg.refresh_quiet:
+            stale = self._quiet >= cfg.window
+            if stale.any():
+                idx = np.flatnonzero(stale)
+                self._estimate(idx)
+                self._quiet[idx] = 0
+        return alarm, usable
+
+
+class ArmMotionFilter:
+    """P(B_M): the recursive Bayes filter of Eq. 1 over the CUSUM alarms of all channels."""
+
+    def __init__(self, n_channels: int, config: MotionConfig | None = None) -> None:
+        self.config = config or MotionConfig()
+        self.detector = CusumDetector(n_channels, self.config)
+        cfg = self.config
+        self._llr_alarm = float(np.log(cfg.p_change_moving / cfg.p_change_still))
+        self._llr_quiet = float(np.log((1 - cfg.p_change_moving) / (1 - cfg.p_change_still)))
+        self.reset()
+
+    @property
+    def n_channels(self) -> int:
+        return self.detector.n_channels
+
+    def reset(self) -> None:
+        self.detector.reset()
+        self.p = float(self.config.prior)
+        self.last_alarms = np.zeros(self.detector.n_channels, dtype=bool)
+        self._since_alarm = np.full(self.detector.n_channels, 1 << 30, dtype=np.int64)
+
+    def update(self, x: np.ndarray) -> float:
+        """Feed one sample per channel and return the posterior P(B_M = 1)."""
+        cfg = self.config
+        alarm, usable = self.detector.update(x)
+        self.last_alarms = alarm
+        self._since_alarm = np.where(alarm, 0, self._since_alarm + 1)
+        change = usable & (self._since_alarm < cfg.hold)
+        n_alarm = int(change.sum())
+        n_quiet = int(usable.sum()) - n_alarm
+        llr = n_alarm * self._llr_alarm + n_quiet * self._llr_quiet
+        llr = float(np.clip(llr, -cfg.max_channel_evidence, cfg.max_channel_evidence))
+        prior = self.p * (1 - cfg.p_switch) + (1 - self.p) * cfg.p_switch
+        logit = np.log(prior / (1 - prior)) + llr
+        post = 1.0 / (1.0 + np.exp(-logit))
+        self.p = float(np.clip(post, cfg.p_min, cfg.p_max))
+        return self.p

@@ -1,0 +1,208 @@
+"""The hierarchical model of the paper (Fig. 1) composed from its layers, on plain arrays.
+
+Per frame (METHOD.md "The three layers"):
+
+    motion channels --CUSUM, Eq. 1--> P(B_M)          force, proximity --Eq. 2--> P(T)
+    image --attention--> protoobjects (working memory), O_M per protoobject, V_M per grid node
+    layer 1  visual field  P(S) per node (Eqs. 6-8) and with top-down w P(S) + (1 - w) P(E)
+    layer 2  protoobjects  P(self) per protoobject (Eq. 3, fed by layer 1 under its mask)
+    layer 3  object use    P(usable) per protoobject (Eq. 5, Table II)
+
+``PerceptionStack`` owns one instance of each layer; it is deterministic (no randomness at all) and
+``reset`` forgets every belief. ``SelfPerception`` (wrapper.py) adapts it to Gymnasium.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from .attention import Attention, AttentionConfig
+from .cusum import ArmMotionFilter, MotionConfig
+from .protoobject import ProtoobjectConfig, protoobject_self_update
+from .reward import RewardConfig
+from .touch import TouchConfig, touch_probability
+from .usability import UsabilityConfig, usability_tensor, usability_update
+from .visual_field import TopDownConfig, VisualField, VisualFieldConfig, combine_top_down
+
+__all__ = ["PerceptionConfig", "PerceptionStack", "Percept", "LAYERS"]
+
+#: Names of the timed stages, in order.
+LAYERS = ("motion", "touch", "attention", "visual_field", "protoobject", "top_down", "usability")
+
+
+@dataclass(frozen=True)
+class PerceptionConfig:
+    """All parameters of the perception stack, one frozen dataclass per layer."""
+
+    motion: MotionConfig = field(default_factory=MotionConfig)  # Eq. 1, cusum.py
+    touch: TouchConfig = field(default_factory=TouchConfig)  # Eq. 2, touch.py
+    attention: AttentionConfig = field(default_factory=AttentionConfig)  # section III-B, attention.py
+    visual_field: VisualFieldConfig = field(default_factory=VisualFieldConfig)  # Eqs. 6-8
+    top_down: TopDownConfig = field(default_factory=TopDownConfig)  # section IV-C, visual_field.py
+    protoobject: ProtoobjectConfig = field(default_factory=ProtoobjectConfig)  # Eq. 3, protoobject.py
+    usability: UsabilityConfig = field(default_factory=UsabilityConfig)  # Eq. 5, usability.py
+    reward: RewardConfig = field(default_factory=RewardConfig)  # intrinsic reward, reward.py
+
+
+@dataclass
+class Percept:
+    """The stack's state after one frame."""
+
+    self_map: np.ndarray  # (Gh, Gw) with top-down
+    self_map_visual: np.ndarray  # (Gh, Gw) visual field only
+    pixel_self: np.ndarray  # (H, W) float32 with top-down
+    pixel_self_visual: np.ndarray  # (H, W) float32 visual field only
+    p_body_moving: float
+    p_touch: float
+    valid: np.ndarray  # (K,) bool
+    ids: np.ndarray  # (K,) int
+    masks: list[np.ndarray]  # K (H, W) bool masks (empty arrays for invalid slots)
+    bbox: np.ndarray  # (K, 4) pixels
+    centroid: np.ndarray  # (K, 2) pixels
+    p_self: np.ndarray  # (K,)
+    p_usable: np.ndarray  # (K,)
+    p_moving: np.ndarray  # (K,)
+    saliency: np.ndarray  # (H, W) float32
+    v_m: np.ndarray  # (Gh, Gw) visual motion evidence per node
+    timings: dict[str, float]  # seconds per stage (LAYERS)
+
+
+class PerceptionStack:
+    """The paper's three-layer model with its signal front ends for one image size."""
+
+    def __init__(self, image_shape: tuple[int, int], n_motion: int,
+                 config: PerceptionConfig | None = None) -> None:
+        self.config = config or PerceptionConfig()
+        self.h, self.w = int(image_shape[0]), int(image_shape[1])
+        d = self.config.visual_field.decimation
+        self.grid_shape = (-(-self.h // d), -(-self.w // d))
+        self._pad = (self.grid_shape[0] * d - self.h, self.grid_shape[1] * d - self.w)
+        self.motion = ArmMotionFilter(n_motion, self.config.motion) if n_motion > 0 else None
+        self.attention = Attention((self.h, self.w), self.config.attention)
+        self.field = VisualField(self.grid_shape, self.config.visual_field)
+        po = self.config.protoobject
+        self._u_tensor = usability_tensor(
+            self.config.usability, (po.p_move_self_body_still, po.p_move_self_body_moving))
+        vv, uu = np.mgrid[0 : self.grid_shape[0], 0 : self.grid_shape[1]].astype(np.float64)
+        self._uu, self._vv = (uu + 0.5) * d, (vv + 0.5) * d  # node centres in pixels
+        td = self.config.top_down
+        self._line_start = (td.line_start[0] * self.w, td.line_start[1] * self.h)
+        self._sigma_px = td.sigma * self.w
+        self.reset()
+
+    def reset(self) -> None:
+        k = self.config.attention.n_slots
+        if self.motion is not None:
+            self.motion.reset()
+        self.attention.reset()
+        self.field.reset()
+        self.p_self = np.full(k, self.config.protoobject.prior)
+        self.p_usable = np.full(k, self.config.usability.prior)
+        self.p_body_moving = float(self.config.motion.prior) if self.motion is not None else 0.0
+
+    # -- helpers ---------------------------------------------------------------------------------
+    def _pool(self, pix: np.ndarray) -> np.ndarray:
+        gh, gw = self.grid_shape
+        return cv2.resize(pix.astype(np.float32), (gw, gh), interpolation=cv2.INTER_AREA).astype(np.float64)
+
+    def _upsample(self, grid: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+        d = self.config.visual_field.decimation
+        gh, gw = self.grid_shape
+        h, w = size
+        up = cv2.resize(grid.astype(np.float32), (round(gw * d * w / self.w), round(gh * d * h / self.h)),
+                        interpolation=cv2.INTER_LINEAR)
+        return up[:h, :w]
+
+    def _line(self, ee_uv: np.ndarray | None) -> np.ndarray:
+        """Gaussian of the distance of each grid node centre to the base-to-end-effector segment."""
+        if ee_uv is None or not np.all(np.isfinite(ee_uv)):
+            return np.zeros(self.grid_shape)
+        u0, v0 = self._line_start
+        du, dv = float(ee_uv[0]) - u0, float(ee_uv[1]) - v0
+        seg2 = du * du + dv * dv
+        if seg2 > 0:
+            t = np.clip(((self._uu - u0) * du + (self._vv - v0) * dv) / seg2, 0.0, 1.0)
+        else:
+            t = np.zeros_like(self._uu)
+        d2 = (self._uu - u0 - t * du) ** 2 + (self._vv - v0 - t * dv) ** 2
+        return np.exp(-d2 / (2.0 * self._sigma_px ** 2))
+
+    # -- per frame -------------------------------------------------------------------------------
+    def step(self, image: np.ndarray, motion: np.ndarray | None, force: np.ndarray | None,
+             proximity: np.ndarray | None, ee_uv: np.ndarray | None) -> Percept:
+        cfg = self.config
+        tm: dict[str, float] = {}
+        t0 = time.perf_counter()
+        if self.motion is not None and motion is not None:
+            self.p_body_moving = self.motion.update(motion)
+        t1 = time.perf_counter()
+        tm["motion"] = t1 - t0
+        p_touch = touch_probability(force, proximity, cfg.touch) if (
+            force is not None or proximity is not None) else 0.0
+        t2 = time.perf_counter()
+        tm["touch"] = t2 - t1
+
+        att = self.attention.update(image)
+        labels = att.labels_work
+        n_lab = int(labels.max()) + 1
+        om_label = np.zeros(n_lab, dtype=np.float32)
+        seen = att.valid & (att.segment > 0)
+        om_label[att.segment[seen]] = att.p_moving[seen]
+        v_pix = np.maximum(att.motion, om_label[labels])
+        v_m = self._pool(v_pix)
+        t3 = time.perf_counter()
+        tm["attention"] = t3 - t2
+
+        p_s = self.field.update(v_m, self.p_body_moving)
+        pix_vis = self._upsample(p_s, (self.h, self.w))
+        work_vis = self._upsample(p_s, labels.shape)
+        t4 = time.perf_counter()
+        tm["visual_field"] = t4 - t3
+
+        # layer 2: Eq. 3, low-level evidence = mean visual-field P(S) under each mask
+        self.p_self[att.new] = cfg.protoobject.prior
+        self.p_usable[att.new] = cfg.usability.prior
+        flat = labels.ravel()
+        cnt = np.bincount(flat, minlength=n_lab)
+        mean_s = np.bincount(flat, weights=work_vis.ravel().astype(np.float64), minlength=n_lab)
+        mean_s = mean_s / np.maximum(cnt, 1)
+        p_vis = np.where(seen, mean_s[att.segment], 0.5)
+        upd = protoobject_self_update(self.p_self, att.p_moving, self.p_body_moving, p_touch, p_vis,
+                                      cfg.protoobject)
+        self.p_self = np.where(seen, upd, self.p_self)
+        self.p_self[~att.valid] = cfg.protoobject.prior
+        t5 = time.perf_counter()
+        tm["protoobject"] = t5 - t4
+
+        # top-down P(E): line prior and self protoobject masks (section IV-C)
+        td = cfg.top_down
+        p_e = td.floor + (td.line_peak - td.floor) * self._line(ee_uv)
+        p_e = self._upsample(p_e, (self.h, self.w))
+        self_seg = seen & (self.p_self > td.kappa)
+        if self_seg.any():
+            lut = np.zeros(n_lab, dtype=np.float32)
+            lut[att.segment[self_seg]] = td.mask_peak
+            p_e = np.maximum(p_e, lut[att.labels])
+        pix_td = combine_top_down(pix_vis, p_e, td).astype(np.float32)
+        self_map = self._pool(pix_td)
+        t6 = time.perf_counter()
+        tm["top_down"] = t6 - t5
+
+        # layer 3: Eq. 5
+        upd_u = usability_update(self.p_usable, self.p_body_moving, p_touch, att.p_moving, self.p_self,
+                                 self._u_tensor, cfg.usability)
+        self.p_usable = np.where(seen, upd_u, self.p_usable)
+        self.p_usable[~att.valid] = cfg.usability.prior
+        tm["usability"] = time.perf_counter() - t6
+
+        return Percept(
+            self_map=self_map, self_map_visual=p_s.copy(), pixel_self=pix_td,
+            pixel_self_visual=pix_vis, p_body_moving=float(self.p_body_moving), p_touch=float(p_touch),
+            valid=att.valid, ids=att.ids, masks=att.masks, bbox=att.bbox, centroid=att.centroid,
+            p_self=self.p_self.copy(), p_usable=self.p_usable.copy(), p_moving=att.p_moving.copy(),
+            saliency=att.saliency, v_m=v_m, timings=tm,
+        )

@@ -1,0 +1,71 @@
+"""Protoobject self, Eq. 3: P(self) of each attended protoobject.
+
+As METHOD.md "Layer 2" reads it:
+
+    P(S_k) ∝ (1 - P(T)) * sum_b P(O_M | B_M = b, S) P(B_M = b) * P(S_prev) + P(T) * P(S_prev)
+
+and the same for Out, then normalised. While the arm touches something the protoobject's motion is
+not evidence about self. O_M is soft (P(O_M) in [0, 1]) and is marginalised too. The low-level
+evidence enters through the prior: before each update P(S_prev) is pulled towards the visual-field
+P(S) under the protoobject's mask, P(S_prev) <- (1 - beta) P(S_prev) + beta * mean_mask P(S).
+The posterior is clamped to [p_min, p_max].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["ProtoobjectConfig", "protoobject_self_update"]
+
+
+@dataclass(frozen=True)
+class ProtoobjectConfig:
+    """Parameters of the protoobject self layer (Eq. 3)."""
+
+    p_move_self_body_moving: float = 0.8  # P(O_M=1 | B_M=1, S); chosen, see METHOD.md "Left open"
+    p_move_self_body_still: float = 0.05  # P(O_M=1 | B_M=0, S); chosen, idem
+    p_move_out_body_moving: float = 0.1  # P(O_M=1 | B_M=1, Out); chosen, idem
+    p_move_out_body_still: float = 0.1  # P(O_M=1 | B_M=0, Out); chosen, idem
+    low_level_weight: float = 0.1  # beta: pull of the visual-field P(S) under the mask; chosen, idem
+    prior: float = 0.5  # P(self) of a newly attended protoobject; chosen (no knowledge)
+    p_min: float = 0.01  # lower clamp; chosen (as P(B_M), METHOD.md "Signals")
+    p_max: float = 0.99  # upper clamp; chosen, idem
+
+    def __post_init__(self) -> None:
+        for name in ("p_move_self_body_moving", "p_move_self_body_still",
+                     "p_move_out_body_moving", "p_move_out_body_still"):
+            v = getattr(self, name)
+            if not 0 < v < 1:
+                raise ValueError(f"ProtoobjectConfig.{name} must lie in (0, 1), got {v}")
+        if not 0 <= self.low_level_weight <= 1:
+            raise ValueError("ProtoobjectConfig.low_level_weight must lie in [0, 1]")
+
+
+def protoobject_self_update(
+    p_prev: np.ndarray,
+    p_moving: np.ndarray,
+    p_body_moving: float,
+    p_touch: float,
+    p_visual: np.ndarray,
+    config: ProtoobjectConfig | None = None,
+) -> np.ndarray:
+    """Eq. 3 for every protoobject at once; arrays of shape (n,), returns the new P(self)."""
+    cfg = config or ProtoobjectConfig()
+    p_prev = np.asarray(p_prev, dtype=np.float64)
+    om = np.asarray(p_moving, dtype=np.float64)
+    prior = (1 - cfg.low_level_weight) * p_prev + cfg.low_level_weight * np.asarray(p_visual, float)
+
+    def lik(p1_moving: float, p1_still: float) -> np.ndarray:
+        # sum_b P(O_M | B_M=b, class) P(B_M=b), with O_M soft
+        l_moving = om * p1_moving + (1 - om) * (1 - p1_moving)
+        l_still = om * p1_still + (1 - om) * (1 - p1_still)
+        return p_body_moving * l_moving + (1 - p_body_moving) * l_still
+
+    l_self = lik(cfg.p_move_self_body_moving, cfg.p_move_self_body_still)
+    l_out = lik(cfg.p_move_out_body_moving, cfg.p_move_out_body_still)
+    a_self = (1 - p_touch) * l_self * prior + p_touch * prior
+    a_out = (1 - p_touch) * l_out * (1 - prior) + p_touch * (1 - prior)
+    post = a_self / (a_self + a_out)
+    return np.clip(post, cfg.p_min, cfg.p_max)

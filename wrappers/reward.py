@@ -1,0 +1,104 @@
+"""Intrinsic reward from the perception beliefs only (never from ground truth).
+
+Terms (each weighted and switchable in ``RewardConfig``; H(p) = -p log2 p - (1-p) log2 (1-p)):
+
+* ``self_info``: information gain of the self map, the drop of its mean node entropy,
+  r = mean_n H(P_{k-1}(S_n)) - mean_n H(P_k(S_n)) (visual-field map, without top-down).
+* ``usable_info``: information gain of the usability beliefs, summed over protoobjects that keep their
+  id from one frame to the next, r = sum_j H(P_{k-1}(U_j)) - H(P_k(U_j)).
+* ``certain_bonus``: a one-time bonus each time a protoobject id's P(usable) first crosses one of
+  ``certain_thresholds`` upwards, r = sum over crossings of 1 (once per id and threshold).
+* ``touch_novelty``: on each touch onset (P(T) rising through 0.5), r = 1 / sqrt(1 + n) with n the
+  onsets so far in the episode, so that touching is rewarding but repeated touching less so.
+
+The intrinsic reward is r = sum_term weight_term * r_term over the enabled terms. With
+``clip_negative`` the information terms count only gains (entropy drops), not losses.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["RewardConfig", "IntrinsicReward", "binary_entropy"]
+
+
+@dataclass(frozen=True)
+class RewardConfig:
+    """Weights and switches of the intrinsic reward terms (issue 5 item 1)."""
+
+    use_self_info: bool = True  # switch of the self-map information gain; chosen
+    w_self_info: float = 10.0  # weight of the self-map information gain (bits per node); chosen
+    use_usable_info: bool = True  # switch of the usability information gain; chosen
+    w_usable_info: float = 1.0  # weight of the usability information gain (bits); chosen
+    use_certain_bonus: bool = True  # switch of the usability-certain bonus; chosen
+    w_certain_bonus: float = 1.0  # weight of each threshold crossing; chosen
+    certain_thresholds: tuple[float, ...] = (0.5, 0.9)  # P(usable) levels that pay once per id; chosen
+    use_touch_novelty: bool = False  # switch of the touch-onset novelty term; chosen (off by default)
+    w_touch_novelty: float = 0.1  # weight of the touch-onset term; chosen
+    clip_negative: bool = True  # count entropy drops only; chosen
+
+    def __post_init__(self) -> None:
+        for t in self.certain_thresholds:
+            if not 0 < t < 1:
+                raise ValueError(f"RewardConfig.certain_thresholds must lie in (0, 1), got {t}")
+
+
+def binary_entropy(p: np.ndarray) -> np.ndarray:
+    """H(p) in bits, elementwise."""
+    p = np.clip(np.asarray(p, dtype=np.float64), 1e-12, 1 - 1e-12)
+    return -(p * np.log2(p) + (1 - p) * np.log2(1 - p))
+
+
+class IntrinsicReward:
+    """Stateful per-episode computation of the intrinsic reward terms."""
+
+    TERMS = ("self_info", "usable_info", "certain_bonus", "touch_novelty")
+
+    def __init__(self, config: RewardConfig | None = None) -> None:
+        self.config = config or RewardConfig()
+        self.reset()
+
+    def reset(self) -> None:
+        self._prev_self_h: float | None = None
+        self._prev_usable: dict[int, float] = {}
+        self._paid: set[tuple[int, float]] = set()
+        self._prev_touch = 0.0
+        self._touch_onsets = 0
+
+    def __call__(self, self_map: np.ndarray, ids: np.ndarray, p_usable: np.ndarray,
+                 p_touch: float) -> tuple[float, dict[str, float]]:
+        """Return (weighted total, raw terms) for this frame; the first frame of an episode pays 0."""
+        c = self.config
+        terms = dict.fromkeys(self.TERMS, 0.0)
+        h_self = float(binary_entropy(self_map).mean())
+        if self._prev_self_h is not None:
+            terms["self_info"] = self._prev_self_h - h_self
+        self._prev_self_h = h_self
+        ids_l = [int(i) for i in np.asarray(ids).reshape(-1)]
+        pu = np.asarray(p_usable, dtype=np.float64).reshape(-1)
+        gain = 0.0
+        current: dict[int, float] = {}
+        for i, p in zip(ids_l, pu):
+            current[i] = float(p)
+            if i in self._prev_usable:
+                d = float(binary_entropy(self._prev_usable[i]) - binary_entropy(p))
+                gain += max(d, 0.0) if c.clip_negative else d
+            for t in c.certain_thresholds:
+                if p > t and (i, t) not in self._paid:
+                    self._paid.add((i, t))
+                    terms["certain_bonus"] += 1.0
+        terms["usable_info"] = gain
+        self._prev_usable = current
+        if p_touch > 0.5 >= self._prev_touch:
+            terms["touch_novelty"] = 1.0 / np.sqrt(1.0 + self._touch_onsets)
+            self._touch_onsets += 1
+        self._prev_touch = float(p_touch)
+        if c.clip_negative:
+            terms["self_info"] = max(terms["self_info"], 0.0)
+        total = 0.0
+        for name in self.TERMS:
+            if getattr(c, f"use_{name}"):
+                total += getattr(c, f"w_{name}") * terms[name]
+        return float(total), terms

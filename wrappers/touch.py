@@ -1,0 +1,63 @@
+"""Arm touching, Eq. 2: noisy-OR fusion of per-cell force and proximity models into P(T).
+
+Read as in METHOD.md "Signals":
+
+    P(T) = 1 - (1 - P(T_prior)) * prod_i q_f(i) * q_p(i)
+
+where q_f(i) = P(C_f_i | not T) and q_p(i) = P(C_p_i | not T) say how much cell i's force (resp.
+proximity) reading looks like an untouched cell's. Each q is exactly 1 below a lower threshold and
+falls linearly to 1 - p_max at an upper threshold, so noise on many untouched cells cannot add up to a
+false touch. Proximity saturates (1) on contact and so catches light objects the force sensor misses.
+Non-finite readings are ignored (their q is 1).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["TouchConfig", "touch_probability"]
+
+
+@dataclass(frozen=True)
+class TouchConfig:
+    """Per-cell force / proximity models and prior of Eq. 2."""
+
+    prior: float = 0.01  # P(T_prior), touching with no cell evidence; chosen, see METHOD.md "Left open"
+    force_low: float = 0.3  # N: below this a cell's force reads as untouched (q_f = 1); chosen, idem
+    force_high: float = 1.5  # N: at and above this q_f = 1 - force_p_max; chosen, idem
+    force_p_max: float = 0.95  # strength of one cell's force evidence; chosen, idem
+    proximity_low: float = 0.9  # proximity below this reads as untouched (q_p = 1); chosen, idem
+    proximity_high: float = 0.99  # saturation level meaning contact; METHOD.md "Signals", value chosen
+    proximity_p_max: float = 0.9  # strength of one cell's proximity evidence; chosen, idem
+
+    def __post_init__(self) -> None:
+        if not (0 <= self.prior < 1):
+            raise ValueError(f"TouchConfig.prior must lie in [0, 1), got {self.prior}")
+        if not (self.force_low < self.force_high and self.proximity_low < self.proximity_high):
+            raise ValueError("TouchConfig: each low threshold must be below its high threshold")
+        if not (0 < self.force_p_max < 1 and 0 < self.proximity_p_max < 1):
+            raise ValueError("TouchConfig: p_max values must lie in (0, 1)")
+
+
+def _q_untouched(x: np.ndarray, low: float, high: float, p_max: float) -> np.ndarray:
+    ramp = np.clip((x - low) / (high - low), 0.0, 1.0)
+    q = 1.0 - p_max * ramp
+    return np.where(np.isfinite(x), q, 1.0)
+
+
+def touch_probability(
+    force: np.ndarray | None, proximity: np.ndarray | None, config: TouchConfig | None = None
+) -> float:
+    """Eq. 2: P(T | C_p, C_f) for one frame; either signal may be None (absent)."""
+    cfg = config or TouchConfig()
+    log_q = 0.0
+    if force is not None:
+        f = np.asarray(force, dtype=np.float64).reshape(-1)
+        log_q += float(np.log(_q_untouched(f, cfg.force_low, cfg.force_high, cfg.force_p_max)).sum())
+    if proximity is not None:
+        p = np.asarray(proximity, dtype=np.float64).reshape(-1)
+        q = _q_untouched(p, cfg.proximity_low, cfg.proximity_high, cfg.proximity_p_max)
+        log_q += float(np.log(q).sum())
+    return float(1.0 - (1.0 - cfg.prior) * np.exp(log_q))

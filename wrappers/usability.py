@@ -1,0 +1,117 @@
+"""Object use, Eq. 5 (recursive) with Table II as an explicit table.
+
+METHOD.md "Layer 3" fixes the reading:
+
+    P(U_k) ∝ P(O_M | B_M, T, U) * sum_s P(S = s | U) P(S = s | B_M, T, O_M) * P(U_{k-1})
+
+The eight-entry rows of Table II are indexed with O_M slowest and (B_M, T) = 00, 01, 10, 11 inside
+each half; ``TABLE_II`` below spells that out entry by entry. The binary cues are uncertain, so the
+likelihood is marginalised over P(B_M), P(T), P(O_M) and the low-level P(S) (soft evidence):
+
+    L(U) = sum_{b,t,o,s} P(b) P(t) P(o) P(s) * P(O_M = o | b, t, U) * P(S = s | U, t)
+
+Two declared choices (METHOD.md "Left open"), each behind a flag so the printed form stays available:
+
+* ``s_term_needs_touch``: P(S | U) of Table II is applied in the touching branch (t = 1) only; under
+  t = 0 it is uniform. Applied every frame, its 0.53 / 0.47 asymmetry multiplies the odds of every
+  confident outbody region by 1.06 per frame, so after a few seconds every outbody region (fixed
+  objects and stickers included) would pass 0.5 without ever being touched.
+* ``self_motion_is_body``: under s = 1 the protoobject's motion is the arm's own, so P(O_M | ..) is
+  the self motion model of Eq. 3, P(O_M | B_M, S = 1), the same for both U (the object-moves cue of
+  Table II is about outbody motion). Then a self protoobject moving with the touching arm gains no
+  usability, and the 0.47 / 0.5 of P(S | U) makes its P(U) fall, as in the paper's Fig. 3.
+
+The posterior is clamped to [p_min, p_max] so it stays responsive.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["UsabilityConfig", "TABLE_II", "table_ii", "usability_tensor", "usability_update"]
+
+P_U = 1.0 / 8.0  # Table II "uniform", P_u
+P_O = 0.15  # Table II "outbody mov", P_o
+
+#: Table II as METHOD.md gives it: (B_M, T, O_M) -> (P(O_M | B_M, T, U=1), P(O_M | B_M, T, U=0)).
+TABLE_II: dict[tuple[int, int, int], tuple[float, float]] = {
+    (0, 0, 0): (P_U, P_U),
+    (0, 1, 0): (0.08, P_U),
+    (1, 0, 0): (P_U, P_U),
+    (1, 1, 0): (P_O, 1 - P_O),
+    (0, 0, 1): (P_U, P_U),
+    (0, 1, 1): (P_U, P_U),
+    (1, 0, 1): (P_U, P_U),
+    (1, 1, 1): (1 - P_O, P_O),
+}
+
+#: Table II "self being usable": P(S = s | U = u) as [u][s]; U=0 -> (0.5, 0.5), U=1 -> (0.53, 0.47).
+P_S_GIVEN_U = np.array([[0.5, 0.5], [0.53, 0.47]])
+
+
+@dataclass(frozen=True)
+class UsabilityConfig:
+    """Parameters of the usability layer (Eq. 5)."""
+
+    prior: float = 0.1  # P(U_0) of a newly attended protoobject; chosen, see METHOD.md "Left open"
+    p_min: float = 0.01  # lower clamp of P(U); chosen (as P(B_M), METHOD.md "Signals")
+    p_max: float = 0.99  # upper clamp of P(U); chosen, idem
+    s_term_needs_touch: bool = True  # P(S|U) only in the touching branch; chosen, module docstring
+    self_motion_is_body: bool = True  # object motion uninformative when s = 1; chosen, module docstring
+
+    def __post_init__(self) -> None:
+        if not (0 < self.p_min <= self.prior <= self.p_max < 1):
+            raise ValueError("UsabilityConfig: 0 < p_min <= prior <= p_max < 1 is required")
+
+
+def table_ii(b_m: int, t: int, o_m: int, u: int) -> float:
+    """P(O_M = o_m | B_M = b_m, T = t, U = u) from Table II (METHOD.md's index order)."""
+    usable, not_usable = TABLE_II[(int(b_m), int(t), int(o_m))]
+    return usable if u else not_usable
+
+
+def usability_tensor(config: UsabilityConfig | None = None,
+                     self_motion: tuple[float, float] = (0.05, 0.8)) -> np.ndarray:
+    """Likelihood tensor K[u, b, t, o, s] = P(O_M = o | b, t, u[, s]) * P(S = s | u[, t]).
+
+    ``self_motion`` = (P(O_M=1 | B_M=0, S=1), P(O_M=1 | B_M=1, S=1)), the self motion model of Eq. 3
+    used under s = 1 when ``config.self_motion_is_body``."""
+    cfg = config or UsabilityConfig()
+    k = np.zeros((2, 2, 2, 2, 2))
+    for u in range(2):
+        for b in range(2):
+            for t in range(2):
+                for o in range(2):
+                    for s in range(2):
+                        p_o = table_ii(b, t, o, u)
+                        if cfg.self_motion_is_body and s == 1:
+                            p_o = self_motion[b] if o == 1 else 1.0 - self_motion[b]
+                        p_s = P_S_GIVEN_U[u, s] if (t == 1 or not cfg.s_term_needs_touch) else 0.5
+                        k[u, b, t, o, s] = p_o * p_s
+    return k
+
+
+def usability_update(
+    p_prev: np.ndarray,
+    p_body_moving: float,
+    p_touch: float,
+    p_moving: np.ndarray,
+    p_self: np.ndarray,
+    tensor: np.ndarray,
+    config: UsabilityConfig | None = None,
+) -> np.ndarray:
+    """One recursive step of Eq. 5 for every protoobject at once (arrays of shape (n,))."""
+    cfg = config or UsabilityConfig()
+    p_prev = np.asarray(p_prev, dtype=np.float64)
+    pb = np.array([1 - p_body_moving, p_body_moving])
+    pt = np.array([1 - p_touch, p_touch])
+    po = np.stack([1 - np.asarray(p_moving, float), np.asarray(p_moving, float)], axis=-1)  # (n, 2)
+    ps = np.stack([1 - np.asarray(p_self, float), np.asarray(p_self, float)], axis=-1)  # (n, 2)
+    k_bt = np.einsum("ubtos,b,t->uos", tensor, pb, pt)
+    lik = np.einsum("uos,no,ns->nu", k_bt, po, ps)  # (n, 2): L(U=0), L(U=1)
+    num = lik[:, 1] * p_prev
+    den = num + lik[:, 0] * (1 - p_prev)
+    post = np.where(den > 0, num / np.where(den > 0, den, 1.0), p_prev)
+    return np.clip(post, cfg.p_min, cfg.p_max)

@@ -1,0 +1,195 @@
+"""Visual field, Eqs. 6-8: the velocity-aware self grid, and the top-down prior P(E) (section IV-C).
+
+One node per ``decimation`` x ``decimation`` pixels carries P(S) and P(W_d) over five motion
+hypotheses d = stay, up, down, left, right. METHOD.md "Layer 1" fixes the Bayesian-occupancy form
+of Eq. 7 (the velocity factor multiplies both branches):
+
+    s_d = T_d P(S),  w_d = T_d P(W_d)
+    a_self(d) = P_A(d) w_d ((1 - eps) s_d + eps (1 - s_d))
+    a_out(d)  = P_A(d) w_d (eps s_d + (1 - eps) (1 - s_d))
+    Z = sum_d L1 a_self(d) + L0 a_out(d)
+    P(S) = sum_d L1 a_self(d) / Z                     (Eq. 6)
+    P(W_d) = (L1 a_self(d) + L0 a_out(d)) / Z        (Eq. 8, normalised)
+
+T_d moves the grid content one node towards d (fill 0.5 for P(S), uniform for P(W) at the border).
+L_s = P(V_M, B_M | S = s) is marginalised over P(B_M) with a soft V_M in [0, 1]:
+
+    L_s = sum_b P(B_M = b) [V_M l(1 | b, s) + (1 - V_M) l(0 | b, s)]
+
+with the likelihood table ``l`` of ``VisualFieldConfig``. Under B_M = 1 a still node is evidence
+against self (so self belief leaves the arm's trail); under B_M = 0 a still node is no evidence
+either way and a moving node is evidence for out. P(W) is mixed with the uniform distribution by a
+small ``velocity_mixing`` before each prediction (P_A is applied every frame; without it P(W_stay)
+decays to 0). Only the body moves self content, so with ``body_gated_motion`` the direction prior
+is P_A(d | B_M) = P(B_M) P_A(d) + (1 - P(B_M)) [d = stay]: a still arm's self belief stays where the
+arm is instead of flowing on along its last learned velocity (a declared choice). ``printed_form=True`` uses Eq. 7 exactly as printed (P(W_d) inside the epsilon branch).
+
+Top-down (section IV-C): P(E) is a smoothed mixture of Gaussians along the straight line from an
+image corner (bottom-left by default) to the end effector's pixel, maximised with the masks of the
+protoobjects whose P(self) exceeds kappa; the combined map is w P(S) + (1 - w) P(E).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["VisualFieldConfig", "TopDownConfig", "VisualField", "shift", "line_prior", "combine_top_down"]
+
+# direction index -> (row step, column step) the content moves by
+_DIRS = ((0, 0), (-1, 0), (1, 0), (0, -1), (0, 1))
+
+
+@dataclass(frozen=True)
+class VisualFieldConfig:
+    """Parameters of the visual-field grid filter (Eqs. 6-8)."""
+
+    decimation: int = 5  # pixels per node side; paper Table II (5x5 pixels/node)
+    p_a: tuple[float, float, float, float, float] = (0.1, 0.225, 0.225, 0.225, 0.225)  # P_A; Table II
+    eps: float = 1e-4  # non-constant velocity epsilon; paper Table II
+    l_move_body_moving_self: float = 0.8  # l(V=1 | B=1, S=1); chosen, see METHOD.md "Left open"
+    l_still_body_moving_self: float = 0.35  # l(V=0 | B=1, S=1); chosen, idem
+    l_move_body_moving_out: float = 0.15  # l(V=1 | B=1, S=0); chosen, idem
+    l_still_body_moving_out: float = 0.85  # l(V=0 | B=1, S=0); chosen, idem
+    l_move_body_still_self: float = 0.05  # l(V=1 | B=0, S=1); chosen, idem
+    l_still_body_still_self: float = 0.9  # l(V=0 | B=0, S=1); chosen, idem (equal to out's: no evidence)
+    l_move_body_still_out: float = 0.15  # l(V=1 | B=0, S=0); chosen, idem
+    l_still_body_still_out: float = 0.9  # l(V=0 | B=0, S=0); chosen, idem
+    velocity_mixing: float = 0.1  # P(W) <- (1-m) P(W) + m/5 before predicting; chosen, module docstring
+    body_gated_motion: bool = True  # P_A(d | B_M): still body, still self; chosen, module docstring
+    p_min: float = 0.01  # lower clamp of P(S); chosen (keeps nodes responsive)
+    p_max: float = 0.99  # upper clamp of P(S); chosen, idem
+    printed_form: bool = False  # True: Eq. 7 exactly as printed; METHOD.md "Layer 1" (flag only)
+
+    def __post_init__(self) -> None:
+        if self.decimation < 1:
+            raise ValueError(f"VisualFieldConfig.decimation must be >= 1, got {self.decimation}")
+        if len(self.p_a) != 5 or abs(sum(self.p_a) - 1) > 1e-6 or min(self.p_a) <= 0:
+            raise ValueError(f"VisualFieldConfig.p_a must be 5 positive numbers summing to 1, got {self.p_a}")
+        if not 0 < self.eps < 0.5:
+            raise ValueError(f"VisualFieldConfig.eps must lie in (0, 0.5), got {self.eps}")
+
+
+@dataclass(frozen=True)
+class TopDownConfig:
+    """Parameters of the top-down prior P(E) (section IV-C)."""
+
+    weight: float = 0.6  # w in w P(S) + (1 - w) P(E); chosen, see METHOD.md "Left open"
+    kappa: float = 0.8  # P(self) above which a protoobject's mask enters P(E); paper Table II
+    line_start: tuple[float, float] = (0.0, 1.0)  # (u, v) as image fractions: bottom-left; paper IV-C
+    sigma: float = 0.05  # Gaussian width along the line, fraction of the image width; chosen, idem
+    line_peak: float = 0.9  # P(E) on the line; chosen, idem
+    mask_peak: float = 0.95  # P(E) on a self protoobject's mask; chosen, idem
+    floor: float = 0.2  # P(E) far from any embodiment cue; chosen, idem
+
+    def __post_init__(self) -> None:
+        if not 0 < self.weight < 1:
+            raise ValueError(f"TopDownConfig.weight must lie in (0, 1), got {self.weight}")
+        if not 0 <= self.floor <= self.line_peak <= 1 or not 0 <= self.mask_peak <= 1:
+            raise ValueError("TopDownConfig: 0 <= floor <= line_peak <= 1 and mask_peak in [0, 1]")
+
+
+def shift(grid: np.ndarray, dr: int, dc: int, fill: float) -> np.ndarray:
+    """Move the content of ``grid`` (..., Gh, Gw) by (dr, dc) nodes; vacated nodes get ``fill``."""
+    if dr == 0 and dc == 0:
+        return grid
+    out = np.full_like(grid, fill)
+    h, w = grid.shape[-2:]
+    src_r = slice(max(0, -dr), h - max(0, dr))
+    dst_r = slice(max(0, dr), h - max(0, -dr))
+    src_c = slice(max(0, -dc), w - max(0, dc))
+    dst_c = slice(max(0, dc), w - max(0, -dc))
+    out[..., dst_r, dst_c] = grid[..., src_r, src_c]
+    return out
+
+
+class VisualField:
+    """The self grid of Eqs. 6-8 over a (Gh, Gw) node lattice."""
+
+    def __init__(self, grid_shape: tuple[int, int], config: VisualFieldConfig | None = None) -> None:
+        self.config = config or VisualFieldConfig()
+        self.grid_shape = (int(grid_shape[0]), int(grid_shape[1]))
+        c = self.config
+        self._p_a = np.asarray(c.p_a, dtype=np.float64)[:, None, None]
+        self._stay = np.array([1.0, 0.0, 0.0, 0.0, 0.0])[:, None, None]
+        # l[b, v, s] likelihood table
+        self._l = np.array(
+            [
+                [[c.l_still_body_still_out, c.l_still_body_still_self],
+                 [c.l_move_body_still_out, c.l_move_body_still_self]],
+                [[c.l_still_body_moving_out, c.l_still_body_moving_self],
+                 [c.l_move_body_moving_out, c.l_move_body_moving_self]],
+            ]
+        )
+        self.reset()
+
+    def reset(self) -> None:
+        self.p_self = np.full(self.grid_shape, 0.5)
+        self.p_w = np.full((5, *self.grid_shape), 0.2)
+
+    def likelihoods(self, v_m: np.ndarray, p_body_moving: float) -> tuple[np.ndarray, np.ndarray]:
+        """L0, L1 = P(V_M, B_M | S = 0 / 1) per node, marginalised over P(B_M) and the soft V_M."""
+        v = np.clip(np.asarray(v_m, dtype=np.float64), 0.0, 1.0)
+        pb = float(p_body_moving)
+        l = self._l
+        lb = (1 - pb) * l[0] + pb * l[1]  # (v, s)
+        l0 = (1 - v) * lb[0, 0] + v * lb[1, 0]
+        l1 = (1 - v) * lb[0, 1] + v * lb[1, 1]
+        return l0, l1
+
+    def update(self, v_m: np.ndarray, p_body_moving: float) -> np.ndarray:
+        """One step of Eqs. 6-8 with per-node motion evidence ``v_m`` (Gh, Gw) in [0, 1]."""
+        c = self.config
+        l0, l1 = self.likelihoods(v_m, p_body_moving)
+        if l0.shape != self.grid_shape:
+            raise ValueError(f"VisualField.update expected v_m of shape {self.grid_shape}, got {l0.shape}")
+        pw = (1 - c.velocity_mixing) * self.p_w + c.velocity_mixing / 5.0
+        p_a = self._p_a
+        if c.body_gated_motion:
+            p_a = float(p_body_moving) * p_a + (1.0 - float(p_body_moving)) * self._stay
+        s_d = np.stack([shift(self.p_self, dr, dc, 0.5) for dr, dc in _DIRS])
+        w_d = np.stack([shift(pw[i], dr, dc, 0.2) for i, (dr, dc) in enumerate(_DIRS)])
+        eps = c.eps
+        if c.printed_form:
+            ws = w_d * s_d
+            a_self = (1 - eps) * p_a * ws + eps * p_a * (1 - ws)
+            a_out = eps * p_a * ws + (1 - eps) * p_a * (1 - ws)
+        else:
+            pa_w = p_a * w_d
+            a_self = pa_w * ((1 - eps) * s_d + eps * (1 - s_d))
+            a_out = pa_w * (eps * s_d + (1 - eps) * (1 - s_d))
+        joint = l1 * a_self + l0 * a_out
+        z = joint.sum(axis=0)
+        self.p_self = np.clip(l1 * a_self.sum(axis=0) / z, c.p_min, c.p_max)
+        self.p_w = joint / z
+        if c.printed_form:  # Eq. 8 as printed is not a distribution over d; normalise it
+            self.p_w = self.p_w / self.p_w.sum(axis=0, keepdims=True)
+        return self.p_self
+
+
+def line_prior(
+    shape: tuple[int, int], start_uv: tuple[float, float], end_uv: np.ndarray | None, sigma_px: float
+) -> np.ndarray:
+    """exp(-d^2 / 2 sigma^2) with d the distance of each cell centre (rows, cols of ``shape`` in
+    pixel units) to the segment from ``start_uv`` to ``end_uv``; zeros when ``end_uv`` is None/NaN.
+
+    The Gaussian of the distance to a segment is the smoothed (continuous, max-normalised) mixture of
+    Gaussians centred along it."""
+    h, w = shape
+    if end_uv is None or not np.all(np.isfinite(end_uv)):
+        return np.zeros(shape)
+    u0, v0 = float(start_uv[0]), float(start_uv[1])
+    du, dv = float(end_uv[0]) - u0, float(end_uv[1]) - v0
+    vv, uu = np.mgrid[0:h, 0:w]
+    uu = uu + 0.5
+    vv = vv + 0.5
+    seg2 = du * du + dv * dv
+    t = np.clip(((uu - u0) * du + (vv - v0) * dv) / seg2, 0.0, 1.0) if seg2 > 0 else np.zeros(shape)
+    d2 = (uu - u0 - t * du) ** 2 + (vv - v0 - t * dv) ** 2
+    return np.exp(-d2 / (2.0 * sigma_px * sigma_px))
+
+
+def combine_top_down(p_self: np.ndarray, p_e: np.ndarray, config: TopDownConfig) -> np.ndarray:
+    """Section IV-C: w P(S) + (1 - w) P(E)."""
+    return config.weight * p_self + (1.0 - config.weight) * p_e

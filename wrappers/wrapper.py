@@ -1,0 +1,256 @@
+"""``SelfPerception``: the paper's hierarchical perception as a Gymnasium wrapper.
+
+Any environment with a Dict observation holding a camera image and some proprioception can be
+wrapped; the default ``sensors`` fit ``SelfDiscover-v0``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from .perception import PerceptionConfig, PerceptionStack, Percept
+from .reward import IntrinsicReward
+
+__all__ = ["SelfPerception", "DEFAULT_SENSORS"]
+
+Sensor = str | Callable[[dict[str, Any]], np.ndarray]
+
+#: Where each signal is in SelfDiscover-v0's observation.
+DEFAULT_SENSORS: dict[str, Any] = {
+    "image": "image",
+    "motion": "accel",
+    "force": "force",
+    "proximity": "proximity",
+    "ee_uv": "ee_uv",
+}
+_KNOWN = ("image", "motion", "force", "proximity", "ee_uv")
+_ADDED = ("self_map", "objects", "body_moving", "touching")
+
+
+class SelfPerception(gym.Wrapper):
+    """Self-detection and object discovery from multisensory cues (Lanillos et al.), as a wrapper.
+
+    Each step feeds the wrapped observation through the hierarchical model (``perception.py``):
+    CUSUM arm motion P(B_M) (Eq. 1), noisy-OR touch P(T) (Eq. 2), bottom-up attention with a
+    K-slot working memory, the velocity-aware self grid (Eqs. 6-8) with the top-down prior
+    w P(S) + (1 - w) P(E), protoobject self (Eq. 3) and usability (Eq. 5, Table II).
+
+    ## Arguments
+    - ``env``: an env whose observation space is a ``spaces.Dict``.
+    - ``sensors``: where each signal is, ``{"image", "motion", "force", "proximity", "ee_uv"}`` ->
+      an observation key or a callable of the observation (``"motion"`` may be a list of keys whose
+      arrays are concatenated). ``None`` means the SelfDiscover-v0 keys. Missing ``force`` /
+      ``proximity`` means no touch (P(T) = 0); missing ``ee_uv`` means no line prior.
+    - ``config``: a ``PerceptionConfig`` (frozen); ``None`` means the defaults.
+    - ``intrinsic_weight``: returned reward = env reward + intrinsic_weight * intrinsic.
+
+    ## Added observation keys (the wrapped ones stay)
+    - ``self_map`` float32 (1, Gh, Gw): P(self) per 5x5-pixel node, with top-down.
+    - ``objects`` float32 (K, 8): per working-memory slot ``[valid, cx, cy, w, h, p_self, p_usable,
+      p_moving]``, positions and sizes as fractions of the image.
+    - ``body_moving``, ``touching`` float32 (1,): P(B_M), P(T).
+
+    ## info
+    - ``info["perception"]``: ``self_map``, ``self_map_visual`` (Gh, Gw); ``pixel_self``,
+      ``pixel_self_visual`` (H, W) float32; ``p_body_moving``, ``p_touch`` floats; ``protoobjects``:
+      a list of dicts ``slot, id, mask (H, W) bool, p_self, p_usable, p_moving, bbox (x, y, w, h)`` for
+      the valid slots; ``saliency`` (H, W) float32 in [0, 1]; ``v_m`` (Gh, Gw) motion evidence;
+      ``reward_terms`` the raw intrinsic terms; ``timings`` seconds per layer.
+    - ``info["intrinsic_reward"]``: the intrinsic part of the returned reward.
+
+    ## Intrinsic reward (``config.reward``, reward.py), with H the binary entropy in bits
+    - ``self_info``: mean_n H(P_{k-1}(S_n)) - mean_n H(P_k(S_n)) over the visual-field nodes.
+    - ``usable_info``: sum_j H(P_{k-1}(U_j)) - H(P_k(U_j)) over protoobjects keeping their id.
+    - ``certain_bonus``: +1 the first time a protoobject id's P(usable) exceeds each of
+      ``certain_thresholds`` (0.5, 0.9).
+    - ``touch_novelty`` (off by default): 1 / sqrt(1 + n) at the n-th touch onset (P(T) rising
+      through 0.5).
+    r_int = sum of w_term * term over enabled terms; gains only when ``clip_negative``.
+
+    Beliefs are reset on ``reset``; the wrapper has no randomness, so the same env episode gives the
+    same perception bit for bit.
+    """
+
+    def __init__(self, env: gym.Env, sensors: dict[str, Any] | None = None,
+                 config: PerceptionConfig | None = None, intrinsic_weight: float = 1.0) -> None:
+        super().__init__(env)
+        if config is not None and not isinstance(config, PerceptionConfig):
+            raise ValueError(f"config must be a PerceptionConfig, got {type(config).__name__}")
+        self.config = config or PerceptionConfig()
+        if not np.isfinite(intrinsic_weight):
+            raise ValueError(f"intrinsic_weight must be finite, got {intrinsic_weight}")
+        self.intrinsic_weight = float(intrinsic_weight)
+        space = env.observation_space
+        if not isinstance(space, spaces.Dict):
+            raise ValueError(
+                f"SelfPerception needs a Dict observation space, got {type(space).__name__}; wrap the env "
+                "so that it returns a dict (e.g. gymnasium.wrappers.AddRenderObservation(render_only=False))")
+        self.sensors = self._check_sensors(dict(DEFAULT_SENSORS) if sensors is None else dict(sensors), space)
+        self._image_shape = self._image_size(space)
+        self._n_motion = self._motion_size(space)
+        h, w = self._image_shape
+        self.stack: PerceptionStack | None = None
+        if self._n_motion is not None:
+            self.stack = PerceptionStack((h, w), self._n_motion, self.config)
+        d = self.config.visual_field.decimation
+        gh, gw = -(-h // d), -(-w // d)
+        k = self.config.attention.n_slots
+        added = {
+            "self_map": spaces.Box(0.0, 1.0, (1, gh, gw), np.float32),
+            "objects": spaces.Box(0.0, 1.0, (k, 8), np.float32),
+            "body_moving": spaces.Box(0.0, 1.0, (1,), np.float32),
+            "touching": spaces.Box(0.0, 1.0, (1,), np.float32),
+        }
+        clash = [name for name in added if name in space.spaces]
+        if clash:
+            raise ValueError(f"observation already has key(s) {clash} that SelfPerception adds")
+        self.observation_space = spaces.Dict({**space.spaces, **added})
+        self.rewarder = IntrinsicReward(self.config.reward)
+
+    # -- construction checks -------------------------------------------------------------------
+    @staticmethod
+    def _check_sensors(sensors: dict[str, Any], space: spaces.Dict) -> dict[str, Any]:
+        unknown = [k for k in sensors if k not in _KNOWN]
+        if unknown:
+            raise ValueError(f"unknown sensors {unknown}; expected keys among {list(_KNOWN)}")
+        if "image" not in sensors or "motion" not in sensors:
+            raise ValueError("sensors must give 'image' (HxWx3 uint8) and 'motion' (float arrays)")
+        for name, src in sensors.items():
+            srcs = src if (name == "motion" and isinstance(src, Sequence) and not isinstance(src, str)) \
+                else [src]
+            for s in srcs:
+                if callable(s):
+                    continue
+                if not isinstance(s, str):
+                    raise ValueError(f"sensors[{name!r}] must be an observation key or a callable, got {s!r}")
+                if s not in space.spaces:
+                    raise ValueError(f"sensors[{name!r}] = {s!r} is not a key of the observation "
+                                     f"(keys: {sorted(space.spaces)})")
+        return sensors
+
+    def _image_size(self, space: spaces.Dict) -> tuple[int, int]:
+        src = self.sensors["image"]
+        if callable(src):  # checked on the first observation
+            sample = src(space.sample())
+            return self._check_image(np.asarray(sample), "image")[:2]
+        sub = space.spaces[src]
+        if not isinstance(sub, spaces.Box) or len(sub.shape) != 3 or sub.shape[2] != 3 or sub.dtype != np.uint8:
+            raise ValueError(f"sensor 'image' = observation[{src!r}] must be an HxWx3 uint8 image, got "
+                             f"{getattr(sub, 'shape', None)} {getattr(sub, 'dtype', None)}")
+        return int(sub.shape[0]), int(sub.shape[1])
+
+    def _motion_size(self, space: spaces.Dict) -> int | None:
+        src = self.sensors["motion"]
+        srcs = src if isinstance(src, Sequence) and not isinstance(src, str) else [src]
+        n = 0
+        for s in srcs:
+            if callable(s):
+                return None  # sized on the first observation
+            sub = space.spaces[s]
+            if not isinstance(sub, spaces.Box) or not np.issubdtype(sub.dtype, np.floating):
+                raise ValueError(f"observation[{s!r}] (sensor 'motion') must be a float Box, got {sub}")
+            n += int(np.prod(sub.shape))
+        if n == 0:
+            raise ValueError("sensor 'motion' has no channels")
+        return n
+
+    @staticmethod
+    def _check_image(img: np.ndarray, key: str) -> np.ndarray:
+        if img.ndim != 3 or img.shape[2] != 3 or img.dtype != np.uint8:
+            raise ValueError(f"sensor {key!r} must be an HxWx3 uint8 image, got shape {img.shape} "
+                             f"dtype {img.dtype}")
+        return img
+
+    # -- per step ------------------------------------------------------------------------------
+    def _read(self, obs: dict[str, Any], name: str) -> np.ndarray | None:
+        src = self.sensors.get(name)
+        if src is None:
+            return None
+        if name == "motion" and isinstance(src, Sequence) and not isinstance(src, str):
+            parts = [np.asarray(s(obs) if callable(s) else obs[s], dtype=np.float64).reshape(-1) for s in src]
+            return np.concatenate(parts)
+        val = src(obs) if callable(src) else obs[src]
+        return None if val is None else np.asarray(val)
+
+    def _perceive(self, obs: dict[str, Any]) -> Percept:
+        img = self._check_image(np.asarray(self._read(obs, "image")), "image")
+        if img.shape[:2] != self._image_shape:
+            raise ValueError(f"sensor 'image' changed size: expected {self._image_shape}, got {img.shape[:2]}")
+        motion = self._read(obs, "motion")
+        motion = None if motion is None else np.asarray(motion, dtype=np.float64).reshape(-1)
+        if self.stack is None:
+            if motion is None or motion.size == 0:
+                raise ValueError("sensor 'motion' returned no channels")
+            self.stack = PerceptionStack(self._image_shape, motion.size, self.config)
+        force = self._read(obs, "force")
+        prox = self._read(obs, "proximity")
+        ee = self._read(obs, "ee_uv")
+        if ee is not None:
+            ee = np.asarray(ee, dtype=np.float64).reshape(-1)
+            if ee.shape != (2,):
+                raise ValueError(f"sensor 'ee_uv' must give 2 numbers (u, v), got shape {ee.shape}")
+        return self.stack.step(img, motion, force, prox, ee)
+
+    def _augment(self, obs: dict[str, Any], p: Percept) -> dict[str, Any]:
+        h, w = self._image_shape
+        k = self.config.attention.n_slots
+        objects = np.zeros((k, 8), dtype=np.float32)
+        v = p.valid
+        bb = p.bbox
+        objects[:, 0] = v
+        objects[:, 1] = np.where(v, p.centroid[:, 0] / w, 0.0)
+        objects[:, 2] = np.where(v, p.centroid[:, 1] / h, 0.0)
+        objects[:, 3] = np.where(v, bb[:, 2] / w, 0.0)
+        objects[:, 4] = np.where(v, bb[:, 3] / h, 0.0)
+        objects[:, 5] = np.where(v, p.p_self, 0.0)
+        objects[:, 6] = np.where(v, p.p_usable, 0.0)
+        objects[:, 7] = np.where(v, p.p_moving, 0.0)
+        out = dict(obs)
+        out["self_map"] = p.self_map.astype(np.float32)[None]
+        out["objects"] = np.clip(objects, 0.0, 1.0)
+        out["body_moving"] = np.array([p.p_body_moving], dtype=np.float32)
+        out["touching"] = np.array([p.p_touch], dtype=np.float32)
+        return out
+
+    @staticmethod
+    def _info(p: Percept, terms: dict[str, float]) -> dict[str, Any]:
+        protos = [
+            {"slot": int(i), "id": int(p.ids[i]), "mask": p.masks[i], "p_self": float(p.p_self[i]),
+             "p_usable": float(p.p_usable[i]), "p_moving": float(p.p_moving[i]),
+             "bbox": tuple(int(x) for x in p.bbox[i])}
+            for i in np.flatnonzero(p.valid)
+        ]
+        return {
+            "self_map": p.self_map.astype(np.float32), "self_map_visual": p.self_map_visual.astype(np.float32),
+            "pixel_self": p.pixel_self, "pixel_self_visual": p.pixel_self_visual.astype(np.float32),
+            "p_body_moving": p.p_body_moving, "p_touch": p.p_touch, "protoobjects": protos,
+            "saliency": p.saliency, "v_m": p.v_m.astype(np.float32), "reward_terms": dict(terms),
+            "timings": dict(p.timings),
+        }
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        obs, info = self.env.reset(seed=seed, options=options)
+        if self.stack is not None:
+            self.stack.reset()
+        self.rewarder.reset()
+        p = self._perceive(obs)
+        _, terms = self.rewarder(p.self_map_visual, p.ids[p.valid], p.p_usable[p.valid], p.p_touch)
+        info = dict(info)
+        info["perception"] = self._info(p, terms)
+        info["intrinsic_reward"] = 0.0
+        return self._augment(obs, p), info
+
+    def step(self, action: Any):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        p = self._perceive(obs)
+        intrinsic, terms = self.rewarder(p.self_map_visual, p.ids[p.valid], p.p_usable[p.valid], p.p_touch)
+        info = dict(info)
+        info["perception"] = self._info(p, terms)
+        info["intrinsic_reward"] = float(intrinsic)
+        total = float(reward) + self.intrinsic_weight * float(intrinsic)
+        return self._augment(obs, p), total, terminated, truncated, info
