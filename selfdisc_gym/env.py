@@ -1,0 +1,340 @@
+"""``SelfDiscover-v0``: a humanoid torso with a skinned left arm and a head camera at a table of objects."""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import EzPickle
+
+from selfdisc_gym import robot as robot_mod
+from selfdisc_gym.camera import Camera, CameraConfig
+from selfdisc_gym.objects import build_object, build_stage
+from selfdisc_gym.robot import N_JOINTS, VELOCITY_LIMITS, Robot
+from selfdisc_gym.scenes import SCENE_NAMES, ObjectSpec, resolve_scene, validate_scene
+from selfdisc_gym.skin import Skin, SkinConfig, quat_to_matrix
+from selfdisc_gym.world import ROBOT_GROUP, WORLD_GROUP, PhysicsConfig, World
+
+#: A joint moving faster than this (rad/s) counts as the arm moving (``info["arm_moving"]``).
+_MOVING_SPEED = 0.05
+#: An object that got this far (m) from where it started counts as moved (``info["objects"][i]["moved"]``).
+_MOVED_DISTANCE = 0.01
+#: Sensor ranges: accelerometer full scale (m/s^2, +-16 g as MEMS parts), force full scale (N),
+#: joint speed bound of the observation (rad/s), pixel bound of ee_uv (in image widths/heights).
+_ACCEL_RANGE = 16 * 9.81
+_FORCE_RANGE = 200.0
+_JOINT_SPEED_RANGE = 20.0
+_UV_RANGE = 10.0
+#: Half-width of the uniform jitter of the initial joint angles around the home pose (rad).
+_HOME_JITTER = 0.05
+
+
+class SelfDiscoverEnv(gym.Env, EzPickle):
+    """
+    ## Description
+
+    The simulated set-up of *Multisensory Object Discovery via Self-detection and Artificial Attention*
+    (Lanillos, Dean-Leon and Cheng): a humanoid torso (fixed base) sits at a table; it has a head camera
+    and a left arm of six revolute joints in UR5-like proportions (0.4 m upper arm and forearm, a paddle
+    hand) covered with an artificial skin of 33 cells, each with a 3-axis accelerometer, a normal-force
+    sensor and a proximity sensor. Objects stand on the table: movable ones that the arm pushes, fixed
+    ones that do not move, flat printed stickers. The robot has no task: it is the test bed for
+    self-detection and object discovery from the sensory consequences of moving (the paper's Sec. I).
+
+    The head camera looks down at the table; the left arm enters the image from its bottom-left corner,
+    as the paper's top-down prior assumes (a line from the bottom-left corner to the end effector, Sec.
+    IV-C). Rendering is pybullet's TinyRenderer in DIRECT mode (no display needed).
+
+    ## Action Space
+
+    `Box(-1, 1, (6,), float32)`: joint velocity commands for shoulder pan, shoulder lift, elbow, wrist 1,
+    wrist 2, wrist 3, each scaled by the joint's velocity limit (1.5, 1.5, 2.0, 2.5, 2.5, 2.5 rad/s).
+    Finite values outside [-1, 1] are clipped to [-1, 1]; NaN or infinite values, or a wrong shape, raise
+    ValueError. A command that would carry a joint past its limit within one control step is cut at the
+    limit.
+
+    ## Observation Space
+
+    A `Dict`:
+
+    | key | shape, dtype | meaning |
+    |---|---|---|
+    | `image` | (H, W, 3) uint8 | head camera RGB, default 120x160 (`image_size=(160, 120)`) |
+    | `accel` | (33, 3) float32 | each skin cell's accelerometer in its own frame (z = outward normal), gravity included: a still arm reads 9.81 m/s^2 along the world's up; full scale +-16 g |
+    | `force` | (33,) float32 | normal force on each cell (N), in [0, 200] |
+    | `proximity` | (33,) float32 | in [0, 1]: 1 - distance / 5 cm along the cell's normal, 1 on contact, 0 when nothing is in range |
+    | `joint_pos` | (6,) float32 | joint angles (rad) |
+    | `joint_vel` | (6,) float32 | joint speeds (rad/s), within +-20 |
+    | `ee_uv` | (2,) float32 | the end effector's pixel (u column, v row) from the robot's kinematics and the camera's own matrices; may lie outside the image (bounded to 10 image sizes beyond it) |
+
+    Cells 0-11 are on the upper arm, 12-23 on the forearm, 24-32 on the hand (32 is the hand's tip).
+
+    ## Info
+
+    Ground truth for evaluation only: `seg` int32 (H, W) from the same render (0 background including
+    table and floor, 1 the robot, k >= 2 the object labelled k); `objects`, a list of dicts with `label`,
+    `name`, `kind` ("movable", "fixed", "sticker"), `usable` (True for movable), and also `shape`, `xyz`
+    (world position now, m) and `moved` (it has been more than 1 cm from its start this episode);
+    `arm_moving` (bool, from the true joint speeds); `touching` (labels of the objects in contact with
+    the robot now).
+
+    ## Rewards
+
+    None: the reward is always 0.0. Curiosity-driven agents add an intrinsic reward through the
+    `SelfPerception` wrapper.
+
+    ## Starting State
+
+    The arm rests in a home pose with the hand pointing down 18 cm above the table, each joint jittered
+    uniformly by +-0.05 rad; the scene's objects stand at their places; the light direction and strength
+    and the image noise are drawn from the env's generator. Every reset rebuilds the world through
+    `resetSimulation`, so equal seeds give bit-identical episodes.
+
+    ## Episode End
+
+    No termination. Registered with a time limit of 900 steps (30 s at 30 Hz).
+
+    ## Arguments
+
+    `gym.make("SelfDiscover-v0", render_mode=None, scene="paper-1", image_size=(160, 120), ...)`:
+
+    - `render_mode`: None, "rgb_array" (`render()` returns the last camera frame) or "human" (the
+      pybullet GUI window; needs a display).
+    - `scene`: the default scene: "paper-1" ... "paper-10", "illusion", "random", or a list of object
+      specs (see `selfdisc_gym.scenes`). `reset(options={"scene": X})` switches scene; the choice stays
+      for later resets.
+    - `image_size`: (width, height) of the camera image.
+    - `accel_noise` (0.05 m/s^2), `force_noise` (0.02 N), `proximity_noise` (0.01): std of the skin's
+      Gaussian noise; `image_noise` (2.0 grey levels) and `light_variation` (0.15): camera noise.
+    - `control_hz` (30.0) and `substeps` (4, so physics at 120 Hz).
+
+    Scenes: the ten `paper-N` experiments share one layout with 13 movable objects in all; `paper-8`
+    is the chain push of the paper's Fig. 4 (two boxes side by side); `paper-1`, `-3`, `-5`, `-9` add a
+    fixed distractor. `illusion` is a flat cube sticker beside a toy truck. `random` draws 1 to 5 objects.
+
+    ## Version History
+
+    - v0: initial version.
+    """
+
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 30}
+
+    def __init__(
+        self,
+        render_mode: str | None = None,
+        scene: str | list[dict[str, Any]] = "paper-1",
+        image_size: tuple[int, int] = (160, 120),
+        accel_noise: float = SkinConfig.accel_noise,
+        force_noise: float = SkinConfig.force_noise,
+        proximity_noise: float = SkinConfig.proximity_noise,
+        image_noise: float = CameraConfig.image_noise,
+        light_variation: float = CameraConfig.light_variation,
+        control_hz: float = PhysicsConfig.control_hz,
+        substeps: int = PhysicsConfig.substeps,
+    ) -> None:
+        EzPickle.__init__(
+            self, render_mode, scene, image_size, accel_noise, force_noise, proximity_noise,
+            image_noise, light_variation, control_hz, substeps,
+        )  # fmt: skip
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
+        if render_mode == "human" and not os.environ.get("DISPLAY"):
+            raise ValueError("render_mode='human' opens the pybullet GUI and needs a display (DISPLAY is not set)")
+        try:
+            width, height = (int(v) for v in image_size)
+        except (TypeError, ValueError):
+            raise ValueError(f"image_size must be (width, height), got {image_size!r}") from None
+        if isinstance(scene, str):
+            if scene not in SCENE_NAMES:
+                raise ValueError(f"unknown scene {scene!r}; known scenes: {', '.join(SCENE_NAMES)}")
+        else:
+            validate_scene(scene)
+        if min(image_noise, light_variation) < 0:
+            raise ValueError(f"image_noise and light_variation must be >= 0, got {image_noise}, {light_variation}")
+        self.render_mode = render_mode
+        self._scene: str | list[dict[str, Any]] = scene
+        self.physics = PhysicsConfig(control_hz=float(control_hz), substeps=int(substeps))
+        self.camera_config = CameraConfig(
+            width=width, height=height, image_noise=float(image_noise), light_variation=float(light_variation)
+        )
+        self.skin_config = SkinConfig(
+            accel_noise=float(accel_noise), force_noise=float(force_noise), proximity_noise=float(proximity_noise)
+        )
+        self.world = World(self.physics, gui=render_mode == "human")
+        self.skin = Skin(self.skin_config, self.physics.gravity, self.world.dt_control)
+        self.camera = Camera(self.world.client, self.camera_config)
+        n = self.skin.n_cells
+        self.n_cells = n
+        self.action_space = spaces.Box(-1.0, 1.0, (N_JOINTS,), np.float32)
+        uv_lo = np.array([-_UV_RANGE * width, -_UV_RANGE * height], dtype=np.float32)
+        self._uv_lo, self._uv_hi = uv_lo, np.array([(1 + _UV_RANGE) * width, (1 + _UV_RANGE) * height], np.float32)
+        self.observation_space = spaces.Dict(
+            {
+                "image": spaces.Box(0, 255, (height, width, 3), np.uint8),
+                "accel": spaces.Box(-_ACCEL_RANGE, _ACCEL_RANGE, (n, 3), np.float32),
+                "force": spaces.Box(0.0, _FORCE_RANGE, (n,), np.float32),
+                "proximity": spaces.Box(0.0, 1.0, (n,), np.float32),
+                "joint_pos": spaces.Box(-2 * np.pi, 2 * np.pi, (N_JOINTS,), np.float32),
+                "joint_vel": spaces.Box(-_JOINT_SPEED_RANGE, _JOINT_SPEED_RANGE, (N_JOINTS,), np.float32),
+                "ee_uv": spaces.Box(self._uv_lo, self._uv_hi, (2,), np.float32),
+            }
+        )
+        self.robot: Robot | None = None
+        self.specs: list[ObjectSpec] = []
+        self.object_uids: list[int] = []
+        self._objects_info: list[dict[str, Any]] = []
+        self._start_xyz = np.zeros((0, 3))
+        self._moved = np.zeros(0, dtype=bool)
+        self._seg_lut = np.zeros(1, dtype=np.int32)
+        self._query_links: list[int] = []
+        self._q = np.zeros(N_JOINTS)
+        self._label_of: dict[int, int] = {}
+        self._last_image: np.ndarray | None = None
+
+    # ------------------------------------------------------------------ building
+    def _build(self, specs: list[ObjectSpec]) -> None:
+        c = self.world.rebuild()
+        stage = build_stage(c, WORLD_GROUP, -1)
+        if self.render_mode == "human":
+            self.camera.background = None  # keep the stage visible in the GUI; draw it every frame
+        else:
+            self.camera.capture_background()
+            for uid in stage:
+                c.changeVisualShape(uid, -1, rgbaColor=[0.0, 0.0, 0.0, 0.0])
+        self.robot = Robot(c, ROBOT_GROUP, WORLD_GROUP)
+        eye = np.array(self.camera_config.eye)
+        self.specs = specs
+        self.object_uids = [build_object(c, s, eye, WORLD_GROUP, -1) for s in specs]
+        self._objects_info = [
+            {"label": 2 + i, "name": s.name, "kind": s.kind, "usable": s.kind == "movable", "shape": s.shape}
+            for i, s in enumerate(specs)
+        ]
+        lut = np.zeros(max([self.robot.uid, *self.object_uids]) + 2, dtype=np.int32)  # last entry: -1
+        lut[self.robot.uid] = 1
+        for i, uid in enumerate(self.object_uids):
+            lut[uid] = 2 + i
+        self._seg_lut = lut
+        self.skin.attach(self.robot.link_index)
+        self._query_links = [*self.skin.link_ids.tolist(), self.robot.ee_link]
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        super().reset(seed=seed)
+        options = dict(options or {})
+        unknown = set(options) - {"scene"}
+        if unknown:
+            raise ValueError(f"unknown reset option(s) {sorted(unknown)}; the only option is 'scene'")
+        rng = self.np_random
+        if "scene" in options:
+            specs = resolve_scene(options["scene"], rng)
+            self._scene = options["scene"]
+        else:
+            specs = resolve_scene(self._scene, rng)
+        q0 = robot_mod.HOME + rng.uniform(-_HOME_JITTER, _HOME_JITTER, N_JOINTS)
+        self.camera.randomize(rng)
+        self._build(specs)
+        assert self.robot is not None
+        self.robot.reset(q0)
+        c = self.world.client
+        c.performCollisionDetection()
+        self._start_xyz = self._object_positions()
+        self._moved = np.zeros(len(self.specs), dtype=bool)
+        self._label_of = {uid: 2 + i for i, uid in enumerate(self.object_uids)}
+        states = c.getLinkStates(self.robot.uid, self._query_links, computeLinkVelocity=1, computeForwardKinematics=1)
+        n = len(self.skin.links)
+        self.skin.reset(np.array([s[6] for s in states[:n]]), np.array([s[7] for s in states[:n]]))
+        return self._observe(states)
+
+    # ------------------------------------------------------------------ stepping
+    def step(self, action: Any) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
+        if self.robot is None:
+            raise RuntimeError("call reset() before step()")
+        try:
+            a = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"action must be an array of {N_JOINTS} floats, got {action!r}") from None
+        if a.shape != (N_JOINTS,):
+            raise ValueError(f"action must have shape ({N_JOINTS},), got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action must be finite (no NaN or inf), got {a.tolist()}")
+        a = np.clip(a, -1.0, 1.0)
+        self.robot.command(a * VELOCITY_LIMITS, self._q, self.world.dt_control)
+        self.world.step()
+        obs, info = self._observe(None)
+        return obs, 0.0, False, False, info
+
+    def _object_positions(self) -> np.ndarray:
+        get = self.world.client.getBasePositionAndOrientation
+        return np.array([get(uid)[0] for uid in self.object_uids], dtype=float).reshape(-1, 3)
+
+    def _observe(self, states: Any) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        assert self.robot is not None
+        c = self.world.client
+        rng = self.np_random
+        q, qd = self.robot.joint_state()
+        self._q = q
+        if states is None:
+            states = c.getLinkStates(self.robot.uid, self._query_links, computeLinkVelocity=1, computeForwardKinematics=1)
+        n = len(self.skin.links)
+        # one array of (COM position, link position, link quaternion, COM velocity, angular velocity)
+        flat = np.array([s[0] + s[4] + s[5] + s[6] + s[7] for s in states[:n]])
+        com, link_pos, link_rot = flat[:, 0:3], flat[:, 3:6], quat_to_matrix(flat[:, 6:10])
+        lin, ang = flat[:, 10:13], flat[:, 13:16]
+        ee = states[n][4]
+        r_cell = self.skin.geometry(link_pos, link_rot)
+        accel = self.skin.accelerometer(r_cell, com, lin, ang)
+        contacts = c.getContactPoints(bodyA=self.robot.uid)
+        force = self.skin.contact_force(contacts, link_pos, link_rot)
+        start, end = self.skin.ray_endpoints()
+        rays = c.rayTestBatch(start.tolist(), end.tolist(), collisionFilterMask=WORLD_GROUP)
+        prox, in_range = self.skin.proximity(rays, force)
+        accel, force, prox = self.skin.add_noise(accel, force, prox, in_range, rng)
+
+        rgb, seg_raw = self.camera.render_raw()
+        image = self.camera.add_noise(rgb, rng)
+        self._last_image = image
+        seg = self._seg_lut[seg_raw]  # background -1 reads the lut's last entry, 0
+
+        xyz = self._object_positions()
+        if len(xyz):
+            self._moved |= np.linalg.norm(xyz - self._start_xyz, axis=1) > _MOVED_DISTANCE
+        label_of = self._label_of
+        touching = sorted({label_of[ct[2]] for ct in contacts if ct[2] in label_of})
+        objects = [
+            {**o, "xyz": xyz[i].tolist(), "moved": bool(self._moved[i])} for i, o in enumerate(self._objects_info)
+        ]
+        obs = {
+            "image": image,
+            "accel": np.clip(accel, -_ACCEL_RANGE, _ACCEL_RANGE, out=accel),
+            "force": np.minimum(force, _FORCE_RANGE, out=force),
+            "proximity": prox,
+            "joint_pos": q.astype(np.float32),
+            "joint_vel": np.clip(qd, -_JOINT_SPEED_RANGE, _JOINT_SPEED_RANGE).astype(np.float32),
+            "ee_uv": np.clip(self.camera.project_point(ee), self._uv_lo, self._uv_hi),
+        }
+        info = {
+            "seg": seg.astype(np.int32, copy=False),
+            "objects": objects,
+            "arm_moving": bool(np.max(np.abs(qd)) > _MOVING_SPEED),
+            "touching": touching,
+        }
+        return obs, info
+
+    # ------------------------------------------------------------------ rendering, lifetime
+    def render(self) -> np.ndarray | None:
+        """"rgb_array": the last camera frame (a copy); "human": nothing (the GUI shows the world)."""
+        if self.render_mode == "rgb_array":
+            if self._last_image is None:
+                raise RuntimeError("call reset() before render()")
+            return self._last_image.copy()
+        return None
+
+    def close(self) -> None:
+        """Disconnect from the physics server; safe to call twice."""
+        self.world.close()
+        self.robot = None
+        super().close()

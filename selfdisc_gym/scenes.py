@@ -1,0 +1,216 @@
+"""Scenes: the table, object specs and their validation, the named scenes of the paper's experiments.
+
+An object spec is a dict (ARCHITECTURE.md): ``shape`` ("box", "cylinder", "sphere", or the composite
+"truck"), ``size`` (box half-extents [x, y, z]; cylinder [radius, height]; sphere [radius]; truck the
+half-extents of its bounding box), ``rgba`` (four floats in [0, 1]), ``xy`` (metres on the table, origin
+at its centre, x away from the robot), ``kind`` ("movable", "fixed", "sticker"), optional ``mass`` (kg,
+movable only), ``yaw`` (rad) and ``name``. A "sticker" is printed flat on the table: a box sticker is
+the perspective drawing of that box as the head camera would see it (three faces in three shades), so it
+looks three-dimensional from the robot's point of view (the paper's illusion, Sec. V-C, Fig. 6); a
+cylinder or sphere sticker is a flat disc.
+
+Named scenes (the paper's Sec. V-B: ten experiments with the same initial layout and different objects,
+thirteen movable objects in all): ``paper-1`` ... ``paper-10``. ``paper-8`` is the chain push of the
+paper's Fig. 4: two boxes side by side, so pushing one pushes the other. ``paper-1``, ``-3``, ``-5`` and
+``-9`` add a fixed object, a distractor that is touched but never moves (not usable). ``illusion`` is a
+cube sticker beside a toy truck; ``random`` samples one to five objects from the env's generator.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+#: Table: centre of its top (world, m), half-extents of the top (m), height of the top surface (m).
+TABLE_CENTER = (0.53, 0.12)
+TABLE_HALF = (0.33, 0.48)
+TABLE_TOP = 0.70
+#: Where objects stand (table frame, m): inside the arm's reach and the camera's view.
+OBJECT_AREA = ((-0.13, 0.13), (-0.19, 0.19))
+
+SHAPES = {"box": 3, "cylinder": 2, "sphere": 1, "truck": 3}  # shape -> number of size values
+KINDS = ("movable", "fixed", "sticker")
+_KEYS = {"shape", "size", "rgba", "xy", "kind", "mass", "yaw", "name"}
+#: Default mass of a movable object without ``mass`` (kg): a light toy the arm pushes easily.
+DEFAULT_MASS = 0.15
+_MAX_SIZE = 0.15  # m, largest half-extent / radius / height accepted
+
+
+@dataclass(frozen=True)
+class ObjectSpec:
+    """A validated object spec (see the module docstring)."""
+
+    shape: str
+    size: tuple[float, ...]
+    rgba: tuple[float, float, float, float]
+    xy: tuple[float, float]
+    kind: str
+    mass: float
+    yaw: float
+    name: str
+
+    @property
+    def height(self) -> float:
+        """Height of the object's top above the table (m); a sticker is 1 mm thick."""
+        if self.kind == "sticker":
+            return 0.001
+        if self.shape == "cylinder":
+            return self.size[1]
+        if self.shape == "sphere":
+            return 2 * self.size[0]
+        return 2 * self.size[2]
+
+
+def _floats(value: Any, n: int, field: str, index: int) -> tuple[float, ...]:
+    try:
+        arr = np.asarray(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ValueError(f"object {index}: {field!r} must be {n} numbers, got {value!r}") from None
+    if arr.size != n or not np.all(np.isfinite(arr)):
+        raise ValueError(f"object {index}: {field!r} must be {n} finite numbers, got {value!r}")
+    return tuple(float(x) for x in arr)
+
+
+def validate_spec(spec: Any, index: int = 0) -> ObjectSpec:
+    """Check one object spec and fill its defaults; a bad field raises ValueError naming it."""
+    if not isinstance(spec, dict):
+        raise ValueError(f"object {index}: an object spec must be a dict, got {type(spec).__name__}")
+    unknown = set(spec) - _KEYS
+    if unknown:
+        raise ValueError(f"object {index}: unknown field(s) {sorted(unknown)}; expected some of {sorted(_KEYS)}")
+    for key in ("shape", "size", "rgba", "xy", "kind"):
+        if key not in spec:
+            raise ValueError(f"object {index}: missing field {key!r}")
+    shape = spec["shape"]
+    if shape not in SHAPES:
+        raise ValueError(f"object {index}: 'shape' must be one of {sorted(SHAPES)}, got {shape!r}")
+    kind = spec["kind"]
+    if kind not in KINDS:
+        raise ValueError(f"object {index}: 'kind' must be one of {list(KINDS)}, got {kind!r}")
+    size = _floats(spec["size"], SHAPES[shape], "size", index)
+    if min(size) < 0.005 or max(size) > _MAX_SIZE:
+        raise ValueError(f"object {index}: 'size' values must lie in [0.005, {_MAX_SIZE}] m, got {list(size)}")
+    rgba = _floats(spec["rgba"], 4, "rgba", index)
+    if min(rgba) < 0.0 or max(rgba) > 1.0:
+        raise ValueError(f"object {index}: 'rgba' values must lie in [0, 1], got {list(rgba)}")
+    xy = _floats(spec["xy"], 2, "xy", index)
+    if abs(xy[0]) > TABLE_HALF[0] or abs(xy[1]) > TABLE_HALF[1]:
+        raise ValueError(
+            f"object {index}: 'xy' must lie on the table, |x| <= {TABLE_HALF[0]}, |y| <= {TABLE_HALF[1]}, got {list(xy)}"
+        )
+    mass = DEFAULT_MASS
+    if "mass" in spec:
+        (mass,) = _floats(spec["mass"], 1, "mass", index)
+        if mass <= 0.0:
+            raise ValueError(f"object {index}: 'mass' must be > 0 kg, got {mass}")
+    yaw = 0.0
+    if "yaw" in spec:
+        (yaw,) = _floats(spec["yaw"], 1, "yaw", index)
+    name = spec.get("name", f"{kind} {shape} {index}")
+    if not isinstance(name, str) or not name:
+        raise ValueError(f"object {index}: 'name' must be a non-empty string, got {name!r}")
+    return ObjectSpec(shape, size, rgba, xy, kind, mass, yaw, name)  # type: ignore[arg-type]
+
+
+def validate_scene(specs: Any) -> list[ObjectSpec]:
+    """Validate a list of object specs (at most 20)."""
+    if not isinstance(specs, (list, tuple)):
+        raise ValueError(f"a scene must be a scene name or a list of object specs, got {type(specs).__name__}")
+    if len(specs) > 20:
+        raise ValueError(f"a scene holds at most 20 objects, got {len(specs)}")
+    return [validate_spec(s, i) for i, s in enumerate(specs)]
+
+
+# One initial layout for the ten experiments (table frame, m): the main object in front of the hand's
+# resting place, a second spot to its right (from the robot), and the fixed distractor at the far right.
+_A = (0.0, 0.05)
+_A_NEIGHBOUR = (0.0, _A[1] - 0.068)  # beside A: two 6 cm boxes 8 mm apart (paper-8, the chain push)
+_C = (0.02, -0.12)
+_F = (0.10, 0.16)
+
+_RED, _GREEN, _BLUE = (0.85, 0.15, 0.12, 1.0), (0.15, 0.65, 0.2, 1.0), (0.15, 0.3, 0.85, 1.0)
+_YELLOW, _ORANGE, _PURPLE = (0.95, 0.85, 0.1, 1.0), (0.95, 0.5, 0.1, 1.0), (0.55, 0.2, 0.7, 1.0)
+_CYAN, _MAGENTA, _WHITE = (0.1, 0.8, 0.85, 1.0), (0.9, 0.2, 0.6, 1.0), (0.95, 0.95, 0.92, 1.0)
+_TEAL, _PINK, _GREY, _BROWN = (0.0, 0.5, 0.5, 1.0), (1.0, 0.6, 0.7, 1.0), (0.4, 0.4, 0.42, 1.0), (0.45, 0.3, 0.15, 1.0)
+
+
+def _obj(name: str, shape: str, size: tuple[float, ...], rgba: tuple[float, ...], xy: tuple[float, float],
+         kind: str = "movable", **extra: float) -> dict[str, Any]:  # fmt: skip
+    return {"name": name, "shape": shape, "size": list(size), "rgba": list(rgba), "xy": list(xy), "kind": kind, **extra}
+
+
+_FIXED_BLOCK = _obj("grey block", "box", (0.04, 0.04, 0.05), _GREY, _F, "fixed")
+PAPER_SCENES: dict[str, list[dict[str, Any]]] = {
+    "paper-1": [_obj("red box", "box", (0.03, 0.03, 0.04), _RED, _A), _FIXED_BLOCK],
+    "paper-2": [_obj("green can", "cylinder", (0.03, 0.09), _GREEN, _A)],
+    "paper-3": [_obj("blue ball", "sphere", (0.035,), _BLUE, _A, mass=0.1),
+                _obj("brown crate", "box", (0.05, 0.035, 0.04), _BROWN, _F, "fixed")],
+    "paper-4": [_obj("yellow brick", "box", (0.05, 0.03, 0.03), _YELLOW, _A, yaw=0.3)],
+    "paper-5": [_obj("orange tin", "cylinder", (0.04, 0.06), _ORANGE, _A),
+                _obj("grey post", "cylinder", (0.03, 0.12), _GREY, _F, "fixed")],
+    "paper-6": [_obj("purple tower", "box", (0.025, 0.025, 0.06), _PURPLE, _A)],
+    "paper-7": [_obj("cyan ball", "sphere", (0.03,), _CYAN, _A, mass=0.08)],
+    "paper-8": [_obj("red cube", "box", (0.03, 0.03, 0.03), _RED, _A),
+                _obj("green cube", "box", (0.03, 0.03, 0.03), _GREEN, _A_NEIGHBOUR)],
+    "paper-9": [_obj("magenta can", "cylinder", (0.03, 0.08), _MAGENTA, _A),
+                _obj("white box", "box", (0.035, 0.03, 0.035), _WHITE, _C), _FIXED_BLOCK],
+    "paper-10": [_obj("teal box", "box", (0.03, 0.04, 0.035), _TEAL, _A),
+                 _obj("pink ball", "sphere", (0.035,), _PINK, _C, mass=0.1)],
+}  # fmt: skip
+
+ILLUSION_SCENE: list[dict[str, Any]] = [
+    _obj("sticker", "box", (0.035, 0.035, 0.035), (0.9, 0.45, 0.1, 1.0), (0.0, -0.09), "sticker"),
+    _obj("truck", "truck", (0.065, 0.035, 0.04), (0.8, 0.15, 0.1, 1.0), (0.0, 0.07), mass=0.2),
+]
+
+SCENE_NAMES = (*PAPER_SCENES, "illusion", "random")
+
+
+def random_scene(rng: np.random.Generator) -> list[dict[str, Any]]:
+    """One to five objects of random shape, colour, size and kind at non-overlapping spots."""
+    n = int(rng.integers(1, 6))
+    specs: list[dict[str, Any]] = []
+    spots: list[tuple[float, float, float]] = []
+    for i in range(n):
+        shape = str(rng.choice(["box", "cylinder", "sphere", "truck"], p=[0.4, 0.3, 0.2, 0.1]))
+        kind = str(rng.choice(KINDS, p=[0.65, 0.2, 0.15]))
+        if shape == "box":
+            size = tuple(rng.uniform([0.02, 0.02, 0.02], [0.045, 0.045, 0.06]))
+        elif shape == "cylinder":
+            size = (rng.uniform(0.02, 0.04), rng.uniform(0.04, 0.12))
+        elif shape == "sphere":
+            size = (rng.uniform(0.025, 0.04),)
+        else:
+            size = (0.065, 0.035, 0.04)
+        radius = float(np.hypot(size[0], size[1] if shape in ("box", "truck") else size[0]))
+        for _ in range(50):
+            xy = (float(rng.uniform(*OBJECT_AREA[0])), float(rng.uniform(*OBJECT_AREA[1])))
+            if all(math.hypot(xy[0] - x, xy[1] - y) > radius + r + 0.01 for x, y, r in spots):
+                break
+        else:
+            continue
+        spots.append((xy[0], xy[1], radius))
+        rgba = (*rng.uniform(0.05, 1.0, size=3), 1.0)
+        specs.append(_obj(f"random {kind} {shape} {i}", shape, size, rgba, xy, kind, yaw=float(rng.uniform(-np.pi, np.pi))))
+    return specs
+
+
+def resolve_scene(scene: Any, rng: np.random.Generator) -> list[ObjectSpec]:
+    """Turn a scene name or a list of specs into validated specs; an unknown name lists the known ones."""
+    if isinstance(scene, str):
+        if scene in PAPER_SCENES:
+            return validate_scene(PAPER_SCENES[scene])
+        if scene == "illusion":
+            return validate_scene(ILLUSION_SCENE)
+        if scene == "random":
+            return validate_scene(random_scene(rng))
+        raise ValueError(f"unknown scene {scene!r}; known scenes: {', '.join(SCENE_NAMES)}")
+    return validate_scene(scene)
+
+
+def table_to_world(xy: tuple[float, float]) -> tuple[float, float]:
+    """Table-frame (x, y) to world (x, y), metres."""
+    return TABLE_CENTER[0] + xy[0], TABLE_CENTER[1] + xy[1]

@@ -1,0 +1,202 @@
+"""The artificial skin: cells with a 3-axis accelerometer, a normal-force sensor and a proximity sensor.
+
+Like the paper's hexagonal skin cells (Sec. I-A, [12]): accelerometers give the proprioceptive cue C_a,
+force and proximity the tactile cues C_f and C_p (Sec. III). The cells sit on the four long faces of the
+upper arm and the forearm (three rings each) and of the hand (two rings), plus one on the hand's tip.
+
+Per cell, computed for all cells at once from one ``getLinkStates`` query, the step's contact points and
+one ``rayTestBatch``:
+
+- accelerometer: the specific force at the cell, in the cell's frame (z = outward normal, x along the
+  link): ``R^T (a_com + alpha x r + omega x (omega x r) - g)``, with the link's COM acceleration and
+  angular acceleration from the difference of its velocities over the control step and ``r`` the cell's
+  offset from the COM; a still arm reads 9.81 m/s^2 along the world's up direction;
+- force: the sum of the normal forces of the contacts inside the cell's patch (same link, contact normal
+  within ~45 degrees of the cell's normal, nearest cell within ``patch_radius``), newtons, >= 0;
+- proximity: one ray of ``proximity_range`` along the cell's normal, cast with a mask that excludes the
+  robot's collision group: ``1 - hit_fraction``, 0 when nothing is in range, 1 on contact.
+
+Gaussian noise (settable, non-zero by default) is added to each; force is clipped at 0 and proximity to
+[0, 1]; proximity noise applies only to in-range readings, so "nothing in range" reads exactly 0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class SkinConfig:
+    """Sensor ranges and noise of the skin cells."""
+
+    accel_noise: float = 0.05  # m/s^2, std per axis; a MEMS accelerometer's noise at ~30 Hz (~5 mg)
+    force_noise: float = 0.02  # N, std; a capacitive force cell's noise floor
+    proximity_noise: float = 0.01  # std of the in-range proximity reading (unitless, of 1)
+    proximity_range: float = 0.05  # m, the issue's "about 5 cm" optical proximity sensor
+    patch_radius: float = 0.10  # m, a contact farther than this from every cell of its face is not felt
+
+
+# (link name, link length along x, half-width y, half-height z, ring positions along x, tip cell)
+_LAYOUT = (
+    ("upper_arm", 0.40, 0.045, 0.045, (0.067, 0.20, 0.333), False),
+    ("forearm", 0.40, 0.04, 0.04, (0.067, 0.20, 0.333), False),
+    ("hand", 0.14, 0.04, 0.025, (0.035, 0.105), True),
+)
+
+
+def _frame(normal: np.ndarray, along: np.ndarray) -> np.ndarray:
+    """Rotation whose columns are the cell's x (along the link), y, z (outward normal) in the link frame."""
+    y = np.cross(normal, along)
+    return np.c_[along, y, normal]
+
+
+def cell_layout() -> tuple[list[str], np.ndarray, np.ndarray, np.ndarray]:
+    """Skin links, and per cell: link slot, position and frame (3x3) in the link frame."""
+    links: list[str] = []
+    slot, pos, rot = [], [], []
+    faces = ((1, 1.0), (1, -1.0), (2, 1.0), (2, -1.0))  # +y, -y, +z, -z
+    ex = np.array([1.0, 0.0, 0.0])
+    for li, (name, length, hy, hz, rings, tip) in enumerate(_LAYOUT):
+        links.append(name)
+        for x in rings:
+            for axis, sign in faces:
+                n = np.zeros(3)
+                n[axis] = sign
+                p = np.array([x, 0.0, 0.0])
+                p[axis] = sign * (hy if axis == 1 else hz)
+                slot.append(li)
+                pos.append(p)
+                rot.append(_frame(n, ex))
+        if tip:
+            slot.append(li)
+            pos.append(np.array([length, 0.0, 0.0]))
+            rot.append(_frame(ex, np.array([0.0, 0.0, 1.0])))
+    return links, np.array(slot), np.array(pos), np.array(rot)
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross product of (N, 3) arrays (np.cross is slow on small arrays)."""
+    out = np.empty_like(a)
+    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
+    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    return out
+
+
+def quat_to_matrix(q: np.ndarray) -> np.ndarray:
+    """Rotation matrices (N, 3, 3) of quaternions (N, 4) in pybullet's (x, y, z, w) order."""
+    x, y, z, w = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    m = np.empty((len(q), 3, 3))
+    m[:, 0, 0] = 1 - 2 * (y * y + z * z)
+    m[:, 0, 1] = 2 * (x * y - z * w)
+    m[:, 0, 2] = 2 * (x * z + y * w)
+    m[:, 1, 0] = 2 * (x * y + z * w)
+    m[:, 1, 1] = 1 - 2 * (x * x + z * z)
+    m[:, 1, 2] = 2 * (y * z - x * w)
+    m[:, 2, 0] = 2 * (x * z - y * w)
+    m[:, 2, 1] = 2 * (y * z + x * w)
+    m[:, 2, 2] = 1 - 2 * (x * x + y * y)
+    return m
+
+
+class Skin:
+    """All skin cells of the robot; ``read`` turns one step's link states, contacts and rays into readings."""
+
+    def __init__(self, config: SkinConfig, gravity: float, dt: float) -> None:
+        if min(config.accel_noise, config.force_noise, config.proximity_noise) < 0:
+            raise ValueError(f"skin noise levels must be >= 0, got {config}")
+        if config.proximity_range <= 0:
+            raise ValueError(f"proximity_range must be > 0 m, got {config.proximity_range}")
+        self.config = config
+        self.links, self.slot, self.pos, self.rot = cell_layout()
+        self.n_cells = len(self.slot)
+        self.gravity = np.array([0.0, 0.0, -gravity])
+        self.dt = dt
+        self.link_ids = np.zeros(len(self.links), dtype=int)
+        self._lin_prev = np.zeros((len(self.links), 3))
+        self._ang_prev = np.zeros((len(self.links), 3))
+        self.cell_world = np.zeros((self.n_cells, 3))
+        self.normal_world = np.zeros((self.n_cells, 3))
+
+    def attach(self, link_index: dict[str, int]) -> None:
+        """Bind the skin links to the loaded robot's link indices."""
+        self.link_ids = np.array([link_index[n] for n in self.links])
+
+    def reset(self, lin_vel: np.ndarray, ang_vel: np.ndarray) -> None:
+        """Start the velocity differences from the links' current COM velocities."""
+        self._lin_prev = np.array(lin_vel, dtype=float)
+        self._ang_prev = np.array(ang_vel, dtype=float)
+
+    def geometry(self, link_pos: np.ndarray, link_rot: np.ndarray) -> np.ndarray:
+        """World positions and frames (n, 3, 3) of the cells from the skin links' frames."""
+        r_link = link_rot[self.slot]
+        self.cell_world = link_pos[self.slot] + np.einsum("nij,nj->ni", r_link, self.pos)
+        r_cell = r_link @ self.rot
+        self.normal_world = r_cell[:, :, 2]
+        return r_cell
+
+    def accelerometer(self, r_cell: np.ndarray, com: np.ndarray, lin: np.ndarray, ang: np.ndarray) -> np.ndarray:
+        """Specific force at each cell in its own frame (m/s^2), noise-free; advances the difference."""
+        a = (lin - self._lin_prev) / self.dt
+        alpha = (ang - self._ang_prev) / self.dt
+        self._lin_prev, self._ang_prev = lin, ang
+        s = self.slot
+        r = self.cell_world - com[s]
+        w = ang[s]
+        acc = a[s] + cross(alpha[s], r) + cross(w, cross(w, r)) - self.gravity
+        return np.einsum("nji,nj->ni", r_cell, acc)
+
+    def ray_endpoints(self) -> tuple[np.ndarray, np.ndarray]:
+        """Start (1 mm off the surface) and end of each cell's proximity ray, world frame."""
+        start = self.cell_world + 0.001 * self.normal_world
+        end = self.cell_world + self.config.proximity_range * self.normal_world
+        return start, end
+
+    def contact_force(self, contacts: list[Any], link_pos: np.ndarray, link_rot: np.ndarray) -> np.ndarray:
+        """Normal force per cell (N) from pybullet contact points with the robot as body A."""
+        force = np.zeros(self.n_cells)
+        if not contacts:
+            return force
+        slot_of = {int(l): i for i, l in enumerate(self.link_ids)}
+        rows = [(slot_of[c[3]], c[5], c[7], c[9]) for c in contacts if c[3] in slot_of and c[9] > 0]
+        if not rows:
+            return force
+        cslot = np.array([r[0] for r in rows])
+        p_world = np.array([r[1] for r in rows])
+        n_out = -np.array([r[2] for r in rows])  # normal on B points to A (the robot); outward is minus
+        f = np.array([r[3] for r in rows])
+        rot_t = np.transpose(link_rot[cslot], (0, 2, 1))
+        p_loc = np.einsum("cij,cj->ci", rot_t, p_world - link_pos[cslot])
+        n_loc = np.einsum("cij,cj->ci", rot_t, n_out)
+        dist = np.linalg.norm(p_loc[:, None, :] - self.pos[None, :, :], axis=2)
+        align = n_loc @ self.rot[:, :, 2].T
+        ok = (cslot[:, None] == self.slot[None, :]) & (align > 0.7) & (dist <= self.config.patch_radius)
+        dist = np.where(ok, dist, np.inf)
+        best = np.argmin(dist, axis=1)
+        felt = np.isfinite(dist[np.arange(len(rows)), best])
+        np.add.at(force, best[felt], f[felt])
+        return force
+
+    def proximity(self, rays: list[Any], force: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Proximity per cell from the ray results and whether something was in range."""
+        hit = np.fromiter((r[0] >= 0 for r in rays), dtype=bool, count=self.n_cells)
+        frac = np.fromiter((r[2] for r in rays), dtype=float, count=self.n_cells)
+        prox = np.where(hit, 1.0 - frac, 0.0)
+        touching = force > 0
+        prox[touching] = 1.0
+        return prox, hit | touching
+
+    def add_noise(
+        self, accel: np.ndarray, force: np.ndarray, prox: np.ndarray, in_range: np.ndarray, rng: np.random.Generator
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Noisy float32 readings (accel (n, 3), force (n,), proximity (n,)) from one normal draw."""
+        c = self.config
+        z = rng.standard_normal((self.n_cells, 5))
+        accel = accel + c.accel_noise * z[:, :3]
+        force = np.maximum(force + c.force_noise * z[:, 3], 0.0)
+        touching = prox >= 1.0
+        prox = np.where(in_range & ~touching, np.clip(prox + c.proximity_noise * z[:, 4], 0.0, 1.0), prox)
+        return accel.astype(np.float32), force.astype(np.float32), prox.astype(np.float32)

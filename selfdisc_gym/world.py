@@ -1,0 +1,91 @@
+"""A thin facade over one pybullet client: the physics world of one env.
+
+One :class:`BulletClient` per env (never the module-level functions, which talk to client 0), a
+guarded ``close()``, and a ``rebuild()`` that goes through ``resetSimulation`` so every episode starts
+from the same physics state bit for bit (``resetJointState`` alone keeps contact and warm-start caches;
+see the design notes on pybullet). pybullet is imported here, lazily, so ``import selfdisc_gym`` stays
+light.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+#: Collision group of the robot's links; rays are cast with a mask that excludes it.
+ROBOT_GROUP = 2
+#: Collision group of everything else (table, floor, objects).
+WORLD_GROUP = 1
+
+
+@dataclass(frozen=True)
+class PhysicsConfig:
+    """Rates of the simulation."""
+
+    control_hz: float = 30.0  # control (observation / action) rate; the paper's camera runs at video rate
+    substeps: int = 4  # physics steps per control step: 120 Hz; half the physics cost of 240 Hz, stable for these light pushes
+    gravity: float = 9.81  # m/s^2, along -z
+    solver_iterations: int = 50  # pybullet's default; enough for a few stacked contacts
+
+
+class World:
+    """Owns the pybullet client of one env and resets it to an empty world with gravity."""
+
+    def __init__(self, physics: PhysicsConfig, gui: bool = False) -> None:
+        import pybullet
+        from pybullet_utils import bullet_client
+
+        if physics.control_hz <= 0 or physics.substeps < 1:
+            raise ValueError(
+                f"control_hz must be > 0 and substeps >= 1, got {physics.control_hz} and {physics.substeps}"
+            )
+        self.physics = physics
+        self.pb = pybullet
+        mode = pybullet.GUI if gui else pybullet.DIRECT
+        self.client = bullet_client.BulletClient(connection_mode=mode)
+        if gui:
+            self.client.configureDebugVisualizer(pybullet.COV_ENABLE_GUI, 0)
+        self._closed = False
+
+    @property
+    def dt_control(self) -> float:
+        """Seconds per control step."""
+        return 1.0 / self.physics.control_hz
+
+    @property
+    def dt_physics(self) -> float:
+        """Seconds per physics substep."""
+        return self.dt_control / self.physics.substeps
+
+    def rebuild(self) -> Any:
+        """Empty the world (``resetSimulation`` frees shapes and caches) and set its parameters."""
+        c = self.client
+        c.resetSimulation()
+        c.setGravity(0.0, 0.0, -self.physics.gravity)
+        c.setPhysicsEngineParameter(
+            fixedTimeStep=self.dt_physics,
+            numSolverIterations=self.physics.solver_iterations,
+            deterministicOverlappingPairs=1,
+        )
+        return c
+
+    def step(self) -> None:
+        """Advance one control step (``substeps`` physics steps)."""
+        step = self.client.stepSimulation
+        for _ in range(self.physics.substeps):
+            step()
+
+    def is_connected(self) -> bool:
+        """Whether the client still talks to its physics server."""
+        if self._closed:
+            return False
+        try:
+            return bool(self.client.isConnected())
+        except Exception:  # pragma: no cover - a dead server
+            return False
+
+    def close(self) -> None:
+        """Disconnect; safe to call twice."""
+        if self.is_connected():
+            self.client.disconnect()
+        self._closed = True
