@@ -9,8 +9,9 @@ Discovery is scored exactly as the evaluation scores it, by `selfdisc_gym.agents
 (``METHOD.md``, evaluation protocol: a usable object is discovered when a protoobject matched to it
 has P(usable) (Eq. 5) above 0.5; anything else passing 0.5 is a false discovery, once per label).
 
-It also slims ``info`` down to small scalars (dropping the per-pixel ``perception`` state and ``seg``),
-so that subprocess workers do not pickle a few hundred kilobytes per step through their pipes.
+It also slims ``info`` down to small scalars (dropping the per-pixel ``perception`` state and ``seg``,
+keeping the intrinsic reward's raw terms as ``info["reward_terms"]``), so that subprocess workers do
+not pickle a few hundred kilobytes per step through their pipes.
 """
 
 from __future__ import annotations
@@ -65,6 +66,9 @@ class DiscoveryLog(gym.Wrapper):
         total = len(self.tracker.usable)
         found = len(self.tracker.discovered)
         out = {k: v for k, v in info.items() if not (self.slim and k in _HEAVY_INFO_KEYS)}
+        terms = info.get("perception", {}).get("reward_terms")
+        if isinstance(terms, dict):  # the raw intrinsic terms, kept for the logs
+            out["reward_terms"] = dict(terms)
         out["discovery"] = {
             "discovered": found,
             "total": total,

@@ -9,7 +9,9 @@
 - ``body_moving`` (1,) and ``touching`` (1,): P(B_M) (Eq. 1) and P(T) (Eq. 2),
 - ``joint_pos`` and ``joint_vel`` (n_joints,), and ``ee_uv`` (2,): the robot's own kinematics.
 
-Joint positions and velocities are rescaled from their Box bounds to [-1, 1] when the bounds are finite,
+The self map is average-pooled over ``map_pool`` x ``map_pool`` nodes (default 2: (1, 12, 16) at
+160x120), which keeps the policy network and the shipped model small. Joint positions and velocities
+are rescaled from their Box bounds to [-1, 1] when the bounds are finite,
 and the end effector's pixel becomes a fraction of the image (the unit of the object table's ``cx``,
 ``cy``), clipped to [-1, 2] because it may lie outside the image. Everything is float32, so
 Stable-Baselines3's ``MultiInputPolicy`` flattens each key into its MLP (``CombinedExtractor``; float
@@ -32,6 +34,8 @@ POLICY_KEYS: tuple[str, ...] = (
 _BOUNDED_KEYS = ("joint_pos", "joint_vel")
 #: Range of the end effector's pixel as a fraction of the image (it may be out of view).
 _EE_RANGE = (-1.0, 2.0)
+#: Default pooling of the self map (nodes per side averaged into one policy input).
+MAP_POOL = 2
 
 
 class PolicyObservation(gym.ObservationWrapper):
@@ -41,13 +45,18 @@ class PolicyObservation(gym.ObservationWrapper):
         env: an env whose observation is the `SelfPerception` Dict (it must hold every key of ``keys``).
         keys: the observation keys to keep; ``"image"`` is accepted for a pixel policy but is not a
             default.
+        map_pool: the self map's pooling factor (1: none); the map's sides must be divisible by it.
 
     Raises:
-        ValueError: the observation space is not a Dict, or a key is missing or not a Box.
+        ValueError: the observation space is not a Dict, a key is missing or not a Box, or ``map_pool``
+            does not divide the self map.
     """
 
-    def __init__(self, env: gym.Env, keys: tuple[str, ...] | list[str] = POLICY_KEYS) -> None:
+    def __init__(self, env: gym.Env, keys: tuple[str, ...] | list[str] = POLICY_KEYS, map_pool: int = MAP_POOL) -> None:
         super().__init__(env)
+        if not isinstance(map_pool, int) or map_pool < 1:
+            raise ValueError(f"PolicyObservation: map_pool must be a positive integer, got {map_pool!r}")
+        self.map_pool = map_pool
         space = env.observation_space
         if not isinstance(space, spaces.Dict):
             raise ValueError(f"PolicyObservation: observation_space must be a Dict, got {type(space).__name__}")
@@ -69,6 +78,11 @@ class PolicyObservation(gym.ObservationWrapper):
                 raise ValueError(f"PolicyObservation: observation key {key!r} must be a Box, got {type(sub).__name__}")
             if key == "image":
                 out[key] = sub  # uint8 image, left to SB3's NatureCNN
+            elif key == "self_map" and map_pool > 1:
+                c, gh, gw = sub.shape
+                if gh % map_pool or gw % map_pool:
+                    raise ValueError(f"PolicyObservation: map_pool={map_pool} must divide the self map's {gh}x{gw} nodes")
+                out[key] = spaces.Box(0.0, 1.0, (c, gh // map_pool, gw // map_pool), np.float32)
             elif key == "ee_uv":
                 height, width = self._image_size(space)
                 self._scale[key] = (np.zeros(2, np.float32), np.array([width, height], np.float32))
@@ -101,6 +115,10 @@ class PolicyObservation(gym.ObservationWrapper):
                 out[key] = value.copy()
                 continue
             value = value.astype(np.float32, copy=True)
+            if key == "self_map" and self.map_pool > 1:
+                c, gh, gw = value.shape
+                k = self.map_pool
+                value = value.reshape(c, gh // k, k, gw // k, k).mean(axis=(2, 4))
             if key in self._scale:
                 offset, scale = self._scale[key]
                 value = (value - offset) / scale

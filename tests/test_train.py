@@ -169,15 +169,29 @@ def test_policy_observation_keeps_the_perception_keys_and_rescales_proprioceptio
     assert set(env.observation_space.spaces) == set(POLICY_KEYS)
     obs, _ = env.reset(seed=0)
     assert "image" not in obs
+    assert obs["self_map"].shape == (1, 12, 16) and np.allclose(obs["self_map"], 0.5)  # 2x2 pooled
     assert np.allclose(obs["ee_uv"], [60 / W, 85 / H])
     obs, *_ = env.step(np.full(6, 0.5, np.float32))
     assert np.allclose(obs["joint_vel"], 0.5)  # 1.0 rad/s of a +-2 rad/s box
     assert all(v.dtype == np.float32 and env.observation_space[k].contains(v) for k, v in obs.items())
 
 
-def test_policy_observation_rejects_a_missing_key() -> None:
+def test_policy_observation_rejects_a_missing_key_and_a_pooling_that_does_not_divide() -> None:
     with pytest.raises(ValueError, match="missing"):
         PolicyObservation(SyntheticPerceptionEnv(), keys=("self_map", "depth"))
+    with pytest.raises(ValueError, match="map_pool"):
+        PolicyObservation(SyntheticPerceptionEnv(), map_pool=5)  # 24x32 nodes
+
+
+def test_policy_observation_pools_the_self_map_by_block_means() -> None:
+    env = PolicyObservation(SyntheticPerceptionEnv(), keys=("self_map",), map_pool=2)
+    grid = np.zeros((1, 24, 32), np.float32)
+    grid[0, 0, 0] = 1.0  # one node of the first 2x2 block
+    grid[0, 2:4, 4:6] = 0.8  # a whole block
+    pooled = env.observation({"self_map": grid})["self_map"]
+    assert pooled.shape == (1, 12, 16)
+    assert np.isclose(pooled[0, 0, 0], 0.25) and np.isclose(pooled[0, 1, 2], 0.8)
+    assert np.isclose(pooled.sum(), 0.25 + 0.8)
 
 
 def test_discovery_log_counts_the_touched_object_once_and_the_step_it_happened() -> None:
@@ -273,3 +287,81 @@ def test_learned_policy_holds_each_decision_for_action_repeat_calls() -> None:
     assert np.allclose(actions, [0.1, 0.1, 0.1, 0.2, 0.2, 0.2, 0.3])
     policy.reset()
     assert np.isclose(policy({})[0], 0.4)
+
+
+def test_reward_overrides_switch_exactly_the_named_terms_and_set_weights() -> None:
+    from selfdisc_gym.agents.reward_overrides import apply_reward_overrides
+    from selfdisc_gym.wrappers import PerceptionConfig
+
+    base = PerceptionConfig()
+    config = apply_reward_overrides(base, ["usable_info", "certain_bonus"], {"self_info": 2.5})
+    r = config.reward
+    assert (r.use_self_info, r.use_usable_info, r.use_certain_bonus, r.use_touch_novelty) == (False, True, True, False)
+    assert r.w_self_info == 2.5 and r.w_usable_info == base.reward.w_usable_info
+    assert config.visual_field == base.visual_field  # only the reward changes
+    with pytest.raises(ValueError, match="unknown"):
+        apply_reward_overrides(base, ["curiosity"], {})
+    with pytest.raises(ValueError, match="finite"):
+        apply_reward_overrides(base, None, {"self_info": float("nan")})
+
+
+# ------------------------------------------------------------------ the real env and perception wrapper
+
+
+@pytest.fixture(scope="module")
+def real_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A few hundred steps of `selfdisc train` on SelfDiscover-v0 with two SubprocVecEnv workers."""
+    from selfdisc_gym.agents.cli import main
+
+    out = tmp_path_factory.mktemp("train_real")
+    code = main([
+        "train", "--timesteps", "256", "--out", str(out), "--n-envs", "2", "--episode-steps", "64",
+        "--action-repeat", "2", "--eval-scenes", "paper-6", "--eval-seeds", "1000", "--eval-steps", "60",
+        "--eval-freq", "128", "--checkpoint-freq", "128", "--no-progress",
+        "--hp", "n_steps=64", "--hp", "batch_size=64", "--hp", "n_epochs=2",
+    ])
+    assert code == 0
+    return out
+
+
+def test_real_training_writes_logs_checkpoints_and_held_out_evaluation(real_run: Path) -> None:
+    out = real_run
+    assert (out / "model.zip").is_file()
+    assert {p.name for p in (out / "checkpoints").glob("*.zip")} >= {"ppo_128_steps.zip", "ppo_256_steps.zip"}
+    assert list((out / "tb").rglob("events.out.tfevents.*"))
+    history = json.loads((out / "eval" / "evaluations.json").read_text())
+    assert [h["summary"]["timesteps"] for h in history] == [128, 256]
+    run = history[-1]["runs"][0]
+    assert (run["scene"], run["seed"], run["total"]) == ("paper-6", 1000, 1)  # paper-6: one movable object
+    assert 0 < run["steps"] <= 60
+
+
+def test_real_training_intrinsic_reward_is_nonzero_and_finite_and_extrinsic_zero(real_run: Path) -> None:
+    summary = json.loads((real_run / "train.json").read_text())
+    assert summary["timesteps"] == 256
+    assert np.isfinite(summary["intrinsic_mean"]) and summary["intrinsic_abs_mean"] > 0
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    (event_dir,) = {e.parent for e in (real_run / "tb").rglob("events.out.tfevents.*")}
+    acc = EventAccumulator(str(event_dir))
+    acc.Reload()
+    assert all(e.value == 0.0 for e in acc.Scalars("reward/extrinsic_step"))  # SelfDiscover's reward is 0
+    assert all(np.isfinite(e.value) and e.value != 0 for e in acc.Scalars("reward/intrinsic_step"))
+    assert "discovery/rate" in acc.Tags()["scalars"]
+
+
+def test_trained_model_plugs_into_the_evaluation_as_a_policy(real_run: Path) -> None:
+    import gymnasium as gym
+
+    from selfdisc_gym.agents.episode import run_episode
+    from selfdisc_gym.agents.policies import make_policy
+    from selfdisc_gym.wrappers import SelfPerception
+
+    env = SelfPerception(gym.make("selfdisc_gym:SelfDiscover-v0", max_episode_steps=30))
+    try:
+        policy = make_policy(str(real_run / "model.zip"), env, seed=0)
+        assert policy.action_repeat == 2
+        record = run_episode(env, policy, "paper-7", 5, 30)
+    finally:
+        env.close()
+    assert record["n_steps"] == 30
