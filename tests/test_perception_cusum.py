@@ -24,16 +24,17 @@ def test_step_alarms_within_three_samples_of_the_step() -> None:
     assert max(delays) <= 3, delays
 
 
-def test_false_alarm_rate_on_stationary_noise_is_below_one_in_1000() -> None:
-    """Bound: 1e-3 per channel and sample, half the P(change | still) = 0.002 the filter assumes."""
+def test_false_alarm_rate_on_stationary_noise_is_below_one_in_100() -> None:
+    """Bound: 1e-2 per channel and sample, half the P(change | still) = 0.02 the filter assumes (the
+    10-sample window makes sigma itself noisy, hence a rate well above a known-sigma CUSUM's)."""
     rng = np.random.default_rng(1)
     n, steps = 60, 3000
     det = CusumDetector(n)
     x = rng.normal(9.81, 0.02, (steps, n))
     alarms = sum(int(det.update(row)[0].sum()) for row in x)
     rate = alarms / (n * (steps - det.config.window))
-    assert rate < 1e-3, rate
-    assert rate < det.config.p_change_still
+    assert rate < 1e-2, rate
+    assert rate < det.config.p_change_still / 2
 
 
 def test_variance_floor_applies_to_a_constant_signal() -> None:
@@ -93,11 +94,11 @@ def test_p_body_moving_follows_a_moving_still_pattern_like_fig2() -> None:
     filt = ArmMotionFilter(x.shape[1])
     p = np.array([filt.update(row) for row in x])
     assert p.min() >= 0.01 - 1e-12 and p.max() <= 0.99 + 1e-12
-    # ignore 10 samples after each change (detection delay) and the first window
+    # ignore 2 windows after each change (the re-estimation lag after a stop) and the first 3 windows
     settled = np.ones(len(p), dtype=bool)
     for k in np.flatnonzero(np.diff(moving.astype(int)) != 0) + 1:
-        settled[k : k + 10] = False
-    settled[:15] = False
+        settled[k : k + 20] = False
+    settled[:30] = False
     assert p[settled & moving].mean() > 0.9
     assert p[settled & ~moving].mean() < 0.1
     acc = np.mean((p[settled] > 0.5) == moving[settled])

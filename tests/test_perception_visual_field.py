@@ -42,41 +42,50 @@ def test_printed_form_drifts_from_one_half_without_evidence() -> None:
     assert p[5:-5, 5:-5].max() < 0.4  # why METHOD.md keeps this form behind a flag
 
 
+STEPS = 115  # the blob moves one node (5 px) every 5 frames, 1 px per frame like the simulated arm
+
+
+def _col(k: int) -> int:
+    return 2 + k // 5
+
+
 def test_blob_moving_with_the_body_becomes_self_and_learns_its_direction() -> None:
     vf = VisualField(GRID)
-    for k in range(24):
-        p = vf.update(_blob(2 + k), 0.99)  # one node per frame to the right while the arm moves
-    col = 2 + 23
+    for k in range(STEPS):
+        p = vf.update(_blob(_col(k)), 0.99)  # to the right while the arm moves
+    col = _col(STEPS - 1)
     assert p[10:14, col : col + 4].mean() > 0.9
     w = vf.p_w[:, 10:14, col : col + 4].mean(axis=(1, 2))
-    assert w[4] == w.max() and w[4] > 2 * w[3]  # right beats left
+    # with the slow-motion prior (motion_rate) "stay" keeps most mass; among the moves right wins
+    assert w[4] == w[1:].max() and w[4] > 1.2 * w[3]
 
 
 def test_self_belief_leaves_the_trail_of_a_moving_arm() -> None:
     vf = VisualField(GRID)
-    for k in range(24):
-        p = vf.update(_blob(2 + k), 0.99)
-    trail = p[10:14, 4:14]  # nodes the blob covered 12 to 22 frames ago, still while the arm moves
+    for k in range(STEPS):
+        p = vf.update(_blob(_col(k)), 0.99)
+    trail = p[10:14, 4:14]  # nodes the blob left 50 to 100 frames ago, still while the arm moves
     assert trail.mean() < 0.4
 
 
 def test_blob_moving_while_the_body_is_still_becomes_out() -> None:
     vf = VisualField(GRID)
-    for k in range(24):
-        p = vf.update(_blob(2 + k), 0.0)
-    col = 2 + 23
+    for k in range(STEPS):
+        p = vf.update(_blob(_col(k)), 0.0)
+    col = _col(STEPS - 1)
     assert p[10:14, col : col + 4].mean() < 0.2
     assert abs(p[0:4, 0:4].mean() - 0.5) < 1e-9  # far away nothing changes
 
 
 def test_self_belief_persists_while_everything_is_still() -> None:
     vf = VisualField(GRID)
-    for k in range(24):
-        vf.update(_blob(2 + k), 0.99)
-    before = vf.p_self[10:14, 25:29].mean()
+    for k in range(STEPS):
+        vf.update(_blob(_col(k)), 0.99)
+    col = _col(STEPS - 1)
+    before = vf.p_self[10:14, col : col + 4].mean()
     for _ in range(60):
         p = vf.update(np.zeros(GRID), 0.01)
-    assert p[10:14, 25:29].mean() > 0.6 and before > 0.9
+    assert p[10:14, col : col + 4].mean() > 0.6 and before > 0.9
 
 
 def test_line_prior_peaks_on_the_segment_and_is_zero_without_an_end_effector() -> None:

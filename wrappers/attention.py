@@ -7,7 +7,8 @@ map are returned at full resolution):
 1. **Segments.** The image is smoothed, each pixel is labelled by colour (hue bin when saturated,
    intensity bin otherwise) and the connected regions of equal label are the segments (pixels on a
    label boundary belong to none). Segments smaller than ``min_area_frac`` or larger than
-   ``max_area_frac`` of the image (table, floor) are dropped.
+   ``max_area_frac`` of the image, or touching more than ``max_borders`` image borders (table,
+   floor, wall), are background and dropped.
 2. **Saliency** of each segment: a weighted sum of colour contrast (chroma distance to the image
    mean), intensity contrast (lightness distance to the image mean), colour bias (similarity to
    reference colours, or chroma when none are given) and optical flow (mean frame-difference motion
@@ -19,9 +20,12 @@ map are returned at full resolution):
    attention moves on. Free slots take the most salient unattended, uninhibited segments; when all
    slots are taken, a candidate replaces the least salient slot only if it is ``replace_margin``
    times more salient and that slot is at least ``min_age`` frames old.
-4. **O_M** per protoobject: a soft ramp of its centroid displacement over ``history`` frames, and
-   **V_M** per pixel: the frame-difference motion, raised to each moving protoobject's P(O_M) on its
-   mask (the protoobject saliency map with motion is the visual input of the self grid).
+4. **O_M** per protoobject: a soft ramp of the rigid translation of its box over ``history`` frames
+   (``rigid_shift``: edges on the image border do not count, and the two edges of an axis must move
+   together, so an arm covering one side of a still object is not motion), and **V_M** per pixel:
+   the frame-difference motion, raised to each segment's two-frame rigid shift on its pixels and to
+   each protoobject's P(O_M) on its mask (the saliency map with motion is the visual input of the
+   self grid; a uniform arm shows frame differences only on its outline).
 """
 
 from __future__ import annotations
@@ -46,7 +50,8 @@ class AttentionConfig:
     min_value: int = 40  # HSV value below which a pixel is dark (achromatic); chosen, idem
     value_bins: int = 5  # lightness bins of achromatic pixels; chosen, idem
     min_area_frac: float = 0.0008  # smallest segment, fraction of image area; chosen, idem
-    max_area_frac: float = 0.12  # largest segment (bigger is background); chosen, idem
+    max_area_frac: float = 0.3  # largest segment (bigger is background); chosen, idem
+    max_borders: int = 2  # a segment touching more image borders is background (table, wall); chosen
     w_colour: float = 0.3  # weight of colour contrast; chosen (saliency weights), idem
     w_intensity: float = 0.2  # weight of intensity contrast; chosen, idem
     w_bias: float = 0.2  # weight of colour bias; chosen, idem
@@ -67,7 +72,8 @@ class AttentionConfig:
     history: int = 5  # frames over which protoobject displacement is measured; chosen, idem
     move_low: float = 0.8  # displacement (pixels at 160 wide) read as still; chosen, idem
     move_high: float = 2.0  # displacement (pixels at 160 wide) read as moving; chosen, idem
-    area_change_max: float = 0.35  # relative area change above which displacement is occlusion; chosen
+    segment_move_low: float = 1.0  # two-frame shift of a segment (px at 160 wide) read as still; chosen
+    segment_move_high: float = 2.5  # two-frame shift of a segment read as moving (V_M fill); chosen
 
     def __post_init__(self) -> None:
         if self.n_slots < 1:
@@ -88,6 +94,7 @@ class AttentionOutput:
     motion: np.ndarray  # (h, w) float32 frame-difference motion in [0, 1], working resolution
     labels: np.ndarray  # (H, W) int32 segment label per pixel (0: none)
     labels_work: np.ndarray  # (h, w) int32 segment labels at the working resolution
+    segment_moving: np.ndarray  # (n_labels,) rigid-shift motion of every segment in [0, 1]
     valid: np.ndarray  # (K,) bool
     ids: np.ndarray  # (K,) int64 protoobject id (-1 when empty)
     new: np.ndarray  # (K,) bool, slot got a new protoobject this frame
@@ -123,6 +130,7 @@ class Attention:
     def reset(self) -> None:
         k = self.config.n_slots
         self._prev_grey: np.ndarray | None = None
+        self._prev_seg: tuple[np.ndarray, ...] | None = None
         self._next_id = 0
         self.valid = np.zeros(k, dtype=bool)
         self.ids = np.full(k, -1, dtype=np.int64)
@@ -133,8 +141,7 @@ class Attention:
         self.sal = np.zeros(k)
         self.age = np.zeros(k, dtype=np.int64)
         self.missing = np.zeros(k, dtype=np.int64)
-        self._hist = np.zeros((k, self.config.history + 1, 2))
-        self._hist_area = np.zeros((k, self.config.history + 1))
+        self._hist = np.zeros((k, self.config.history + 1, 4))  # box edges x0, y0, x1, y1
         self._hist_n = np.zeros(k, dtype=np.int64)
         self._ior: list[tuple[np.ndarray, int]] = []  # (centre u, v), frames left
 
@@ -179,6 +186,10 @@ class Attention:
         area = stats[:, cv2.CC_STAT_AREA].astype(np.float64)
         total = float(self.wh * self.ww)
         keep = (area >= c.min_area_frac * total) & (area <= c.max_area_frac * total)
+        x0, y0 = stats[:, cv2.CC_STAT_LEFT], stats[:, cv2.CC_STAT_TOP]
+        x1, y1 = x0 + stats[:, cv2.CC_STAT_WIDTH], y0 + stats[:, cv2.CC_STAT_HEIGHT]
+        borders = ((x0 <= 1).astype(int) + (y0 <= 1) + (x1 >= self.ww - 1) + (y1 >= self.wh - 1))
+        keep &= borders <= c.max_borders
         keep[0] = False
         lab_f = lab.reshape(-1, 3).astype(np.float64)
         safe_area = np.maximum(area, 1.0)
@@ -194,11 +205,15 @@ class Attention:
             bias = np.exp(-(d / 30.0) ** 2)
         else:
             bias = np.clip(np.hypot(mean_lab[:, 1] - 128.0, mean_lab[:, 2] - 128.0) / 60.0, 0, 1)
+        seg_ids = np.flatnonzero(keep)
+        edges_all = np.stack([x0, y0, x1, y1], axis=1).astype(np.float64)
+        seg_move = np.zeros(n)
+        seg_move[seg_ids] = self._segment_motion(edges_all[seg_ids], mean_lab[seg_ids], cents[seg_ids])
+        flow = np.maximum(np.clip(seg_motion * 3.0, 0, 1), seg_move)
         score = (c.w_colour * colour_contrast + c.w_intensity * intensity_contrast
-                 + c.w_bias * bias + c.w_motion * np.clip(seg_motion * 3.0, 0, 1))
+                 + c.w_bias * bias + c.w_motion * flow)
         score = np.where(keep, score, 0.0)
 
-        seg_ids = np.flatnonzero(keep)
         seg_box = stats[seg_ids, :4].astype(np.float64)
         seg_cent = cents[seg_ids]
         seg_lab = mean_lab[seg_ids]
@@ -286,7 +301,7 @@ class Attention:
         sx, sy = self._to_full
         scale4 = np.array([sx, sy, sx, sy])
         return AttentionOutput(
-            saliency=saliency, motion=motion, labels=full, labels_work=labels,
+            saliency=saliency, motion=motion, labels=full, labels_work=labels, segment_moving=seg_move,
             valid=self.valid.copy(), ids=self.ids.copy(), new=new, segment=segment,
             bbox=self.bbox * scale4, centroid=self.centroid * scale4[:2], area=self.area * sx * sy,
             colour=self.colour.copy(), slot_saliency=self.sal.copy(), p_moving=p_moving, masks=masks,
@@ -300,24 +315,65 @@ class Attention:
         self.colour[i] = lab
         self.sal[i] = score
         self._hist[i] = np.roll(self._hist[i], 1, axis=0)
-        self._hist_area[i] = np.roll(self._hist_area[i], 1)
-        self._hist[i, 0] = cent
-        self._hist_area[i, 0] = area
+        self._hist[i, 0] = (box[0], box[1], box[0] + box[2], box[1] + box[3])
         self._hist_n[i] += 1
 
     def _slot_motion(self, assigned: np.ndarray) -> np.ndarray:
+        """P(O_M): soft ramp of the rigid translation (``rigid_shift``) of each slot's box over
+        ``history`` frames."""
         c = self.config
         n = np.minimum(self._hist_n, c.history + 1)
         idx = np.maximum(n - 1, 0)
         rows = np.arange(c.n_slots)
-        disp = np.linalg.norm(self._hist[:, 0] - self._hist[rows, idx], axis=1) / self._px_scale
-        a0 = self._hist_area[:, 0]
-        a1 = self._hist_area[rows, idx]
-        area_change = np.abs(a0 - a1) / np.maximum(np.maximum(a0, a1), 1.0)
+        disp = rigid_shift(self._hist[:, 0], self._hist[rows, idx], self.ww, self.wh) / self._px_scale
         ramp = np.clip((disp - c.move_low) / (c.move_high - c.move_low), 0.0, 1.0)
-        ramp = np.where(area_change > c.area_change_max, 0.0, ramp)
         seen = self.valid & (assigned >= 0) & (n >= 2)
+        self.last_displacement = np.where(seen, disp, 0.0)
         return np.where(seen, ramp, 0.0)
+
+    def _segment_motion(self, edges: np.ndarray, lab: np.ndarray, cent: np.ndarray) -> np.ndarray:
+        """Rigid shift of every kept segment over two frames, each matched to its nearest previous
+        segment of similar colour (pixels at 160 wide); 0 for segments with no match."""
+        c = self.config
+        m = len(edges)
+        disp = np.zeros(m)
+        past = edges.copy()
+        if self._prev_seg is not None and m and len(self._prev_seg[0]):
+            p_edges, p_past, p_lab, p_cent = self._prev_seg
+            dist = np.linalg.norm(cent[:, None, :] - p_cent[None], axis=2) / self._diag
+            cdist = np.linalg.norm(lab[:, None, :] - p_lab[None], axis=2)
+            cost = dist / c.match_max_dist + cdist / c.match_max_colour
+            cost = np.where((dist < c.match_max_dist) & (cdist < c.match_max_colour), cost, np.inf)
+            j = np.argmin(cost, axis=1)
+            ok = np.isfinite(cost[np.arange(m), j])
+            past = np.where(ok[:, None], p_edges[j], edges)
+            two_ago = np.where(ok[:, None], p_past[j], edges)
+            disp = np.where(ok, rigid_shift(edges, two_ago, self.ww, self.wh), 0.0) / self._px_scale
+        self._prev_seg = (edges, past, lab, cent)
+        return np.clip((disp - c.segment_move_low) / (c.segment_move_high - c.segment_move_low), 0.0, 1.0)
+
+
+def rigid_shift(now: np.ndarray, past: np.ndarray, width: float, height: float) -> np.ndarray:
+    """Rigid translation (pixels) of boxes given as edges (x0, y0, x1, y1), (n, 4) each.
+
+    An edge counts only if it is off the image border in both frames; the translation along an
+    axis is the smaller shift of its two edges when both move the same way (0 when they disagree,
+    as when the arm covers or uncovers one side of a still object), or the one valid edge's shift."""
+    lim_hi = np.array([width, height]) - 1.0
+    on_border = np.zeros(now.shape, dtype=bool)
+    on_border[:, :2] = (now[:, :2] <= 1.0) | (past[:, :2] <= 1.0)
+    on_border[:, 2:] = (now[:, 2:] >= lim_hi) | (past[:, 2:] >= lim_hi)
+    d = now - past
+    ok = ~on_border
+
+    def axis(a: int, b: int) -> np.ndarray:
+        da, db = d[:, a], d[:, b]
+        agree = np.sign(da) == np.sign(db)
+        two = np.where(agree, np.sign(da) * np.minimum(np.abs(da), np.abs(db)), 0.0)
+        one = np.where(ok[:, a], da, np.where(ok[:, b], db, 0.0))
+        return np.where(ok[:, a] & ok[:, b], two, one)
+
+    return np.hypot(axis(0, 2), axis(1, 3))
 
 
 def _box_iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -149,9 +149,9 @@ class PerceptionStack:
         att = self.attention.update(image)
         labels = att.labels_work
         n_lab = int(labels.max()) + 1
-        om_label = np.zeros(n_lab, dtype=np.float32)
+        om_label = att.segment_moving[:n_lab].astype(np.float32).copy()
         seen = att.valid & (att.segment > 0)
-        om_label[att.segment[seen]] = att.p_moving[seen]
+        om_label[att.segment[seen]] = np.maximum(om_label[att.segment[seen]], att.p_moving[seen])
         v_pix = np.maximum(att.motion, om_label[labels])
         v_m = self._pool(v_pix)
         t3 = time.perf_counter()
@@ -164,13 +164,15 @@ class PerceptionStack:
         tm["visual_field"] = t4 - t3
 
         # layer 2: Eq. 3, low-level evidence = mean visual-field P(S) under each mask
-        self.p_self[att.new] = cfg.protoobject.prior
-        self.p_usable[att.new] = cfg.usability.prior
         flat = labels.ravel()
         cnt = np.bincount(flat, minlength=n_lab)
         mean_s = np.bincount(flat, weights=work_vis.ravel().astype(np.float64), minlength=n_lab)
         mean_s = mean_s / np.maximum(cnt, 1)
         p_vis = np.where(seen, mean_s[att.segment], 0.5)
+        po_cfg = cfg.protoobject
+        start = p_vis if po_cfg.start_from_visual_field else np.full_like(p_vis, po_cfg.prior)
+        self.p_self[att.new] = np.clip(start[att.new], po_cfg.p_min, po_cfg.p_max)
+        self.p_usable[att.new] = cfg.usability.prior
         upd = protoobject_self_update(self.p_self, att.p_moving, self.p_body_moving, p_touch, p_vis,
                                       cfg.protoobject)
         self.p_self = np.where(seen, upd, self.p_self)

@@ -8,6 +8,8 @@ and the same for Out, then normalised. While the arm touches something the proto
 not evidence about self. O_M is soft (P(O_M) in [0, 1]) and is marginalised too. The low-level
 evidence enters through the prior: before each update P(S_prev) is pulled towards the visual-field
 P(S) under the protoobject's mask, P(S_prev) <- (1 - beta) P(S_prev) + beta * mean_mask P(S).
+A newly attended protoobject starts from that visual-field mean (``start_from_visual_field``, a
+declared choice) rather than from 0.5, so a re-attended arm part is not taken for an unknown object.
 The posterior is clamped to [p_min, p_max].
 """
 
@@ -29,7 +31,8 @@ class ProtoobjectConfig:
     p_move_out_body_moving: float = 0.1  # P(O_M=1 | B_M=1, Out); chosen, idem
     p_move_out_body_still: float = 0.1  # P(O_M=1 | B_M=0, Out); chosen, idem
     low_level_weight: float = 0.1  # beta: pull of the visual-field P(S) under the mask; chosen, idem
-    prior: float = 0.5  # P(self) of a newly attended protoobject; chosen (no knowledge)
+    prior: float = 0.5  # P(self) of a newly attended protoobject without visual-field start; chosen
+    start_from_visual_field: bool = True  # a new protoobject starts at the mean P(S) under its mask; chosen
     p_min: float = 0.01  # lower clamp; chosen (as P(B_M), METHOD.md "Signals")
     p_max: float = 0.99  # upper clamp; chosen, idem
 

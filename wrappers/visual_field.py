@@ -16,13 +16,18 @@ L_s = P(V_M, B_M | S = s) is marginalised over P(B_M) with a soft V_M in [0, 1]:
 
     L_s = sum_b P(B_M = b) [V_M l(1 | b, s) + (1 - V_M) l(0 | b, s)]
 
-with the likelihood table ``l`` of ``VisualFieldConfig``. Under B_M = 1 a still node is evidence
+with the likelihood table ``l`` of ``VisualFieldConfig``; its B_M = 1 rows are the rates at which
+arm nodes and other nodes showed motion evidence while the simulated arm moved (0.3 and 0.03 per
+frame, measured against the renderer's segmentation on two scenes). Under B_M = 1 a still node is evidence
 against self (so self belief leaves the arm's trail); under B_M = 0 a still node is no evidence
 either way and a moving node is evidence for out. P(W) is mixed with the uniform distribution by a
 small ``velocity_mixing`` before each prediction (P_A is applied every frame; without it P(W_stay)
 decays to 0). Only the body moves self content, so with ``body_gated_motion`` the direction prior
-is P_A(d | B_M) = P(B_M) P_A(d) + (1 - P(B_M)) [d = stay]: a still arm's self belief stays where the
-arm is instead of flowing on along its last learned velocity (a declared choice). ``printed_form=True`` uses Eq. 7 exactly as printed (P(W_d) inside the epsilon branch).
+is P_A(d | B_M) = r P(B_M) P_A(d) + (1 - r P(B_M)) [d = stay]: a still arm's self belief stays where
+the arm is instead of flowing on along its last learned velocity, and a moving arm's belief moves by
+one node only in the fraction r = ``motion_rate`` of frames that matches the arm's image speed
+(about 1 pixel per frame against 5-pixel nodes; r = 1 is the paper's every-frame shift). Both are
+declared choices. ``printed_form=True`` uses Eq. 7 exactly as printed (P(W_d) inside the epsilon branch).
 
 Top-down (section IV-C): P(E) is a smoothed mixture of Gaussians along the straight line from an
 image corner (bottom-left by default) to the end effector's pixel, maximised with the masks of the
@@ -48,16 +53,17 @@ class VisualFieldConfig:
     decimation: int = 5  # pixels per node side; paper Table II (5x5 pixels/node)
     p_a: tuple[float, float, float, float, float] = (0.1, 0.225, 0.225, 0.225, 0.225)  # P_A; Table II
     eps: float = 1e-4  # non-constant velocity epsilon; paper Table II
-    l_move_body_moving_self: float = 0.8  # l(V=1 | B=1, S=1); chosen, see METHOD.md "Left open"
-    l_still_body_moving_self: float = 0.35  # l(V=0 | B=1, S=1); chosen, idem
-    l_move_body_moving_out: float = 0.15  # l(V=1 | B=1, S=0); chosen, idem
-    l_still_body_moving_out: float = 0.85  # l(V=0 | B=1, S=0); chosen, idem
+    l_move_body_moving_self: float = 0.3  # l(V=1 | B=1, S=1); measured rate on arm nodes, METHOD.md "Left open"
+    l_still_body_moving_self: float = 0.7  # l(V=0 | B=1, S=1); 1 - the above, idem
+    l_move_body_moving_out: float = 0.03  # l(V=1 | B=1, S=0); measured rate off the arm, idem
+    l_still_body_moving_out: float = 0.97  # l(V=0 | B=1, S=0); 1 - the above, idem
     l_move_body_still_self: float = 0.05  # l(V=1 | B=0, S=1); chosen, idem
     l_still_body_still_self: float = 0.9  # l(V=0 | B=0, S=1); chosen, idem (equal to out's: no evidence)
-    l_move_body_still_out: float = 0.15  # l(V=1 | B=0, S=0); chosen, idem
+    l_move_body_still_out: float = 0.08  # l(V=1 | B=0, S=0); chosen (mildly out), idem
     l_still_body_still_out: float = 0.9  # l(V=0 | B=0, S=0); chosen, idem
     velocity_mixing: float = 0.1  # P(W) <- (1-m) P(W) + m/5 before predicting; chosen, module docstring
     body_gated_motion: bool = True  # P_A(d | B_M): still body, still self; chosen, module docstring
+    motion_rate: float = 0.2  # r: node shifts per frame of a moving arm (~1 px/frame / 5 px); chosen, idem
     p_min: float = 0.01  # lower clamp of P(S); chosen (keeps nodes responsive)
     p_max: float = 0.99  # upper clamp of P(S); chosen, idem
     printed_form: bool = False  # True: Eq. 7 exactly as printed; METHOD.md "Layer 1" (flag only)
@@ -67,6 +73,8 @@ class VisualFieldConfig:
             raise ValueError(f"VisualFieldConfig.decimation must be >= 1, got {self.decimation}")
         if len(self.p_a) != 5 or abs(sum(self.p_a) - 1) > 1e-6 or min(self.p_a) <= 0:
             raise ValueError(f"VisualFieldConfig.p_a must be 5 positive numbers summing to 1, got {self.p_a}")
+        if not 0 < self.motion_rate <= 1:
+            raise ValueError(f"VisualFieldConfig.motion_rate must lie in (0, 1], got {self.motion_rate}")
         if not 0 < self.eps < 0.5:
             raise ValueError(f"VisualFieldConfig.eps must lie in (0, 0.5), got {self.eps}")
 
@@ -147,7 +155,8 @@ class VisualField:
         pw = (1 - c.velocity_mixing) * self.p_w + c.velocity_mixing / 5.0
         p_a = self._p_a
         if c.body_gated_motion:
-            p_a = float(p_body_moving) * p_a + (1.0 - float(p_body_moving)) * self._stay
+            g = c.motion_rate * float(p_body_moving)
+            p_a = g * p_a + (1.0 - g) * self._stay
         s_d = np.stack([shift(self.p_self, dr, dc, 0.5) for dr, dc in _DIRS])
         w_d = np.stack([shift(pw[i], dr, dc, 0.2) for i, (dr, dc) in enumerate(_DIRS)])
         eps = c.eps
