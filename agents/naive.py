@@ -4,7 +4,8 @@ The paper's robot "has preprogrammed naive motion and it is not goal directed": 
 the table, touches and pushes what happens to be there, and rests now and then. :class:`NaiveMotion`
 does this with smooth random sweeps of the hand just above the table: a sweep picks a distance from the
 shoulder and swings the shoulder pan across the table (a pure joint-space sweep: only the pan joint
-turns), or slides the hand towards or away from the body; between sweeps the arm sometimes lifts, and
+turns), or slides the hand towards or away from the body; the sweeps' distances visit the table's
+bands in shuffled rounds, so every few sweeps pass over every part of the area; between sweeps the arm sometimes lifts, and
 sometimes holds still for a while, so that frames with a static arm exist (about a quarter of the time).
 Each segment follows a minimum-jerk profile; the joint targets come from the arm's analytic inverse
 kinematics for a hand pointing down (``selfdisc_gym.robot.hand_down_ik``). The policy knows the robot and
@@ -46,8 +47,9 @@ class NaiveConfig:
     lift_height: tuple[float, float] = (0.08, 0.2)  # m, hand tip above the table when lifted
     pan_speed: tuple[float, float] = (0.35, 0.75)  # rad/s, mean pan speed of a sweep
     hand_speed: float = 0.25  # m/s, mean hand speed of approach, radial and lift moves
-    p_still: float = 0.45  # probability of a still phase after a move
-    still_time: tuple[float, float] = (0.6, 1.6)  # s, duration of a still phase
+    p_still: float = 0.65  # probability of a still phase after a sweep: the arm rests about a quarter of the time
+    still_time: tuple[float, float] = (0.8, 2.0)  # s, duration of a still phase
+    bands: int = 5  # the radius range is cut into this many bands, visited in shuffled rounds (~7 cm each)
     p_radial: float = 0.25  # probability that a sweep slides radially instead of swinging the pan
     p_lift: float = 0.2  # probability of lifting the hand between sweeps
 
@@ -68,12 +70,23 @@ class NaiveMotion:
         self._still = 0
         self._pose: np.ndarray | None = None  # (x, y, z, roll, wrist_2) of the hand, last planned
         self._queue: list[tuple[str, np.ndarray | int]] = []
+        self._bands: list[int] = []
 
     def reset(self, seed: int | None = None) -> None:
         """Forget the current plan (a new episode); reseed when ``seed`` is given."""
         if seed is not None:
             self.rng = np.random.default_rng(seed)
-        self._segment, self._t, self._still, self._pose, self._queue = None, 0, 0, None, []
+        self._segment, self._t, self._still, self._pose, self._queue, self._bands = None, 0, 0, None, [], []
+
+    def _radius(self) -> float:
+        """A sweep radius: uniform within the next band of a shuffled round, so a round covers the area."""
+        c = self.config
+        if not self._bands:
+            self._bands = self.rng.permutation(c.bands).tolist()
+        band = self._bands.pop()
+        lo, hi = c.radius
+        width = (hi - lo) / c.bands
+        return lo + width * (band + self.rng.uniform())
 
     # poses are (x, y, z, roll, wrist_2) of the hand's tip, world frame
     def _polar_pose(self, r: float, th: float, z: float, roll: float, w2: float) -> np.ndarray:
@@ -90,7 +103,7 @@ class NaiveMotion:
             r0, r1 = rng.permutation(np.array(c.radius))
             start, end = self._polar_pose(r0, th, z, roll, w2), self._polar_pose(r1, th, z, roll, w2)
         else:
-            r = rng.uniform(*c.radius)
+            r = self._radius()
             th0, th1 = rng.permutation(np.array(c.pan))
             start, end = self._polar_pose(r, th0, z, roll, w2), self._polar_pose(r, th1, z, roll, w2)
         self._queue.append(("move", start))

@@ -50,6 +50,7 @@ class Camera:
         )
         # pybullet's matrices are column-major lists of 16 floats
         self._mvp = np.array(self.proj).reshape(4, 4).T @ np.array(self.view).reshape(4, 4).T
+        self._rows = tuple(tuple(float(v) for v in self._mvp[i]) for i in (0, 1, 3))
         self.renderer = client.ER_TINY_RENDERER
         self.light_direction = [0.4, 0.3, 1.0]
         self.light_strength = 1.0
@@ -110,8 +111,7 @@ class Camera:
         rgb = cv2.cvtColor(np.asarray(rgba, dtype=np.uint8).reshape(c.height, c.width, 4), cv2.COLOR_RGBA2RGB)
         seg = np.asarray(seg).reshape(c.height, c.width)
         if self.background is not None:
-            empty = seg < 0
-            rgb[empty] = self.background[empty]
+            cv2.copyTo(self.background, (seg < 0).view(np.uint8), rgb)
         return rgb, seg
 
     def add_noise(self, rgb: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -125,7 +125,11 @@ class Camera:
 
     def project_point(self, point: Any) -> np.ndarray:
         """Pixel (u, v) of one world point as float32 (2,); the per-step fast path of ``project``."""
-        x, y, z, w = self._mvp @ (point[0], point[1], point[2], 1.0)
+        px, py, pz = point[0], point[1], point[2]
+        (a0, a1, a2, a3), (b0, b1, b2, b3), (d0, d1, d2, d3) = self._rows
+        x = a0 * px + a1 * py + a2 * pz + a3
+        y = b0 * px + b1 * py + b2 * pz + b3
+        w = d0 * px + d1 * py + d2 * pz + d3
         w = w if abs(w) > 1e-9 else 1e-9
         c = self.config
         return np.array([(x / w + 1.0) * 0.5 * c.width, (1.0 - y / w) * 0.5 * c.height], dtype=np.float32)

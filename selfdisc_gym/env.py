@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 from typing import Any
 
+import cv2
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
@@ -15,7 +16,7 @@ from selfdisc_gym.camera import Camera, CameraConfig
 from selfdisc_gym.objects import build_object, build_stage
 from selfdisc_gym.robot import N_JOINTS, VELOCITY_LIMITS, Robot
 from selfdisc_gym.scenes import SCENE_NAMES, ObjectSpec, resolve_scene, validate_scene
-from selfdisc_gym.skin import Skin, SkinConfig, quat_to_matrix
+from selfdisc_gym.skin import Skin, SkinConfig
 from selfdisc_gym.world import ROBOT_GROUP, WORLD_GROUP, PhysicsConfig, World
 
 #: A joint moving faster than this (rad/s) counts as the arm moving (``info["arm_moving"]``).
@@ -186,9 +187,9 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
         self.specs: list[ObjectSpec] = []
         self.object_uids: list[int] = []
         self._objects_info: list[dict[str, Any]] = []
-        self._start_xyz = np.zeros((0, 3))
-        self._moved = np.zeros(0, dtype=bool)
-        self._seg_lut = np.zeros(1, dtype=np.int32)
+        self._start_xyz: list[tuple[float, float, float]] = []
+        self._moved: list[bool] = []
+        self._seg_lut = np.zeros(256, dtype=np.uint8)
         self._query_links: list[int] = []
         self._q = np.zeros(N_JOINTS)
         self._label_of: dict[int, int] = {}
@@ -212,7 +213,9 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
             {"label": 2 + i, "name": s.name, "kind": s.kind, "usable": s.kind == "movable", "shape": s.shape}
             for i, s in enumerate(specs)
         ]
-        lut = np.zeros(max([self.robot.uid, *self.object_uids]) + 2, dtype=np.int32)  # last entry: -1
+        if max([self.robot.uid, *self.object_uids]) > 254:
+            raise ValueError("a scene holds at most 250 bodies")
+        lut = np.zeros(256, dtype=np.uint8)  # entry 255 is the background (-1)
         lut[self.robot.uid] = 1
         for i, uid in enumerate(self.object_uids):
             lut[uid] = 2 + i
@@ -241,13 +244,13 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
         self.robot.reset(q0)
         c = self.world.client
         c.performCollisionDetection()
-        self._start_xyz = self._object_positions()
-        self._moved = np.zeros(len(self.specs), dtype=bool)
+        self._start_xyz = [tuple(c.getBasePositionAndOrientation(u)[0]) for u in self.object_uids]
+        self._moved = [False] * len(self.specs)
         self._label_of = {uid: 2 + i for i, uid in enumerate(self.object_uids)}
         states = c.getLinkStates(self.robot.uid, self._query_links, computeLinkVelocity=1, computeForwardKinematics=1)
         n = len(self.skin.links)
         self.skin.reset(np.array([s[6] for s in states[:n]]), np.array([s[7] for s in states[:n]]))
-        return self._observe(states)
+        return self._observe(states, list(c.getContactPoints(bodyA=self.robot.uid)), 1)
 
     # ------------------------------------------------------------------ stepping
     def step(self, action: Any) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
@@ -263,15 +266,14 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
             raise ValueError(f"action must be finite (no NaN or inf), got {a.tolist()}")
         a = np.clip(a, -1.0, 1.0)
         self.robot.command(a * VELOCITY_LIMITS, self._q, self.world.dt_control)
-        self.world.step()
-        obs, info = self._observe(None)
+        contacts = self.world.step_collecting_contacts(self.robot.uid)
+        obs, info = self._observe(None, contacts, self.physics.substeps)
         return obs, 0.0, False, False, info
 
-    def _object_positions(self) -> np.ndarray:
-        get = self.world.client.getBasePositionAndOrientation
-        return np.array([get(uid)[0] for uid in self.object_uids], dtype=float).reshape(-1, 3)
-
-    def _observe(self, states: Any) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    def _observe(
+        self, states: Any, contacts: list[tuple], n_substeps: int
+    ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """Observation and info now; ``contacts`` are the robot's contact points over ``n_substeps``."""
         assert self.robot is not None
         c = self.world.client
         rng = self.np_random
@@ -280,16 +282,15 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
         if states is None:
             states = c.getLinkStates(self.robot.uid, self._query_links, computeLinkVelocity=1, computeForwardKinematics=1)
         n = len(self.skin.links)
-        # one array of (COM position, link position, link quaternion, COM velocity, angular velocity)
-        flat = np.array([s[0] + s[4] + s[5] + s[6] + s[7] for s in states[:n]])
-        com, link_pos, link_rot = flat[:, 0:3], flat[:, 3:6], quat_to_matrix(flat[:, 6:10])
-        lin, ang = flat[:, 10:13], flat[:, 13:16]
+        # one array of (COM position, link position, COM velocity, angular velocity) per skin link
+        flat = np.array([s[0] + s[4] + s[6] + s[7] for s in states[:n]])
+        com, link_pos, lin, ang = flat[:, 0:3], flat[:, 3:6], flat[:, 6:9], flat[:, 9:12]
+        to_matrix = c.getMatrixFromQuaternion
+        link_rot = np.array([to_matrix(s[5]) for s in states[:n]]).reshape(n, 3, 3)
         ee = states[n][4]
-        r_cell = self.skin.geometry(link_pos, link_rot)
-        accel = self.skin.accelerometer(r_cell, com, lin, ang)
-        contacts = c.getContactPoints(bodyA=self.robot.uid)
-        force = self.skin.contact_force(contacts, link_pos, link_rot)
-        start, end = self.skin.ray_endpoints()
+        accel = self.skin.accelerometer(link_pos, link_rot, com, lin, ang)
+        force = self.skin.contact_force(contacts, link_pos, link_rot) / n_substeps
+        start, end = self.skin.ray_endpoints(link_pos, link_rot)
         rays = c.rayTestBatch(start.tolist(), end.tolist(), collisionFilterMask=WORLD_GROUP)
         prox, in_range = self.skin.proximity(rays, force)
         accel, force, prox = self.skin.add_noise(accel, force, prox, in_range, rng)
@@ -297,27 +298,35 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
         rgb, seg_raw = self.camera.render_raw()
         image = self.camera.add_noise(rgb, rng)
         self._last_image = image
-        seg = self._seg_lut[seg_raw]  # background -1 reads the lut's last entry, 0
+        # body id -> label through a 256-entry table (background -1 wraps to entry 255, label 0)
+        seg = cv2.LUT(seg_raw.astype(np.uint8), self._seg_lut).astype(np.int32)
 
-        xyz = self._object_positions()
-        if len(xyz):
-            self._moved |= np.linalg.norm(xyz - self._start_xyz, axis=1) > _MOVED_DISTANCE
+        get_pose = c.getBasePositionAndOrientation
+        objects = []
+        for i, (uid, o, (x0, y0, z0)) in enumerate(zip(self.object_uids, self._objects_info, self._start_xyz)):
+            x, y, z = get_pose(uid)[0]
+            if not self._moved[i] and (x - x0) ** 2 + (y - y0) ** 2 + (z - z0) ** 2 > _MOVED_DISTANCE**2:
+                self._moved[i] = True
+            objects.append({**o, "xyz": [x, y, z], "moved": self._moved[i]})
         label_of = self._label_of
         touching = sorted({label_of[ct[2]] for ct in contacts if ct[2] in label_of})
-        objects = [
-            {**o, "xyz": xyz[i].tolist(), "moved": bool(self._moved[i])} for i, o in enumerate(self._objects_info)
-        ]
+        np.clip(accel, -_ACCEL_RANGE, _ACCEL_RANGE, out=accel)
+        np.minimum(force, _FORCE_RANGE, out=force)
+        joint_vel = qd.astype(np.float32)
+        np.clip(joint_vel, -_JOINT_SPEED_RANGE, _JOINT_SPEED_RANGE, out=joint_vel)
+        ee_uv = self.camera.project_point(ee)
+        np.clip(ee_uv, self._uv_lo, self._uv_hi, out=ee_uv)
         obs = {
             "image": image,
-            "accel": np.clip(accel, -_ACCEL_RANGE, _ACCEL_RANGE, out=accel),
-            "force": np.minimum(force, _FORCE_RANGE, out=force),
+            "accel": accel,
+            "force": force,
             "proximity": prox,
             "joint_pos": q.astype(np.float32),
-            "joint_vel": np.clip(qd, -_JOINT_SPEED_RANGE, _JOINT_SPEED_RANGE).astype(np.float32),
-            "ee_uv": np.clip(self.camera.project_point(ee), self._uv_lo, self._uv_hi),
+            "joint_vel": joint_vel,
+            "ee_uv": ee_uv,
         }
         info = {
-            "seg": seg.astype(np.int32, copy=False),
+            "seg": seg,
             "objects": objects,
             "arm_moving": bool(np.max(np.abs(qd)) > _MOVING_SPEED),
             "touching": touching,

@@ -15,7 +15,8 @@ import numpy as np
 from selfdisc_gym import meshes
 from selfdisc_gym.scenes import TABLE_CENTER, TABLE_HALF, TABLE_TOP, ObjectSpec, table_to_world
 
-_FRICTION = 0.5  # lateral friction of table and objects (wood, plastic)
+_TABLE_FRICTION = 0.8  # lateral friction coefficient of the table (pybullet multiplies the two bodies')
+_OBJECT_FRICTION = 0.6  # ... of the objects: 0.48 combined, wood on plastic
 _TABLE_THICK = 0.02  # m, half-thickness of the table top
 
 
@@ -37,7 +38,7 @@ def build_stage(c: Any, group: int, mask: int) -> tuple[int, int]:
     )
     for body in (floor, table):
         c.setCollisionFilterGroupMask(body, -1, group, mask)
-        c.changeDynamics(body, -1, lateralFriction=_FRICTION)
+        c.changeDynamics(body, -1, lateralFriction=_TABLE_FRICTION)
     return floor, table
 
 
@@ -215,5 +216,5 @@ def build_object(c: Any, spec: ObjectSpec, eye: np.ndarray, group: int, mask: in
             )
     for link in range(-1, c.getNumJoints(uid)):
         c.setCollisionFilterGroupMask(uid, link, group, mask)
-        c.changeDynamics(uid, link, lateralFriction=_FRICTION, rollingFriction=0.0005, spinningFriction=0.001)
+        c.changeDynamics(uid, link, lateralFriction=_OBJECT_FRICTION, rollingFriction=0.0005, spinningFriction=0.001)
     return uid

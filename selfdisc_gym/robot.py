@@ -28,7 +28,7 @@ JOINT_UPPER = np.array([1.2, 2.0, 0.2, 2.8, 1.2, 2.0])
 #: Velocity limits (rad/s), as in the URDF; an action of 1 commands this speed.
 VELOCITY_LIMITS = np.array([1.5, 1.5, 2.0, 2.5, 2.5, 2.5])
 #: Motor force limits (N m), as in the URDF.
-EFFORT_LIMITS = np.array([150.0, 150.0, 100.0, 40.0, 40.0, 40.0])
+EFFORT_LIMITS = np.array([60.0, 60.0, 40.0, 10.0, 10.0, 10.0])
 #: Shoulder (pan and lift axes) in the robot base frame = world frame (m).
 SHOULDER = np.array([0.02, 0.25, 1.15])
 UPPER_ARM_LENGTH = 0.40  # m, shoulder to elbow
@@ -77,7 +77,7 @@ def hand_tip_fk(q: np.ndarray) -> np.ndarray:
 
 
 #: A resting pose: hand pointing down 15 cm above the table's near half, in view (rad).
-HOME = hand_down_ik(0.40, 0.18, 0.88)
+HOME = hand_down_ik(0.38, 0.34, 0.90)
 
 
 class Robot:

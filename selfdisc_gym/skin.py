@@ -11,10 +11,13 @@ one ``rayTestBatch``:
   link): ``R^T (a_com + alpha x r + omega x (omega x r) - g)``, with the link's COM acceleration and
   angular acceleration from the difference of its velocities over the control step and ``r`` the cell's
   offset from the COM; a still arm reads 9.81 m/s^2 along the world's up direction;
-- force: the sum of the normal forces of the contacts inside the cell's patch (same link, contact normal
-  within ~45 degrees of the cell's normal, nearest cell within ``patch_radius``), newtons, >= 0;
+- force: the normal force of the contacts inside the cell's patch (same link, contact normal within ~45
+  degrees of the cell's normal, nearest cell within ``patch_radius``), averaged over the physics
+  substeps of the control step (the impulse over the frame divided by its duration, so a brief knock
+  between two frames still registers), newtons, >= 0;
 - proximity: one ray of ``proximity_range`` along the cell's normal, cast with a mask that excludes the
-  robot's collision group: ``1 - hit_fraction``, 0 when nothing is in range, 1 on contact.
+  robot's collision group: ``1 - distance / range``, 0 when nothing is in range, 1 on contact (a
+  non-zero force during the frame).
 
 Gaussian noise (settable, non-zero by default) is added to each; force is clipped at 0 and proximity to
 [0, 1]; proximity noise applies only to in-range readings, so "nothing in range" reads exactly 0.
@@ -77,33 +80,21 @@ def cell_layout() -> tuple[list[str], np.ndarray, np.ndarray, np.ndarray]:
     return links, np.array(slot), np.array(pos), np.array(rot)
 
 
-def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Row-wise cross product of (N, 3) arrays (np.cross is slow on small arrays)."""
-    out = np.empty_like(a)
-    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
-    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
-    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
-    return out
+#: The proximity ray starts this far off the cell's surface (m), so it never starts inside the link.
+_RAY_START = 0.001
 
-
-def quat_to_matrix(q: np.ndarray) -> np.ndarray:
-    """Rotation matrices (N, 3, 3) of quaternions (N, 4) in pybullet's (x, y, z, w) order."""
-    x, y, z, w = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    m = np.empty((len(q), 3, 3))
-    m[:, 0, 0] = 1 - 2 * (y * y + z * z)
-    m[:, 0, 1] = 2 * (x * y - z * w)
-    m[:, 0, 2] = 2 * (x * z + y * w)
-    m[:, 1, 0] = 2 * (x * y + z * w)
-    m[:, 1, 1] = 1 - 2 * (x * x + z * z)
-    m[:, 1, 2] = 2 * (y * z - x * w)
-    m[:, 2, 0] = 2 * (x * z - y * w)
-    m[:, 2, 1] = 2 * (y * z + x * w)
-    m[:, 2, 2] = 1 - 2 * (x * x + y * y)
-    return m
+# [alpha]x as index arrays: entry (row, col) gets sign * alpha[src]
+_DIAG = np.arange(3)
+_SKEW_ROW, _SKEW_COL = np.array([0, 0, 1, 1, 2, 2]), np.array([1, 2, 0, 2, 0, 1])
+_SKEW_SRC, _SKEW_SIGN = np.array([2, 1, 2, 0, 1, 0]), np.array([-1.0, 1.0, 1.0, -1.0, -1.0, 1.0])
 
 
 class Skin:
-    """All skin cells of the robot; ``read`` turns one step's link states, contacts and rays into readings."""
+    """All skin cells of the robot; turns one step's link states, contacts and rays into readings.
+
+    Per-link quantities are computed for the three skin links, then mapped to the 33 cells with one
+    batched matrix product each; nothing loops over cells in Python.
+    """
 
     def __init__(self, config: SkinConfig, gravity: float, dt: float) -> None:
         if min(config.accel_noise, config.force_noise, config.proximity_noise) < 0:
@@ -113,54 +104,73 @@ class Skin:
         self.config = config
         self.links, self.slot, self.pos, self.rot = cell_layout()
         self.n_cells = len(self.slot)
+        self._rot_t = np.ascontiguousarray(np.transpose(self.rot, (0, 2, 1)))
+        normal = self.rot[:, :, 2]
+        # ray start (1 mm off the surface) and end, in the link frame; both rows share the cell's link
+        self._ray_local = np.vstack([self.pos + _RAY_START * normal, self.pos + config.proximity_range * normal])
+        self._ray_slot = np.r_[self.slot, self.slot]
+        # reading_i = Rt_i (b_l + M_l p_i): coefficients of each link's (b, vec(M)) in each cell's reading
+        n_links = len(self.links)
+        self._accel_map = np.zeros((3 * self.n_cells, 12 * n_links))
+        for i, (l, p, rt) in enumerate(zip(self.slot, self.pos, self._rot_t)):
+            rows = slice(3 * i, 3 * i + 3)
+            self._accel_map[rows, 12 * l : 12 * l + 3] = rt
+            self._accel_map[rows, 12 * l + 3 : 12 * l + 12] = np.einsum("cj,k->cjk", rt, p).reshape(3, 9)
         self.gravity = np.array([0.0, 0.0, -gravity])
         self.dt = dt
         self.link_ids = np.zeros(len(self.links), dtype=int)
         self._lin_prev = np.zeros((len(self.links), 3))
         self._ang_prev = np.zeros((len(self.links), 3))
-        self.cell_world = np.zeros((self.n_cells, 3))
-        self.normal_world = np.zeros((self.n_cells, 3))
 
     def attach(self, link_index: dict[str, int]) -> None:
         """Bind the skin links to the loaded robot's link indices."""
         self.link_ids = np.array([link_index[n] for n in self.links])
+        self._slot_of = {int(l): i for i, l in enumerate(self.link_ids)}
 
     def reset(self, lin_vel: np.ndarray, ang_vel: np.ndarray) -> None:
         """Start the velocity differences from the links' current COM velocities."""
         self._lin_prev = np.array(lin_vel, dtype=float)
         self._ang_prev = np.array(ang_vel, dtype=float)
 
-    def geometry(self, link_pos: np.ndarray, link_rot: np.ndarray) -> np.ndarray:
-        """World positions and frames (n, 3, 3) of the cells from the skin links' frames."""
-        r_link = link_rot[self.slot]
-        self.cell_world = link_pos[self.slot] + np.einsum("nij,nj->ni", r_link, self.pos)
-        r_cell = r_link @ self.rot
-        self.normal_world = r_cell[:, :, 2]
-        return r_cell
+    def cell_positions(self, link_pos: np.ndarray, link_rot: np.ndarray) -> np.ndarray:
+        """World positions (n, 3) of the cells."""
+        return link_pos[self.slot] + np.einsum("nij,nj->ni", link_rot[self.slot], self.pos)
 
-    def accelerometer(self, r_cell: np.ndarray, com: np.ndarray, lin: np.ndarray, ang: np.ndarray) -> np.ndarray:
-        """Specific force at each cell in its own frame (m/s^2), noise-free; advances the difference."""
+    def accelerometer(
+        self, link_pos: np.ndarray, link_rot: np.ndarray, com: np.ndarray, lin: np.ndarray, ang: np.ndarray
+    ) -> np.ndarray:
+        """Specific force at each cell in its own frame (m/s^2), noise-free; advances the difference.
+
+        For a point ``x`` on a rigid link, ``a(x) = a_com + A (x - com)`` with
+        ``A = [alpha]x + [omega]x [omega]x = [alpha]x + omega omega^T - |omega|^2 I``. In the link frame,
+        for the cell at offset ``p`` from the link's origin: ``R^T (a(x) - g) = b + M p`` with
+        ``M = R^T A R`` and ``b = R^T (a_com - g + A (origin - com))``. The cells' readings are linear in
+        the links' (b, M), so all of them come from one product with a fixed matrix (``_accel_map``).
+        """
         a = (lin - self._lin_prev) / self.dt
         alpha = (ang - self._ang_prev) / self.dt
         self._lin_prev, self._ang_prev = lin, ang
-        s = self.slot
-        r = self.cell_world - com[s]
-        w = ang[s]
-        acc = a[s] + cross(alpha[s], r) + cross(w, cross(w, r)) - self.gravity
-        return np.einsum("nji,nj->ni", r_cell, acc)
+        big_a = ang[:, :, None] * ang[:, None, :]
+        big_a[:, _DIAG, _DIAG] -= (ang * ang).sum(axis=1)[:, None]
+        big_a[:, _SKEW_ROW, _SKEW_COL] += alpha[:, _SKEW_SRC] * _SKEW_SIGN
+        rot_t = link_rot.transpose(0, 2, 1)
+        feats = np.empty((len(lin), 12))
+        feats[:, 3:] = (rot_t @ big_a @ link_rot).reshape(-1, 9)
+        feats[:, :3] = (rot_t @ (a - self.gravity + (big_a @ (link_pos - com)[:, :, None])[:, :, 0])[:, :, None])[:, :, 0]
+        return (self._accel_map @ feats.reshape(-1)).reshape(self.n_cells, 3)
 
-    def ray_endpoints(self) -> tuple[np.ndarray, np.ndarray]:
+    def ray_endpoints(self, link_pos: np.ndarray, link_rot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Start (1 mm off the surface) and end of each cell's proximity ray, world frame."""
-        start = self.cell_world + 0.001 * self.normal_world
-        end = self.cell_world + self.config.proximity_range * self.normal_world
-        return start, end
+        s = self._ray_slot
+        world = link_pos[s] + np.einsum("nij,nj->ni", link_rot[s], self._ray_local)
+        return world[: self.n_cells], world[self.n_cells :]
 
     def contact_force(self, contacts: list[Any], link_pos: np.ndarray, link_rot: np.ndarray) -> np.ndarray:
         """Normal force per cell (N) from pybullet contact points with the robot as body A."""
         force = np.zeros(self.n_cells)
         if not contacts:
             return force
-        slot_of = {int(l): i for i, l in enumerate(self.link_ids)}
+        slot_of = self._slot_of
         rows = [(slot_of[c[3]], c[5], c[7], c[9]) for c in contacts if c[3] in slot_of and c[9] > 0]
         if not rows:
             return force
@@ -180,23 +190,24 @@ class Skin:
         np.add.at(force, best[felt], f[felt])
         return force
 
-    def proximity(self, rays: list[Any], force: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Proximity per cell from the ray results and whether something was in range."""
-        hit = np.fromiter((r[0] >= 0 for r in rays), dtype=bool, count=self.n_cells)
-        frac = np.fromiter((r[2] for r in rays), dtype=float, count=self.n_cells)
-        prox = np.where(hit, 1.0 - frac, 0.0)
+    def proximity(self, rays: Any, force: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Proximity per cell, ``1 - distance / range``, from the ray results; and what was in range."""
+        frac = np.array([r[2] if r[0] >= 0 else 1.0 for r in rays])
+        in_range = frac < 1.0
+        reach = self.config.proximity_range
+        prox = 1.0 - (_RAY_START + frac * (reach - _RAY_START)) / reach
         touching = force > 0
         prox[touching] = 1.0
-        return prox, hit | touching
+        return prox, in_range | touching
 
     def add_noise(
         self, accel: np.ndarray, force: np.ndarray, prox: np.ndarray, in_range: np.ndarray, rng: np.random.Generator
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Noisy float32 readings (accel (n, 3), force (n,), proximity (n,)) from one normal draw."""
         c = self.config
-        z = rng.standard_normal((self.n_cells, 5))
-        accel = accel + c.accel_noise * z[:, :3]
-        force = np.maximum(force + c.force_noise * z[:, 3], 0.0)
-        touching = prox >= 1.0
-        prox = np.where(in_range & ~touching, np.clip(prox + c.proximity_noise * z[:, 4], 0.0, 1.0), prox)
-        return accel.astype(np.float32), force.astype(np.float32), prox.astype(np.float32)
+        z = rng.standard_normal((5, self.n_cells))
+        accel = (accel + c.accel_noise * z[:3].T).astype(np.float32)
+        force = np.maximum(force + c.force_noise * z[3], 0.0).astype(np.float32)
+        noisy = in_range & (prox < 1.0)
+        prox = np.where(noisy, np.clip(prox + c.proximity_noise * z[4], 0.0, 1.0), prox).astype(np.float32)
+        return accel, force, prox

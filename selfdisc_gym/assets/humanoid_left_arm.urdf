@@ -70,7 +70,7 @@
     <child link="shoulder"/>
     <origin xyz="0.02 0.25 1.15" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-1.6" upper="1.2" effort="150" velocity="1.5"/>
+    <limit lower="-1.6" upper="1.2" effort="60" velocity="1.5"/>
     <dynamics damping="0.0" friction="0.0"/>
   </joint>
   <link name="upper_arm">
@@ -96,7 +96,7 @@
     <child link="upper_arm"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-0.5" upper="2.0" effort="150" velocity="1.5"/>
+    <limit lower="-0.5" upper="2.0" effort="60" velocity="1.5"/>
     <dynamics damping="0.0" friction="0.0"/>
   </joint>
   <link name="forearm">
@@ -122,7 +122,7 @@
     <child link="forearm"/>
     <origin xyz="0.40 0 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-2.7" upper="0.2" effort="100" velocity="2.0"/>
+    <limit lower="-2.7" upper="0.2" effort="40" velocity="2.0"/>
     <dynamics damping="0.0" friction="0.0"/>
   </joint>
   <link name="wrist_1">
@@ -148,7 +148,7 @@
     <child link="wrist_1"/>
     <origin xyz="0.40 0 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-0.5" upper="2.8" effort="40" velocity="2.5"/>
+    <limit lower="-0.5" upper="2.8" effort="10" velocity="2.5"/>
     <dynamics damping="0.0" friction="0.0"/>
   </joint>
   <link name="wrist_2">
@@ -174,7 +174,7 @@
     <child link="wrist_2"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-1.2" upper="1.2" effort="40" velocity="2.5"/>
+    <limit lower="-1.2" upper="1.2" effort="10" velocity="2.5"/>
     <dynamics damping="0.0" friction="0.0"/>
   </joint>
   <link name="hand">
@@ -200,7 +200,7 @@
     <child link="hand"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-2.0" upper="2.0" effort="40" velocity="2.5"/>
+    <limit lower="-2.0" upper="2.0" effort="10" velocity="2.5"/>
     <dynamics damping="0.0" friction="0.0"/>
   </joint>
   <link name="ee">
