@@ -136,8 +136,8 @@ class SelfPerception(gym.Wrapper):
     def _image_size(self, space: spaces.Dict) -> tuple[int, int]:
         src = self.sensors["image"]
         if callable(src):  # checked on the first observation
-            sample = src(space.sample())
-            return self._check_image(np.asarray(sample), "image")[:2]
+            shape = self._check_image(np.asarray(src(space.sample())), "image").shape
+            return int(shape[0]), int(shape[1])
         sub = space.spaces[src]
         if not isinstance(sub, spaces.Box) or len(sub.shape) != 3 or sub.shape[2] != 3 or sub.dtype != np.uint8:
             raise ValueError(f"sensor 'image' = observation[{src!r}] must be an HxWx3 uint8 image, got "
