@@ -57,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
     writer = VideoWriter(video_path, backend, fps=STEPS_PER_SECOND / stride)
     env = evaluate.make_env(args.steps)
     policy = make_policy(args.policy, env, args.seed)
-    state: dict[str, Any] = {"first_event_frame": None, "last": None, "objects": None}
+    state: dict[str, Any] = {"first_discovery": None, "last": None, "objects": None}
     print(f"selfdisc demo: scene {args.scene}, seed {args.seed}, {args.steps} steps "
           f"({args.steps / STEPS_PER_SECOND:.0f} s), policy {args.policy}")
 
@@ -72,12 +72,13 @@ def run(args: argparse.Namespace) -> int:
             what = f"{o['name']} ({o['kind']})" if o else ("the robot" if lbl == 1 else "the background")
             word = "discovered" if kind == "discovered" else "FALSE discovery:"
             print(f"  {_seconds(step)} (step {step:4d}): {word} {what}, protoobject #{pid} passed P(usable) > 0.5")
-        if step % stride == 0 or events:
-            frame = overlay.frame_panel(obs["image"], per, caption, scale=scale)
-            if step % stride == 0:
-                writer.write(frame)
-            if events and state["first_event_frame"] is None:
-                state["first_event_frame"] = (step, frame)
+        found = [e for e in events if e[0] == "discovered"]
+        if step % stride == 0:
+            writer.write(overlay.frame_panel(obs["image"], per, caption, scale=scale))
+        if found and state["first_discovery"] is None:
+            o = state["objects"].get(found[0][1], {"name": "?"})
+            state["first_discovery"] = (f"first discovery: {o['name']} at {step / STEPS_PER_SECOND:.1f} s",
+                                        overlay.frame_panel(obs["image"], per, caption, scale=2))
         state["last"] = (step, obs, info)
 
     t0 = time.perf_counter()
@@ -90,12 +91,12 @@ def run(args: argparse.Namespace) -> int:
     step, obs, info = state["last"]
     last_frame = overlay.frame_panel(obs["image"], info["perception"], f"end, step {step}", scale=2)
     summary_path = os.path.join(args.out, "summary.png")
-    _summary(rec, state["first_event_frame"], last_frame, summary_path)
+    _summary(rec, state["first_discovery"], last_frame, summary_path)
     _account(rec, wall, video_path, summary_path, backend, writer.n)
     return 0
 
 
-def _summary(rec: dict, first: tuple[int, np.ndarray] | None, last_frame: np.ndarray, path: str) -> None:
+def _summary(rec: dict, first: tuple[str, np.ndarray] | None, last_frame: np.ndarray, path: str) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -108,7 +109,7 @@ def _summary(rec: dict, first: tuple[int, np.ndarray] | None, last_frame: np.nda
     ax0 = fig.add_axes((0.02, 0.42, 0.96, 0.55))
     ax0.imshow(frame, interpolation="nearest")
     ax0.axis("off")
-    ax0.set_title("first discovery" if first is not None else "end of the episode (nothing discovered)", fontsize=9)
+    ax0.set_title(first[0] if first is not None else "end of the episode (nothing discovered)", fontsize=9)
     ax1 = fig.add_axes((0.06, 0.07, 0.9, 0.3))
     ax1.fill_between(t, 0, np.asarray(rec["arm_moving"], float), step="mid", color="0.9", label="arm moving (truth)")
     ax1.plot(t, [np.nan if v is None else v for v in tr["p_body_moving"]], lw=1, label="P(B_M)")
