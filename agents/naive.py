@@ -47,8 +47,8 @@ class NaiveConfig:
     lift_height: tuple[float, float] = (0.08, 0.2)  # m, hand tip above the table when lifted
     pan_speed: tuple[float, float] = (0.35, 0.75)  # rad/s, mean pan speed of a sweep
     hand_speed: float = 0.25  # m/s, mean hand speed of approach, radial and lift moves
-    p_still: float = 0.65  # probability of a still phase after a sweep: the arm rests about a quarter of the time
-    still_time: tuple[float, float] = (0.8, 2.0)  # s, duration of a still phase
+    p_still: float = 0.5  # probability of a still phase after a sweep: the arm rests about a quarter of the time
+    still_time: tuple[float, float] = (0.8, 1.8)  # s, duration of a still phase
     bands: int = 5  # the radius range is cut into this many bands, visited in shuffled rounds (~7 cm each)
     p_radial: float = 0.25  # probability that a sweep slides radially instead of swinging the pan
     p_lift: float = 0.2  # probability of lifting the hand between sweeps
@@ -71,6 +71,7 @@ class NaiveMotion:
         self._pose: np.ndarray | None = None  # (x, y, z, roll, wrist_2) of the hand, last planned
         self._queue: list[tuple[str, np.ndarray | int]] = []
         self._bands: list[int] = []
+        self._offset = np.zeros(N_JOINTS)
 
     def reset(self, seed: int | None = None) -> None:
         """Forget the current plan (a new episode); reseed when ``seed`` is given."""
@@ -156,14 +157,17 @@ class NaiveMotion:
                 goal = np.asarray(goal)
                 self._segment = (self._pose.copy(), goal, self._duration(kind, self._pose, goal))
                 self._t = 0
+                # where the arm is, against where the plan thinks it is: blended out over the segment
+                self._offset = q - self._target(self._pose)
         if self._still > 0:
             self._still -= 1
             return np.zeros(N_JOINTS, dtype=np.float32)
         assert self._segment is not None
         start, goal, steps = self._segment
         self._t += 1
-        pose = self._polar_interp(start, goal, _min_jerk(self._t / steps))
-        q_next = np.clip(self._target(pose), JOINT_LOWER, JOINT_UPPER)
+        s = _min_jerk(self._t / steps)
+        pose = self._polar_interp(start, goal, s)
+        q_next = np.clip(self._target(pose) + (1.0 - s) * self._offset, JOINT_LOWER, JOINT_UPPER)
         if self._t >= steps:
             self._pose = goal.copy()
             self._segment = None

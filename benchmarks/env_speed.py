@@ -5,8 +5,9 @@
 One run prints, as medians over the repeats:
 - env steps/s of ``SelfDiscover-v0`` driven by the naive motion (scene paper-1; the arm over the table
   in view, as in use);
-- the render-only rate of the same scene: the recorded robot and object states of that run are put back
-  one by one (not timed) and only the camera frame (render + stage composite) is timed;
+- the render-only rate of the same scene: a second env is put into each recorded robot and object
+  state of that run (not timed) and only the camera frame (render + stage composite) is timed, chunk
+  by chunk interleaved with the stepping so both see the same machine load;
 - their ratio (the issue's target: >= 0.75, i.e. everything but the render costs under a quarter);
 - panda-gym's PandaPush-v3 with rgb_array rendering at the same size as a peer, when panda-gym is
   installed (otherwise it says so and skips it).
@@ -26,40 +27,57 @@ from selfdisc_gym.agents.naive import NaiveMotion
 from selfdisc_gym.env import SelfDiscoverEnv
 
 
-def env_rate(width: int, height: int, steps: int, seed: int) -> tuple[float, float]:
-    """(steps/s of the env, frames/s of the render alone over the same states)."""
+def _record(width: int, height: int, steps: int, seed: int) -> tuple[list[np.ndarray], list[tuple]]:
+    """Actions of the naive motion and the robot and object states they lead to (untimed)."""
     env = SelfDiscoverEnv(image_size=(width, height), scene="paper-1")
     obs, _ = env.reset(seed=seed)
     policy = NaiveMotion(seed=seed)
-    actions = []
-    for _ in range(steps):  # the actions of this repeat, computed outside the timed loop
+    c, robot = env.world.client, env.robot
+    assert robot is not None
+    actions, states = [], []
+    for _ in range(steps):
         a = policy(obs)
         actions.append(a)
         obs, *_ = env.step(a)
-    env.reset(seed=seed)
-    c, robot = env.world.client, env.robot
-    assert robot is not None
-    states = []
-    t0 = time.perf_counter()
-    for a in actions:
-        env.step(a)
-    elapsed = time.perf_counter() - t0
-    env.reset(seed=seed)
-    for a in actions:  # record the states (untimed)
-        env.step(a)
         q, _ = robot.joint_state()
         states.append((q, [c.getBasePositionAndOrientation(u) for u in env.object_uids]))
-    render_time = 0.0
-    for q, poses in states:
-        for j, qi in zip(robot.joints, q):
-            c.resetJointState(robot.uid, j, float(qi))
-        for u, (p, o) in zip(env.object_uids, poses):
-            c.resetBasePositionAndOrientation(u, p, o)
-        t0 = time.perf_counter()
-        env.camera.render_raw()
-        render_time += time.perf_counter() - t0
     env.close()
-    return steps / elapsed, steps / render_time
+    return actions, states
+
+
+def env_rate(width: int, height: int, steps: int, seed: int, chunk: int = 25) -> tuple[list[float], list[float]]:
+    """Per chunk of ``chunk`` steps: (env steps/s, render-only frames/s over the same states).
+
+    Two envs run side by side: one steps the recorded actions (timed per chunk); the other is put into
+    each recorded state of that chunk (untimed) and renders it (timed). Interleaving the chunks keeps the
+    two measurements under the same load on a shared machine.
+    """
+    actions, states = _record(width, height, steps, seed)
+    stepper = SelfDiscoverEnv(image_size=(width, height), scene="paper-1")
+    viewer = SelfDiscoverEnv(image_size=(width, height), scene="paper-1")
+    stepper.reset(seed=seed)
+    viewer.reset(seed=seed)
+    c, robot = viewer.world.client, viewer.robot
+    assert robot is not None
+    step_rates, render_rates = [], []
+    for k in range(0, steps - chunk + 1, chunk):
+        t0 = time.perf_counter()
+        for a in actions[k : k + chunk]:
+            stepper.step(a)
+        step_rates.append(chunk / (time.perf_counter() - t0))
+        render_time = 0.0
+        for q, poses in states[k : k + chunk]:
+            for j, qi in zip(robot.joints, q):
+                c.resetJointState(robot.uid, j, float(qi))
+            for u, (p, o) in zip(viewer.object_uids, poses):
+                c.resetBasePositionAndOrientation(u, p, o)
+            t0 = time.perf_counter()
+            viewer.camera.render_raw()
+            render_time += time.perf_counter() - t0
+        render_rates.append(chunk / render_time)
+    stepper.close()
+    viewer.close()
+    return step_rates, render_rates
 
 
 def panda_rate(width: int, height: int, steps: int) -> float | None:
@@ -89,18 +107,21 @@ def main() -> None:
     parser.add_argument("--width", type=int, default=160)
     parser.add_argument("--height", type=int, default=120)
     args = parser.parse_args()
-    env_rate(args.width, args.height, 30, 0)  # warm-up
-    step_rates, render_rates = [], []
+    env_rate(args.width, args.height, 50, 0)  # warm-up
+    step_rates, render_rates, ratios, per_repeat = [], [], [], []
     for r in range(args.repeats):
         s, f = env_rate(args.width, args.height, args.steps, r)
-        step_rates.append(s)
-        render_rates.append(f)
+        step_rates += s
+        render_rates += f
+        ratios += [a / b for a, b in zip(s, f)]
+        per_repeat.append(float(np.median(s)))
     steps_s, render_s = float(np.median(step_rates)), float(np.median(render_rates))
-    print(f"SelfDiscover-v0 {args.width}x{args.height}: {steps_s:.0f} steps/s (median of {args.repeats} x {args.steps} steps;"
-          f" runs {', '.join(f'{x:.0f}' for x in step_rates)})")
-    print(f"render only, same scene and states: {render_s:.0f} frames/s (runs {', '.join(f'{x:.0f}' for x in render_rates)})")
-    print(f"ratio env step / render only: {steps_s / render_s:.2f} (target >= 0.75)")
-    print(f"target >= 200 steps/s: {'met' if steps_s >= 200 else 'NOT met'}")
+    ratio = float(np.median(ratios))
+    print(f"SelfDiscover-v0 {args.width}x{args.height}: {steps_s:.0f} steps/s (median over {len(step_rates)} chunks of 25"
+          f" steps, {args.repeats} episodes of {args.steps}; per-episode medians {', '.join(f'{x:.0f}' for x in per_repeat)})")
+    print(f"render only, same scene and states: {render_s:.0f} frames/s")
+    print(f"ratio env step / render only: {ratio:.2f} (median of the per-chunk ratios; target >= 0.75)")
+    print(f"target >= 200 steps/s: {'met' if steps_s >= 200 else 'NOT met'}; ratio >= 0.75: {'met' if ratio >= 0.75 else 'NOT met'}")
     panda = panda_rate(args.width, args.height, args.steps)
     if panda is None:
         print("PandaPush-v3: skipped (panda-gym is not installed)")

@@ -45,9 +45,15 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
     ones that do not move, flat printed stickers. The robot has no task: it is the test bed for
     self-detection and object discovery from the sensory consequences of moving (the paper's Sec. I).
 
-    The head camera looks down at the table; the left arm enters the image from its bottom-left corner,
+    World frame: x forward (away from the robot, towards the table), y to the robot's left, z up, origin
+    on the floor under the torso. The table's top is at z = 0.70 m, centred at (0.53, 0.12); objects stand
+    within +-0.13 m (x) and +-0.19 m (y) of its centre, inside the arm's reach. The head camera's eye is at
+    (0.05, 0, 1.38) looking at (0.53, 0.10, 0.70), vertical field of view 38 degrees; the shoulder is
+    below, behind and left of the eye, so the left arm enters the image across its bottom-left corner,
     as the paper's top-down prior assumes (a line from the bottom-left corner to the end effector, Sec.
-    IV-C). Rendering is pybullet's TinyRenderer in DIRECT mode (no display needed).
+    IV-C). Rendering is pybullet's TinyRenderer in DIRECT mode (no display needed); the static stage
+    (table, floor) is drawn once per episode and composited under the robot and objects of each frame,
+    which the segmentation of the same render marks.
 
     ## Action Space
 
@@ -55,7 +61,7 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
     wrist 2, wrist 3, each scaled by the joint's velocity limit (1.5, 1.5, 2.0, 2.5, 2.5, 2.5 rad/s).
     Finite values outside [-1, 1] are clipped to [-1, 1]; NaN or infinite values, or a wrong shape, raise
     ValueError. A command that would carry a joint past its limit within one control step is cut at the
-    limit.
+    limit. The motors' torque limits (60, 60, 40, 10, 10, 10 N m) let obstacles stop the arm.
 
     ## Observation Space
 
@@ -65,7 +71,7 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
     |---|---|---|
     | `image` | (H, W, 3) uint8 | head camera RGB, default 120x160 (`image_size=(160, 120)`) |
     | `accel` | (33, 3) float32 | each skin cell's accelerometer in its own frame (z = outward normal), gravity included: a still arm reads 9.81 m/s^2 along the world's up; full scale +-16 g |
-    | `force` | (33,) float32 | normal force on each cell (N), in [0, 200] |
+    | `force` | (33,) float32 | normal force on each cell (N) averaged over the step's physics substeps, in [0, 200] |
     | `proximity` | (33,) float32 | in [0, 1]: 1 - distance / 5 cm along the cell's normal, 1 on contact, 0 when nothing is in range |
     | `joint_pos` | (6,) float32 | joint angles (rad) |
     | `joint_vel` | (6,) float32 | joint speeds (rad/s), within +-20 |
@@ -79,8 +85,8 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
     table and floor, 1 the robot, k >= 2 the object labelled k); `objects`, a list of dicts with `label`,
     `name`, `kind` ("movable", "fixed", "sticker"), `usable` (True for movable), and also `shape`, `xyz`
     (world position now, m) and `moved` (it has been more than 1 cm from its start this episode);
-    `arm_moving` (bool, from the true joint speeds); `touching` (labels of the objects in contact with
-    the robot now).
+    `arm_moving` (bool: some joint faster than 0.05 rad/s); `touching` (labels of the objects that
+    pressed on the robot, normal force > 0, during the step).
 
     ## Rewards
 
@@ -206,6 +212,7 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
             for uid in stage:
                 c.changeVisualShape(uid, -1, rgbaColor=[0.0, 0.0, 0.0, 0.0])
         self.robot = Robot(c, ROBOT_GROUP, WORLD_GROUP)
+        c.setCollisionFilterPair(self.robot.uid, stage[0], -1, -1, 0)  # the pedestal stands on the floor
         eye = np.array(self.camera_config.eye)
         self.specs = specs
         self.object_uids = [build_object(c, s, eye, WORLD_GROUP, -1) for s in specs]
@@ -309,7 +316,7 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
                 self._moved[i] = True
             objects.append({**o, "xyz": [x, y, z], "moved": self._moved[i]})
         label_of = self._label_of
-        touching = sorted({label_of[ct[2]] for ct in contacts if ct[2] in label_of})
+        touching = sorted({label_of[ct[2]] for ct in contacts if ct[9] > 0 and ct[2] in label_of})
         np.clip(accel, -_ACCEL_RANGE, _ACCEL_RANGE, out=accel)
         np.minimum(force, _FORCE_RANGE, out=force)
         joint_vel = qd.astype(np.float32)

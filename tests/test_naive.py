@@ -45,17 +45,21 @@ def test_same_seed_same_motion_other_seed_other_motion_and_reset_restarts() -> N
 
 
 def test_motion_is_smooth_and_has_still_phases() -> None:
-    _, actions = _kinematic_run(NaiveMotion(seed=1), 900)
-    still = np.all(actions == 0.0, axis=1)
-    assert 0.15 <= still.mean() <= 0.35, still.mean()
-    # still phases last: runs of at least half a second
-    edges = np.flatnonzero(np.diff(np.r_[0, still.astype(int), 0]))
-    runs = edges[1::2] - edges[::2]
-    assert runs.min() >= 15 and len(runs) >= 4
-    # smooth: the commanded joint speeds change little from one step to the next while moving
-    moving = ~still[1:] & ~still[:-1]
-    jumps = np.abs(np.diff(actions, axis=0))[moving]
-    assert np.percentile(jumps, 99) < 0.15
+    fractions = []
+    for seed in range(4):
+        _, actions = _kinematic_run(NaiveMotion(seed=seed), 900)
+        still = np.all(actions == 0.0, axis=1)
+        fractions.append(still.mean())
+        # still phases last: runs of at least 0.8 s
+        edges = np.flatnonzero(np.diff(np.r_[0, still.astype(int), 0]))
+        runs = edges[1::2] - edges[::2]
+        assert len(runs) >= 3 and runs.min() >= 24
+        # smooth: the commanded joint speeds change little from one step to the next while moving
+        moving = ~still[1:] & ~still[:-1]
+        jumps = np.abs(np.diff(actions, axis=0))[moving]
+        assert np.percentile(jumps, 99) < 0.15
+    # commanded rests; the env's arm_moving is False a little more often (slow turns, see the env test)
+    assert 0.1 <= np.mean(fractions) <= 0.3, fractions
 
 
 def test_sweeps_pass_low_over_the_whole_objects_area() -> None:
