@@ -320,7 +320,10 @@ def markdown(results: Mapping[str, Any], command: str, figures: Sequence[str], n
               f"per run, median {tm['steps_per_s_median']} wrapped steps per second (environment + perception + "
               "policy + scoring)."]
     if "eval_wall_s" in s:
-        lines.append(f"Wall time of this evaluation: {s['eval_wall_s']:.0f} s.")
+        resumed = s.get("resumed_runs", 0)
+        lines.append(f"Wall time of this invocation: {s['eval_wall_s']:.0f} s"
+                     + (f" ({resumed} of {tm['runs']} runs loaded from OUT/runs by `--resume`, not re-run)."
+                        if resumed else "."))
     if figures:
         lines += ["", "## Figures", ""]
         lines += [f"![{f}](figures/{f})" for f in figures]
