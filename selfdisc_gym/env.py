@@ -271,7 +271,7 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
             raise ValueError(f"action must have shape ({N_JOINTS},), got {a.shape}")
         if not np.all(np.isfinite(a)):
             raise ValueError(f"action must be finite (no NaN or inf), got {a.tolist()}")
-        a = np.clip(a, -1.0, 1.0)
+        a = np.minimum(np.maximum(a, -1.0), 1.0)
         self.robot.command(a * VELOCITY_LIMITS, self._q, self.world.dt_control)
         contacts = self.world.step_collecting_contacts(self.robot.uid)
         obs, info = self._observe(None, contacts, self.physics.substeps)
@@ -317,12 +317,13 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
             objects.append({**o, "xyz": [x, y, z], "moved": self._moved[i]})
         label_of = self._label_of
         touching = sorted({label_of[ct[2]] for ct in contacts if ct[9] > 0 and ct[2] in label_of})
-        np.clip(accel, -_ACCEL_RANGE, _ACCEL_RANGE, out=accel)
+        # saturate at the sensors' ranges (ufuncs in place: np.clip's wrapper costs more than the work)
+        np.minimum(np.maximum(accel, -_ACCEL_RANGE, out=accel), _ACCEL_RANGE, out=accel)
         np.minimum(force, _FORCE_RANGE, out=force)
         joint_vel = qd.astype(np.float32)
-        np.clip(joint_vel, -_JOINT_SPEED_RANGE, _JOINT_SPEED_RANGE, out=joint_vel)
+        np.minimum(np.maximum(joint_vel, -_JOINT_SPEED_RANGE, out=joint_vel), _JOINT_SPEED_RANGE, out=joint_vel)
         ee_uv = self.camera.project_point(ee)
-        np.clip(ee_uv, self._uv_lo, self._uv_hi, out=ee_uv)
+        np.minimum(np.maximum(ee_uv, self._uv_lo, out=ee_uv), self._uv_hi, out=ee_uv)
         obs = {
             "image": image,
             "accel": accel,

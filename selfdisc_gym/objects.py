@@ -1,6 +1,7 @@
 """Build the table, the floor and the objects of a scene in a pybullet world.
 
-Movable objects are dynamic bodies (mass from the spec), fixed objects are static bodies (mass 0), a
+Movable objects are dynamic rigid bodies (mass from the spec; maximal coordinates, which cost the
+solver about half of a one-link multibody), fixed objects are static bodies (mass 0), a
 sticker is a static 1 mm plate whose visual is the perspective drawing of the shape as seen from the
 head camera (see scenes.py). The truck is a chassis with cabin, cargo bed and four wheels, one rigid
 body of fixed-joint links so each part keeps its colour. Visuals are low-polygon meshes (meshes.py).
@@ -28,6 +29,7 @@ def build_stage(c: Any, group: int, mask: int) -> tuple[int, int]:
         c.createCollisionShape(c.GEOM_BOX, halfExtents=floor_half),
         c.createVisualShape(c.GEOM_BOX, halfExtents=floor_half, rgbaColor=[0.32, 0.33, 0.36, 1]),
         [0.5, 0.0, -0.01],
+        useMaximalCoordinates=True,
     )
     half = [TABLE_HALF[0], TABLE_HALF[1], _TABLE_THICK]
     table = c.createMultiBody(
@@ -35,6 +37,7 @@ def build_stage(c: Any, group: int, mask: int) -> tuple[int, int]:
         c.createCollisionShape(c.GEOM_BOX, halfExtents=half),
         c.createVisualShape(c.GEOM_BOX, halfExtents=half, rgbaColor=[0.62, 0.52, 0.40, 1]),
         [TABLE_CENTER[0], TABLE_CENTER[1], TABLE_TOP - _TABLE_THICK],
+        useMaximalCoordinates=True,
     )
     for body in (floor, table):
         c.setCollisionFilterGroupMask(body, -1, group, mask)
@@ -213,6 +216,7 @@ def build_object(c: Any, spec: ObjectSpec, eye: np.ndarray, group: int, mask: in
                 _visual(c, spec.shape, spec.size, list(spec.rgba)),
                 pos,
                 _yaw_quat(c, spec.yaw),
+                useMaximalCoordinates=True,  # a plain rigid body: half the solver cost of a one-link multibody
             )
     for link in range(-1, c.getNumJoints(uid)):
         c.setCollisionFilterGroupMask(uid, link, group, mask)

@@ -108,8 +108,9 @@ class Robot:
 
     def command(self, velocity: np.ndarray, q: np.ndarray, dt: float = 1.0 / 30.0) -> np.ndarray:
         """Send joint velocity targets (rad/s), cut so no joint crosses its limit within ``dt``."""
-        v = np.clip(velocity, (JOINT_LOWER - q) / dt, (JOINT_UPPER - q) / dt)
-        v = np.clip(v, -VELOCITY_LIMITS, VELOCITY_LIMITS)
+        lo = np.maximum((JOINT_LOWER - q) / dt, -VELOCITY_LIMITS)
+        hi = np.minimum((JOINT_UPPER - q) / dt, VELOCITY_LIMITS)
+        v = np.minimum(np.maximum(velocity, lo), hi)
         self.client.setJointMotorControlArray(
             self.uid,
             self.joints,

@@ -83,10 +83,11 @@ def cell_layout() -> tuple[list[str], np.ndarray, np.ndarray, np.ndarray]:
 #: The proximity ray starts this far off the cell's surface (m), so it never starts inside the link.
 _RAY_START = 0.001
 
-# [alpha]x as index arrays: entry (row, col) gets sign * alpha[src]
-_DIAG = np.arange(3)
-_SKEW_ROW, _SKEW_COL = np.array([0, 0, 1, 1, 2, 2]), np.array([1, 2, 0, 2, 0, 1])
-_SKEW_SRC, _SKEW_SIGN = np.array([2, 1, 2, 0, 1, 0]), np.array([-1.0, 1.0, 1.0, -1.0, -1.0, 1.0])
+_EYE = np.eye(3)
+# [v]x as a linear map: vec([v]x) = v @ _SKEW_MAP (row-major 3x3)
+_SKEW_MAP = np.zeros((3, 9))
+for _row, _col, _src, _sign in ((0, 1, 2, -1), (0, 2, 1, 1), (1, 0, 2, 1), (1, 2, 0, -1), (2, 0, 1, -1), (2, 1, 0, 1)):
+    _SKEW_MAP[_src, 3 * _row + _col] = _sign
 
 
 class Skin:
@@ -147,16 +148,21 @@ class Skin:
         ``M = R^T A R`` and ``b = R^T (a_com - g + A (origin - com))``. The cells' readings are linear in
         the links' (b, M), so all of them come from one product with a fixed matrix (``_accel_map``).
         """
-        a = (lin - self._lin_prev) / self.dt
-        alpha = (ang - self._ang_prev) / self.dt
+        n = len(lin)
+        vec = np.empty((n, 4, 3))
+        vec[:, 0] = (lin - self._lin_prev) / self.dt - self.gravity  # a_com - g
+        vec[:, 1] = (ang - self._ang_prev) / self.dt  # alpha
+        vec[:, 2] = ang  # omega
+        vec[:, 3] = link_pos - com  # origin - com
         self._lin_prev, self._ang_prev = lin, ang
-        big_a = ang[:, :, None] * ang[:, None, :]
-        big_a[:, _DIAG, _DIAG] -= (ang * ang).sum(axis=1)[:, None]
-        big_a[:, _SKEW_ROW, _SKEW_COL] += alpha[:, _SKEW_SRC] * _SKEW_SIGN
-        rot_t = link_rot.transpose(0, 2, 1)
-        feats = np.empty((len(lin), 12))
-        feats[:, 3:] = (rot_t @ big_a @ link_rot).reshape(-1, 9)
-        feats[:, :3] = (rot_t @ (a - self.gravity + (big_a @ (link_pos - com)[:, :, None])[:, :, 0])[:, :, None])[:, :, 0]
+        loc = vec @ link_rot  # rows R^T v: everything in the link frame
+        w = loc[:, 2]
+        feats = np.empty((n, 12))
+        big_a = feats[:, 3:].reshape(n, 3, 3)  # M = R^T A R, built in place
+        np.multiply(w[:, :, None], w[:, None, :], out=big_a)
+        big_a -= (w * w).sum(axis=1)[:, None, None] * _EYE
+        big_a += (loc[:, 1] @ _SKEW_MAP).reshape(n, 3, 3)  # + [alpha]x
+        feats[:, :3] = loc[:, 0] + (big_a @ loc[:, 3, :, None])[:, :, 0]  # b
         return (self._accel_map @ feats.reshape(-1)).reshape(self.n_cells, 3)
 
     def ray_endpoints(self, link_pos: np.ndarray, link_rot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

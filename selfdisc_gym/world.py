@@ -28,12 +28,29 @@ class PhysicsConfig:
     solver_iterations: int = 20  # constraint solver iterations: ample for light pushes, 1.5x cheaper than the default 50
 
 
+def _caching_client_class() -> type:
+    """A ``BulletClient`` that keeps the bound calls it hands out (one ``functools.partial`` per name).
+
+    ``BulletClient.__getattr__`` builds a new partial on every attribute access, about 7 microseconds
+    each; a step makes a dozen such calls. Cached in the instance's dict, later lookups are plain.
+    """
+    from pybullet_utils import bullet_client
+
+    class CachingBulletClient(bullet_client.BulletClient):  # type: ignore[misc]
+        def __getattr__(self, name: str) -> Any:
+            attribute = super().__getattr__(name)
+            if name != "disconnect" and not name.startswith("_"):
+                self.__dict__[name] = attribute
+            return attribute
+
+    return CachingBulletClient
+
+
 class World:
     """Owns the pybullet client of one env and resets it to an empty world with gravity."""
 
     def __init__(self, physics: PhysicsConfig, gui: bool = False) -> None:
         import pybullet
-        from pybullet_utils import bullet_client
 
         if physics.control_hz <= 0 or physics.substeps < 1:
             raise ValueError(
@@ -42,7 +59,7 @@ class World:
         self.physics = physics
         self.pb = pybullet
         mode = pybullet.GUI if gui else pybullet.DIRECT
-        self.client = bullet_client.BulletClient(connection_mode=mode)
+        self.client = _caching_client_class()(connection_mode=mode)
         if gui:
             self.client.configureDebugVisualizer(pybullet.COV_ENABLE_GUI, 0)
         self._closed = False

@@ -102,27 +102,45 @@ def test_moving_arm_readings_change(clean: SelfDiscoverEnv) -> None:
 
 
 # ---------------------------------------------------------------- force and proximity
+def _cells_world(env: SelfDiscoverEnv) -> tuple[np.ndarray, np.ndarray]:
+    """World position and outward normal of every skin cell now (from the skin's own geometry)."""
+    c, skin = env.world.client, env.skin
+    states = c.getLinkStates(env.robot.uid, skin.link_ids.tolist(), computeForwardKinematics=1)
+    pos = np.array([s[4] for s in states])
+    rot = np.array([c.getMatrixFromQuaternion(s[5]) for s in states]).reshape(-1, 3, 3)
+    start, end = skin.ray_endpoints(pos, rot)
+    normal = (end - start) / np.linalg.norm(end - start, axis=1, keepdims=True)
+    return skin.cell_positions(pos, rot), normal
+
+
 def test_scripted_push_touches_only_the_cells_facing_the_object(clean: SelfDiscoverEnv) -> None:
     _, info = clean.reset(seed=0, options={"scene": [_box((0.0, 0.0), mass=0.3)]})
     start = np.array(info["objects"][0]["xyz"])
     _place(clean, _beside((0.0, 0.0), -0.3))
-    steps = _pan(clean, 0.4, 30)  # panning left: the hand's +y face leads into the box
-    touched = [(o, i) for o, i in steps if i["touching"]]
-    assert len(touched) >= 10
-    obs, info = touched[-1]
-    assert info["touching"] == [2]
-    pressed = np.flatnonzero(obs["force"] > 0)
-    assert 1 <= len(pressed) <= 4
-    assert np.all(obs["proximity"][pressed] == 1.0)
-    assert obs["force"][pressed].sum() > 0.5  # at least the box's sliding friction, 0.48 * 0.3 kg * g = 1.4 N, spread
-    others = np.setdiff1d(np.arange(clean.n_cells), pressed)
-    assert np.all(obs["force"][others] == 0.0)
-    # the pressed cells face the push: +y faces of the hand (cells 24 and 28)
-    assert set(pressed.tolist()) <= {24, 28}
-    # cells facing away from everything (upper arm, hand's -y face) see nothing in range
-    assert np.all(obs["proximity"][[25, 29]] == 0.0)
+    pushes = []
+    a = np.zeros(6, np.float32)
+    a[0] = 0.4  # panning left: the hand's side leads into the box
+    for _ in range(30):
+        obs, _, _, _, info = clean.step(a)
+        if not info["touching"]:
+            continue
+        assert info["touching"] == [2]
+        pressed = np.flatnonzero(obs["force"] > 0)
+        assert 1 <= len(pressed) <= 4
+        assert np.all(obs["proximity"][pressed] == 1.0)  # proximity 1 on contact
+        others = np.setdiff1d(np.arange(clean.n_cells), pressed)
+        assert np.all(obs["force"][others] == 0.0)  # ... and no force anywhere else
+        cell_pos, normal = _cells_world(clean)
+        box = np.array(info["objects"][0]["xyz"])
+        assert np.all(np.einsum("ij,ij->i", normal[pressed], box - cell_pos[pressed]) > 0)  # facing the box
+        assert set(pressed.tolist()) <= set(range(24, 33))  # on the hand
+        assert np.all(obs["proximity"][:12] == 0.0)  # the upper arm, high above, sees nothing in range
+        pushes.append(obs["force"].sum())
+    assert len(pushes) >= 15
+    # pushing the box at a steady speed takes its sliding friction: (0.8 * 0.6) * 0.3 kg * g = 1.41 N
+    assert np.median(pushes[1:11]) == pytest.approx(0.48 * 0.3 * G, rel=0.2)
     moved = np.linalg.norm(np.array(info["objects"][0]["xyz"]) - start)
-    assert moved > 0.01 and info["objects"][0]["moved"]
+    assert moved > 0.1 and info["objects"][0]["moved"]
 
 
 def test_proximity_rises_as_the_hand_approaches_the_table(clean: SelfDiscoverEnv) -> None:
