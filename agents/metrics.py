@@ -86,9 +86,10 @@ def confusion_counts(pred: np.ndarray, true_self: np.ndarray) -> np.ndarray:
     true_self = np.asarray(true_self, dtype=bool)
     if pred.shape != true_self.shape:
         raise ValueError(f"pred: expected the shape of true_self {true_self.shape}, got {pred.shape}")
-    scored = pred >= 0
-    idx = np.where(true_self[scored], 0, 3) + pred[scored].astype(np.int64)
-    return np.bincount(idx, minlength=6).reshape(2, 3).astype(np.int64)
+    # one pass, no boolean indexing: bin = 4 * is_self + (code + 1), code + 1 = 0 for UNATTENDED
+    idx = (true_self.astype(np.uint8) << 2) + (pred.astype(np.int8) + 1).astype(np.uint8)
+    c = np.bincount(idx.ravel(), minlength=8).reshape(2, 4)
+    return np.stack([c[1, 1:], c[0, 1:]]).astype(np.int64)
 
 
 def matching_e(counts: np.ndarray) -> float | None:
