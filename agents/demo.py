@@ -7,7 +7,7 @@ prints, as it happens, what was discovered and when, then a short account.
 
 Example::
 
-    selfdisc demo                       # paper-1, seed 0, 30 s
+    selfdisc demo                       # paper-8 (two cubes side by side), seed 0, 30 s
     selfdisc demo --scene illusion --steps 600 --out out/illusion
 """
 
@@ -23,7 +23,7 @@ import numpy as np
 from selfdisc_gym.agents.episode import STEPS_PER_SECOND, run_episode
 from selfdisc_gym.agents.video import FORMATS, VideoWriter, resolve_format
 
-DEFAULT_SCENE = "paper-1"
+DEFAULT_SCENE = "paper-8"  # the paper's Fig. 4: one push makes two objects move
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
