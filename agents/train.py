@@ -40,6 +40,7 @@ import numpy as np
 
 from selfdisc_gym.agents.action_repeat import ActionRepeat
 from selfdisc_gym.agents.discovery_log import DiscoveryLog
+from selfdisc_gym.agents.hand_action import HandTargetAction, HandTargetConfig, hand_target_velocity
 from selfdisc_gym.agents.observation import POLICY_KEYS, PolicyObservation
 from selfdisc_gym.agents.scene_sampler import SceneSampler
 
@@ -89,6 +90,7 @@ class TrainSettings:
     n_envs: int = 2  # SubprocVecEnv workers (1: DummyVecEnv in-process)
     episode_steps: int = 300  # training episode length (TimeLimit); the evaluation uses 900
     action_repeat: int = 1  # frames each policy action is held (ActionRepeat; LearnedPolicy replays it)
+    action: str = "joint"  # "joint": the env's joint velocities; "hand": hand targets (hand_action.py)
     eval_scenes: tuple[str, ...] = EVAL_SCENES  # held-out scenes of the training-time evaluation
     eval_seeds: tuple[int, ...] = EVAL_SEEDS  # held-out seeds of the training-time evaluation
     eval_steps: int = 450  # steps per held-out evaluation episode
@@ -139,12 +141,22 @@ class SelfDiscoverFactory:
         return SelfPerception(env, config=self.perception, intrinsic_weight=self.intrinsic_weight)
 
 
-def policy_env(base: gym.Env, keys: Sequence[str] = POLICY_KEYS) -> gym.Env:
-    """Stack the logging and the policy's observation on a perception-wrapped env."""
-    return PolicyObservation(DiscoveryLog(base), keys=tuple(keys))
+#: The action spaces a policy can be trained in.
+ACTIONS = ("joint", "hand")
 
 
-def _worker_env(factory: Callable[[], gym.Env], action_repeat: int = 1, monitor: bool = True) -> gym.Env:
+def policy_env(base: gym.Env, action: str = "joint", keys: Sequence[str] = POLICY_KEYS) -> gym.Env:
+    """Stack the logging, the action space and the policy's observation on a perception-wrapped env."""
+    if action not in ACTIONS:
+        raise ValueError(f"action must be one of {list(ACTIONS)}, got {action!r}")
+    env: gym.Env = DiscoveryLog(base)
+    if action == "hand":
+        env = HandTargetAction(env, HandTargetConfig())
+    return PolicyObservation(env, keys=tuple(keys))
+
+
+def _worker_env(factory: Callable[[], gym.Env], action_repeat: int = 1, action: str = "joint",
+                monitor: bool = True) -> gym.Env:
     """Worker entry point: limit native threads, build the env, hold actions, add SB3's Monitor."""
     try:
         import cv2
@@ -152,7 +164,7 @@ def _worker_env(factory: Callable[[], gym.Env], action_repeat: int = 1, monitor:
         cv2.setNumThreads(1)
     except ImportError:  # pragma: no cover - opencv is a dependency
         pass
-    env = policy_env(factory())
+    env = policy_env(factory(), action)
     if action_repeat > 1:
         env = ActionRepeat(env, action_repeat)
     if monitor:
@@ -162,13 +174,13 @@ def _worker_env(factory: Callable[[], gym.Env], action_repeat: int = 1, monitor:
     return env
 
 
-def make_vec_env(factory: Callable[[], gym.Env], n_envs: int, action_repeat: int = 1) -> Any:
+def make_vec_env(factory: Callable[[], gym.Env], n_envs: int, action_repeat: int = 1, action: str = "joint") -> Any:
     """`SubprocVecEnv` of ``n_envs`` workers (forkserver), or an in-process `DummyVecEnv` for one."""
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
     if n_envs < 1:
         raise ValueError(f"n_envs must be >= 1, got {n_envs}")
-    fns = [functools.partial(_worker_env, factory, action_repeat) for _ in range(n_envs)]
+    fns = [functools.partial(_worker_env, factory, action_repeat, action) for _ in range(n_envs)]
     return DummyVecEnv(fns) if n_envs == 1 else SubprocVecEnv(fns)
 
 
@@ -219,7 +231,7 @@ def train(
 
     algo_class = {"ppo": PPO, "sac": SAC}[settings.algo]
     started = time.perf_counter()
-    venv = make_vec_env(factory, settings.n_envs, settings.action_repeat)
+    venv = make_vec_env(factory, settings.n_envs, settings.action_repeat, settings.action)
     try:
         model = algo_class(
             "MultiInputPolicy",
@@ -231,11 +243,16 @@ def train(
             **params,
         )
         # saved with the model (SB3 stores public attributes), read back by load_policy
-        model.selfdisc = {"action_repeat": settings.action_repeat, "command": command_for(settings)}
+        model.selfdisc = {
+            "action_repeat": settings.action_repeat,
+            "action": settings.action,
+            "hand": _jsonable(dataclasses.asdict(HandTargetConfig())) if settings.action == "hand" else None,
+            "command": command_for(settings),
+        }
         reward_log = RewardPartsCallback(settings.intrinsic_weight)
         episodes = [(scene, seed) for scene in settings.eval_scenes for seed in settings.eval_seeds]
         evaluation = DiscoveryEvalCallback(
-            functools.partial(policy_env_from, eval_factory),
+            functools.partial(policy_env_from, eval_factory, settings.action),
             episodes,
             settings.eval_steps,
             settings.eval_freq if settings.eval_freq > 0 else settings.timesteps + 1,
@@ -274,9 +291,9 @@ def train(
     return summary
 
 
-def policy_env_from(factory: Callable[[], gym.Env]) -> gym.Env:
-    """The evaluation env: ``factory()`` with `DiscoveryLog` and `PolicyObservation` on top."""
-    return policy_env(factory())
+def policy_env_from(factory: Callable[[], gym.Env], action: str = "joint") -> gym.Env:
+    """The evaluation env: ``factory()`` with `DiscoveryLog`, the action space and `PolicyObservation`."""
+    return policy_env(factory(), action)
 
 
 def command_for(settings: TrainSettings) -> str:
@@ -328,16 +345,20 @@ def _algo_of(path: Path) -> Any:
 class LearnedPolicy:
     """A trained SB3 model as a callable on the `SelfPerception` observation (deterministic actions).
 
-    Each action is held for ``action_repeat`` calls, as in training (`ActionRepeat`); `reset` starts a
-    fresh hold, so call it at the start of every episode.
+    Each decision is held for ``action_repeat`` calls, as in training (`ActionRepeat`); `reset` starts a
+    fresh hold, so call it at the start of every episode. With ``hand`` (a policy trained on hand
+    targets) the held target goes through `hand_target_velocity` on every call, so the output is always
+    the env's joint velocity action; ``observation=None`` and ``hand=None`` give the raw model output.
     """
 
-    def __init__(self, model: Any, observation: PolicyObservation | None, action_repeat: int = 1) -> None:
+    def __init__(self, model: Any, observation: PolicyObservation | None, action_repeat: int = 1,
+                 hand: HandTargetConfig | None = None) -> None:
         if action_repeat < 1:
             raise ValueError(f"LearnedPolicy: action_repeat must be >= 1, got {action_repeat}")
         self.model = model
         self.observation = observation
         self.action_repeat = int(action_repeat)
+        self.hand = hand
         self._held: np.ndarray | None = None
         self._left = 0
 
@@ -348,6 +369,8 @@ class LearnedPolicy:
             self._held = np.asarray(action, dtype=np.float32).reshape(self.model.action_space.shape)
             self._left = self.action_repeat
         self._left -= 1
+        if self.hand is not None:
+            return hand_target_velocity(np.asarray(obs["joint_pos"]), self._held, self.hand)
         return self._held.copy()
 
     def reset(self, seed: int | None = None) -> None:
@@ -381,7 +404,11 @@ def load_policy(path: str | Path, env: gym.Env) -> Callable[[dict[str, Any]], np
         if want != got:
             raise ValueError(f"load_policy: observation key {key!r} has shape {got}, the policy expects {want}")
     meta = getattr(model, "selfdisc", None) or {}
-    return LearnedPolicy(model, observation, int(meta.get("action_repeat", 1)))
+    hand = None
+    if meta.get("action") == "hand":
+        fields = {k: tuple(v) if isinstance(v, list) else v for k, v in (meta.get("hand") or {}).items()}
+        hand = HandTargetConfig(**fields)
+    return LearnedPolicy(model, observation, int(meta.get("action_repeat", 1)), hand)
 
 
 # ------------------------------------------------------------------------------------------------- CLI
@@ -435,6 +462,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--n-envs", type=int, default=d.n_envs, help="SubprocVecEnv workers (default: %(default)s)")
     parser.add_argument("--episode-steps", type=int, default=d.episode_steps, help="training episode length (default: %(default)s)")
     parser.add_argument("--action-repeat", type=int, default=d.action_repeat, help="frames each action is held (default: %(default)s)")
+    parser.add_argument("--action", choices=ACTIONS, default=d.action, help="joint velocities or hand targets (default: %(default)s)")
     parser.add_argument("--eval-scenes", type=_names, default=d.eval_scenes, help="held-out scenes for the evaluation callback (default: " + ",".join(d.eval_scenes) + ")")
     parser.add_argument("--eval-seeds", type=_seeds, default=d.eval_seeds, help="held-out seeds (default: " + ",".join(map(str, d.eval_seeds)) + ")")
     parser.add_argument("--eval-steps", type=int, default=d.eval_steps, help="steps per held-out episode (default: %(default)s)")
@@ -460,6 +488,7 @@ def settings_from_args(args: argparse.Namespace) -> TrainSettings:
         n_envs=args.n_envs,
         episode_steps=args.episode_steps,
         action_repeat=args.action_repeat,
+        action=args.action,
         eval_scenes=tuple(args.eval_scenes),
         eval_seeds=tuple(args.eval_seeds),
         eval_steps=args.eval_steps,
