@@ -110,6 +110,14 @@ class Skin:
         # ray start (1 mm off the surface) and end, in the link frame; both rows share the cell's link
         self._ray_local = np.vstack([self.pos + _RAY_START * normal, self.pos + config.proximity_range * normal])
         self._ray_slot = np.r_[self.slot, self.slot]
+        # the same points grouped per link, padded to equal counts, for one batched product per step
+        counts = np.bincount(self._ray_slot)
+        self._ray_block = np.zeros((len(counts), 3, counts.max()))
+        self._ray_take = np.empty(len(self._ray_slot), dtype=int)
+        for l in range(len(counts)):
+            rows = np.flatnonzero(self._ray_slot == l)
+            self._ray_block[l, :, : len(rows)] = self._ray_local[rows].T
+            self._ray_take[rows] = l * counts.max() + np.arange(len(rows))
         # reading_i = Rt_i (b_l + M_l p_i): coefficients of each link's (b, vec(M)) in each cell's reading
         n_links = len(self.links)
         self._accel_map = np.zeros((3 * self.n_cells, 12 * n_links))
@@ -167,8 +175,8 @@ class Skin:
 
     def ray_endpoints(self, link_pos: np.ndarray, link_rot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Start (1 mm off the surface) and end of each cell's proximity ray, world frame."""
-        s = self._ray_slot
-        world = link_pos[s] + np.einsum("nij,nj->ni", link_rot[s], self._ray_local)
+        block = link_rot @ self._ray_block + link_pos[:, :, None]  # (links, 3, points per link)
+        world = block.transpose(0, 2, 1).reshape(-1, 3)[self._ray_take]
         return world[: self.n_cells], world[self.n_cells :]
 
     def contact_force(self, contacts: list[Any], link_pos: np.ndarray, link_rot: np.ndarray) -> np.ndarray:
