@@ -9,6 +9,8 @@ One run prints, as medians over the repeats:
   state of that run (not timed) and only the camera frame (render + stage composite) is timed, chunk
   by chunk interleaved with the stepping so both see the same machine load;
 - their ratio (the issue's target: >= 0.75, i.e. everything but the render costs under a quarter);
+- for reference, the render-only rate with table and floor drawn in every frame (what the env's
+  once-per-episode stage cache saves);
 - panda-gym's PandaPush-v3 with rgb_array rendering at the same size as a peer, when panda-gym is
   installed (otherwise it says so and skips it).
 Targets on a two-core machine: >= 200 steps/s at 160x120, ratio >= 0.75, >= 8x PandaPush-v3.
@@ -80,6 +82,29 @@ def env_rate(width: int, height: int, steps: int, seed: int, chunk: int = 25) ->
     return step_rates, render_rates
 
 
+def uncached_render_rate(width: int, height: int, steps: int, seed: int) -> float:
+    """For reference: frames/s when table and floor are drawn in every frame (no stage cache)."""
+    _, states = _record(width, height, steps, seed)
+    viewer = SelfDiscoverEnv(image_size=(width, height), scene="paper-1")
+    viewer.reset(seed=seed)
+    c, robot = viewer.world.client, viewer.robot
+    assert robot is not None
+    viewer.camera.background = None
+    for uid, rgba in ((0, [0.32, 0.33, 0.36, 1.0]), (1, [0.62, 0.52, 0.40, 1.0])):  # floor, table (objects.py)
+        c.changeVisualShape(uid, -1, rgbaColor=rgba)
+    times = []
+    for q, poses in states:
+        for j, qi in zip(robot.joints, q):
+            c.resetJointState(robot.uid, j, float(qi))
+        for u, (p, o) in zip(viewer.object_uids, poses):
+            c.resetBasePositionAndOrientation(u, p, o)
+        t0 = time.perf_counter()
+        viewer.camera.render_raw()
+        times.append(time.perf_counter() - t0)
+    viewer.close()
+    return 1.0 / float(np.median(times))
+
+
 def panda_rate(width: int, height: int, steps: int) -> float | None:
     """Steps/s of PandaPush-v3 with an rgb_array frame per step, or None without panda-gym."""
     if importlib.util.find_spec("panda_gym") is None:
@@ -122,6 +147,8 @@ def main() -> None:
     print(f"render only, same scene and states: {render_s:.0f} frames/s")
     print(f"ratio env step / render only: {ratio:.2f} (median of the per-chunk ratios; target >= 0.75)")
     print(f"target >= 200 steps/s: {'met' if steps_s >= 200 else 'NOT met'}; ratio >= 0.75: {'met' if ratio >= 0.75 else 'NOT met'}")
+    print(f"for reference, render only with table and floor drawn every frame: "
+          f"{uncached_render_rate(args.width, args.height, args.steps, 0):.0f} frames/s")
     panda = panda_rate(args.width, args.height, args.steps)
     if panda is None:
         print("PandaPush-v3: skipped (panda-gym is not installed)")
