@@ -73,7 +73,8 @@ def test_fig3_usable_rises_only_with_touch_and_arm_then_object_moving() -> None:
         + [(0.99, 0.95, 0.95, 0.02)] * 10  # arm moves, touches, object moves: the causal pattern
     )
     p = _run_u(cfg, frames)
-    assert p[:120].max() <= cfg.prior + 1e-9
+    assert p[:90].max() <= cfg.prior + 1e-9  # no joint motion: nothing but evidence against
+    assert p[:120].max() < 0.25  # arm and object move without touch: only the 1 % touch leaks in
     assert p[-1] > 0.9
 
 

@@ -8,7 +8,8 @@ map are returned at full resolution):
    intensity bin otherwise) and the connected regions of equal label are the segments (pixels on a
    label boundary belong to none). Segments smaller than ``min_area_frac`` or larger than
    ``max_area_frac`` of the image, or touching more than ``max_borders`` image borders (table,
-   floor, wall), are background and dropped.
+   floor), are background and dropped; so are the pieces of a static background (table, wall) the
+   arm cuts off (segments within ``background_colour_dist`` of a remembered background colour).
 2. **Saliency** of each segment: a weighted sum of colour contrast (chroma distance to the image
    mean), intensity contrast (lightness distance to the image mean), colour bias (similarity to
    reference colours, or chroma when none are given) and optical flow (mean frame-difference motion
@@ -23,7 +24,8 @@ map are returned at full resolution):
 4. **O_M** per protoobject: a soft ramp of the rigid translation of its box over ``history`` frames
    (``rigid_shift``: edges on the image border do not count, and the two edges of an axis must move
    together, so an arm covering one side of a still object is not motion), and **V_M** per pixel:
-   the frame-difference motion, raised to each segment's two-frame rigid shift on its pixels and to
+   the frame-difference motion, raised to each salient segment's two-frame rigid shift on its pixels
+   (salient by contrast and colour bias alone, so the table cut into pieces by the arm does not count) and to
    each protoobject's P(O_M) on its mask (the saliency map with motion is the visual input of the
    self grid; a uniform arm shows frame differences only on its outline).
 """
@@ -51,7 +53,11 @@ class AttentionConfig:
     value_bins: int = 5  # lightness bins of achromatic pixels; chosen, idem
     min_area_frac: float = 0.0008  # smallest segment, fraction of image area; chosen, idem
     max_area_frac: float = 0.3  # largest segment (bigger is background); chosen, idem
-    max_borders: int = 2  # a segment touching more image borders is background (table, wall); chosen
+    max_borders: int = 3  # a segment touching more image borders is background (table); chosen
+    background_static_frames: int = 60  # frames (2 s) without change that make a pixel background; chosen
+    background_min_frac: float = 0.05  # a dropped segment this large gives a background colour; chosen
+    background_colour_dist: float = 6.0  # Lab distance to a background colour that is background; chosen
+    background_memory: int = 300  # frames a background colour is remembered; chosen
     w_colour: float = 0.3  # weight of colour contrast; chosen (saliency weights), idem
     w_intensity: float = 0.2  # weight of intensity contrast; chosen, idem
     w_bias: float = 0.2  # weight of colour bias; chosen, idem
@@ -60,7 +66,8 @@ class AttentionConfig:
     motion_low: float = 8.0  # colour-level difference read as no motion; chosen (flow threshold), idem
     motion_high: float = 40.0  # colour-level difference read as full motion; chosen, idem
     match_max_dist: float = 0.12  # centroid distance (fraction of image diagonal) for a match; chosen
-    match_max_colour: float = 40.0  # Lab distance for a match; chosen, idem
+    match_max_colour: float = 25.0  # Lab distance for a match; chosen, idem
+    max_area_ratio: float = float("inf")  # area change beyond which P(O_M) = 0.5; off (it hid pushes)
     w_match_overlap: float = 1.0  # association weight of box IoU; chosen, idem
     w_match_position: float = 1.0  # association weight of centroid closeness; chosen, idem
     w_match_colour: float = 0.5  # association weight of colour closeness; chosen, idem
@@ -69,9 +76,11 @@ class AttentionConfig:
     replace_margin: float = 1.5  # saliency ratio needed to replace a full memory's weakest slot; chosen
     min_age: int = 30  # frames before a slot may be replaced; chosen, idem
     min_saliency: float = 0.15  # segments below this score are not attended; chosen, idem
+    min_static_saliency: float = 0.1  # contrast + bias a segment needs to be attended or fill V_M; chosen
     history: int = 5  # frames over which protoobject displacement is measured; chosen, idem
     move_low: float = 0.8  # displacement (pixels at 160 wide) read as still; chosen, idem
     move_high: float = 2.0  # displacement (pixels at 160 wide) read as moving; chosen, idem
+    border_one_edge: bool = True  # a box cut by the image border moves with its one free edge; chosen
     segment_move_low: float = 1.0  # two-frame shift of a segment (px at 160 wide) read as still; chosen
     segment_move_high: float = 2.5  # two-frame shift of a segment read as moving (V_M fill); chosen
 
@@ -105,6 +114,7 @@ class AttentionOutput:
     colour: np.ndarray  # (K, 3) float mean Lab
     slot_saliency: np.ndarray  # (K,) float
     p_moving: np.ndarray  # (K,) float P(O_M)
+    age: np.ndarray  # (K,) frames each slot's protoobject has been in memory
     masks: list[np.ndarray] = field(default_factory=list)  # K (H, W) bool masks (empty when invalid)
 
 
@@ -131,6 +141,9 @@ class Attention:
         k = self.config.n_slots
         self._prev_grey: np.ndarray | None = None
         self._prev_seg: tuple[np.ndarray, ...] | None = None
+        self._bg_lab = np.zeros((0, 3))
+        self._static = np.zeros((self.wh, self.ww), dtype=np.int64)
+        self._bg_age = np.zeros(0, dtype=np.int64)
         self._next_id = 0
         self.valid = np.zeros(k, dtype=bool)
         self.ids = np.full(k, -1, dtype=np.int64)
@@ -142,6 +155,7 @@ class Attention:
         self.age = np.zeros(k, dtype=np.int64)
         self.missing = np.zeros(k, dtype=np.int64)
         self._hist = np.zeros((k, self.config.history + 1, 4))  # box edges x0, y0, x1, y1
+        self._hist_area = np.zeros((k, self.config.history + 1))
         self._hist_n = np.zeros(k, dtype=np.int64)
         self._ior: list[tuple[np.ndarray, int]] = []  # (centre u, v), frames left
 
@@ -196,6 +210,11 @@ class Attention:
         mean_lab = np.stack(
             [np.bincount(flat, weights=lab_f[:, i], minlength=n) for i in range(3)], axis=1
         ) / safe_area[:, None]
+        self._static = np.where(motion > 0.1, 0, self._static + 1)
+        static_frac = np.bincount(flat, weights=(self._static >= c.background_static_frames).ravel(),
+                                  minlength=n) / safe_area
+        wide = ((borders >= 3) | (area > c.max_area_frac * total)) & (static_frac > 0.9)
+        keep &= ~self._background(mean_lab, area, wide, total)
         seg_motion = np.bincount(flat, weights=motion.ravel().astype(np.float64), minlength=n) / safe_area
         g = mean_lab.T @ area / total
         colour_contrast = np.clip(np.hypot(mean_lab[:, 1] - g[1], mean_lab[:, 2] - g[2]) / 60.0, 0, 1)
@@ -210,9 +229,10 @@ class Attention:
         seg_move = np.zeros(n)
         seg_move[seg_ids] = self._segment_motion(edges_all[seg_ids], mean_lab[seg_ids], cents[seg_ids])
         flow = np.maximum(np.clip(seg_motion * 3.0, 0, 1), seg_move)
-        score = (c.w_colour * colour_contrast + c.w_intensity * intensity_contrast
-                 + c.w_bias * bias + c.w_motion * flow)
-        score = np.where(keep, score, 0.0)
+        static = c.w_colour * colour_contrast + c.w_intensity * intensity_contrast + c.w_bias * bias
+        salient = keep & (static >= c.min_static_saliency)
+        score = np.where(keep, static + c.w_motion * flow, 0.0)
+        seg_move = np.where(salient, seg_move, 0.0)  # V_M: the motion of salient segments only
 
         seg_box = stats[seg_ids, :4].astype(np.float64)
         seg_cent = cents[seg_ids]
@@ -259,7 +279,7 @@ class Attention:
             self.age[i] += 1
 
         # -- fill free slots / replace weak ones with new salient segments ----------------------
-        cand = np.flatnonzero(~taken & (seg_score >= c.min_saliency))
+        cand = np.flatnonzero(~taken & (seg_score >= c.min_saliency) & salient[seg_ids])
         if len(cand):
             if self._ior:
                 centres = np.stack([p for p, _ in self._ior])
@@ -304,7 +324,8 @@ class Attention:
             saliency=saliency, motion=motion, labels=full, labels_work=labels, segment_moving=seg_move,
             valid=self.valid.copy(), ids=self.ids.copy(), new=new, segment=segment,
             bbox=self.bbox * scale4, centroid=self.centroid * scale4[:2], area=self.area * sx * sy,
-            colour=self.colour.copy(), slot_saliency=self.sal.copy(), p_moving=p_moving, masks=masks,
+            colour=self.colour.copy(), slot_saliency=self.sal.copy(), p_moving=p_moving, age=self.age.copy(),
+            masks=masks,
         )
 
     def _set_slot(self, i: int, box: np.ndarray, cent: np.ndarray, area: float, lab: np.ndarray,
@@ -316,17 +337,53 @@ class Attention:
         self.sal[i] = score
         self._hist[i] = np.roll(self._hist[i], 1, axis=0)
         self._hist[i, 0] = (box[0], box[1], box[0] + box[2], box[1] + box[3])
+        self._hist_area[i] = np.roll(self._hist_area[i], 1)
+        self._hist_area[i, 0] = area
         self._hist_n[i] += 1
+
+    def _background(self, mean_lab: np.ndarray, area: np.ndarray, wide: np.ndarray, total: float) -> np.ndarray:
+        """Segments of a remembered background colour (bool per label).
+
+        The colours of the large segments that span the image (three or more borders, or larger than
+        ``max_area_frac``: table, wall) and have not changed for ``background_static_frames``
+        frames are remembered for ``background_memory`` frames; a segment within
+        ``background_colour_dist`` of one is a piece of that background that the arm cut off, not a
+        protoobject. (A large segment that moves now and then is the arm, not background.)"""
+        c = self.config
+        big = np.flatnonzero(wide & (area >= c.background_min_frac * total))
+        big = big[big > 0]
+        self._bg_age += 1
+        for j in big:  # a few segments per frame at most
+            if len(self._bg_lab):
+                d = np.linalg.norm(self._bg_lab - mean_lab[j], axis=1)
+                i = int(np.argmin(d))
+                if d[i] < c.background_colour_dist:
+                    self._bg_lab[i] = 0.9 * self._bg_lab[i] + 0.1 * mean_lab[j]
+                    self._bg_age[i] = 0
+                    continue
+            self._bg_lab = np.vstack([self._bg_lab, mean_lab[j]])
+            self._bg_age = np.append(self._bg_age, 0)
+        alive = self._bg_age <= c.background_memory
+        self._bg_lab, self._bg_age = self._bg_lab[alive], self._bg_age[alive]
+        if not len(self._bg_lab):
+            return np.zeros(len(area), dtype=bool)
+        d = np.linalg.norm(mean_lab[:, None, :] - self._bg_lab[None], axis=2).min(axis=1)
+        return d < c.background_colour_dist
 
     def _slot_motion(self, assigned: np.ndarray) -> np.ndarray:
         """P(O_M): soft ramp of the rigid translation (``rigid_shift``) of each slot's box over
-        ``history`` frames."""
+        ``history`` frames; 0.5 (unknown) when its area changed by more than ``max_area_ratio`` over
+        that time (partly occluded, or merged with / split from a neighbour)."""
         c = self.config
         n = np.minimum(self._hist_n, c.history + 1)
         idx = np.maximum(n - 1, 0)
         rows = np.arange(c.n_slots)
-        disp = rigid_shift(self._hist[:, 0], self._hist[rows, idx], self.ww, self.wh) / self._px_scale
+        disp = rigid_shift(self._hist[:, 0], self._hist[rows, idx], self.ww, self.wh,
+                           c.border_one_edge) / self._px_scale
         ramp = np.clip((disp - c.move_low) / (c.move_high - c.move_low), 0.0, 1.0)
+        a0, a1 = self._hist_area[:, 0], self._hist_area[rows, idx]
+        ratio = np.maximum(a0, a1) / np.maximum(np.minimum(a0, a1), 1.0)
+        ramp = np.where(ratio > c.max_area_ratio, 0.5, ramp)  # occluded / merged: motion unknown
         seen = self.valid & (assigned >= 0) & (n >= 2)
         self.last_displacement = np.where(seen, disp, 0.0)
         return np.where(seen, ramp, 0.0)
@@ -348,17 +405,21 @@ class Attention:
             ok = np.isfinite(cost[np.arange(m), j])
             past = np.where(ok[:, None], p_edges[j], edges)
             two_ago = np.where(ok[:, None], p_past[j], edges)
-            disp = np.where(ok, rigid_shift(edges, two_ago, self.ww, self.wh), 0.0) / self._px_scale
+            disp = np.where(ok, rigid_shift(edges, two_ago, self.ww, self.wh, c.border_one_edge), 0.0)
+            disp = disp / self._px_scale
         self._prev_seg = (edges, past, lab, cent)
         return np.clip((disp - c.segment_move_low) / (c.segment_move_high - c.segment_move_low), 0.0, 1.0)
 
 
-def rigid_shift(now: np.ndarray, past: np.ndarray, width: float, height: float) -> np.ndarray:
+def rigid_shift(now: np.ndarray, past: np.ndarray, width: float, height: float,
+                one_edge: bool = True) -> np.ndarray:
     """Rigid translation (pixels) of boxes given as edges (x0, y0, x1, y1), (n, 4) each.
 
     An edge counts only if it is off the image border in both frames; the translation along an
     axis is the smaller shift of its two edges when both move the same way (0 when they disagree,
-    as when the arm covers or uncovers one side of a still object), or the one valid edge's shift."""
+    as when the arm covers or uncovers one side of a still object), or, with ``one_edge``, the one
+    valid edge's shift (a region cut by the image border cannot be told from background that the
+    arm covers or uncovers, so ``one_edge=False`` leaves such an axis at 0)."""
     lim_hi = np.array([width, height]) - 1.0
     on_border = np.zeros(now.shape, dtype=bool)
     on_border[:, :2] = (now[:, :2] <= 1.0) | (past[:, :2] <= 1.0)
@@ -370,7 +431,7 @@ def rigid_shift(now: np.ndarray, past: np.ndarray, width: float, height: float) 
         da, db = d[:, a], d[:, b]
         agree = np.sign(da) == np.sign(db)
         two = np.where(agree, np.sign(da) * np.minimum(np.abs(da), np.abs(db)), 0.0)
-        one = np.where(ok[:, a], da, np.where(ok[:, b], db, 0.0))
+        one = np.where(ok[:, a], da, np.where(ok[:, b], db, 0.0)) if one_edge else 0.0
         return np.where(ok[:, a] & ok[:, b], two, one)
 
     return np.hypot(axis(0, 2), axis(1, 3))

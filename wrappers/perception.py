@@ -103,6 +103,7 @@ class PerceptionStack:
         self.p_self = np.full(k, self.config.protoobject.prior)
         self.p_usable = np.full(k, self.config.usability.prior)
         self.p_body_moving = float(self.config.motion.prior) if self.motion is not None else 0.0
+        self._touch_hist = np.zeros(self.config.touch.hold_frames)
 
     # -- helpers ---------------------------------------------------------------------------------
     def _pool(self, pix: np.ndarray) -> np.ndarray:
@@ -143,6 +144,9 @@ class PerceptionStack:
         tm["motion"] = t1 - t0
         p_touch = touch_probability(force, proximity, cfg.touch) if (
             force is not None or proximity is not None) else 0.0
+        self._touch_hist = np.roll(self._touch_hist, 1)
+        self._touch_hist[0] = p_touch
+        p_touch_held = float(self._touch_hist.max())
         t2 = time.perf_counter()
         tm["touch"] = t2 - t1
 
@@ -173,7 +177,7 @@ class PerceptionStack:
         start = p_vis if po_cfg.start_from_visual_field else np.full_like(p_vis, po_cfg.prior)
         self.p_self[att.new] = np.clip(start[att.new], po_cfg.p_min, po_cfg.p_max)
         self.p_usable[att.new] = cfg.usability.prior
-        upd = protoobject_self_update(self.p_self, att.p_moving, self.p_body_moving, p_touch, p_vis,
+        upd = protoobject_self_update(self.p_self, att.p_moving, self.p_body_moving, p_touch_held, p_vis,
                                       cfg.protoobject)
         self.p_self = np.where(seen, upd, self.p_self)
         self.p_self[~att.valid] = cfg.protoobject.prior
@@ -195,9 +199,9 @@ class PerceptionStack:
         tm["top_down"] = t6 - t5
 
         # layer 3: Eq. 5
-        upd_u = usability_update(self.p_usable, self.p_body_moving, p_touch, att.p_moving, self.p_self,
+        upd_u = usability_update(self.p_usable, self.p_body_moving, p_touch_held, att.p_moving, self.p_self,
                                  self._u_tensor, cfg.usability)
-        self.p_usable = np.where(seen, upd_u, self.p_usable)
+        self.p_usable = np.where(seen & (att.age >= cfg.usability.min_age), upd_u, self.p_usable)
         self.p_usable[~att.valid] = cfg.usability.prior
         tm["usability"] = time.perf_counter() - t6
 

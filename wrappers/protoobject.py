@@ -7,7 +7,8 @@ As METHOD.md "Layer 2" reads it:
 and the same for Out, then normalised. While the arm touches something the protoobject's motion is
 not evidence about self. O_M is soft (P(O_M) in [0, 1]) and is marginalised too. The low-level
 evidence enters through the prior: before each update P(S_prev) is pulled towards the visual-field
-P(S) under the protoobject's mask, P(S_prev) <- (1 - beta) P(S_prev) + beta * mean_mask P(S).
+P(S) under the protoobject's mask, P(S_prev) <- (1 - b) P(S_prev) + b * mean_mask P(S) with
+b = beta (1 - P(T)): while touching, a pushed object moves with the arm in the visual field too.
 A newly attended protoobject starts from that visual-field mean (``start_from_visual_field``, a
 declared choice) rather than from 0.5, so a re-attended arm part is not taken for an unknown object.
 The posterior is clamped to [p_min, p_max].
@@ -30,7 +31,7 @@ class ProtoobjectConfig:
     p_move_self_body_still: float = 0.05  # P(O_M=1 | B_M=0, S); chosen, idem
     p_move_out_body_moving: float = 0.1  # P(O_M=1 | B_M=1, Out); chosen, idem
     p_move_out_body_still: float = 0.1  # P(O_M=1 | B_M=0, Out); chosen, idem
-    low_level_weight: float = 0.1  # beta: pull of the visual-field P(S) under the mask; chosen, idem
+    low_level_weight: float = 0.05  # beta: pull of the visual-field P(S) under the mask; chosen, idem
     prior: float = 0.5  # P(self) of a newly attended protoobject without visual-field start; chosen
     start_from_visual_field: bool = True  # a new protoobject starts at the mean P(S) under its mask; chosen
     p_min: float = 0.01  # lower clamp; chosen (as P(B_M), METHOD.md "Signals")
@@ -58,7 +59,8 @@ def protoobject_self_update(
     cfg = config or ProtoobjectConfig()
     p_prev = np.asarray(p_prev, dtype=np.float64)
     om = np.asarray(p_moving, dtype=np.float64)
-    prior = (1 - cfg.low_level_weight) * p_prev + cfg.low_level_weight * np.asarray(p_visual, float)
+    beta = cfg.low_level_weight * (1.0 - p_touch)  # a pushed object moves with the arm in the field too
+    prior = (1 - beta) * p_prev + beta * np.asarray(p_visual, float)
 
     def lik(p1_moving: float, p1_still: float) -> np.ndarray:
         # sum_b P(O_M | B_M=b, class) P(B_M=b), with O_M soft

@@ -9,6 +9,10 @@ proximity) reading looks like an untouched cell's. Each q is exactly 1 below a l
 falls linearly to 1 - p_max at an upper threshold, so noise on many untouched cells cannot add up to a
 false touch. Proximity saturates (1) on contact and so catches light objects the force sensor misses.
 Non-finite readings are ignored (their q is 1).
+
+The protoobject and usability layers read the touch of the current *episode*: the largest P(T) of the
+last ``hold_frames`` frames, since a pushed object keeps moving for a moment after the contact ends
+(the effect follows the cause) and must not then be taken for self (a declared choice).
 """
 
 from __future__ import annotations
@@ -31,12 +35,15 @@ class TouchConfig:
     proximity_low: float = 0.9  # proximity below this reads as untouched (q_p = 1); chosen, idem
     proximity_high: float = 0.99  # saturation level meaning contact; METHOD.md "Signals", value chosen
     proximity_p_max: float = 0.9  # strength of one cell's proximity evidence; chosen, idem
+    hold_frames: int = 10  # layers 2-3 read max P(T) over this many frames (a touch episode); chosen
 
     def __post_init__(self) -> None:
         if not (0 <= self.prior < 1):
             raise ValueError(f"TouchConfig.prior must lie in [0, 1), got {self.prior}")
         if not (self.force_low < self.force_high and self.proximity_low < self.proximity_high):
             raise ValueError("TouchConfig: each low threshold must be below its high threshold")
+        if self.hold_frames < 1:
+            raise ValueError(f"TouchConfig.hold_frames must be >= 1, got {self.hold_frames}")
         if not (0 < self.force_p_max < 1 and 0 < self.proximity_p_max < 1):
             raise ValueError("TouchConfig: p_max values must lie in (0, 1)")
 

@@ -21,7 +21,9 @@ Two declared choices (METHOD.md "Left open"), each behind a flag so the printed 
   Table II is about outbody motion). Then a self protoobject moving with the touching arm gains no
   usability, and the 0.47 / 0.5 of P(S | U) makes its P(U) fall, as in the paper's Fig. 3.
 
-The posterior is clamped to [p_min, p_max] so it stays responsive.
+The posterior is clamped to [p_min, p_max] so it stays responsive, and a protoobject is updated
+only once it has been tracked for ``min_age`` frames (its self/out belief has settled: an arm part
+first attended in the middle of a push must not be read as a pushed object).
 """
 
 from __future__ import annotations
@@ -56,12 +58,15 @@ class UsabilityConfig:
     """Parameters of the usability layer (Eq. 5)."""
 
     prior: float = 0.1  # P(U_0) of a newly attended protoobject; chosen, see METHOD.md "Left open"
-    p_min: float = 0.01  # lower clamp of P(U); chosen (as P(B_M), METHOD.md "Signals")
+    p_min: float = 0.05  # lower clamp of P(U); chosen (keeps a push discoverable within 2-3 frames)
+    min_age: int = 30  # frames (1 s) a protoobject is tracked before its usability is updated; chosen
     p_max: float = 0.99  # upper clamp of P(U); chosen, idem
     s_term_needs_touch: bool = True  # P(S|U) only in the touching branch; chosen, module docstring
     self_motion_is_body: bool = True  # object motion uninformative when s = 1; chosen, module docstring
 
     def __post_init__(self) -> None:
+        if self.min_age < 0:
+            raise ValueError(f"UsabilityConfig.min_age must be >= 0, got {self.min_age}")
         if not (0 < self.p_min <= self.prior <= self.p_max < 1):
             raise ValueError("UsabilityConfig: 0 < p_min <= prior <= p_max < 1 is required")
 

@@ -83,13 +83,13 @@ class VisualFieldConfig:
 class TopDownConfig:
     """Parameters of the top-down prior P(E) (section IV-C)."""
 
-    weight: float = 0.6  # w in w P(S) + (1 - w) P(E); chosen, see METHOD.md "Left open"
+    weight: float = 0.5  # w in w P(S) + (1 - w) P(E); chosen, see METHOD.md "Left open"
     kappa: float = 0.8  # P(self) above which a protoobject's mask enters P(E); paper Table II
     line_start: tuple[float, float] = (0.0, 1.0)  # (u, v) as image fractions: bottom-left; paper IV-C
-    sigma: float = 0.05  # Gaussian width along the line, fraction of the image width; chosen, idem
+    sigma: float = 0.08  # Gaussian width along the line, fraction of the image width; chosen, idem
     line_peak: float = 0.9  # P(E) on the line; chosen, idem
-    mask_peak: float = 0.95  # P(E) on a self protoobject's mask; chosen, idem
-    floor: float = 0.2  # P(E) far from any embodiment cue; chosen, idem
+    mask_peak: float = 1.0  # P(E) on a self protoobject's mask; chosen, idem
+    floor: float = 0.3  # P(E) far from any embodiment cue; chosen, idem
 
     def __post_init__(self) -> None:
         if not 0 < self.weight < 1:

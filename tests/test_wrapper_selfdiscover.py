@@ -1,0 +1,71 @@
+"""SelfPerception in the loop on SelfDiscover-v0 with the naive motion (kept short: 250 steps)."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import selfdisc_gym  # noqa: F401
+from selfdisc_gym.wrappers import SelfPerception
+
+STEPS = 250
+
+
+@pytest.fixture(scope="module")
+def run() -> list[dict]:
+    from selfdisc_gym.agents.naive import NaiveMotion
+
+    env = SelfPerception(gym.make("SelfDiscover-v0"))
+    policy = NaiveMotion(seed=0)
+    obs, info = env.reset(seed=0, options={"scene": "paper-1"})
+    assert env.observation_space.contains(obs)
+    out = []
+    for _ in range(STEPS):
+        obs, reward, terminated, truncated, info = env.step(policy(obs))
+        out.append({"seg": info["seg"], "p": info["perception"], "moving": info["arm_moving"],
+                    "objects": info["objects"], "reward": reward, "intrinsic": info["intrinsic_reward"],
+                    "ok": env.observation_space.contains(obs)})
+    env.close()
+    return out
+
+
+def _iou(true: np.ndarray, pred: np.ndarray) -> float:
+    return float((true & pred).sum() / max((true | pred).sum(), 1))
+
+
+def test_self_map_overlaps_the_robot_far_better_than_chance(run) -> None:
+    """IoU of P(self) > 0.6 with info["seg"] == 1 over steps 100-250, against the IoU a map with the
+    same self share but placed at random would reach. Measured (seed 0, paper-1): about 0.5 with
+    top-down and 0.45 without, against chance about 0.15."""
+    ious, ious_vis, chance = [], [], []
+    for r in run[100:]:
+        true = r["seg"] == 1
+        pred = r["p"]["pixel_self"] > 0.6
+        ious.append(_iou(true, pred))
+        ious_vis.append(_iou(true, r["p"]["pixel_self_visual"] > 0.6))
+        p, q = true.mean(), pred.mean()
+        chance.append(p * q / max(p + q - p * q, 1e-9))
+    assert np.mean(ious) > 0.35, np.mean(ious)
+    assert np.mean(ious_vis) > 0.3, np.mean(ious_vis)
+    assert np.mean(ious) > 2.5 * np.mean(chance), (np.mean(ious), np.mean(chance))
+
+
+def test_observations_fit_the_space_and_rewards_are_finite(run) -> None:
+    assert all(r["ok"] for r in run)
+    intr = np.array([r["intrinsic"] for r in run])
+    assert np.isfinite(intr).all() and intr.max() > 0.0
+    assert all(r["reward"] == pytest.approx(r["intrinsic"]) for r in run)  # env reward is 0
+
+
+def test_still_fixed_object_is_out_and_not_usable(run) -> None:
+    fixed = [o["label"] for o in run[0]["objects"] if o["kind"] == "fixed"]
+    assert fixed
+    seen = []
+    for r in run[100:]:
+        for po in r["p"]["protoobjects"]:
+            if po["mask"].size and (r["seg"][po["mask"]] == fixed[0]).mean() > 0.5:
+                seen.append((po["p_self"], po["p_usable"]))
+    assert seen, "the fixed block was never attended"
+    ps, pu = np.array(seen).T
+    assert np.median(ps) < 0.4 and pu.max() < 0.5
