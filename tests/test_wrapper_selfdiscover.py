@@ -36,8 +36,8 @@ def _iou(true: np.ndarray, pred: np.ndarray) -> float:
 
 def test_self_map_overlaps_the_robot_far_better_than_chance(run) -> None:
     """IoU of P(self) > 0.6 with info["seg"] == 1 over steps 100-250, against the IoU a map with the
-    same self share but placed at random would reach. Measured (seed 0, paper-1): about 0.5 with
-    top-down and 0.45 without, against chance about 0.15."""
+    same self share but placed at random would reach. Measured (seed 0, paper-1): 0.45 with
+    top-down and 0.38 without, against 0.05 for chance."""
     ious, ious_vis, chance = [], [], []
     for r in run[100:]:
         true = r["seg"] == 1

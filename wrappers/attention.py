@@ -18,7 +18,8 @@ map are returned at full resolution):
 3. **Working memory** of ``n_slots`` protoobjects. Each slot is associated with the segment that best
    matches it by box overlap, centroid distance and colour; a slot unmatched for ``max_missing``
    frames is freed, and its place is inhibited for ``ior_frames`` frames (inhibition of return), so
-   attention moves on. Free slots take the most salient unattended, uninhibited segments; when all
+   attention moves on; a slot whose segment's colour has drifted more than ``match_max_colour``
+   from the colour it first held is a new protoobject (new id). Free slots take the most salient unattended, uninhibited segments; when all
    slots are taken, a candidate replaces the least salient slot only if it is ``replace_margin``
    times more salient and that slot is at least ``min_age`` frames old.
 4. **O_M** per protoobject: a soft ramp of the rigid translation of its box over ``history`` frames
@@ -65,7 +66,7 @@ class AttentionConfig:
     reference_colours: tuple[tuple[int, int, int], ...] = ()  # RGB colour-bias references; chosen, idem
     motion_low: float = 8.0  # colour-level difference read as no motion; chosen (flow threshold), idem
     motion_high: float = 40.0  # colour-level difference read as full motion; chosen, idem
-    match_max_dist: float = 0.12  # centroid distance (fraction of image diagonal) for a match; chosen
+    match_max_dist: float = 0.06  # centroid distance (fraction of image diagonal) for a match; chosen
     match_max_colour: float = 25.0  # Lab distance for a match; chosen, idem
     max_area_ratio: float = float("inf")  # area change beyond which P(O_M) = 0.5; off (it hid pushes)
     w_match_overlap: float = 1.0  # association weight of box IoU; chosen, idem
@@ -151,6 +152,7 @@ class Attention:
         self.centroid = np.zeros((k, 2))
         self.area = np.zeros(k)
         self.colour = np.zeros((k, 3))
+        self.colour0 = np.zeros((k, 3))  # colour when the slot's protoobject was first attended
         self.sal = np.zeros(k)
         self.age = np.zeros(k, dtype=np.int64)
         self.missing = np.zeros(k, dtype=np.int64)
@@ -194,7 +196,6 @@ class Attention:
         c = self.config
         k = c.n_slots
         labels, n, stats, cents, sm = self._segments(image)
-        lab = cv2.cvtColor(sm, cv2.COLOR_RGB2LAB)
         motion = self._motion(sm)
         flat = labels.ravel()
         area = stats[:, cv2.CC_STAT_AREA].astype(np.float64)
@@ -205,11 +206,14 @@ class Attention:
         borders = ((x0 <= 1).astype(int) + (y0 <= 1) + (x1 >= self.ww - 1) + (y1 >= self.wh - 1))
         keep &= borders <= c.max_borders
         keep[0] = False
-        lab_f = lab.reshape(-1, 3).astype(np.float64)
+        rgb_f = sm.reshape(-1, 3).astype(np.float64)
         safe_area = np.maximum(area, 1.0)
-        mean_lab = np.stack(
-            [np.bincount(flat, weights=lab_f[:, i], minlength=n) for i in range(3)], axis=1
+        mean_rgb = np.stack(
+            [np.bincount(flat, weights=rgb_f[:, i], minlength=n) for i in range(3)], axis=1
         ) / safe_area[:, None]
+        # Lab of each segment's mean colour (8-bit OpenCV scale), not of every pixel
+        mean_lab = cv2.cvtColor(np.clip(mean_rgb, 0, 255).astype(np.uint8)[None], cv2.COLOR_RGB2LAB)[0]
+        mean_lab = mean_lab.astype(np.float64)
         self._static = np.where(motion > 0.1, 0, self._static + 1)
         static_frac = np.bincount(flat, weights=(self._static >= c.background_static_frames).ravel(),
                                   minlength=n) / safe_area
@@ -267,6 +271,14 @@ class Attention:
             if not self.valid[i]:
                 continue
             j = assigned[i]
+            if j >= 0 and np.linalg.norm(seg_lab[j] - self.colour0[i]) > c.match_max_colour:
+                # the slot drifted onto something of another colour than it first held: a new one
+                self.ids[i] = self._next_id
+                self._next_id += 1
+                self.age[i] = -1
+                self._hist_n[i] = 0
+                self.colour0[i] = seg_lab[j]
+                new[i] = True
             if j >= 0:
                 self._set_slot(i, seg_box[j], seg_cent[j], seg_area[j], seg_lab[j], seg_score[j])
                 self.missing[i] = 0
@@ -305,6 +317,7 @@ class Attention:
                 self.age[i] = 0
                 self.missing[i] = 0
                 self._hist_n[i] = 0
+                self.colour0[i] = seg_lab[j]
                 new[i] = True
                 assigned[i] = j
                 self._set_slot(i, seg_box[j], seg_cent[j], seg_area[j], seg_lab[j], seg_score[j])
@@ -335,9 +348,9 @@ class Attention:
         self.area[i] = area
         self.colour[i] = lab
         self.sal[i] = score
-        self._hist[i] = np.roll(self._hist[i], 1, axis=0)
+        self._hist[i, 1:] = self._hist[i, :-1].copy()
         self._hist[i, 0] = (box[0], box[1], box[0] + box[2], box[1] + box[3])
-        self._hist_area[i] = np.roll(self._hist_area[i], 1)
+        self._hist_area[i, 1:] = self._hist_area[i, :-1].copy()
         self._hist_area[i, 0] = area
         self._hist_n[i] += 1
 

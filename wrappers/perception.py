@@ -104,6 +104,7 @@ class PerceptionStack:
         self.p_usable = np.full(k, self.config.usability.prior)
         self.p_body_moving = float(self.config.motion.prior) if self.motion is not None else 0.0
         self._touch_hist = np.zeros(self.config.touch.hold_frames)
+        self._out_frames = np.zeros(k, dtype=np.int64)
 
     # -- helpers ---------------------------------------------------------------------------------
     def _pool(self, pix: np.ndarray) -> np.ndarray:
@@ -201,7 +202,12 @@ class PerceptionStack:
         # layer 3: Eq. 5
         upd_u = usability_update(self.p_usable, self.p_body_moving, p_touch_held, att.p_moving, self.p_self,
                                  self._u_tensor, cfg.usability)
-        self.p_usable = np.where(seen & (att.age >= cfg.usability.min_age), upd_u, self.p_usable)
+        # outbody by its own cue: still (and untouched) while the arm moved, frames counted per slot
+        self._out_frames[att.new | ~att.valid] = 0
+        quiet = seen & (att.p_moving < 0.5) & (self.p_body_moving > 0.5) & (p_touch_held < 0.5)
+        self._out_frames += quiet
+        ready = (att.age >= cfg.usability.min_age) & (self._out_frames >= cfg.usability.min_outbody_frames)
+        self.p_usable = np.where(seen & ready, upd_u, self.p_usable)
         self.p_usable[~att.valid] = cfg.usability.prior
         tm["usability"] = time.perf_counter() - t6
 

@@ -22,8 +22,10 @@ Two declared choices (METHOD.md "Left open"), each behind a flag so the printed 
   usability, and the 0.47 / 0.5 of P(S | U) makes its P(U) fall, as in the paper's Fig. 3.
 
 The posterior is clamped to [p_min, p_max] so it stays responsive, and a protoobject is updated
-only once it has been tracked for ``min_age`` frames (its self/out belief has settled: an arm part
-first attended in the middle of a push must not be read as a pushed object).
+only once it has been tracked for ``min_age`` frames and has been seen still while the arm moved
+(untouched) for ``min_outbody_frames`` frames: usability is inferred for regions discerned as
+outbody by their own cue (section V-B), so an arm part, which moves whenever the arm does, is not
+read as a pushed object even when its self belief is poor.
 """
 
 from __future__ import annotations
@@ -59,6 +61,7 @@ class UsabilityConfig:
 
     prior: float = 0.1  # P(U_0) of a newly attended protoobject; chosen, see METHOD.md "Left open"
     p_min: float = 0.05  # lower clamp of P(U); chosen (keeps a push discoverable within 2-3 frames)
+    min_outbody_frames: int = 5  # frames it was still while the arm moved, untouched; chosen, docstring
     min_age: int = 30  # frames (1 s) a protoobject is tracked before its usability is updated; chosen
     p_max: float = 0.99  # upper clamp of P(U); chosen, idem
     s_term_needs_touch: bool = True  # P(S|U) only in the touching branch; chosen, module docstring
