@@ -87,3 +87,34 @@ def test_working_memory_holds_at_most_k_slots() -> None:
     objs = [(5 + 19 * i, 20 + 10 * (i % 3), 12, 12, c) for i, c in enumerate(cols)]
     out = Attention((H, W)).update(_frame(objs))
     assert out.valid.sum() == 6 and len(out.masks) == 6
+
+
+def test_rigid_shift_counts_translation_but_not_one_sided_occlusion() -> None:
+    from selfdisc_gym.wrappers.attention import rigid_shift
+
+    past = np.array([[10.0, 10.0, 20.0, 20.0]] * 3)
+    now = np.array([[13.0, 10.0, 23.0, 20.0],   # translated 3 px right
+                    [10.0, 10.0, 16.0, 20.0],   # right side covered: one edge moved
+                    [10.0, 14.0, 20.0, 24.0]])  # translated 4 px down
+    np.testing.assert_allclose(rigid_shift(now, past, 80, 60), [3.0, 0.0, 4.0])
+    # a box cut by the left border moves with its one free edge, unless one_edge is off
+    border_past, border_now = np.array([[0.0, 10.0, 20.0, 20.0]]), np.array([[0.0, 10.0, 25.0, 20.0]])
+    assert rigid_shift(border_now, border_past, 80, 60)[0] == 5.0
+    assert rigid_shift(border_now, border_past, 80, 60, one_edge=False)[0] == 0.0
+
+
+def _cut_band(cfg: AttentionConfig) -> list[tuple[int, ...]]:
+    att = Attention((H, W), cfg)
+    for k in range(60):  # a static blue band across the top for 2 s
+        att.update(_frame([(0, 0, 160, 30, BLUE)], seed=k))
+    for k in range(3):  # then the red "arm" cuts it, a green object stands below
+        out = att.update(_frame([(0, 0, 160, 30, BLUE), (60, 0, 20, 50, RED), (100, 80, 20, 16, GREEN)],
+                                seed=99 + k))
+    return [tuple(int(x) for x in b) for b in out.bbox[out.valid]]
+
+
+def test_pieces_of_a_static_background_colour_are_not_attended() -> None:
+    boxes = _cut_band(AttentionConfig(background_static_frames=10))
+    assert len(boxes) == 2 and {b[0] // 10 for b in boxes} == {6, 10}, boxes  # only the red and green
+    without = _cut_band(AttentionConfig(background_static_frames=10, background_colour_dist=0.0))
+    assert any(b[1] == 0 and b[2] > 60 for b in without), without  # the band is attended without it
