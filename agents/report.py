@@ -105,6 +105,7 @@ def aggregate(
         "false": int(sum(len(r["false"]) for r in records)),
         "false_protoobjects": int(sum(r["false_protoobjects"] for r in records)),
         "rate_spread": _mean_sd(per_run_rate)[1],
+        "diagnosis": discovery_diagnosis(records),
         "per_run": [{"scene": r["scene"], "seed": r["seed"], "discovered": r["discovered"],
                      "total": r["usable_total"], "false": [f["what"] for f in r["false"]],
                      "steps_to_all": r["steps_to_all"]} for r in records],
@@ -122,6 +123,29 @@ def aggregate(
                           "steps_per_s_median": round(float(np.median(sps)), 1)}
     results["settings"] = dict(settings)
     return results
+
+
+def discovery_diagnosis(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """Which usable objects the arm touched at all (ground-truth contacts) and which of those were
+    discovered; false discoveries by what they were matched to."""
+    touched = found_touched = found_untouched = 0
+    by_what = {"robot": 0, "background": 0, "fixed": 0, "sticker": 0}
+    for r in records:
+        contacts = {int(t) for step in r["traces"]["touching"] for t in step}
+        kinds = {int(o["label"]): o["kind"] for o in r["objects"]}
+        for o in r["objects"]:
+            if not o["usable"]:
+                continue
+            hit, found = int(o["label"]) in contacts, o["discovered_step"] is not None
+            touched += hit
+            found_touched += hit and found
+            found_untouched += found and not hit
+        for f in r["false"]:
+            lbl = int(f["label"])
+            key = kinds.get(lbl, "robot" if lbl == 1 else "background")
+            by_what[key] = by_what.get(key, 0) + 1
+    return {"usable_touched": touched, "discovered_of_touched": found_touched,
+            "discovered_untouched": found_untouched, "false_by_what": by_what}
 
 
 def per_scene(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
@@ -281,6 +305,13 @@ def markdown(results: Mapping[str, Any], command: str, figures: Sequence[str], n
     for r in d["per_run"]:
         lines.append(f"| {r['scene']} | {r['seed']} | {r['discovered']} of {r['total']} | "
                      f"{', '.join(r['false']) or '-'} | {r['steps_to_all'] if r['steps_to_all'] is not None else 'never'} |")
+    g = d["diagnosis"]
+    fb = ", ".join(f"{n} on {'the ' if w in ('robot', 'background') else 'a '}{w}{'' if w in ('robot', 'background') else ' object'}"
+                   for w, n in g["false_by_what"].items() if n)
+    lines += ["", f"Diagnosis: the arm touched {g['usable_touched']} of the {d['total']} usable objects at least once "
+                  f"(ground-truth contacts); {g['discovered_of_touched']} of those were discovered, and "
+                  f"{g['discovered_untouched']} discovered without the arm touching them (moved by another object). "
+                  f" False discoveries by what the protoobject was matched to: {fb or 'none'}."]
     ill = results["illusion"]
     lines += ["", "## Illusion scene", ""]
     if ill is None:
