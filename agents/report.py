@@ -311,7 +311,7 @@ def markdown(results: Mapping[str, Any], command: str, figures: Sequence[str], n
     lines += ["", f"Diagnosis: the arm touched {g['usable_touched']} of the {d['total']} usable objects at least once "
                   f"(ground-truth contacts); {g['discovered_of_touched']} of those were discovered, and "
                   f"{g['discovered_untouched']} discovered without the arm touching them (moved by another object). "
-                  f" False discoveries by what the protoobject was matched to: {fb or 'none'}."]
+                  f"False discoveries by what the protoobject was matched to: {fb or 'none'}."]
     ill = results["illusion"]
     lines += ["", "## Illusion scene", ""]
     if ill is None:
