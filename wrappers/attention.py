@@ -84,6 +84,8 @@ class AttentionConfig:
     border_one_edge: bool = True  # a box cut by the image border moves with its one free edge; chosen
     segment_move_low: float = 1.0  # two-frame shift of a segment (px at 160 wide) read as still; chosen
     segment_move_high: float = 2.5  # two-frame shift of a segment read as moving (V_M fill); chosen
+    refine_masks: bool = True  # full-resolution masks keep only pixels of the segment's colour bin; chosen
+    mask_background_dist: float = 12.0  # Lab distance to a background colour that drops a mask pixel; chosen
 
     def __post_init__(self) -> None:
         if self.n_slots < 1:
@@ -172,17 +174,23 @@ class Attention:
         self._prev_grey = frame
         return np.clip((diff - c.motion_low) / (c.motion_high - c.motion_low), 0.0, 1.0)
 
-    def _segments(self, img: np.ndarray) -> tuple[np.ndarray, int, np.ndarray, np.ndarray, np.ndarray]:
+    def _colour_bins(self, sm: np.ndarray) -> np.ndarray:
+        """Colour bin of every pixel of a smoothed RGB frame: hue bin when chromatic, else lightness bin."""
         c = self.config
-        if self.ww != self.w:
-            img = cv2.resize(img, (self.ww, self.wh), interpolation=cv2.INTER_AREA)
-        sm = cv2.blur(img, (c.blur, c.blur)) if c.blur > 1 else img
         hsv = cv2.cvtColor(sm, cv2.COLOR_RGB2HSV)
         hue, sat, val = hsv[..., 0], hsv[..., 1], hsv[..., 2]
         chroma = (sat >= c.min_saturation) & (val >= c.min_value)
         hue_bin = (hue.astype(np.int32) * c.hue_bins) // 180
         val_bin = c.hue_bins + (val.astype(np.int32) * c.value_bins) // 256
-        lab_id = np.where(chroma, hue_bin, val_bin)
+        return np.where(chroma, hue_bin, val_bin)
+
+    def _segments(self, img: np.ndarray) -> tuple[np.ndarray, int, np.ndarray, np.ndarray, np.ndarray]:
+        c = self.config
+        if self.ww != self.w:
+            img = cv2.resize(img, (self.ww, self.wh), interpolation=cv2.INTER_AREA)
+        sm = cv2.blur(img, (c.blur, c.blur)) if c.blur > 1 else img
+        lab_id = self._colour_bins(sm)
+        self._lab_id = lab_id
         edge = np.zeros(lab_id.shape, dtype=bool)
         dh = lab_id[:, 1:] != lab_id[:, :-1]
         dv = lab_id[1:, :] != lab_id[:-1, :]
@@ -329,6 +337,18 @@ class Attention:
         full = labels if self.ww == self.w else cv2.resize(
             labels, (self.w, self.h), interpolation=cv2.INTER_NEAREST)
         saliency = np.clip(score, 0.0, 1.0).astype(np.float32)[full]
+        if c.refine_masks and self.ww != self.w:
+            # the nearest-neighbour upsampled labels bleed one working pixel into the background around
+            # each segment; keep only the full-resolution pixels of the segment's own colour bin
+            seg_bin = np.full(n, -1, dtype=np.int64)
+            seg_bin[labels.ravel()] = self._lab_id.ravel()
+            sm_full = cv2.blur(image, (c.blur, c.blur)) if c.blur > 1 else image
+            keep_px = self._colour_bins(sm_full) == seg_bin[full]
+            if len(self._bg_lab):  # a table pixel of the same hue bin next to a red box is still table
+                lab_full = cv2.cvtColor(sm_full, cv2.COLOR_RGB2LAB).astype(np.float32)
+                d2 = ((lab_full[:, :, None, :] - self._bg_lab.astype(np.float32)) ** 2).sum(axis=3).min(axis=2)
+                keep_px &= d2 >= c.mask_background_dist ** 2
+            full = np.where(keep_px, full, 0).astype(full.dtype)
         masks = [full == segment[i] if (self.valid[i] and segment[i] > 0) else np.zeros((0, 0), bool)
                  for i in range(k)]
         sx, sy = self._to_full

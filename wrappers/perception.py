@@ -25,7 +25,7 @@ from .cusum import ArmMotionFilter, MotionConfig
 from .protoobject import ProtoobjectConfig, protoobject_self_update
 from .reward import RewardConfig
 from .touch import TouchConfig, touch_probability
-from .usability import UsabilityConfig, usability_tensor, usability_update
+from .usability import UsabilityConfig, usability_gate, usability_tensor, usability_update
 from .visual_field import TopDownConfig, VisualField, VisualFieldConfig, combine_top_down
 
 __all__ = ["PerceptionConfig", "PerceptionStack", "Percept", "LAYERS"]
@@ -105,6 +105,7 @@ class PerceptionStack:
         self.p_body_moving = float(self.config.motion.prior) if self.motion is not None else 0.0
         self._touch_hist = np.zeros(self.config.touch.hold_frames)
         self._out_frames = np.zeros(k, dtype=np.int64)
+        self._self_motion = np.zeros(k)
 
     # -- helpers ---------------------------------------------------------------------------------
     def _pool(self, pix: np.ndarray) -> np.ndarray:
@@ -203,11 +204,17 @@ class PerceptionStack:
         upd_u = usability_update(self.p_usable, self.p_body_moving, p_touch_held, att.p_moving, self.p_self,
                                  self._u_tensor, cfg.usability)
         # outbody by its own cue: still (and untouched) while the arm moved, frames counted per slot
-        self._out_frames[att.new | ~att.valid] = 0
+        fresh = att.new | ~att.valid
+        self._out_frames[fresh] = 0
+        self._self_motion[fresh] = 0.0
         quiet = seen & (att.p_moving < 0.5) & (self.p_body_moving > 0.5) & (p_touch_held < 0.5)
         self._out_frames += quiet
-        ready = (att.age >= cfg.usability.min_age) & (self._out_frames >= cfg.usability.min_outbody_frames)
-        self.p_usable = np.where(seen & ready, upd_u, self.p_usable)
+        # moved with the arm while it touched nothing: the self cue of Eq. 3, not a push
+        with_arm = np.where(seen, att.p_moving, 0.0) * self.p_body_moving * (1.0 - p_touch_held)
+        self._self_motion = cfg.usability.self_motion_decay * self._self_motion + with_arm
+        gated = usability_gate(self.p_usable, upd_u, att.age, self._out_frames, self._self_motion,
+                               cfg.usability)
+        self.p_usable = np.where(seen, gated, self.p_usable)
         self.p_usable[~att.valid] = cfg.usability.prior
         tm["usability"] = time.perf_counter() - t6
 

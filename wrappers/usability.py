@@ -25,7 +25,12 @@ The posterior is clamped to [p_min, p_max] so it stays responsive, and a protoob
 only once it has been tracked for ``min_age`` frames and has been seen still while the arm moved
 (untouched) for ``min_outbody_frames`` frames: usability is inferred for regions discerned as
 outbody by their own cue (section V-B), so an arm part, which moves whenever the arm does, is not
-read as a pushed object even when its self belief is poor.
+read as a pushed object even when its self belief is poor. Conversely a protoobject seen moving while
+the arm moved and touched nothing has moved *with the arm*: that is the self cue of Eq. 3 (Table II
+gives it no weight for U), and in a region that is also seen still while the arm moves it is an arm
+fragment merged with a still object (same colour), not an object the arm pushes. Each protoobject keeps
+the score m <- ``self_motion_decay`` * m + P(O_M) P(B_M) (1 - P(T)); while m exceeds
+``self_motion_veto`` its P(U) is not raised (``usability_gate``).
 """
 
 from __future__ import annotations
@@ -34,7 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["UsabilityConfig", "TABLE_II", "table_ii", "usability_tensor", "usability_update"]
+__all__ = ["UsabilityConfig", "TABLE_II", "table_ii", "usability_tensor", "usability_update", "usability_gate"]
 
 P_U = 1.0 / 8.0  # Table II "uniform", P_u
 P_O = 0.15  # Table II "outbody mov", P_o
@@ -64,6 +69,8 @@ class UsabilityConfig:
     min_outbody_frames: int = 5  # frames it was still while the arm moved, untouched; chosen, docstring
     min_age: int = 30  # frames (1 s) a protoobject is tracked before its usability is updated; chosen
     p_max: float = 0.99  # upper clamp of P(U); chosen, idem
+    self_motion_decay: float = 0.99  # per-frame decay of the moved-with-the-untouched-arm score; chosen, docstring
+    self_motion_veto: float = 1.0  # score above which a protoobject gains no usability; chosen, docstring
     s_term_needs_touch: bool = True  # P(S|U) only in the touching branch; chosen, module docstring
     self_motion_is_body: bool = True  # object motion uninformative when s = 1; chosen, module docstring
 
@@ -123,3 +130,26 @@ def usability_update(
     den = num + lik[:, 0] * (1 - p_prev)
     post = np.where(den > 0, num / np.where(den > 0, den, 1.0), p_prev)
     return np.clip(post, cfg.p_min, cfg.p_max)
+
+
+def usability_gate(
+    p_prev: np.ndarray,
+    p_new: np.ndarray,
+    age: np.ndarray,
+    outbody_frames: np.ndarray,
+    self_motion: np.ndarray,
+    config: UsabilityConfig | None = None,
+) -> np.ndarray:
+    """Which Eq. 5 updates a protoobject takes (arrays of shape (n,)), as the module docstring says.
+
+    Returns the gated P(U): ``p_new`` for protoobjects tracked for at least ``min_age`` frames and seen
+    still while the arm moved untouched for at least ``min_outbody_frames`` frames, except that a
+    protoobject whose moved-with-the-untouched-arm score ``self_motion`` exceeds ``self_motion_veto``
+    only takes decreases; ``p_prev`` otherwise."""
+    cfg = config or UsabilityConfig()
+    p_prev = np.asarray(p_prev, dtype=np.float64)
+    p_new = np.asarray(p_new, dtype=np.float64)
+    ready = (np.asarray(age) >= cfg.min_age) & (np.asarray(outbody_frames) >= cfg.min_outbody_frames)
+    vetoed = np.asarray(self_motion, dtype=np.float64) > cfg.self_motion_veto
+    gated = np.where(vetoed, np.minimum(p_new, p_prev), p_new)
+    return np.where(ready, gated, p_prev)
