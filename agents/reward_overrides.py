@@ -48,3 +48,20 @@ def apply_reward_overrides(config: Any, terms: Iterable[str] | None, weights: Ma
             raise ValueError(f"reward weight for {name!r} must be finite, got {weight}")
         changes[f"w_{name}"] = weight
     return dataclasses.replace(config, reward=dataclasses.replace(config.reward, **changes))
+
+
+def perception_with_reward(
+    env: Any,
+    terms: Iterable[str] | None = None,
+    weights: Mapping[str, float] | None = None,
+    intrinsic_weight: float = 1.0,
+) -> Any:
+    """`SelfPerception` around ``env`` with the reward terms switched and weighted (default perception).
+
+    A plain function of the env and keyword arguments, so that rl-zoo3's ``env_wrapper`` list can name it
+    with its options (``hyperparams/ppo.yml``).
+    """
+    from selfdisc_gym.wrappers import PerceptionConfig, SelfPerception
+
+    config = apply_reward_overrides(PerceptionConfig(), terms, dict(weights or {}))
+    return SelfPerception(env, config=config, intrinsic_weight=intrinsic_weight)

@@ -55,11 +55,11 @@ EVAL_SEEDS = (1000,)
 #: Hyperparameters per algorithm (SB3 keyword arguments); ``--hp key=value`` overrides them.
 HYPERPARAMS: dict[str, dict[str, Any]] = {
     "ppo": {
-        "n_steps": 512,  # per worker; 1024 transitions per update with two workers
-        "batch_size": 256,
+        "n_steps": 256,  # per worker; 512 decisions (2560 frames at action_repeat 5) per update with two workers
+        "batch_size": 128,
         "n_epochs": 10,
         "learning_rate": 3e-4,
-        "gamma": 0.98,  # horizon of ~50 steps (1.7 s): pushes pay off within a second or two
+        "gamma": 0.98,  # horizon of ~50 decisions (8 s at 6 Hz): a push pays off within a few seconds
         "gae_lambda": 0.95,
         "ent_coef": 0.0,
         "clip_range": 0.2,
@@ -83,21 +83,21 @@ class TrainSettings:
     """Everything one training run depends on (written to ``train.json``)."""
 
     algo: str = "ppo"  # "ppo" (default) or "sac"
-    timesteps: int = 100_000  # policy decisions (SB3 timesteps) over all workers; frames = timesteps * action_repeat
+    timesteps: int = 30_000  # policy decisions (SB3 timesteps) over all workers; frames = timesteps * action_repeat
     seed: int = 0  # seeds the algorithm and the workers (worker i gets seed + i)
     out: Path = Path("runs/train")  # output directory
     scenes: tuple[str, ...] = TRAIN_SCENES  # training scenes, one drawn per episode
     n_envs: int = 2  # SubprocVecEnv workers (1: DummyVecEnv in-process)
     episode_steps: int = 300  # training episode length (TimeLimit); the evaluation uses 900
-    action_repeat: int = 1  # frames each policy action is held (ActionRepeat; LearnedPolicy replays it)
-    action: str = "joint"  # "joint": the env's joint velocities; "hand": hand targets (hand_action.py)
+    action_repeat: int = 5  # frames each policy action is held (ActionRepeat; LearnedPolicy replays it): 6 Hz
+    action: str = "hand"  # "hand": hand targets (hand_action.py); "joint": the env's joint velocities
     eval_scenes: tuple[str, ...] = EVAL_SCENES  # held-out scenes of the training-time evaluation
     eval_seeds: tuple[int, ...] = EVAL_SEEDS  # held-out seeds of the training-time evaluation
-    eval_steps: int = 450  # steps per held-out evaluation episode
-    eval_freq: int = 20_000  # env steps between held-out evaluations (0: only at the end)
-    checkpoint_freq: int = 20_000  # env steps between checkpoints
+    eval_steps: int = 300  # frames per held-out evaluation episode (stops early once all are discovered)
+    eval_freq: int = 10_000  # decisions between held-out evaluations (0: only at the end)
+    checkpoint_freq: int = 10_000  # decisions between checkpoints
     intrinsic_weight: float = 1.0  # SelfPerception's intrinsic_weight
-    reward_terms: tuple[str, ...] | None = None  # intrinsic terms switched on (None: the wrapper's default)
+    reward_terms: tuple[str, ...] | None = ("usable_info", "certain_bonus")  # terms on (None: the wrapper's default); docs/TRAINING.md ablation
     reward_weights: tuple[tuple[str, float], ...] = ()  # (term, weight) overrides of the reward config
     hyperparams: tuple[tuple[str, Any], ...] = ()  # (name, value) overrides of HYPERPARAMS[algo]
     torch_threads: int = 1  # torch threads in the learner (the workers take the other cores)
@@ -307,6 +307,8 @@ def command_for(settings: TrainSettings) -> str:
         option = "--" + f.name.replace("_", "-")
         if f.name == "progress_bar":
             words.append("--no-progress")
+        elif f.name == "reward_terms" and value is None:
+            words += [option, "wrapper"]
         elif f.name == "reward_weights":
             words += [option, ",".join(f"{k}={v}" for k, v in value)]
         elif f.name == "hyperparams":
@@ -441,6 +443,10 @@ def _pairs(text: str, cast: Callable[[str], Any]) -> tuple[tuple[str, Any], ...]
     return tuple(pairs)
 
 
+def _reward_terms(text: str) -> tuple[str, ...] | None:
+    return None if text.strip() == "wrapper" else _names(text)
+
+
 def _hyperparam(text: str) -> tuple[str, Any]:
     name, sep, value = text.partition("=")
     if not sep or not name.strip():
@@ -469,7 +475,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--eval-freq", type=int, default=d.eval_freq, help="env steps between held-out evaluations, 0 = only at the end (default: %(default)s)")
     parser.add_argument("--checkpoint-freq", type=int, default=d.checkpoint_freq, help="env steps between checkpoints (default: %(default)s)")
     parser.add_argument("--intrinsic-weight", type=float, default=d.intrinsic_weight, help="weight of the intrinsic reward (default: %(default)s)")
-    parser.add_argument("--reward-terms", type=_names, default=None, help="intrinsic terms to switch on, the others off (default: the wrapper's)")
+    parser.add_argument("--reward-terms", type=_reward_terms, default=d.reward_terms,
+                        help="intrinsic terms to switch on, the others off, or 'wrapper' for the wrapper's own "
+                             "switches (default: " + ",".join(d.reward_terms or ()) + ")")
     parser.add_argument("--reward-weights", type=functools.partial(_pairs, cast=float), default=(), help="term=weight overrides, comma-separated")
     parser.add_argument("--hp", type=_hyperparam, action="append", default=[], help="hyperparameter override name=value (a Python literal); repeat for several")
     parser.add_argument("--torch-threads", type=int, default=d.torch_threads, help="torch threads of the learner (default: %(default)s)")

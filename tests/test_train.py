@@ -104,7 +104,7 @@ def synthetic_factory() -> gym.Env:
 def synthetic_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
     out = tmp_path_factory.mktemp("train_synthetic")
     settings = TrainSettings(
-        timesteps=256, out=out, n_envs=1, action_repeat=2, eval_freq=128, checkpoint_freq=128, eval_steps=40,
+        timesteps=256, out=out, n_envs=1, action="joint", action_repeat=2, eval_freq=128, checkpoint_freq=128, eval_steps=40,
         eval_scenes=("held-out",), eval_seeds=(7, 8), progress_bar=False,
         hyperparams=(("n_steps", 64), ("batch_size", 32), ("n_epochs", 2)),
     )
@@ -219,8 +219,8 @@ def test_scene_sampler_draws_the_same_scenes_for_the_same_seed() -> None:
 
 
 def test_command_for_lists_only_changed_options() -> None:
-    settings = TrainSettings(timesteps=5000, scenes=("random",), hyperparams=(("n_steps", 64),))
-    assert command_for(settings) == "selfdisc train --timesteps 5000 --scenes random --hp n_steps=64"
+    settings = TrainSettings(timesteps=5000, scenes=("random",), reward_terms=None, hyperparams=(("n_steps", 64),))
+    assert command_for(settings) == "selfdisc train --timesteps 5000 --scenes random --reward-terms wrapper --hp n_steps=64"
 
 
 def _zoo_scalars(text: str) -> dict[str, str]:
@@ -244,8 +244,18 @@ def test_rl_zoo_hyperparameters_match_selfdisc_train_defaults() -> None:
             assert zoo == value
         else:
             assert float(scalars[name].replace("!!float ", "")) == float(value), name
-    assert "selfdisc_gym.wrappers.SelfPerception" in text
-    assert "selfdisc_gym.agents.observation.PolicyObservation" in text
+    from selfdisc_gym.agents.train import TrainSettings
+
+    d = TrainSettings()
+    assert float(scalars["n_timesteps"].replace("!!float ", "")) == d.timesteps
+    assert int(scalars["n_envs"]) == d.n_envs
+    for line in ("selfdisc_gym.agents.reward_overrides.perception_with_reward",
+                 f"terms: {list(d.reward_terms)!r}".replace("'", '"'),
+                 "selfdisc_gym.agents.hand_action.HandTargetAction",
+                 "selfdisc_gym.agents.observation.PolicyObservation",
+                 f"repeat: {d.action_repeat}", f"max_episode_steps: {d.episode_steps // d.action_repeat}",
+                 "scenes: " + repr(list(d.scenes)).replace("'", '"')):
+        assert line in text, line
 
 
 def test_rl_zoo_hyperparameter_file_loads_in_rl_zoo3() -> None:
@@ -346,7 +356,8 @@ def test_real_training_intrinsic_reward_is_nonzero_and_finite_and_extrinsic_zero
     acc = EventAccumulator(str(event_dir))
     acc.Reload()
     assert all(e.value == 0.0 for e in acc.Scalars("reward/extrinsic_step"))  # SelfDiscover's reward is 0
-    assert all(np.isfinite(e.value) and e.value != 0 for e in acc.Scalars("reward/intrinsic_step"))
+    intrinsic = [e.value for e in acc.Scalars("reward/intrinsic_step")]
+    assert all(np.isfinite(intrinsic)) and any(v != 0 for v in intrinsic)
     assert "discovery/rate" in acc.Tags()["scalars"]
 
 
@@ -360,7 +371,7 @@ def test_trained_model_plugs_into_the_evaluation_as_a_policy(real_run: Path) -> 
     env = SelfPerception(gym.make("selfdisc_gym:SelfDiscover-v0", max_episode_steps=30))
     try:
         policy = make_policy(str(real_run / "model.zip"), env, seed=0)
-        assert policy.action_repeat == 2
+        assert policy.action_repeat == 2 and policy.hand is not None  # trained on hand targets (the default)
         record = run_episode(env, policy, "paper-7", 5, 30)
     finally:
         env.close()
@@ -398,3 +409,40 @@ def test_hand_target_velocity_moves_the_tip_towards_the_target_at_the_speed_limi
         q = q + v * VELOCITY_LIMITS * c.dt  # what the env's velocity control does, ideally
     moved = before - np.linalg.norm(hand_tip_fk(q) - goal)
     assert 0.6 * 5 * c.max_speed * c.dt < moved <= 1.01 * 5 * c.max_speed * c.dt
+
+
+def _zoo_wrappers(text: str) -> list[tuple[str, dict[str, Any]]]:
+    """The env_wrapper list of the yml: (dotted name, kwargs) in order (values are JSON in this file)."""
+    import re
+
+    block = text.split("  env_wrapper:\n", 1)[1]
+    wrappers: list[tuple[str, dict[str, Any]]] = []
+    for line in block.splitlines():
+        if m := re.fullmatch(r"    - ([\w.]+):?", line):
+            wrappers.append((m.group(1), {}))
+        elif m := re.fullmatch(r"        (\w+): (.+)", line):
+            wrappers[-1][1][m.group(1)] = json.loads(m.group(2))
+        else:
+            break
+    return wrappers
+
+
+def test_rl_zoo_wrapper_chain_builds_and_steps_the_real_env() -> None:
+    """What rl-zoo3 does with the yml's env_wrapper list, without rl-zoo3: import each, apply in order."""
+    import importlib
+
+    import gymnasium as gym
+
+    text = (Path(__file__).parents[1] / "hyperparams" / "ppo.yml").read_text()
+    env = gym.make("selfdisc_gym:SelfDiscover-v0")
+    for dotted, kwargs in _zoo_wrappers(text):
+        module, name = dotted.rsplit(".", 1)
+        env = getattr(importlib.import_module(module), name)(env, **kwargs)
+    try:
+        assert env.action_space.shape == (4,)
+        obs, _ = env.reset(seed=0)
+        assert env.observation_space.contains(obs)
+        obs, reward, _, _, info = env.step(env.action_space.sample())
+        assert np.isfinite(reward) and info["discovery"]["steps"] == 5  # one decision = five frames
+    finally:
+        env.close()
