@@ -86,6 +86,7 @@ class AttentionConfig:
     segment_move_high: float = 2.5  # two-frame shift of a segment read as moving (V_M fill); chosen
     refine_masks: bool = True  # full-resolution masks keep only pixels of the segment's colour bin; chosen
     mask_background_dist: float = 12.0  # Lab distance to a background colour that drops a mask pixel; chosen
+    background_bin: bool = True  # pixels within mask_background_dist of a background colour: own class; chosen
 
     def __post_init__(self) -> None:
         if self.n_slots < 1:
@@ -184,12 +185,23 @@ class Attention:
         val_bin = c.hue_bins + (val.astype(np.int32) * c.value_bins) // 256
         return np.where(chroma, hue_bin, val_bin)
 
+    def _near_background(self, sm: np.ndarray) -> np.ndarray:
+        """Pixels within ``mask_background_dist`` (Lab) of a remembered background colour."""
+        lab = cv2.cvtColor(sm, cv2.COLOR_RGB2LAB).astype(np.float32)
+        d2 = ((lab[:, :, None, :] - self._bg_lab.astype(np.float32)) ** 2).sum(axis=3).min(axis=2)
+        return d2 < self.config.mask_background_dist ** 2
+
     def _segments(self, img: np.ndarray) -> tuple[np.ndarray, int, np.ndarray, np.ndarray, np.ndarray]:
         c = self.config
         if self.ww != self.w:
             img = cv2.resize(img, (self.ww, self.wh), interpolation=cv2.INTER_AREA)
         sm = cv2.blur(img, (c.blur, c.blur)) if c.blur > 1 else img
         lab_id = self._colour_bins(sm)
+        if c.background_bin and len(self._bg_lab):
+            # pixels of a remembered background colour form their own class, so an object of the
+            # table's hue bin (a yellow brick on a brown table) is cut from the table
+            near = self._near_background(sm)
+            lab_id = np.where(near, c.hue_bins + c.value_bins, lab_id)
         self._lab_id = lab_id
         edge = np.zeros(lab_id.shape, dtype=bool)
         dh = lab_id[:, 1:] != lab_id[:, :-1]
@@ -345,9 +357,7 @@ class Attention:
             sm_full = cv2.blur(image, (c.blur, c.blur)) if c.blur > 1 else image
             keep_px = self._colour_bins(sm_full) == seg_bin[full]
             if len(self._bg_lab):  # a table pixel of the same hue bin next to a red box is still table
-                lab_full = cv2.cvtColor(sm_full, cv2.COLOR_RGB2LAB).astype(np.float32)
-                d2 = ((lab_full[:, :, None, :] - self._bg_lab.astype(np.float32)) ** 2).sum(axis=3).min(axis=2)
-                keep_px &= d2 >= c.mask_background_dist ** 2
+                keep_px &= ~self._near_background(sm_full)
             full = np.where(keep_px, full, 0).astype(full.dtype)
         masks = [full == segment[i] if (self.valid[i] and segment[i] > 0) else np.zeros((0, 0), bool)
                  for i in range(k)]
