@@ -112,6 +112,7 @@ def aggregate(
     }
     results: dict[str, Any] = {"layers": layers, "discovery": discovery, "illusion": illusion_flags(illusion)}
     results["per_scene"] = per_scene(records)
+    results["per_seed"] = per_scene(records, key="seed")
     results["policies"] = {name: policy_figures(recs) for name, recs in by_policy.items()}
     results["paper"] = PAPER
     results["targets"] = targets(results)
@@ -148,11 +149,12 @@ def discovery_diagnosis(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
             "discovered_untouched": found_untouched, "false_by_what": by_what}
 
 
-def per_scene(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
-    """Correct shares and E (with top-down) per scene, averaged over that scene's runs: the diagnosis."""
+def per_scene(records: Sequence[Mapping[str, Any]], key: str = "scene") -> dict[str, Any]:
+    """Correct shares and E (with top-down) per scene (or per ``key``, e.g. "seed"), averaged over
+    its runs: the diagnosis, and the check on seeds a tuning did not see."""
     scenes: dict[str, list[Mapping[str, Any]]] = {}
     for r in records:
-        scenes.setdefault(r["scene"], []).append(r)
+        scenes.setdefault(str(r[key]), []).append(r)
     out: dict[str, Any] = {}
     for scene, recs in scenes.items():
         row: dict[str, Any] = {}
@@ -283,9 +285,12 @@ def markdown(results: Mapping[str, Any], command: str, figures: Sequence[str], n
               "| scene | visual field | with top-down | protoobject | E top-down mov / still | discovered | false |",
               "|---|---|---|---|---|---|---|"]
     for scene, row in results["per_scene"].items():
-        cells = [f"{_f(row[lvl]['self_correct'])} / {_f(row[lvl]['out_correct'])}" for lvl in LEVELS]
-        lines.append(f"| {scene} | {' | '.join(cells)} | {_f(row['top_down']['E_moving'], 3)} / "
-                     f"{_f(row['top_down']['E_still'], 3)} | {row['discovered']} of {row['total']} | {row['false']} |")
+        lines.append(_diag_row(scene, row))
+    lines += ["", "## Per seed (means over the seed's runs; a tuning on one seed is checked on the others)", "",
+              "| seed | visual field | with top-down | protoobject | E top-down mov / still | discovered | false |",
+              "|---|---|---|---|---|---|---|"]
+    for seed, row in results["per_seed"].items():
+        lines.append(_diag_row(seed, row))
     cov = L["protoobject"]["coverage"]
     lines += ["", f"Protoobject-level coverage: {_f(cov['self'])} % of true self pixels and {_f(cov['out'])} % of "
                   "true out pixels lie under a working-memory mask; the rest is not scored at that level. "
@@ -361,6 +366,12 @@ def markdown(results: Mapping[str, Any], command: str, figures: Sequence[str], n
     if notes.strip():
         lines += ["", "## Notes (written by hand after the run, appended by `--notes`)", "", notes.strip()]
     return "\n".join(lines) + "\n"
+
+
+def _diag_row(name: str, row: Mapping[str, Any]) -> str:
+    cells = [f"{_f(row[lvl]['self_correct'])} / {_f(row[lvl]['out_correct'])}" for lvl in LEVELS]
+    return (f"| {name} | {' | '.join(cells)} | {_f(row['top_down']['E_moving'], 3)} / "
+            f"{_f(row['top_down']['E_still'], 3)} | {row['discovered']} of {row['total']} | {row['false']} |")
 
 
 def _fmt(x: Any) -> str:
