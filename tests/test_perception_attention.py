@@ -118,3 +118,29 @@ def test_pieces_of_a_static_background_colour_are_not_attended() -> None:
     assert len(boxes) == 2 and {b[0] // 10 for b in boxes} == {6, 10}, boxes  # only the red and green
     without = _cut_band(AttentionConfig(background_static_frames=10, background_colour_dist=0.0))
     assert any(b[1] == 0 and b[2] > 60 for b in without), without  # the band is attended without it
+
+
+TABLE_BROWN = (146, 121, 95)  # the hue bin of ...
+YELLOW = (242, 217, 26)  # ... this saturated yellow (both OpenCV hue 15-29 with 12 bins)
+
+
+def _brick_on_table(cfg: AttentionConfig) -> tuple[list[tuple[int, ...]], list[np.ndarray]]:
+    att = Attention((H, W), cfg)
+    out = None
+    for k in range(80):  # the table spans the image and stays still: its colour becomes background
+        out = att.update(_frame([(0, 0, 160, 120, TABLE_BROWN), (60, 50, 24, 14, YELLOW)], seed=k))
+    assert out is not None
+    valid = np.flatnonzero(out.valid)
+    return [tuple(int(x) for x in out.bbox[i]) for i in valid], [out.masks[i] for i in valid]
+
+
+def test_object_of_the_tables_hue_bin_is_cut_from_the_table() -> None:
+    boxes, masks = _brick_on_table(AttentionConfig(background_static_frames=20))
+    assert len(boxes) == 1, boxes
+    assert np.abs(np.array(boxes[0]) - np.array((60, 50, 24, 14))).max() <= 4, boxes
+    inside = masks[0][50:64, 60:84].sum()
+    # all of the brick, and of the table at most a one-pixel rim (the blurred edge)
+    assert inside > 0.9 * 24 * 14 and masks[0].sum() - inside < 2 * (24 + 14)
+    without, _ = _brick_on_table(AttentionConfig(background_static_frames=20, background_bin=False))
+    assert not without, without  # merged with the table (one image-wide background segment)
+

@@ -87,6 +87,7 @@ class AttentionConfig:
     refine_masks: bool = True  # full-resolution masks keep only pixels of the segment's colour bin; chosen
     mask_background_dist: float = 12.0  # Lab distance to a background colour that drops a mask pixel; chosen
     background_bin: bool = True  # pixels within mask_background_dist of a background colour: own class; chosen
+    min_thickness: int = 2  # narrower segments (working pixels) are colour fringes along edges; chosen
 
     def __post_init__(self) -> None:
         if self.n_slots < 1:
@@ -225,6 +226,7 @@ class Attention:
         x1, y1 = x0 + stats[:, cv2.CC_STAT_WIDTH], y0 + stats[:, cv2.CC_STAT_HEIGHT]
         borders = ((x0 <= 1).astype(int) + (y0 <= 1) + (x1 >= self.ww - 1) + (y1 >= self.wh - 1))
         keep &= borders <= c.max_borders
+        keep &= np.minimum(stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_HEIGHT]) >= c.min_thickness
         keep[0] = False
         rgb_f = sm.reshape(-1, 3).astype(np.float64)
         safe_area = np.maximum(area, 1.0)
