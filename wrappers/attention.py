@@ -176,32 +176,35 @@ class Attention:
         self._prev_grey = frame
         return np.clip((diff - c.motion_low) / (c.motion_high - c.motion_low), 0.0, 1.0)
 
-    def _colour_bins(self, sm: np.ndarray) -> np.ndarray:
-        """Colour bin of every pixel of a smoothed RGB frame: hue bin when chromatic, else lightness bin."""
+    def _colour_bins(self, hsv: np.ndarray) -> np.ndarray:
+        """Colour bin of every pixel of a smoothed HSV frame: hue bin when chromatic, else lightness bin."""
         c = self.config
-        hsv = cv2.cvtColor(sm, cv2.COLOR_RGB2HSV)
         hue, sat, val = hsv[..., 0], hsv[..., 1], hsv[..., 2]
         chroma = (sat >= c.min_saturation) & (val >= c.min_value)
         hue_bin = (hue.astype(np.int32) * c.hue_bins) // 180
         val_bin = c.hue_bins + (val.astype(np.int32) * c.value_bins) // 256
         return np.where(chroma, hue_bin, val_bin)
 
-    def _near_background(self, sm: np.ndarray) -> np.ndarray:
-        """Pixels within ``mask_background_dist`` (Lab) of a remembered background colour."""
-        lab = cv2.cvtColor(sm, cv2.COLOR_RGB2LAB).astype(np.float32)
-        d2 = ((lab[:, :, None, :] - self._bg_lab.astype(np.float32)) ** 2).sum(axis=3).min(axis=2)
-        return d2 < self.config.mask_background_dist ** 2
+    def _near_background(self, lab: np.ndarray) -> np.ndarray:
+        """Pixels of a Lab frame within ``mask_background_dist`` of a remembered background colour."""
+        chans = [ch.astype(np.float32) for ch in cv2.split(np.ascontiguousarray(lab))]
+        lim = np.float32(self.config.mask_background_dist ** 2)
+        near = np.zeros(lab.shape[:2], dtype=bool)
+        for ref in self._bg_lab.astype(np.float32):  # a few background colours at most
+            d0, d1, d2 = chans[0] - ref[0], chans[1] - ref[1], chans[2] - ref[2]
+            near |= d0 * d0 + d1 * d1 + d2 * d2 < lim
+        return near
 
     def _segments(self, img: np.ndarray) -> tuple[np.ndarray, int, np.ndarray, np.ndarray, np.ndarray]:
         c = self.config
         if self.ww != self.w:
             img = cv2.resize(img, (self.ww, self.wh), interpolation=cv2.INTER_AREA)
         sm = cv2.blur(img, (c.blur, c.blur)) if c.blur > 1 else img
-        lab_id = self._colour_bins(sm)
+        lab_id = self._colour_bins(cv2.cvtColor(sm, cv2.COLOR_RGB2HSV))
         if c.background_bin and len(self._bg_lab):
             # pixels of a remembered background colour form their own class, so an object of the
             # table's hue bin (a yellow brick on a brown table) is cut from the table
-            near = self._near_background(sm)
+            near = self._near_background(cv2.cvtColor(sm, cv2.COLOR_RGB2LAB))
             lab_id = np.where(near, c.hue_bins + c.value_bins, lab_id)
         self._lab_id = lab_id
         edge = np.zeros(lab_id.shape, dtype=bool)
@@ -353,14 +356,25 @@ class Attention:
         saliency = np.clip(score, 0.0, 1.0).astype(np.float32)[full]
         if c.refine_masks and self.ww != self.w:
             # the nearest-neighbour upsampled labels bleed one working pixel into the background around
-            # each segment; keep only the full-resolution pixels of the segment's own colour bin
+            # each segment; keep only the full-resolution pixels of the segment's own colour bin that
+            # are not of a remembered background colour (a table pixel of the red box's hue bin is
+            # table), within each attended segment's box (the only labels read further)
             seg_bin = np.full(n, -1, dtype=np.int64)
             seg_bin[labels.ravel()] = self._lab_id.ravel()
             sm_full = cv2.blur(image, (c.blur, c.blur)) if c.blur > 1 else image
-            keep_px = self._colour_bins(sm_full) == seg_bin[full]
-            if len(self._bg_lab):  # a table pixel of the same hue bin next to a red box is still table
-                keep_px &= ~self._near_background(sm_full)
-            full = np.where(keep_px, full, 0).astype(full.dtype)
+            hsv_full = cv2.cvtColor(sm_full, cv2.COLOR_RGB2HSV)
+            lab_full = cv2.cvtColor(sm_full, cv2.COLOR_RGB2LAB) if len(self._bg_lab) else None
+            full = full.copy()
+            fx, fy = self._to_full
+            for i in np.flatnonzero(self.valid & (segment > 0)):
+                bx, by, bw, bh = stats[segment[i], :4]
+                xa, ya = max(0, int(bx * fx) - 2), max(0, int(by * fy) - 2)
+                xb, yb = min(self.w, int((bx + bw) * fx) + 2), min(self.h, int((by + bh) * fy) + 2)
+                crop = full[ya:yb, xa:xb]
+                keep_px = self._colour_bins(hsv_full[ya:yb, xa:xb]) == seg_bin[crop]
+                if lab_full is not None:
+                    keep_px &= ~self._near_background(lab_full[ya:yb, xa:xb])
+                full[ya:yb, xa:xb] = np.where(keep_px, crop, 0)
         masks = [full == segment[i] if (self.valid[i] and segment[i] > 0) else np.zeros((0, 0), bool)
                  for i in range(k)]
         sx, sy = self._to_full
