@@ -21,7 +21,10 @@ map are returned at full resolution):
    attention moves on; a slot whose segment's colour has drifted more than ``match_max_colour``
    from the colour it first held is a new protoobject (new id). Free slots take the most salient unattended, uninhibited segments; when all
    slots are taken, a candidate replaces the least salient slot only if it is ``replace_margin``
-   times more salient and that slot is at least ``min_age`` frames old.
+   times more salient and that slot is at least ``min_age`` frames old. Optional re-identification
+   (``recall_frames`` > 0; off by default): a protoobject that left memory is remembered that many
+   frames, and a new slot within ``recall_dist`` of its place and of its colour takes back its id and
+   age (and, in ``PerceptionStack``, its beliefs) instead of starting anew.
 4. **O_M** per protoobject: a soft ramp of the rigid translation of its box over ``history`` frames
    (``rigid_shift``: edges on the image border do not count, and the two edges of an axis must move
    together, so an arm covering one side of a still object is not motion), and **V_M** per pixel:
@@ -88,6 +91,9 @@ class AttentionConfig:
     mask_background_dist: float = 12.0  # Lab distance to a background colour that drops a mask pixel; chosen
     background_bin: bool = True  # pixels within mask_background_dist of a background colour: own class; chosen
     min_thickness: int = 2  # narrower segments (working pixels) are colour fringes along edges; chosen
+    recall_frames: int = 0  # frames a forgotten protoobject is remembered to re-identify it (0: off); chosen
+    recall_dist: float = 0.1  # centroid distance (fraction of diagonal) to re-identify it; chosen
+    recall_over_ior: bool = True  # a re-identified protoobject is exempt from inhibition of return; chosen
 
     def __post_init__(self) -> None:
         if self.n_slots < 1:
@@ -98,6 +104,9 @@ class AttentionConfig:
             raise ValueError("AttentionConfig: each *_high must exceed its *_low")
         if self.history < 1 or self.work_width < 8:
             raise ValueError("AttentionConfig: history >= 1 and work_width >= 8 are required")
+        if self.recall_frames < 0 or self.recall_dist < 0:
+            raise ValueError(f"AttentionConfig: recall_frames and recall_dist must be >= 0, got "
+                             f"{self.recall_frames}, {self.recall_dist}")
 
 
 @dataclass
@@ -121,6 +130,8 @@ class AttentionOutput:
     p_moving: np.ndarray  # (K,) float P(O_M)
     age: np.ndarray  # (K,) frames each slot's protoobject has been in memory
     masks: list[np.ndarray] = field(default_factory=list)  # K (H, W) bool masks (empty when invalid)
+    # (K,) bool, the new slot took back a forgotten protoobject's id and age (re-identification)
+    restored: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
 
 
 class Attention:
@@ -164,6 +175,8 @@ class Attention:
         self._hist_area = np.zeros((k, self.config.history + 1))
         self._hist_n = np.zeros(k, dtype=np.int64)
         self._ior: list[tuple[np.ndarray, int]] = []  # (centre u, v), frames left
+        # forgotten protoobjects: (id, centroid, last colour, first colour, age, frames left)
+        self._recall: list[tuple[int, np.ndarray, np.ndarray, np.ndarray, int, int]] = []
 
     # -- per frame ---------------------------------------------------------------------------
     def _motion(self, frame: np.ndarray) -> np.ndarray:
@@ -291,13 +304,16 @@ class Attention:
 
         # -- update matched, age unmatched ------------------------------------------------------
         self._ior = [(p, t - 1) for p, t in self._ior if t > 1]
+        self._recall = [r[:5] + (r[5] - 1,) for r in self._recall if r[5] > 1]
         new = np.zeros(k, dtype=bool)
+        restored = np.zeros(k, dtype=bool)
         for i in range(k):
             if not self.valid[i]:
                 continue
             j = assigned[i]
             if j >= 0 and np.linalg.norm(seg_lab[j] - self.colour0[i]) > c.match_max_colour:
                 # the slot drifted onto something of another colour than it first held: a new one
+                self._forget(i)
                 self.ids[i] = self._next_id
                 self._next_id += 1
                 self.age[i] = -1
@@ -311,6 +327,7 @@ class Attention:
                 self.missing[i] += 1
                 if self.missing[i] > c.max_missing:
                     self._ior.append((self.centroid[i].copy(), c.ior_frames))
+                    self._forget(i)
                     self.valid[i] = False
                     self.ids[i] = -1
             self.age[i] += 1
@@ -321,7 +338,11 @@ class Attention:
             if self._ior:
                 centres = np.stack([p for p, _ in self._ior])
                 dd = np.linalg.norm(seg_cent[cand][:, None, :] - centres[None], axis=2) / self._diag
-                cand = cand[(dd >= c.match_max_dist).all(axis=1)]
+                free_of_ior = (dd >= c.match_max_dist).all(axis=1)
+                if c.recall_over_ior and self._recall:  # a forgotten protoobject back: not inhibited
+                    free_of_ior |= np.array([self._recall_match(seg_cent[j], seg_lab[j]) is not None
+                                             for j in cand], dtype=bool)
+                cand = cand[free_of_ior]
             if self.valid.any() and len(cand):  # not on an attended protoobject
                 inside = _box_iou(seg_box[cand], self.bbox[self.valid]) > 0.2
                 cand = cand[~inside.any(axis=1)]
@@ -336,13 +357,22 @@ class Attention:
                     if not seg_score[j] > c.replace_margin * weak[i]:
                         break
                     self._ior.append((self.centroid[i].copy(), c.ior_frames))
+                    self._forget(i)
                 self.valid[i] = True
-                self.ids[i] = self._next_id
-                self._next_id += 1
-                self.age[i] = 0
                 self.missing[i] = 0
                 self._hist_n[i] = 0
-                self.colour0[i] = seg_lab[j]
+                r = self._recall_match(seg_cent[j], seg_lab[j])
+                if r is None:
+                    self.ids[i] = self._next_id
+                    self._next_id += 1
+                    self.age[i] = 0
+                    self.colour0[i] = seg_lab[j]
+                else:  # a forgotten protoobject is back near its place, of its colour: its history back
+                    rec = self._recall.pop(r)
+                    self.ids[i] = rec[0]
+                    self.age[i] = rec[4]
+                    self.colour0[i] = rec[3]
+                    restored[i] = True
                 new[i] = True
                 assigned[i] = j
                 self._set_slot(i, seg_box[j], seg_cent[j], seg_area[j], seg_lab[j], seg_score[j])
@@ -384,8 +414,26 @@ class Attention:
             valid=self.valid.copy(), ids=self.ids.copy(), new=new, segment=segment,
             bbox=self.bbox * scale4, centroid=self.centroid * scale4[:2], area=self.area * sx * sy,
             colour=self.colour.copy(), slot_saliency=self.sal.copy(), p_moving=p_moving, age=self.age.copy(),
-            masks=masks,
+            masks=masks, restored=restored,
         )
+
+    def _forget(self, i: int) -> None:
+        """Remember slot ``i``'s protoobject for ``recall_frames`` frames after it leaves memory."""
+        c = self.config
+        if c.recall_frames > 0 and self.ids[i] >= 0:
+            self._recall.append((int(self.ids[i]), self.centroid[i].copy(), self.colour[i].copy(),
+                                 self.colour0[i].copy(), int(self.age[i]), c.recall_frames))
+
+    def _recall_match(self, cent: np.ndarray, lab: np.ndarray) -> int | None:
+        """Index of the nearest remembered protoobject within ``recall_dist`` and of the same colour."""
+        c = self.config
+        best, best_d = None, np.inf
+        for n, (_, rc, col, col0, _, _) in enumerate(self._recall):
+            d = float(np.linalg.norm(cent - rc)) / self._diag
+            cd = min(float(np.linalg.norm(lab - col)), float(np.linalg.norm(lab - col0)))
+            if d < c.recall_dist and cd < c.match_max_colour and d < best_d:
+                best, best_d = n, d
+        return best
 
     def _set_slot(self, i: int, box: np.ndarray, cent: np.ndarray, area: float, lab: np.ndarray,
                   score: float) -> None:

@@ -106,6 +106,8 @@ class PerceptionStack:
         self._touch_hist = np.zeros(self.config.touch.hold_frames)
         self._out_frames = np.zeros(k, dtype=np.int64)
         self._self_motion = np.zeros(k)
+        # beliefs of each protoobject id last seen: p_self, p_usable, outbody frames, self motion
+        self._beliefs: dict[int, tuple[float, float, int, float]] = {}
 
     # -- helpers ---------------------------------------------------------------------------------
     def _pool(self, pix: np.ndarray) -> np.ndarray:
@@ -179,6 +181,9 @@ class PerceptionStack:
         start = p_vis if po_cfg.start_from_visual_field else np.full_like(p_vis, po_cfg.prior)
         self.p_self[att.new] = np.clip(start[att.new], po_cfg.p_min, po_cfg.p_max)
         self.p_usable[att.new] = cfg.usability.prior
+        back = np.flatnonzero(att.restored) if len(att.restored) else np.zeros(0, dtype=np.int64)
+        for i in back:  # a re-identified protoobject takes back its beliefs
+            self.p_self[i], self.p_usable[i] = self._beliefs[int(att.ids[i])][:2]
         upd = protoobject_self_update(self.p_self, att.p_moving, self.p_body_moving, p_touch_held, p_vis,
                                       cfg.protoobject)
         self.p_self = np.where(seen, upd, self.p_self)
@@ -207,6 +212,8 @@ class PerceptionStack:
         fresh = att.new | ~att.valid
         self._out_frames[fresh] = 0
         self._self_motion[fresh] = 0.0
+        for i in back:
+            self._out_frames[i], self._self_motion[i] = self._beliefs[int(att.ids[i])][2:]
         quiet = seen & (att.p_moving < 0.5) & (self.p_body_moving > 0.5) & (p_touch_held < 0.5)
         self._out_frames += quiet
         # moved with the arm while it touched nothing: the self cue of Eq. 3, not a push
@@ -216,6 +223,9 @@ class PerceptionStack:
                                cfg.usability)
         self.p_usable = np.where(seen, gated, self.p_usable)
         self.p_usable[~att.valid] = cfg.usability.prior
+        for i in np.flatnonzero(att.valid):  # K slots, kept for re-identification
+            self._beliefs[int(att.ids[i])] = (float(self.p_self[i]), float(self.p_usable[i]),
+                                              int(self._out_frames[i]), float(self._self_motion[i]))
         tm["usability"] = time.perf_counter() - t6
 
         return Percept(
