@@ -83,7 +83,7 @@ class TrainSettings:
     """Everything one training run depends on (written to ``train.json``)."""
 
     algo: str = "ppo"  # "ppo" (default) or "sac"
-    timesteps: int = 20_000  # policy decisions (SB3 timesteps) over all workers; frames = timesteps * action_repeat
+    timesteps: int = 10_000  # policy decisions (SB3 timesteps) over all workers; frames = timesteps * action_repeat
     seed: int = 0  # seeds the algorithm and the workers (worker i gets seed + i)
     out: Path = Path("runs/train")  # output directory
     scenes: tuple[str, ...] = TRAIN_SCENES  # training scenes, one drawn per episode

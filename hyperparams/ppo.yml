@@ -29,7 +29,7 @@ SelfDiscover-v0:
     - gymnasium.wrappers.TimeLimit:
         max_episode_steps: 60
   n_envs: 2
-  n_timesteps: !!float 2e4
+  n_timesteps: !!float 1e4
   policy: 'MultiInputPolicy'
   n_steps: 256
   batch_size: 128
