@@ -21,7 +21,7 @@ test: $(VENV)/.installed
 	$(PY) -m pytest -q
 
 eval: $(VENV)/.installed
-	$(VENV)/bin/selfdisc eval --out docs
+	$(VENV)/bin/selfdisc eval --out docs --seeds 3 --report-name RESULTS.md --notes docs/results_notes.md
 
 bench: $(VENV)/.installed
 	$(PY) benchmarks/env_speed.py

@@ -14,7 +14,7 @@ from selfdisc_gym.wrappers import PerceptionConfig, RewardConfig, SelfPerception
 H, W = 120, 160
 INFO_KEYS = {"self_map", "self_map_visual", "pixel_self", "pixel_self_visual", "p_body_moving", "p_touch",
              "protoobjects", "saliency"}
-PROTO_KEYS = {"slot", "id", "mask", "p_self", "p_usable", "p_moving", "bbox"}
+PROTO_KEYS = {"slot", "id", "mask", "visible", "p_self", "p_usable", "p_moving", "bbox"}
 
 
 class BarArmEnv(gym.Env):
@@ -115,6 +115,11 @@ def test_info_perception_carries_the_contract_keys(episode) -> None:
     for po in p["protoobjects"]:
         assert set(po) == PROTO_KEYS
         assert po["mask"].shape == (H, W) and po["mask"].dtype == bool and len(po["bbox"]) == 4
+    # every step, remembered-but-unseen slots included: masks have the image's shape; unseen ones are empty
+    for _, _, step_info in episode:
+        for po in step_info["perception"]["protoobjects"]:
+            assert po["mask"].shape == (H, W), po
+            assert po["visible"] or not po["mask"].any()
     ids = [po["id"] for po in p["protoobjects"]]
     assert len(ids) == len(set(ids))
     assert np.isfinite(info["intrinsic_reward"])

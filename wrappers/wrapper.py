@@ -58,8 +58,9 @@ class SelfPerception(gym.Wrapper):
     ## info
     - ``info["perception"]``: ``self_map``, ``self_map_visual`` (Gh, Gw); ``pixel_self``,
       ``pixel_self_visual`` (H, W) float32; ``p_body_moving``, ``p_touch`` floats; ``protoobjects``:
-      a list of dicts ``slot, id, mask (H, W) bool, p_self, p_usable, p_moving, bbox (x, y, w, h)`` for
-      the valid slots; ``saliency`` (H, W) float32 in [0, 1]; ``v_m`` (Gh, Gw) motion evidence;
+      a list of dicts ``slot, id, mask (H, W) bool, visible, p_self, p_usable, p_moving, bbox (x, y, w,
+      h)`` for the valid slots (``visible`` False: remembered, not seen this frame, mask all False);
+      ``saliency`` (H, W) float32 in [0, 1]; ``v_m`` (Gh, Gw) motion evidence;
       ``reward_terms`` the raw intrinsic terms; ``timings`` seconds per layer.
     - ``info["intrinsic_reward"]``: the intrinsic part of the returned reward.
 
@@ -219,9 +220,14 @@ class SelfPerception(gym.Wrapper):
 
     @staticmethod
     def _info(p: Percept, terms: dict[str, float]) -> dict[str, Any]:
+        shape = p.pixel_self.shape
+        # A slot remembered but not seen this frame covers no pixel: an all-False (H, W) mask, so every
+        # mask has the image's shape as the contract says; ``visible`` tells the two cases apart.
         protos = [
-            {"slot": int(i), "id": int(p.ids[i]), "mask": p.masks[i], "p_self": float(p.p_self[i]),
-             "p_usable": float(p.p_usable[i]), "p_moving": float(p.p_moving[i]),
+            {"slot": int(i), "id": int(p.ids[i]),
+             "mask": p.masks[i] if p.masks[i].shape == shape else np.zeros(shape, dtype=bool),
+             "visible": p.masks[i].shape == shape,
+             "p_self": float(p.p_self[i]), "p_usable": float(p.p_usable[i]), "p_moving": float(p.p_moving[i]),
              "bbox": tuple(int(x) for x in p.bbox[i])}
             for i in np.flatnonzero(p.valid)
         ]
