@@ -21,7 +21,8 @@ test: $(VENV)/.installed
 	$(PY) -m pytest -q
 
 eval: $(VENV)/.installed
-	$(VENV)/bin/selfdisc eval --out docs --seeds 3 --report-name RESULTS.md --notes docs/results_notes.md
+	$(VENV)/bin/selfdisc eval --out docs --seeds 3 --report-name RESULTS.md --notes docs/results_notes.md \
+		--policy naive,random,agents/policies/ppo_hand_seed0.zip
 
 bench: $(VENV)/.installed
 	$(PY) benchmarks/env_speed.py
