@@ -64,7 +64,7 @@ def test_still_fixed_object_is_out_and_not_usable(run) -> None:
     seen = []
     for r in run[100:]:
         for po in r["p"]["protoobjects"]:
-            if po["mask"].size and (r["seg"][po["mask"]] == fixed[0]).mean() > 0.5:
+            if po["mask"].any() and (r["seg"][po["mask"]] == fixed[0]).mean() > 0.5:
                 seen.append((po["p_self"], po["p_usable"]))
     assert seen, "the fixed block was never attended"
     ps, pu = np.array(seen).T
