@@ -22,11 +22,13 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import time
+from typing import Any
 
 import numpy as np
 
 from selfdisc_gym.agents.naive import NaiveMotion
 from selfdisc_gym.env import SelfDiscoverEnv
+from selfdisc_gym.objects import FLOOR_RGBA, TABLE_RGBA
 
 
 def _record(width: int, height: int, steps: int, seed: int) -> tuple[list[np.ndarray], list[tuple]]:
@@ -47,6 +49,15 @@ def _record(width: int, height: int, steps: int, seed: int) -> tuple[list[np.nda
     return actions, states
 
 
+def _pose(viewer: SelfDiscoverEnv, q: Any, poses: list) -> None:
+    """Put the viewer env's robot and objects into a recorded state (untimed)."""
+    c, robot = viewer.world.client, viewer.robot
+    for j, qi in zip(robot.joints, q):
+        c.resetJointState(robot.uid, j, float(qi))
+    for u, (p, o) in zip(viewer.object_uids, poses):
+        c.resetBasePositionAndOrientation(u, p, o)
+
+
 def env_rate(width: int, height: int, steps: int, seed: int, chunk: int = 25) -> tuple[list[float], list[float]]:
     """Per chunk of ``chunk`` steps: (env steps/s, render-only frames/s over the same states).
 
@@ -59,8 +70,6 @@ def env_rate(width: int, height: int, steps: int, seed: int, chunk: int = 25) ->
     viewer = SelfDiscoverEnv(image_size=(width, height), scene="paper-1")
     stepper.reset(seed=seed)
     viewer.reset(seed=seed)
-    c, robot = viewer.world.client, viewer.robot
-    assert robot is not None
     step_rates, render_rates = [], []
     for k in range(0, steps - chunk + 1, chunk):
         t0 = time.perf_counter()
@@ -69,10 +78,7 @@ def env_rate(width: int, height: int, steps: int, seed: int, chunk: int = 25) ->
         step_rates.append(chunk / (time.perf_counter() - t0))
         render_time = 0.0
         for q, poses in states[k : k + chunk]:
-            for j, qi in zip(robot.joints, q):
-                c.resetJointState(robot.uid, j, float(qi))
-            for u, (p, o) in zip(viewer.object_uids, poses):
-                c.resetBasePositionAndOrientation(u, p, o)
+            _pose(viewer, q, poses)
             t0 = time.perf_counter()
             viewer.camera.render_raw()
             render_time += time.perf_counter() - t0
@@ -87,17 +93,13 @@ def uncached_render_rate(width: int, height: int, steps: int, seed: int) -> floa
     _, states = _record(width, height, steps, seed)
     viewer = SelfDiscoverEnv(image_size=(width, height), scene="paper-1")
     viewer.reset(seed=seed)
-    c, robot = viewer.world.client, viewer.robot
-    assert robot is not None
+    c = viewer.world.client
     viewer.camera.background = None
-    for uid, rgba in ((0, [0.32, 0.33, 0.36, 1.0]), (1, [0.62, 0.52, 0.40, 1.0])):  # floor, table (objects.py)
-        c.changeVisualShape(uid, -1, rgbaColor=rgba)
+    for uid, rgba in ((0, FLOOR_RGBA), (1, TABLE_RGBA)):  # the stage's two bodies, as build_stage makes them
+        c.changeVisualShape(uid, -1, rgbaColor=list(rgba))
     times = []
     for q, poses in states:
-        for j, qi in zip(robot.joints, q):
-            c.resetJointState(robot.uid, j, float(qi))
-        for u, (p, o) in zip(viewer.object_uids, poses):
-            c.resetBasePositionAndOrientation(u, p, o)
+        _pose(viewer, q, poses)
         t0 = time.perf_counter()
         viewer.camera.render_raw()
         times.append(time.perf_counter() - t0)

@@ -19,6 +19,8 @@ from selfdisc_gym.scenes import TABLE_CENTER, TABLE_HALF, TABLE_TOP, ObjectSpec,
 _TABLE_FRICTION = 0.8  # lateral friction coefficient of the table (pybullet multiplies the two bodies')
 _OBJECT_FRICTION = 0.6  # ... of the objects: 0.48 combined, wood on plastic
 _TABLE_THICK = 0.02  # m, half-thickness of the table top
+FLOOR_RGBA = (0.32, 0.33, 0.36, 1.0)  # grey floor
+TABLE_RGBA = (0.62, 0.52, 0.40, 1.0)  # wooden table top
 
 
 def build_stage(c: Any, group: int, mask: int) -> tuple[int, int]:
@@ -27,7 +29,7 @@ def build_stage(c: Any, group: int, mask: int) -> tuple[int, int]:
     floor = c.createMultiBody(
         0,
         c.createCollisionShape(c.GEOM_BOX, halfExtents=floor_half),
-        c.createVisualShape(c.GEOM_BOX, halfExtents=floor_half, rgbaColor=[0.32, 0.33, 0.36, 1]),
+        c.createVisualShape(c.GEOM_BOX, halfExtents=floor_half, rgbaColor=list(FLOOR_RGBA)),
         [0.5, 0.0, -0.01],
         useMaximalCoordinates=True,
     )
@@ -35,7 +37,7 @@ def build_stage(c: Any, group: int, mask: int) -> tuple[int, int]:
     table = c.createMultiBody(
         0,
         c.createCollisionShape(c.GEOM_BOX, halfExtents=half),
-        c.createVisualShape(c.GEOM_BOX, halfExtents=half, rgbaColor=[0.62, 0.52, 0.40, 1]),
+        c.createVisualShape(c.GEOM_BOX, halfExtents=half, rgbaColor=list(TABLE_RGBA)),
         [TABLE_CENTER[0], TABLE_CENTER[1], TABLE_TOP - _TABLE_THICK],
         useMaximalCoordinates=True,
     )
