@@ -6,7 +6,7 @@ adapter) and prints, per image size, the median time per frame of the whole stac
 beside the env's own median step time measured in the same run, and their ratio.
 Target (issue 3): at most 2 ms per frame at 160x120.
 
-    python benchmarks/perception_speed.py [--steps 300] [--sizes 160x120,320x240]
+    python benchmarks/perception_speed.py [--steps 300] [--repeats 5] [--sizes 160x120,320x240]
 
 Timings on a shared machine are noisy; the script reports medians.
 """
@@ -25,7 +25,7 @@ from selfdisc_gym.wrappers import PerceptionStack
 from selfdisc_gym.wrappers.perception import LAYERS
 
 
-def measure(width: int, height: int, steps: int, seed: int) -> dict[str, float]:
+def measure(width: int, height: int, steps: int, seed: int, repeats: int) -> dict[str, float]:
     env = gym.make("SelfDiscover-v0", image_size=(width, height))
     policy = NaiveMotion(seed=seed)
     obs, _ = env.reset(seed=seed, options={"scene": "paper-1"})
@@ -37,16 +37,18 @@ def measure(width: int, height: int, steps: int, seed: int) -> dict[str, float]:
         env_times.append(time.perf_counter() - t0)
         frames.append(obs)
     env.close()
-    stack = PerceptionStack((height, width), frames[0]["accel"].size)
     totals, layers = [], {name: [] for name in LAYERS}
-    for o in frames:
-        t0 = time.perf_counter()
-        p = stack.step(o["image"], o["accel"], o["force"], o["proximity"], o["ee_uv"])
-        totals.append(time.perf_counter() - t0)
-        for name in LAYERS:
-            layers[name].append(p.timings[name])
-    out = {"env_step": float(np.median(env_times)) * 1e3, "perception": float(np.median(totals[1:])) * 1e3}
-    out.update({name: float(np.median(v[1:])) * 1e3 for name, v in layers.items()})
+    for _ in range(repeats):  # fresh beliefs each pass; the first frame (no history) is left out
+        stack = PerceptionStack((height, width), frames[0]["accel"].size)
+        for n, o in enumerate(frames):
+            t0 = time.perf_counter()
+            p = stack.step(o["image"], o["accel"], o["force"], o["proximity"], o["ee_uv"])
+            if n:
+                totals.append(time.perf_counter() - t0)
+                for name in LAYERS:
+                    layers[name].append(p.timings[name])
+    out = {"env_step": float(np.median(env_times)) * 1e3, "perception": float(np.median(totals)) * 1e3}
+    out.update({name: float(np.median(v)) * 1e3 for name, v in layers.items()})
     return out
 
 
@@ -55,11 +57,12 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=300, help="env steps recorded per image size")
     ap.add_argument("--sizes", default="160x120,320x240", help="comma-separated WxH image sizes")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--repeats", type=int, default=5, help="passes of the stack over the recorded frames")
     args = ap.parse_args()
     for size in args.sizes.split(","):
         w, h = (int(x) for x in size.lower().split("x"))
-        r = measure(w, h, args.steps, args.seed)
-        print(f"{w}x{h}: perception {r['perception']:.3f} ms/frame (median of {args.steps}), "
+        r = measure(w, h, args.steps, args.seed, args.repeats)
+        print(f"{w}x{h}: perception {r['perception']:.3f} ms/frame (median of {args.repeats} x {args.steps}), "
               f"env step {r['env_step']:.3f} ms, perception/env = {r['perception'] / r['env_step']:.2f}, "
               f"wrapped env ~{1e3 / (r['perception'] + r['env_step']):.0f} steps/s")
         for name in LAYERS:

@@ -144,6 +144,10 @@ class Attention:
         self.wh = max(1, int(round(self.h * self.ww / self.w)))
         self._to_full = (self.w / self.ww, self.h / self.wh)
         self._diag = float(np.hypot(self.wh, self.ww))
+        c = self.config
+        levels = np.arange(256, dtype=np.int64)  # hue is 0-179 in 8-bit HSV
+        self._hue_lut = np.clip((levels * c.hue_bins) // 180, 0, 255).astype(np.uint8)
+        self._val_lut = np.clip(c.hue_bins + (levels * c.value_bins) // 256, 0, 255).astype(np.uint8)
         self._px_scale = self.ww / 160.0
         refs = self.config.reference_colours
         if refs:
@@ -185,27 +189,45 @@ class Attention:
         if self._prev_grey is None:
             diff = np.zeros(frame.shape[:2], dtype=np.float32)
         else:
-            diff = cv2.absdiff(frame, self._prev_grey).max(axis=2).astype(np.float32)
+            d0, d1, d2 = cv2.split(cv2.absdiff(frame, self._prev_grey))
+            diff = cv2.max(cv2.max(d0, d1), d2).astype(np.float32)
         self._prev_grey = frame
         return np.clip((diff - c.motion_low) / (c.motion_high - c.motion_low), 0.0, 1.0)
 
     def _colour_bins(self, hsv: np.ndarray) -> np.ndarray:
-        """Colour bin of every pixel of a smoothed HSV frame: hue bin when chromatic, else lightness bin."""
+        """Colour bin (uint8) of every pixel of a smoothed HSV frame: hue bin when chromatic, else
+        lightness bin. (Look-up tables on the channels; the same numbers as the integer formulas in
+        ``__init__``.)"""
         c = self.config
-        hue, sat, val = hsv[..., 0], hsv[..., 1], hsv[..., 2]
-        chroma = (sat >= c.min_saturation) & (val >= c.min_value)
-        hue_bin = (hue.astype(np.int32) * c.hue_bins) // 180
-        val_bin = c.hue_bins + (val.astype(np.int32) * c.value_bins) // 256
-        return np.where(chroma, hue_bin, val_bin)
+        chroma = cv2.inRange(hsv, (0, c.min_saturation, c.min_value), (255, 255, 255))
+        hue, _, val = cv2.split(hsv)
+        bins = cv2.LUT(val, self._val_lut)
+        cv2.copyTo(cv2.LUT(hue, self._hue_lut), chroma, bins)
+        return bins
 
-    def _near_background(self, lab: np.ndarray) -> np.ndarray:
-        """Pixels of a Lab frame within ``mask_background_dist`` of a remembered background colour."""
-        chans = [ch.astype(np.float32) for ch in cv2.split(np.ascontiguousarray(lab))]
-        lim = np.float32(self.config.mask_background_dist ** 2)
-        near = np.zeros(lab.shape[:2], dtype=bool)
-        for ref in self._bg_lab.astype(np.float32):  # a few background colours at most
-            d0, d1, d2 = chans[0] - ref[0], chans[1] - ref[1], chans[2] - ref[2]
-            near |= d0 * d0 + d1 * d1 + d2 * d2 < lim
+    def _near_background(self, lab: np.ndarray, only: np.ndarray | None = None) -> np.ndarray:
+        """Pixels of a Lab frame within ``mask_background_dist`` of a remembered background colour
+        (only among the pixels where ``only`` is true, when given).
+
+        With ``only``, a box test (``cv2.inRange``: each channel within the distance) finds the few
+        candidates and the Euclidean test runs on those alone; without, on every pixel."""
+        lim = self.config.mask_background_dist
+        if only is None:
+            chans = [ch.astype(np.float32) for ch in cv2.split(np.ascontiguousarray(lab))]
+            near = np.zeros(lab.shape[:2], dtype=bool)
+            for ref in self._bg_lab.astype(np.float32):  # a few background colours at most
+                d0, d1, d2 = chans[0] - ref[0], chans[1] - ref[1], chans[2] - ref[2]
+                near |= d0 * d0 + d1 * d1 + d2 * d2 < np.float32(lim * lim)
+            return near
+        box = np.zeros(lab.shape[:2], dtype=np.uint8)
+        for ref in self._bg_lab:
+            box |= cv2.inRange(lab, tuple(float(x) for x in ref - lim), tuple(float(x) for x in ref + lim))
+        near = box.astype(bool) & only
+        idx = np.flatnonzero(near)
+        if len(idx):
+            px = lab.reshape(-1, 3)[idx].astype(np.float32)
+            d = px[:, None, :] - self._bg_lab.astype(np.float32)[None]
+            near.ravel()[idx] = ((d * d).sum(axis=2) < np.float32(lim * lim)).any(axis=1)
         return near
 
     def _segments(self, img: np.ndarray) -> tuple[np.ndarray, int, np.ndarray, np.ndarray, np.ndarray]:
@@ -218,7 +240,7 @@ class Attention:
             # pixels of a remembered background colour form their own class, so an object of the
             # table's hue bin (a yellow brick on a brown table) is cut from the table
             near = self._near_background(cv2.cvtColor(sm, cv2.COLOR_RGB2LAB))
-            lab_id = np.where(near, c.hue_bins + c.value_bins, lab_id)
+            lab_id[near] = c.hue_bins + c.value_bins
         self._lab_id = lab_id
         edge = np.zeros(lab_id.shape, dtype=bool)
         dh = lab_id[:, 1:] != lab_id[:, :-1]
@@ -383,28 +405,22 @@ class Attention:
         segment = np.where(self.valid, segment, 0)
         full = labels if self.ww == self.w else cv2.resize(
             labels, (self.w, self.h), interpolation=cv2.INTER_NEAREST)
-        saliency = np.clip(score, 0.0, 1.0).astype(np.float32)[full]
-        if c.refine_masks and self.ww != self.w:
+        sal_work = np.clip(score, 0.0, 1.0).astype(np.float32)[labels]
+        saliency = sal_work if self.ww == self.w else cv2.resize(
+            sal_work, (self.w, self.h), interpolation=cv2.INTER_NEAREST)
+        if c.refine_masks and self.ww != self.w and (segment > 0).any():
             # the nearest-neighbour upsampled labels bleed one working pixel into the background around
-            # each segment; keep only the full-resolution pixels of the segment's own colour bin that
+            # each segment; keep only the full-resolution pixels of their segment's own colour bin that
             # are not of a remembered background colour (a table pixel of the red box's hue bin is
-            # table), within each attended segment's box (the only labels read further)
-            seg_bin = np.full(n, -1, dtype=np.int64)
-            seg_bin[labels.ravel()] = self._lab_id.ravel()
+            # table). Done on the whole image at once: a pixel's fate depends on itself and its label
+            # only, and the labels read further (masks, top-down) are those of attended segments.
+            # a segment's pixels share one colour bin: its bin upsampled is the label's bin
+            seg_bin = cv2.resize(self._lab_id, (self.w, self.h), interpolation=cv2.INTER_NEAREST)
             sm_full = cv2.blur(image, (c.blur, c.blur)) if c.blur > 1 else image
-            hsv_full = cv2.cvtColor(sm_full, cv2.COLOR_RGB2HSV)
-            lab_full = cv2.cvtColor(sm_full, cv2.COLOR_RGB2LAB) if len(self._bg_lab) else None
-            full = full.copy()
-            fx, fy = self._to_full
-            for i in np.flatnonzero(self.valid & (segment > 0)):
-                bx, by, bw, bh = stats[segment[i], :4]
-                xa, ya = max(0, int(bx * fx) - 2), max(0, int(by * fy) - 2)
-                xb, yb = min(self.w, int((bx + bw) * fx) + 2), min(self.h, int((by + bh) * fy) + 2)
-                crop = full[ya:yb, xa:xb]
-                keep_px = self._colour_bins(hsv_full[ya:yb, xa:xb]) == seg_bin[crop]
-                if lab_full is not None:
-                    keep_px &= ~self._near_background(lab_full[ya:yb, xa:xb])
-                full[ya:yb, xa:xb] = np.where(keep_px, crop, 0)
+            keep_px = (self._colour_bins(cv2.cvtColor(sm_full, cv2.COLOR_RGB2HSV)) == seg_bin) & (full > 0)
+            if len(self._bg_lab):
+                keep_px &= ~self._near_background(cv2.cvtColor(sm_full, cv2.COLOR_RGB2LAB), keep_px)
+            full = np.where(keep_px, full, 0)
         masks = [full == segment[i] if (self.valid[i] and segment[i] > 0) else np.zeros((0, 0), bool)
                  for i in range(k)]
         sx, sy = self._to_full
