@@ -205,29 +205,34 @@ class Attention:
         cv2.copyTo(cv2.LUT(hue, self._hue_lut), chroma, bins)
         return bins
 
-    def _near_background(self, lab: np.ndarray, only: np.ndarray | None = None) -> np.ndarray:
-        """Pixels of a Lab frame within ``mask_background_dist`` of a remembered background colour
-        (only among the pixels where ``only`` is true, when given).
+    def _near_background(self, lab: np.ndarray) -> np.ndarray:
+        """Pixels of a uint8 Lab image (any shape (..., 3)) within ``mask_background_dist`` of a
+        remembered background colour.
 
-        With ``only``, a box test (``cv2.inRange``: each channel within the distance) finds the few
-        candidates and the Euclidean test runs on those alone; without, on every pixel."""
+        The test is on float32 squared distances summed in channel order; each channel's squared
+        distance to a background colour is read from a 256-entry table (``cv2.LUT``), the same
+        float32 numbers as computing it on every pixel."""
         lim = self.config.mask_background_dist
-        if only is None:
-            chans = [ch.astype(np.float32) for ch in cv2.split(np.ascontiguousarray(lab))]
-            near = np.zeros(lab.shape[:2], dtype=bool)
-            for ref in self._bg_lab.astype(np.float32):  # a few background colours at most
-                d0, d1, d2 = chans[0] - ref[0], chans[1] - ref[1], chans[2] - ref[2]
-                near |= d0 * d0 + d1 * d1 + d2 * d2 < np.float32(lim * lim)
+        levels = np.arange(256, dtype=np.float32)[:, None]
+        near = np.zeros(lab.shape[:-1], dtype=bool)
+        for ref in self._bg_lab.astype(np.float32):  # a few background colours at most
+            d = levels - ref[None]
+            sq = cv2.LUT(lab, np.ascontiguousarray((d * d)[None]))
+            near |= sq[..., 0] + sq[..., 1] + sq[..., 2] < np.float32(lim * lim)
+        return near
+
+    def _near_background_at(self, rgb: np.ndarray, where: np.ndarray) -> np.ndarray:
+        """``_near_background`` of a uint8 RGB image's Lab colour, on the pixels where ``where`` is
+        true only (bool image; the others are False).
+
+        ``cv2.cvtColor`` converts each pixel on its own, so the pixels are gathered (as 4-byte
+        RGBA words, one ``np.compress``) and only those are converted to Lab."""
+        near = np.zeros(where.shape, dtype=bool)
+        if not where.any():
             return near
-        box = np.zeros(lab.shape[:2], dtype=np.uint8)
-        for ref in self._bg_lab:
-            box |= cv2.inRange(lab, tuple(float(x) for x in ref - lim), tuple(float(x) for x in ref + lim))
-        near = box.astype(bool) & only
-        idx = np.flatnonzero(near)
-        if len(idx):
-            px = lab.reshape(-1, 3)[idx].astype(np.float32)
-            d = px[:, None, :] - self._bg_lab.astype(np.float32)[None]
-            near.ravel()[idx] = ((d * d).sum(axis=2) < np.float32(lim * lim)).any(axis=1)
+        words = cv2.cvtColor(rgb, cv2.COLOR_RGB2RGBA).view(np.uint32).ravel()
+        px = np.compress(where.ravel(), words).view(np.uint8).reshape(1, -1, 4)
+        near[where] = self._near_background(cv2.cvtColor(px, cv2.COLOR_RGB2LAB))[0]
         return near
 
     def _segments(self, img: np.ndarray) -> tuple[np.ndarray, int, np.ndarray, np.ndarray, np.ndarray]:
@@ -419,9 +424,10 @@ class Attention:
             sm_full = cv2.blur(image, (c.blur, c.blur)) if c.blur > 1 else image
             keep_px = (self._colour_bins(cv2.cvtColor(sm_full, cv2.COLOR_RGB2HSV)) == seg_bin) & (full > 0)
             if len(self._bg_lab):
-                keep_px &= ~self._near_background(cv2.cvtColor(sm_full, cv2.COLOR_RGB2LAB), keep_px)
+                keep_px &= ~self._near_background_at(sm_full, keep_px)
             full = np.where(keep_px, full, 0)
-        masks = [full == segment[i] if (self.valid[i] and segment[i] > 0) else np.zeros((0, 0), bool)
+        # (a Python int compares with the int32 labels as int32, without a cast of the image)
+        masks = [full == int(segment[i]) if (self.valid[i] and segment[i] > 0) else np.zeros((0, 0), bool)
                  for i in range(k)]
         sx, sy = self._to_full
         scale4 = np.array([sx, sy, sx, sy])
@@ -544,20 +550,15 @@ def rigid_shift(now: np.ndarray, past: np.ndarray, width: float, height: float,
     valid edge's shift (a region cut by the image border cannot be told from background that the
     arm covers or uncovers, so ``one_edge=False`` leaves such an axis at 0)."""
     lim_hi = np.array([width, height]) - 1.0
-    on_border = np.zeros(now.shape, dtype=bool)
-    on_border[:, :2] = (now[:, :2] <= 1.0) | (past[:, :2] <= 1.0)
-    on_border[:, 2:] = (now[:, 2:] >= lim_hi) | (past[:, 2:] >= lim_hi)
+    ok_lo = ~((now[:, :2] <= 1.0) | (past[:, :2] <= 1.0))  # x0, y0 off the border in both frames
+    ok_hi = ~((now[:, 2:] >= lim_hi) | (past[:, 2:] >= lim_hi))  # x1, y1
     d = now - past
-    ok = ~on_border
-
-    def axis(a: int, b: int) -> np.ndarray:
-        da, db = d[:, a], d[:, b]
-        agree = np.sign(da) == np.sign(db)
-        two = np.where(agree, np.sign(da) * np.minimum(np.abs(da), np.abs(db)), 0.0)
-        one = np.where(ok[:, a], da, np.where(ok[:, b], db, 0.0)) if one_edge else 0.0
-        return np.where(ok[:, a] & ok[:, b], two, one)
-
-    return np.hypot(axis(0, 2), axis(1, 3))
+    d_lo, d_hi = d[:, :2], d[:, 2:]  # both axes at once: columns x, y
+    agree = np.sign(d_lo) == np.sign(d_hi)
+    two = np.where(agree, np.sign(d_lo) * np.minimum(np.abs(d_lo), np.abs(d_hi)), 0.0)
+    one = np.where(ok_lo, d_lo, np.where(ok_hi, d_hi, 0.0)) if one_edge else 0.0
+    shift_xy = np.where(ok_lo & ok_hi, two, one)
+    return np.hypot(shift_xy[:, 0], shift_xy[:, 1])
 
 
 def _box_iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:

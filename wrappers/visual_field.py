@@ -40,7 +40,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["VisualFieldConfig", "TopDownConfig", "VisualField", "shift", "line_prior", "combine_top_down"]
+__all__ = ["VisualFieldConfig", "TopDownConfig", "VisualField", "shift", "padded_shift_index", "line_prior",
+           "combine_top_down"]
 
 # direction index -> (row step, column step) the content moves by
 _DIRS = ((0, 0), (-1, 0), (1, 0), (0, -1), (0, 1))
@@ -112,6 +113,17 @@ def shift(grid: np.ndarray, dr: int, dc: int, fill: float) -> np.ndarray:
     return out
 
 
+def padded_shift_index(shape: tuple[int, int], dirs: tuple[tuple[int, int], ...] = _DIRS) -> np.ndarray:
+    """Flat indices (len(dirs), Gh, Gw) into a grid padded by one node on each side, (Gh + 2, Gw + 2):
+    ``padded.ravel()[idx[i]]`` equals ``shift(grid, *dirs[i], fill)`` when the padding holds ``fill``
+    and the interior holds ``grid`` (moves of at most one node). One ``take`` makes all the moves."""
+    h, w = shape
+    if any(abs(dr) > 1 or abs(dc) > 1 for dr, dc in dirs):
+        raise ValueError(f"padded_shift_index moves by at most one node, got {dirs}")
+    rows, cols = np.mgrid[0:h, 0:w]
+    return np.stack([(rows - dr + 1) * (w + 2) + (cols - dc + 1) for dr, dc in dirs])
+
+
 class VisualField:
     """The self grid of Eqs. 6-8 over a (Gh, Gw) node lattice."""
 
@@ -130,6 +142,12 @@ class VisualField:
                  [c.l_move_body_moving_out, c.l_move_body_moving_self]],
             ]
         )
+        # T_d for all d by one take from grids padded with their fill (0.5 for P(S), uniform for P(W))
+        h, w = self.grid_shape
+        self._pad_s = np.full((h + 2, w + 2), 0.5)
+        self._pad_w = np.full((5, h + 2, w + 2), 0.2)
+        self._idx_s = padded_shift_index(self.grid_shape)
+        self._idx_w = self._idx_s + (np.arange(5) * (h + 2) * (w + 2))[:, None, None]  # P(W_d) moves by d
         self.reset()
 
     def reset(self) -> None:
@@ -152,13 +170,15 @@ class VisualField:
         l0, l1 = self.likelihoods(v_m, p_body_moving)
         if l0.shape != self.grid_shape:
             raise ValueError(f"VisualField.update expected v_m of shape {self.grid_shape}, got {l0.shape}")
-        pw = (1 - c.velocity_mixing) * self.p_w + c.velocity_mixing / 5.0
+        # velocity mixing, written into the padded buffer whose border is T_d's fill
+        np.add((1 - c.velocity_mixing) * self.p_w, c.velocity_mixing / 5.0, out=self._pad_w[:, 1:-1, 1:-1])
         p_a = self._p_a
         if c.body_gated_motion:
             g = c.motion_rate * float(p_body_moving)
             p_a = g * p_a + (1.0 - g) * self._stay
-        s_d = np.stack([shift(self.p_self, dr, dc, 0.5) for dr, dc in _DIRS])
-        w_d = np.stack([shift(pw[i], dr, dc, 0.2) for i, (dr, dc) in enumerate(_DIRS)])
+        self._pad_s[1:-1, 1:-1] = self.p_self
+        s_d = self._pad_s.take(self._idx_s)  # shift(P(S), d, 0.5) for each d
+        w_d = self._pad_w.take(self._idx_w)  # shift(P(W_d), d, 0.2)
         eps = c.eps
         if c.printed_form:
             ws = w_d * s_d
@@ -166,8 +186,9 @@ class VisualField:
             a_out = eps * p_a * ws + (1 - eps) * p_a * (1 - ws)
         else:
             pa_w = p_a * w_d
-            a_self = pa_w * ((1 - eps) * s_d + eps * (1 - s_d))
-            a_out = pa_w * (eps * s_d + (1 - eps) * (1 - s_d))
+            not_s = 1 - s_d
+            a_self = pa_w * ((1 - eps) * s_d + eps * not_s)
+            a_out = pa_w * (eps * s_d + (1 - eps) * not_s)
         joint = l1 * a_self + l0 * a_out
         z = joint.sum(axis=0)
         self.p_self = np.clip(l1 * a_self.sum(axis=0) / z, c.p_min, c.p_max)

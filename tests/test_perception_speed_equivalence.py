@@ -1,0 +1,48 @@
+"""The fast forms used per frame give the same numbers as the simple formulas they replace."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from selfdisc_gym.wrappers.attention import Attention
+from selfdisc_gym.wrappers.visual_field import _DIRS, padded_shift_index, shift
+
+
+def test_padded_shift_index_matches_shift() -> None:
+    rng = np.random.default_rng(0)
+    grid = rng.random((7, 9))
+    idx = padded_shift_index(grid.shape)
+    padded = np.full((9, 11), 0.5)
+    padded[1:-1, 1:-1] = grid
+    for i, (dr, dc) in enumerate(_DIRS):
+        np.testing.assert_array_equal(padded.take(idx[i]), shift(grid, dr, dc, 0.5))
+
+
+def test_padded_shift_index_rejects_long_moves() -> None:
+    with pytest.raises(ValueError, match="at most one node"):
+        padded_shift_index((4, 4), ((2, 0),))
+
+
+def _near_direct(lab: np.ndarray, bg: np.ndarray, lim: float) -> np.ndarray:
+    """Per-pixel float32 squared Lab distance below lim^2 to any background colour."""
+    px = lab.reshape(-1, 3).astype(np.float32)
+    d = px[:, None, :] - bg.astype(np.float32)[None]
+    d2 = d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2]
+    return (d2 < np.float32(lim * lim)).any(axis=1).reshape(lab.shape[:-1])
+
+
+def test_near_background_tables_match_direct_formula() -> None:
+    rng = np.random.default_rng(1)
+    att = Attention((60, 80))
+    rgb = rng.integers(0, 256, (60, 80, 3), dtype=np.uint8)
+    lab = cv2.cvtColor(rgb, cv2.COLOR_RGB2LAB)
+    # background colours on actual pixels' colours (plus a fraction) so that some pixels are near
+    att._bg_lab = lab.reshape(-1, 3)[[5, 900, 3000]].astype(np.float64) + np.array([0.3, -0.7, 0.45])
+    lim = att.config.mask_background_dist
+    want = _near_direct(lab, att._bg_lab, lim)
+    assert 0 < want.sum() < want.size
+    np.testing.assert_array_equal(att._near_background(lab), want)
+    where = rng.random((60, 80)) < 0.4
+    np.testing.assert_array_equal(att._near_background_at(rgb, where), want & where)
