@@ -20,6 +20,33 @@ SUMMED_INFO_KEYS = ("intrinsic_reward",)
 SUMMED_TERM_KEYS = ("intrinsic_terms", "reward_terms")
 
 
+class RewardParts:
+    """Sums the reward and its parts in ``info`` over several frames (one held action, one option)."""
+
+    def __init__(self) -> None:
+        self.total = 0.0
+        self.sums: dict[str, float] = {}
+        self.terms: dict[str, dict[str, float]] = {}
+
+    def add(self, reward: SupportsFloat, info: dict) -> None:
+        self.total += float(reward)
+        for key in SUMMED_INFO_KEYS:
+            if key in info:
+                self.sums[key] = self.sums.get(key, 0.0) + float(info[key])
+        for key in SUMMED_TERM_KEYS:
+            if isinstance(info.get(key), dict):
+                acc = self.terms.setdefault(key, {})
+                for name, value in info[key].items():
+                    acc[name] = acc.get(name, 0.0) + float(value)
+
+    def info(self, last: dict) -> dict:
+        """The last frame's info with the summed parts in place of its own."""
+        info = dict(last)
+        info.update(self.sums)
+        info.update(self.terms)
+        return info
+
+
 class ActionRepeat(gym.Wrapper):
     """Apply each action for ``repeat`` frames; return the last observation and the summed reward.
 
@@ -37,23 +64,10 @@ class ActionRepeat(gym.Wrapper):
         self.repeat = repeat
 
     def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict]:
-        total = 0.0
-        sums: dict[str, float] = {}
-        terms: dict[str, dict[str, float]] = {}
+        parts = RewardParts()
         for _ in range(self.repeat):
             obs, reward, terminated, truncated, info = self.env.step(action)
-            total += float(reward)
-            for key in SUMMED_INFO_KEYS:
-                if key in info:
-                    sums[key] = sums.get(key, 0.0) + float(info[key])
-            for key in SUMMED_TERM_KEYS:
-                if isinstance(info.get(key), dict):
-                    acc = terms.setdefault(key, {})
-                    for name, value in info[key].items():
-                        acc[name] = acc.get(name, 0.0) + float(value)
+            parts.add(reward, info)
             if terminated or truncated:
                 break
-        info = dict(info)
-        info.update(sums)
-        info.update(terms)
-        return obs, total, terminated, truncated, info
+        return obs, parts.total, terminated, truncated, parts.info(info)

@@ -56,22 +56,28 @@ def target_pose(action: np.ndarray, config: HandTargetConfig) -> np.ndarray:
     return np.array([wx, wy, z, roll])
 
 
-def hand_target_velocity(joint_pos: np.ndarray, action: np.ndarray, config: HandTargetConfig) -> np.ndarray:
-    """The env's joint velocity action (float32 (6,), in [-1, 1]) that moves the hand towards the target."""
+def velocity_towards(joint_pos: np.ndarray, goal: np.ndarray, max_speed: float, dt: float) -> np.ndarray:
+    """The env's joint velocity action (float32 (6,), in [-1, 1]) that moves the hand's tip one control
+    period towards ``goal`` = (x, y, z, roll) (world, m and rad): a straight line at most ``max_speed``
+    (m/s), the next waypoint turned into joint targets by the hand-down inverse kinematics."""
     q = np.asarray(joint_pos, dtype=np.float64).reshape(-1)
     if q.shape != (N_JOINTS,):
         raise ValueError(f"joint_pos must have {N_JOINTS} values, got shape {q.shape}")
-    goal = target_pose(action, config)
     tip = hand_tip_fk(q)
     step = goal[:3] - tip
     dist = float(np.linalg.norm(step))
-    reach = config.max_speed * config.dt
+    reach = max_speed * dt
     waypoint = goal[:3] if dist <= reach else tip + step * (reach / dist)
     # roll (wrist 3) turns at most its velocity limit per frame, as any joint command does
     q_next = hand_down_ik(waypoint[0], waypoint[1], waypoint[2], roll=goal[3])
     q_next[4] = 0.0  # wrist 2 straight, as hand_down_ik assumes
     q_next = np.clip(q_next, JOINT_LOWER, JOINT_UPPER)
-    return np.clip((q_next - q) / config.dt / VELOCITY_LIMITS, -1.0, 1.0).astype(np.float32)
+    return np.clip((q_next - q) / dt / VELOCITY_LIMITS, -1.0, 1.0).astype(np.float32)
+
+
+def hand_target_velocity(joint_pos: np.ndarray, action: np.ndarray, config: HandTargetConfig) -> np.ndarray:
+    """The env's joint velocity action (float32 (6,), in [-1, 1]) that moves the hand towards the target."""
+    return velocity_towards(joint_pos, target_pose(action, config), config.max_speed, config.dt)
 
 
 class HandTargetAction(gym.Wrapper):

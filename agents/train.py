@@ -42,6 +42,7 @@ from selfdisc_gym.agents.action_repeat import ActionRepeat
 from selfdisc_gym.agents.discovery_log import DiscoveryLog
 from selfdisc_gym.agents.hand_action import HandTargetAction, HandTargetConfig, hand_target_velocity
 from selfdisc_gym.agents.observation import POLICY_KEYS, PolicyObservation
+from selfdisc_gym.agents.reach_action import ReachAction, ReachConfig, ReachOptions, camera_unproject
 from selfdisc_gym.agents.scene_sampler import SceneSampler
 
 #: Scenes of the paper (ten discovery experiments, one layout) and the project's extra scenes.
@@ -75,6 +76,14 @@ HYPERPARAMS: dict[str, dict[str, Any]] = {
         "gradient_steps": 1,
         "policy_kwargs": {"net_arch": [128, 128]},
     },
+}
+
+
+#: Overrides of HYPERPARAMS for the reach options: a decision is a whole push (about 2-4 s), so an
+#: update needs fewer decisions, the horizon is a few decisions, and the 7-way choice keeps some entropy.
+ACTION_HYPERPARAMS: dict[str, dict[str, Any]] = {
+    "reach": {"n_steps": 64, "batch_size": 64, "gamma": 0.9, "ent_coef": 0.01,
+              "policy_kwargs": {"net_arch": {"pi": [128, 128], "vf": [128, 128]}}},
 }
 
 
@@ -141,8 +150,9 @@ class SelfDiscoverFactory:
         return SelfPerception(env, config=self.perception, intrinsic_weight=self.intrinsic_weight)
 
 
-#: The action spaces a policy can be trained in.
-ACTIONS = ("joint", "hand")
+#: The action spaces a policy can be trained in: joint velocities, hand targets (hand_action.py), or
+#: reach-and-push options on the working memory's protoobjects (reach_action.py).
+ACTIONS = ("joint", "hand", "reach")
 
 
 def policy_env(base: gym.Env, action: str = "joint", keys: Sequence[str] = POLICY_KEYS) -> gym.Env:
@@ -152,7 +162,14 @@ def policy_env(base: gym.Env, action: str = "joint", keys: Sequence[str] = POLIC
     env: gym.Env = DiscoveryLog(base)
     if action == "hand":
         env = HandTargetAction(env, HandTargetConfig())
+    elif action == "reach":
+        env = ReachAction(env, ReachConfig())
     return PolicyObservation(env, keys=tuple(keys))
+
+
+def frames_per_action(action: str, action_repeat: int) -> int:
+    """Frames each decision is held: ``action_repeat``, except for reach options (already extended in time)."""
+    return 1 if action == "reach" else int(action_repeat)
 
 
 def _worker_env(factory: Callable[[], gym.Env], action_repeat: int = 1, action: str = "joint",
@@ -191,6 +208,8 @@ def _hyperparams(settings: TrainSettings) -> dict[str, Any]:
     if settings.algo not in HYPERPARAMS:
         raise ValueError(f"algo must be one of {sorted(HYPERPARAMS)}, got {settings.algo!r}")
     params = json.loads(json.dumps(HYPERPARAMS[settings.algo]))  # deep copy
+    if settings.algo == "ppo":
+        params.update(json.loads(json.dumps(ACTION_HYPERPARAMS.get(settings.action, {}))))
     for name, value in settings.hyperparams:
         params[name] = value
     return params
@@ -231,7 +250,8 @@ def train(
 
     algo_class = {"ppo": PPO, "sac": SAC}[settings.algo]
     started = time.perf_counter()
-    venv = make_vec_env(factory, settings.n_envs, settings.action_repeat, settings.action)
+    repeat = frames_per_action(settings.action, settings.action_repeat)
+    venv = make_vec_env(factory, settings.n_envs, repeat, settings.action)
     try:
         model = algo_class(
             "MultiInputPolicy",
@@ -244,9 +264,10 @@ def train(
         )
         # saved with the model (SB3 stores public attributes), read back by load_policy
         model.selfdisc = {
-            "action_repeat": settings.action_repeat,
+            "action_repeat": repeat,
             "action": settings.action,
             "hand": _jsonable(dataclasses.asdict(HandTargetConfig())) if settings.action == "hand" else None,
+            "reach": _jsonable(dataclasses.asdict(ReachConfig())) if settings.action == "reach" else None,
             "command": command_for(settings),
         }
         reward_log = RewardPartsCallback(settings.intrinsic_weight)
@@ -257,7 +278,7 @@ def train(
             settings.eval_steps,
             settings.eval_freq if settings.eval_freq > 0 else settings.timesteps + 1,
             out / "eval",
-            action_repeat=settings.action_repeat,
+            action_repeat=repeat,
         )
         checkpoints = CheckpointCallback(
             save_freq=max(1, settings.checkpoint_freq // settings.n_envs),
@@ -349,26 +370,38 @@ class LearnedPolicy:
 
     Each decision is held for ``action_repeat`` calls, as in training (`ActionRepeat`); `reset` starts a
     fresh hold, so call it at the start of every episode. With ``hand`` (a policy trained on hand
-    targets) the held target goes through `hand_target_velocity` on every call, so the output is always
-    the env's joint velocity action; ``observation=None`` and ``hand=None`` give the raw model output.
+    targets) the held target goes through `hand_target_velocity` on every call; with ``reach`` (a
+    policy trained on reach options) each decision starts an option that `ReachOptions` plays frame by
+    frame until it ends, as `ReachAction` did in training. Either way the output is the env's joint
+    velocity action; ``observation=None`` and neither controller give the raw model output.
     """
 
     def __init__(self, model: Any, observation: PolicyObservation | None, action_repeat: int = 1,
-                 hand: HandTargetConfig | None = None) -> None:
+                 hand: HandTargetConfig | None = None, reach: ReachOptions | None = None) -> None:
         if action_repeat < 1:
             raise ValueError(f"LearnedPolicy: action_repeat must be >= 1, got {action_repeat}")
+        if hand is not None and reach is not None:
+            raise ValueError("LearnedPolicy: a policy acts through hand targets or reach options, not both")
         self.model = model
         self.observation = observation
         self.action_repeat = int(action_repeat)
         self.hand = hand
+        self.reach = reach
         self._held: np.ndarray | None = None
         self._left = 0
 
+    def _decide(self, obs: dict[str, Any]) -> np.ndarray:
+        policy_obs = obs if self.observation is None else self.observation.observation(obs)
+        action, _ = self.model.predict(policy_obs, deterministic=True)
+        return np.asarray(action).reshape(self.model.action_space.shape)
+
     def __call__(self, obs: dict[str, Any]) -> np.ndarray:
+        if self.reach is not None:
+            if self.reach.done:
+                self.reach.begin(self._decide(obs), obs["objects"], np.shape(obs["image"])[:2], obs["joint_pos"])
+            return self.reach.act(obs["joint_pos"])
         if self._left == 0 or self._held is None:
-            policy_obs = obs if self.observation is None else self.observation.observation(obs)
-            action, _ = self.model.predict(policy_obs, deterministic=True)
-            self._held = np.asarray(action, dtype=np.float32).reshape(self.model.action_space.shape)
+            self._held = self._decide(obs).astype(np.float32)
             self._left = self.action_repeat
         self._left -= 1
         if self.hand is not None:
@@ -378,6 +411,8 @@ class LearnedPolicy:
     def reset(self, seed: int | None = None) -> None:
         """Start a new episode: the next call decides afresh (the policy has no other memory)."""
         self._held, self._left = None, 0
+        if self.reach is not None:
+            self.reach.reset(seed)
 
 
 def load_policy(path: str | Path, env: gym.Env) -> Callable[[dict[str, Any]], np.ndarray]:
@@ -406,11 +441,15 @@ def load_policy(path: str | Path, env: gym.Env) -> Callable[[dict[str, Any]], np
         if want != got:
             raise ValueError(f"load_policy: observation key {key!r} has shape {got}, the policy expects {want}")
     meta = getattr(model, "selfdisc", None) or {}
-    hand = None
+    hand, reach = None, None
     if meta.get("action") == "hand":
         fields = {k: tuple(v) if isinstance(v, list) else v for k, v in (meta.get("hand") or {}).items()}
         hand = HandTargetConfig(**fields)
-    return LearnedPolicy(model, observation, int(meta.get("action_repeat", 1)), hand)
+    elif meta.get("action") == "reach":
+        fields = {k: tuple(v) if isinstance(v, list) else v for k, v in (meta.get("reach") or {}).items()}
+        k = observation.observation_space.spaces["objects"].shape[0] if "objects" in keys else 0
+        reach = ReachOptions(camera_unproject(env), k, ReachConfig(**fields))
+    return LearnedPolicy(model, observation, int(meta.get("action_repeat", 1)), hand, reach)
 
 
 # ------------------------------------------------------------------------------------------------- CLI

@@ -144,3 +144,19 @@ class Camera:
         uv[:, 0] = (ndc[:, 0] + 1.0) * 0.5 * self.config.width
         uv[:, 1] = (1.0 - ndc[:, 1]) * 0.5 * self.config.height
         return uv
+
+    def unproject(self, uv: Any, z: float) -> np.ndarray:
+        """World (x, y) of the point at height ``z`` (m) that the camera sees at pixel (u, v).
+
+        The inverse of ``project`` on the horizontal plane z: with M the view-projection matrix, the
+        pixel fixes the normalised device coordinates (n_x, n_y), and (M_0 - n_x M_3) p = 0 and
+        (M_1 - n_y M_3) p = 0 for p = (x, y, z, 1) are two linear equations in x and y. This is the
+        robot's knowledge of its own camera (as ``ee_uv`` is), not of the scene."""
+        u, v = float(np.asarray(uv).reshape(-1)[0]), float(np.asarray(uv).reshape(-1)[1])
+        c = self.config
+        nx, ny = 2.0 * u / c.width - 1.0, 1.0 - 2.0 * v / c.height
+        m = self._mvp
+        rows = np.stack([m[0] - nx * m[3], m[1] - ny * m[3]])
+        a = rows[:, :2]
+        b = -(rows[:, 2] * z + rows[:, 3])
+        return np.linalg.solve(a, b)

@@ -1,0 +1,243 @@
+"""Reach-and-push options: the policy chooses *which* protoobject to investigate; a controller pushes it.
+
+The paper's robot explores by a preprogrammed, non-goal-directed motion (Sec. V-B). A curious agent
+can do better by choosing what to touch: the attention layer already holds, in its working memory, the
+protoobjects worth a look, with their belief of being self (Eq. 3) and usable (Eq. 5). This action
+space makes that choice the agent's whole decision. With K working-memory slots the action is one of
+K + 1 options:
+
+- ``i < K``, **push protoobject i**: the slot's centroid pixel (``objects[i, 1:3]`` of
+  `SelfPerception`'s observation) is turned into a point on the table through the robot's own camera
+  model (`selfdisc_gym.camera.Camera.unproject`, at ``object_height`` above the table: the height whose
+  ray best hits the centres of objects, rms 1.4 cm over 46 objects of random scenes); the hand lifts,
+  travels above the point's side, lowers, pushes through the point sideways towards the table's middle
+  line, lifts, and withdraws the arm out of the camera's view (``rest``), so that the working memory fills
+  with the scene rather than with pieces of the arm and the camera sees what the push did. An empty slot holds the arm still
+  ``wait_frames`` frames (a wasted decision).
+- ``i = K``, **sweep**: one lateral sweep of the hand just above the table, across the whole objects'
+  area at a random depth (the option's own generator), as the naive motion's sweeps, then the same
+  withdrawal; it finds objects that are not in the working memory yet.
+
+Every frame the current waypoint becomes joint velocities through `hand_action.velocity_towards` (the
+same hand-down inverse kinematics as the naive motion's). The controller knows the robot (kinematics,
+its camera) and the table's extent, never the objects: the target comes from the perception's
+protoobject, which may be the arm itself or a printed sticker, and the policy has to learn to pick.
+
+`ReachOptions` is the controller, used frame by frame; `ReachAction` is the training-side wrapper that
+runs one whole option per `step` (summing rewards as `ActionRepeat` does);
+`selfdisc_gym.agents.train.LearnedPolicy` drives the same `ReachOptions` at evaluation time, so
+`selfdisc eval` still sends the env's six joint velocities every frame.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, SupportsFloat
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from selfdisc_gym.agents.action_repeat import RewardParts
+from selfdisc_gym.agents.hand_action import velocity_towards
+from selfdisc_gym.robot import N_JOINTS, hand_tip_fk
+from selfdisc_gym.scenes import OBJECT_AREA, TABLE_CENTER, TABLE_TOP
+
+#: Pixel (u, v) and a height (m) to world (x, y): the robot's model of its head camera.
+Unproject = Callable[[np.ndarray, float], np.ndarray]
+
+
+@dataclass(frozen=True)
+class ReachConfig:
+    """Geometry and speeds of the reach-and-push and sweep options."""
+
+    object_height: float = 0.04  # m above the table where a centroid pixel is unprojected; fit (module doc)
+    approach: float = 0.08  # m, the push starts this far before the object's centre; chosen (hand 8 cm wide)
+    through: float = 0.06  # m, the push ends this far past the centre; chosen (pushes 6-12 cm)
+    push_height: float = 0.015  # m, hand tip above the table while pushing: below every object's top; naive.py
+    travel_height: float = 0.10  # m, hand tip above the table while travelling (clears every object); chosen
+    travel_speed: float = 0.4  # m/s, lifted moves (the naive sweeps reach about 0.37 m/s); chosen
+    push_speed: float = 0.25  # m/s, the push itself (the naive motion's hand speed); naive.py
+    tolerance: float = 0.01  # m, a waypoint within this distance of the tip is reached; chosen
+    slack_frames: int = 10  # frames a waypoint may take beyond its distance / speed before it is skipped; chosen
+    margin: float = 0.06  # m, targets are clipped to the objects' area widened by this (reachable); hand_action.py
+    wait_frames: int = 10  # frames an empty slot's option holds the arm still; chosen
+    max_frames: int = 180  # frames an option may last at most (6 s), then the policy decides again; chosen
+    rest: tuple[float, float, float] = (0.30, 0.45, 0.90)  # m, world: the hand out of the camera's view (0 arm pixels); measured
+    roll: float = 0.0  # rad, wrist 3 during the options (the push moved objects alike for rolls in [-1.2, 1.6])
+    dt: float = 1.0 / 30.0  # s, the env's control period
+
+    def __post_init__(self) -> None:
+        if min(self.approach, self.through, self.travel_speed, self.push_speed, self.tolerance, self.dt) <= 0:
+            raise ValueError("ReachConfig: approach, through, speeds, tolerance and dt must be positive")
+        if not 0 < self.push_height < self.travel_height:
+            raise ValueError("ReachConfig: 0 < push_height < travel_height is required")
+        if self.wait_frames < 1 or self.slack_frames < 0 or self.max_frames < 1:
+            raise ValueError("ReachConfig: wait_frames >= 1, max_frames >= 1 and slack_frames >= 0 are required")
+
+
+def _area() -> tuple[tuple[float, float], tuple[float, float]]:
+    """World (x, y) ranges of the objects' area (table frame ``OBJECT_AREA`` moved by the table's centre)."""
+    (x0, x1), (y0, y1) = OBJECT_AREA
+    return (TABLE_CENTER[0] + x0, TABLE_CENTER[0] + x1), (TABLE_CENTER[1] + y0, TABLE_CENTER[1] + y1)
+
+
+class ReachOptions:
+    """Frame-by-frame controller of the K + 1 options (see the module docstring).
+
+    Args:
+        unproject: pixel (u, v) and height (m) -> world (x, y); `Camera.unproject` of the env's camera.
+        n_slots: K, the working memory's size (rows of ``objects``).
+        config: the options' geometry.
+        seed: seeds the sweep's depth (`reset` reseeds).
+    """
+
+    def __init__(self, unproject: Unproject, n_slots: int, config: ReachConfig | None = None,
+                 seed: int | None = None) -> None:
+        if n_slots < 1:
+            raise ValueError(f"ReachOptions: n_slots must be >= 1, got {n_slots}")
+        self.unproject = unproject
+        self.n_slots = int(n_slots)
+        self.config = config or ReachConfig()
+        self.rng = np.random.default_rng(seed)
+        self._plan: list[tuple[np.ndarray, float, int]] = []  # (goal x, y, z, roll), speed, frame budget
+        self._wait = 0
+        self._frames = 0  # frames spent on the current waypoint
+        self._elapsed = 0  # frames spent on the current option
+
+    @property
+    def n_options(self) -> int:
+        return self.n_slots + 1
+
+    @property
+    def done(self) -> bool:
+        """The current option has finished (or none was begun): the policy decides again."""
+        return (not self._plan and self._wait == 0) or self._elapsed >= self.config.max_frames
+
+    def reset(self, seed: int | None = None) -> None:
+        """Drop the current option (a new episode); reseed when ``seed`` is given."""
+        if seed is not None:
+            self.rng = np.random.default_rng(seed)
+        self._plan, self._wait, self._frames, self._elapsed = [], 0, 0, 0
+
+    def begin(self, option: Any, objects: np.ndarray, image_shape: tuple[int, int], joint_pos: np.ndarray) -> None:
+        """Plan option ``option`` from the current object table (K, 8) and the image's (H, W)."""
+        k = _option_index(option, self.n_options)
+        rows = np.asarray(objects, dtype=np.float64)
+        if rows.ndim != 2 or rows.shape[0] != self.n_slots or rows.shape[1] < 3:
+            raise ValueError(f"ReachOptions: objects must be ({self.n_slots}, 8) rows [valid, cx, cy, ...], "
+                             f"got shape {rows.shape}")
+        c = self.config
+        tip = hand_tip_fk(np.asarray(joint_pos, dtype=np.float64))
+        self._plan, self._wait, self._frames, self._elapsed = [], 0, 0, 0
+        (ax0, ax1), (ay0, ay1) = _area()
+        mid_y = TABLE_CENTER[1]
+        if k == self.n_slots:  # sweep the area at a random depth, from the side the hand is nearer
+            x = float(self.rng.uniform(ax0, ax1))
+            ys = (ay1 + c.margin, ay0 - c.margin) if tip[1] >= mid_y else (ay0 - c.margin, ay1 + c.margin)
+            start, end = np.array([x, ys[0]]), np.array([x, ys[1]])
+        elif rows[k, 0] < 0.5:  # an empty slot: nothing to reach
+            self._wait = c.wait_frames
+            return
+        else:
+            h, w = image_shape
+            uv = np.array([rows[k, 1] * w, rows[k, 2] * h])
+            p = np.asarray(self.unproject(uv, TABLE_TOP + c.object_height), dtype=np.float64)
+            p = np.clip(p, [ax0 - c.margin, ay0 - c.margin], [ax1 + c.margin, ay1 + c.margin])
+            side = -1.0 if p[1] > mid_y else 1.0  # push towards the table's middle line (keeps it on the table)
+            start, end = p - [0.0, side * c.approach], p + [0.0, side * c.through]
+        up, low = TABLE_TOP + c.travel_height, TABLE_TOP + c.push_height
+        lifted = np.r_[tip[:2], max(tip[2], up)]
+        self._add(tip, lifted, c.travel_speed)
+        self._add(lifted, np.r_[start, up], c.travel_speed)
+        self._add(np.r_[start, up], np.r_[start, low], c.travel_speed)
+        self._add(np.r_[start, low], np.r_[end, low], c.push_speed)
+        self._add(np.r_[end, low], np.r_[end, up], c.travel_speed)
+        self._add(np.r_[end, up], np.asarray(c.rest), c.travel_speed)
+
+    def _add(self, a: np.ndarray, b: np.ndarray, speed: float) -> None:
+        budget = int(np.ceil(np.linalg.norm(b - a) / speed / self.config.dt)) + self.config.slack_frames
+        self._plan.append((np.r_[b, self.config.roll], speed, budget))
+
+    def act(self, joint_pos: np.ndarray) -> np.ndarray:
+        """The env's joint velocity action for this frame (zeros when the option is done)."""
+        self._elapsed += 1
+        if self._wait > 0:
+            self._wait -= 1
+            return np.zeros(N_JOINTS, dtype=np.float32)
+        q = np.asarray(joint_pos, dtype=np.float64)
+        c = self.config
+        while self._plan:
+            goal, speed, budget = self._plan[0]
+            if self._frames >= budget or np.linalg.norm(hand_tip_fk(q) - goal[:3]) < c.tolerance:
+                self._plan.pop(0)
+                self._frames = 0
+                continue
+            self._frames += 1
+            return velocity_towards(q, goal, speed, c.dt)
+        return np.zeros(N_JOINTS, dtype=np.float32)
+
+
+def _option_index(option: Any, n: int) -> int:
+    a = np.asarray(option)
+    if a.size != 1 or not np.issubdtype(a.dtype, np.integer) and not (
+            np.issubdtype(a.dtype, np.floating) and float(a.reshape(-1)[0]).is_integer()):
+        raise ValueError(f"reach option must be one integer in [0, {n - 1}], got {option!r}")
+    k = int(a.reshape(-1)[0])
+    if not 0 <= k < n:
+        raise ValueError(f"reach option must be in [0, {n - 1}], got {k}")
+    return k
+
+
+def camera_unproject(env: gym.Env) -> Unproject:
+    """The env's own camera model as a pixel-to-table function (SelfDiscover-v0's ``camera``)."""
+    camera = getattr(env.unwrapped, "camera", None)
+    if camera is None or not hasattr(camera, "unproject"):
+        raise ValueError("reach options need the robot's camera model: env.unwrapped.camera.unproject "
+                         f"(SelfDiscover-v0); {type(env.unwrapped).__name__} has none")
+    return camera.unproject
+
+
+class ReachAction(gym.Wrapper):
+    """Make the action one of K + 1 reach-and-push / sweep options; each `step` runs a whole option.
+
+    The wrapped env must be `SelfPerception`-wrapped SelfDiscover (observation keys ``objects``,
+    ``joint_pos`` and ``image``). The returned reward and the reward parts in ``info`` are summed over the
+    option's frames; ``info["option_frames"]`` says how many frames it took. An episode end inside the
+    option stops it.
+    """
+
+    def __init__(self, env: gym.Env, config: ReachConfig | None = None) -> None:
+        super().__init__(env)
+        space = env.observation_space
+        if not isinstance(space, spaces.Dict) or not {"objects", "joint_pos", "image"} <= set(space.spaces):
+            raise ValueError("ReachAction: the observation must be SelfPerception's Dict with 'objects', "
+                             "'joint_pos' and 'image'")
+        k = space.spaces["objects"].shape[0]
+        self.options = ReachOptions(camera_unproject(env), k, config)
+        self.action_space = spaces.Discrete(self.options.n_options)
+        self._obs: dict[str, Any] | None = None
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict]:
+        obs, info = self.env.reset(seed=seed, options=options)
+        self.options.reset(seed)
+        self._obs = obs
+        return obs, info
+
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict]:
+        if self._obs is None:
+            raise ValueError("ReachAction: step() before reset()")
+        obs = self._obs
+        self.options.begin(action, obs["objects"], obs["image"].shape[:2], obs["joint_pos"])
+        parts, frames = RewardParts(), 0
+        while True:
+            obs, reward, terminated, truncated, info = self.env.step(self.options.act(obs["joint_pos"]))
+            frames += 1
+            parts.add(reward, info)
+            if terminated or truncated or self.options.done:
+                break
+        self._obs = obs
+        info = parts.info(info)
+        info["option_frames"] = frames
+        return obs, parts.total, terminated, truncated, info
