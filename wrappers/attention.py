@@ -115,7 +115,9 @@ class AttentionOutput:
 
     saliency: np.ndarray  # (H, W) float32 in [0, 1]
     motion: np.ndarray  # (h, w) float32 frame-difference motion in [0, 1], working resolution
-    labels: np.ndarray  # (H, W) int32 segment label per pixel (0: none)
+    # (H, W) int32 segment label per pixel (0: none); with refine_masks (at a reduced working
+    # resolution) only the attended segments' refined pixels carry their label
+    labels: np.ndarray
     labels_work: np.ndarray  # (h, w) int32 segment labels at the working resolution
     segment_moving: np.ndarray  # (n_labels,) rigid-shift motion of every segment in [0, 1]
     valid: np.ndarray  # (K,) bool
@@ -211,14 +213,16 @@ class Attention:
 
         The test is on float32 squared distances summed in channel order; each channel's squared
         distance to a background colour is read from a 256-entry table (``cv2.LUT``), the same
-        float32 numbers as computing it on every pixel."""
+        float32 numbers as computing it on every pixel (``cv2.add`` of float32 is the IEEE sum)."""
         lim = self.config.mask_background_dist
-        levels = np.arange(256, dtype=np.float32)[:, None]
+        d = np.arange(256, dtype=np.float32)[None, :, None] - self._bg_lab.astype(np.float32)[:, None, :]
+        tables = d * d  # (n_colours, 256 levels, 3 channels)
+        chans = cv2.split(np.ascontiguousarray(lab))
         near = np.zeros(lab.shape[:-1], dtype=bool)
-        for ref in self._bg_lab.astype(np.float32):  # a few background colours at most
-            d = levels - ref[None]
-            sq = cv2.LUT(lab, np.ascontiguousarray((d * d)[None]))
-            near |= sq[..., 0] + sq[..., 1] + sq[..., 2] < np.float32(lim * lim)
+        for sq in tables:  # a few background colours at most
+            d2 = cv2.add(cv2.LUT(chans[0], sq[:, 0]), cv2.LUT(chans[1], sq[:, 1]))
+            d2 = cv2.add(d2, cv2.LUT(chans[2], sq[:, 2]))
+            near |= d2.reshape(near.shape) < np.float32(lim * lim)
         return near
 
     def _near_background_at(self, rgb: np.ndarray, where: np.ndarray) -> np.ndarray:
@@ -245,7 +249,7 @@ class Attention:
             # pixels of a remembered background colour form their own class, so an object of the
             # table's hue bin (a yellow brick on a brown table) is cut from the table
             near = self._near_background(cv2.cvtColor(sm, cv2.COLOR_RGB2LAB))
-            lab_id[near] = c.hue_bins + c.value_bins
+            np.putmask(lab_id, near, c.hue_bins + c.value_bins)
         self._lab_id = lab_id
         edge = np.zeros(lab_id.shape, dtype=bool)
         dh = lab_id[:, 1:] != lab_id[:, :-1]
@@ -410,22 +414,11 @@ class Attention:
         segment = np.where(self.valid, segment, 0)
         full = labels if self.ww == self.w else cv2.resize(
             labels, (self.w, self.h), interpolation=cv2.INTER_NEAREST)
-        sal_work = np.clip(score, 0.0, 1.0).astype(np.float32)[labels]
+        sal_work = np.clip(score, 0.0, 1.0).astype(np.float32).take(labels)  # take: a faster gather
         saliency = sal_work if self.ww == self.w else cv2.resize(
             sal_work, (self.w, self.h), interpolation=cv2.INTER_NEAREST)
-        if c.refine_masks and self.ww != self.w and (segment > 0).any():
-            # the nearest-neighbour upsampled labels bleed one working pixel into the background around
-            # each segment; keep only the full-resolution pixels of their segment's own colour bin that
-            # are not of a remembered background colour (a table pixel of the red box's hue bin is
-            # table). Done on the whole image at once: a pixel's fate depends on itself and its label
-            # only, and the labels read further (masks, top-down) are those of attended segments.
-            # a segment's pixels share one colour bin: its bin upsampled is the label's bin
-            seg_bin = cv2.resize(self._lab_id, (self.w, self.h), interpolation=cv2.INTER_NEAREST)
-            sm_full = cv2.blur(image, (c.blur, c.blur)) if c.blur > 1 else image
-            keep_px = (self._colour_bins(cv2.cvtColor(sm_full, cv2.COLOR_RGB2HSV)) == seg_bin) & (full > 0)
-            if len(self._bg_lab):
-                keep_px &= ~self._near_background_at(sm_full, keep_px)
-            full = np.where(keep_px, full, 0)
+        if c.refine_masks and self.ww != self.w:
+            full = self._refine(image, full, segment[segment > 0], stats, n)
         # (a Python int compares with the int32 labels as int32, without a cast of the image)
         masks = [full == int(segment[i]) if (self.valid[i] and segment[i] > 0) else np.zeros((0, 0), bool)
                  for i in range(k)]
@@ -438,6 +431,45 @@ class Attention:
             colour=self.colour.copy(), slot_saliency=self.sal.copy(), p_moving=p_moving, age=self.age.copy(),
             masks=masks, restored=restored,
         )
+
+    def _refine(self, image: np.ndarray, full: np.ndarray, ids: np.ndarray, stats: np.ndarray,
+                n: int) -> np.ndarray:
+        """Full-resolution labels of the attended segments ``ids`` (0 elsewhere), from the
+        nearest-neighbour upsampled working labels ``full``.
+
+        The upsampled labels bleed one working pixel into the background around each segment; only
+        the full-resolution pixels of their segment's own colour bin that are not of a remembered
+        background colour are kept (a table pixel of the red box's hue bin is table). A pixel's
+        fate depends on itself, its label and its blur neighbourhood only, so the work is done on
+        the box around the attended segments (working boxes from ``stats``, grown by a pixel of
+        rounding and by the blur radius read around it) and gives the numbers of the whole image."""
+        c = self.config
+        out = np.zeros((self.h, self.w), dtype=np.int32)
+        if not len(ids):
+            return out
+        sx, sy = self._to_full
+        box = stats[ids]
+        x0 = max(int(np.floor(box[:, 0].min() * sx)) - 1, 0)
+        y0 = max(int(np.floor(box[:, 1].min() * sy)) - 1, 0)
+        x1 = min(int(np.ceil((box[:, 0] + box[:, 2]).max() * sx)) + 1, self.w)
+        y1 = min(int(np.ceil((box[:, 1] + box[:, 3]).max() * sy)) + 1, self.h)
+        lut = np.zeros(n, dtype=np.int32)
+        lut[ids] = ids
+        crop = lut.take(full[y0:y1, x0:x1])  # attended labels only
+        if c.blur > 1:
+            r = c.blur // 2  # the box filter reads at most this far on each side
+            px0, py0 = max(x0 - r, 0), max(y0 - r, 0)
+            sm = cv2.blur(image[py0 : min(y1 + r, self.h), px0 : min(x1 + r, self.w)], (c.blur, c.blur))
+            sm = sm[y0 - py0 : y1 - py0, x0 - px0 : x1 - px0]
+        else:
+            sm = image[y0:y1, x0:x1]
+        # a segment's pixels share one colour bin: its bin upsampled is the label's bin
+        seg_bin = cv2.resize(self._lab_id, (self.w, self.h), interpolation=cv2.INTER_NEAREST)[y0:y1, x0:x1]
+        keep = (self._colour_bins(cv2.cvtColor(sm, cv2.COLOR_RGB2HSV)) == seg_bin) & (crop > 0)
+        if len(self._bg_lab):
+            keep &= ~self._near_background_at(sm, keep)
+        out[y0:y1, x0:x1] = crop * keep  # label where kept, else 0
+        return out
 
     def _forget(self, i: int) -> None:
         """Remember slot ``i``'s protoobject for ``recall_frames`` frames after it leaves memory."""

@@ -160,7 +160,7 @@ class PerceptionStack:
         om_label = att.segment_moving[:n_lab].astype(np.float32).copy()
         seen = att.valid & (att.segment > 0)
         om_label[att.segment[seen]] = np.maximum(om_label[att.segment[seen]], att.p_moving[seen])
-        v_pix = np.maximum(att.motion, om_label[labels])
+        v_pix = np.maximum(att.motion, om_label.take(labels))  # take: a faster gather
         v_m = self._pool(v_pix)
         t3 = time.perf_counter()
         tm["attention"] = t3 - t2
@@ -199,7 +199,7 @@ class PerceptionStack:
         if self_seg.any():
             lut = np.zeros(n_lab, dtype=np.float32)
             lut[att.segment[self_seg]] = td.mask_peak
-            p_e = np.maximum(p_e, lut[att.labels])
+            p_e = np.maximum(p_e, lut.take(att.labels))
         pix_td = combine_top_down(pix_vis, p_e, td).astype(np.float32)
         self_map = self._pool(pix_td)
         t6 = time.perf_counter()
