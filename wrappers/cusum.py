@@ -90,10 +90,14 @@ class CusumDetector:
 
     def _estimate(self, channels: np.ndarray) -> None:
         cols = self._buf[:, channels]
-        cnt = np.sum(np.isfinite(cols), axis=0)
-        safe = np.where(np.isfinite(cols), cols, 0.0)
-        mean = safe.sum(axis=0) / np.maximum(cnt, 1)
-        var = (np.where(np.isfinite(cols), (cols - mean) ** 2, 0.0)).sum(axis=0) / np.maximum(cnt, 1)
+        finite = np.isfinite(cols)
+        if finite.all():  # the usual case: the same sums without the masking
+            mean = cols.sum(axis=0) / len(cols)
+            var = ((cols - mean) ** 2).sum(axis=0) / len(cols)
+        else:
+            cnt = np.maximum(np.sum(finite, axis=0), 1)
+            mean = np.where(finite, cols, 0.0).sum(axis=0) / cnt
+            var = (np.where(finite, (cols - mean) ** 2, 0.0)).sum(axis=0) / cnt
         self.mu[channels] = mean
         self.sigma[channels] = np.sqrt(np.maximum(var, self.config.min_variance))
 
@@ -107,7 +111,8 @@ class CusumDetector:
             raise ValueError(f"CusumDetector expected {self.n_channels} channels, got {x.shape[0]}")
         cfg = self.config
         finite = np.isfinite(x)
-        self._buf[self._idx] = np.where(finite, x, np.nan)
+        all_finite = bool(finite.all())
+        self._buf[self._idx] = x if all_finite else np.where(finite, x, np.nan)
         self._idx = (self._idx + 1) % cfg.window
         self._n_valid += finite
         usable = self.ready & finite
@@ -115,7 +120,7 @@ class CusumDetector:
         if newly.any():
             self._estimate(np.flatnonzero(newly))
             self.ready |= newly
-        z = np.where(usable, (np.where(finite, x, 0.0) - self.mu) / self.sigma, 0.0)
+        z = np.where(usable, ((x if all_finite else np.where(finite, x, 0.0)) - self.mu) / self.sigma, 0.0)
         self.g_pos = np.where(usable, np.maximum(0.0, self.g_pos + z - cfg.nu), self.g_pos)
         self.g_neg = np.where(usable, np.maximum(0.0, self.g_neg - z - cfg.nu), self.g_neg)
         alarm = usable & ((self.g_pos > cfg.h) | (self.g_neg > cfg.h))
@@ -165,7 +170,7 @@ class ArmMotionFilter:
         n_alarm = int(change.sum())
         n_quiet = int(usable.sum()) - n_alarm
         llr = n_alarm * self._llr_alarm + n_quiet * self._llr_quiet
-        llr = float(np.clip(llr, -cfg.max_channel_evidence, cfg.max_channel_evidence))
+        llr = min(max(llr, -cfg.max_channel_evidence), cfg.max_channel_evidence)  # a float: no numpy call
         prior = self.p * (1 - cfg.p_switch) + (1 - self.p) * cfg.p_switch
         logit = np.log(prior / (1 - prior)) + llr
         post = 1.0 / (1.0 + np.exp(-logit))

@@ -148,7 +148,7 @@ class PerceptionStack:
         tm["motion"] = t1 - t0
         p_touch = touch_probability(force, proximity, cfg.touch) if (
             force is not None or proximity is not None) else 0.0
-        self._touch_hist = np.roll(self._touch_hist, 1)
+        self._touch_hist[1:] = self._touch_hist[:-1].copy()  # newest first
         self._touch_hist[0] = p_touch
         p_touch_held = float(self._touch_hist.max())
         t2 = time.perf_counter()
