@@ -10,8 +10,8 @@ K + 1 options:
   `SelfPerception`'s observation) is turned into a point on the table through the robot's own camera
   model (`selfdisc_gym.camera.Camera.unproject`, at ``object_height`` above the table: the height whose
   ray best hits the centres of objects, rms 1.4 cm over 46 objects of random scenes); the hand lifts,
-  travels above the point's side, lowers, pushes through the point sideways towards the table's middle
-  line, lifts, and withdraws the arm out of the camera's view (``rest``), so that the working memory fills
+  travels above the point's side, lowers, pushes through the point sideways away from the shoulder
+  (the arm then stays behind the object as the camera sees it, instead of hiding it), lifts, and withdraws the arm out of the camera's view (``rest``), so that the working memory fills
   with the scene rather than with pieces of the arm and the camera sees what the push did. An empty slot holds the arm still
   ``wait_frames`` frames (a wasted decision).
 - ``i = K``, **sweep**: one lateral sweep of the hand just above the table, across the whole objects'
@@ -61,6 +61,7 @@ class ReachConfig:
     push_speed: float = 0.25  # m/s, the push itself (the naive motion's hand speed); naive.py
     tolerance: float = 0.01  # m, a waypoint within this distance of the tip is reached; chosen
     slack_frames: int = 10  # frames a waypoint may take beyond its distance / speed before it is skipped; chosen
+    back_y: float = -0.24  # m, table frame: an object beyond this y is pushed back towards +y (stays in view to -0.35); measured
     margin: float = 0.06  # m, targets are clipped to the objects' area widened by this (reachable); hand_action.py
     wait_frames: int = 10  # frames an empty slot's option holds the arm still; chosen
     max_frames: int = 180  # frames an option may last at most (6 s), then the policy decides again; chosen
@@ -145,7 +146,9 @@ class ReachOptions:
             uv = np.array([rows[k, 1] * w, rows[k, 2] * h])
             p = np.asarray(self.unproject(uv, TABLE_TOP + c.object_height), dtype=np.float64)
             p = np.clip(p, [ax0 - c.margin, ay0 - c.margin], [ax1 + c.margin, ay1 + c.margin])
-            side = -1.0 if p[1] > mid_y else 1.0  # push towards the table's middle line (keeps it on the table)
+            # push away from the shoulder (-y): the arm then stays on the object's far side from the camera and
+            # does not hide it; an object already pushed far to -y is pushed back (+y) instead
+            side = 1.0 if p[1] < TABLE_CENTER[1] + c.back_y else -1.0
             start, end = p - [0.0, side * c.approach], p + [0.0, side * c.through]
         up, low = TABLE_TOP + c.travel_height, TABLE_TOP + c.push_height
         lifted = np.r_[tip[:2], max(tip[2], up)]

@@ -1,0 +1,160 @@
+"""Reach-and-push options: the camera's inverse, the option plans, and pushes that move real objects."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import selfdisc_gym  # noqa: F401  (registers SelfDiscover-v0)
+from selfdisc_gym.agents.reach_action import ReachAction, ReachConfig, ReachOptions, camera_unproject
+from selfdisc_gym.agents.train import LearnedPolicy
+from selfdisc_gym.robot import hand_tip_fk
+from selfdisc_gym.scenes import TABLE_CENTER, TABLE_TOP
+
+K = 6
+
+
+@pytest.fixture(scope="module")
+def env() -> Any:
+    e = gym.make("SelfDiscover-v0")
+    yield e
+    e.close()
+
+
+def _row(u: float, v: float, w: int = 160, h: int = 120) -> np.ndarray:
+    rows = np.zeros((K, 8))
+    rows[0, :3] = [1.0, u / w, v / h]
+    return rows
+
+
+def test_unproject_inverts_the_projection_on_a_horizontal_plane(env: Any) -> None:
+    env.reset(seed=0)
+    camera = env.unwrapped.camera
+    rng = np.random.default_rng(0)
+    pts = np.c_[rng.uniform(0.35, 0.75, 20), rng.uniform(-0.2, 0.35, 20), rng.uniform(0.70, 0.80, 20)]
+    for p, uv in zip(pts, camera.project(pts)):
+        np.testing.assert_allclose(camera.unproject(uv, p[2]), p[:2], atol=1e-9)
+
+
+def test_options_reject_bad_choices_and_object_tables() -> None:
+    opts = ReachOptions(lambda uv, z: np.zeros(2), K)
+    q = np.zeros(6)
+    for bad in (-1, K + 1, 1.5, "a", [0, 1]):
+        with pytest.raises(ValueError, match="reach option"):
+            opts.begin(bad, _row(80, 60), (120, 160), q)
+    with pytest.raises(ValueError, match="objects must be"):
+        opts.begin(0, np.zeros((K - 1, 8)), (120, 160), q)
+    with pytest.raises(ValueError, match="n_slots"):
+        ReachOptions(lambda uv, z: np.zeros(2), 0)
+    with pytest.raises(ValueError, match="push_height"):
+        ReachConfig(push_height=0.2)
+
+
+def test_an_empty_slot_holds_the_arm_still_for_wait_frames() -> None:
+    cfg = ReachConfig(wait_frames=4)
+    opts = ReachOptions(lambda uv, z: np.zeros(2), K, cfg)
+    assert opts.done  # nothing begun
+    opts.begin(3, _row(80, 60), (120, 160), np.zeros(6))  # slot 3 is empty
+    actions = []
+    while not opts.done:
+        actions.append(opts.act(np.zeros(6)))
+    assert len(actions) == 4 and not np.any(actions)
+
+
+def test_push_plan_goes_through_the_target_away_from_the_shoulder_then_out_of_view() -> None:
+    target = np.array([TABLE_CENTER[0], TABLE_CENTER[1] + 0.05])
+    seen: list[tuple[np.ndarray, float]] = []
+
+    def unproject(uv: np.ndarray, z: float) -> np.ndarray:
+        seen.append((np.asarray(uv, dtype=float), z))
+        return target
+
+    cfg = ReachConfig()
+    opts = ReachOptions(unproject, K, cfg)
+    opts.begin(0, _row(80, 60), (120, 160), np.zeros(6))
+    np.testing.assert_allclose(seen[0][0], [80.0, 60.0])  # the slot's centroid fraction back in pixels
+    assert seen[0][1] == pytest.approx(TABLE_TOP + cfg.object_height)
+    goals = [g for g, _, _ in opts._plan]
+    low = [g for g in goals if g[2] == pytest.approx(TABLE_TOP + cfg.push_height)]
+    assert len(low) == 2  # lowered at the start, pushed to the end
+    start, end = low
+    assert start[1] == pytest.approx(target[1] + cfg.approach) and end[1] == pytest.approx(target[1] - cfg.through)
+    assert start[0] == pytest.approx(target[0]) and end[0] == pytest.approx(target[0])
+    np.testing.assert_allclose(goals[-1][:3], cfg.rest)
+
+
+def test_targets_are_clipped_to_the_reachable_area() -> None:
+    opts = ReachOptions(lambda uv, z: np.array([5.0, -5.0]), K)  # a pixel far off the table
+    opts.begin(0, _row(80, 60), (120, 160), np.zeros(6))
+    cfg = ReachConfig()
+    xy = np.array([g[:2] for g, _, _ in opts._plan[1:-1]])
+    assert np.all(np.abs(xy[:, 0] - TABLE_CENTER[0]) <= 0.13 + cfg.margin + 1e-9)
+    # the clipped target lies on the widened area's edge; the push starts or ends at most one stroke beyond
+    assert np.all(np.abs(xy[:, 1] - TABLE_CENTER[1]) <= 0.19 + cfg.margin + max(cfg.approach, cfg.through) + 1e-9)
+    assert xy[:, 1].min() == pytest.approx(TABLE_CENTER[1] - 0.19 - cfg.margin - cfg.approach)  # pushed back (+y)
+
+
+def test_pushing_the_objects_pixel_moves_it_and_leaves_the_arm_out_of_view(env: Any) -> None:
+    obs, info = env.reset(seed=0, options={"scene": "paper-6"})
+    body = env.unwrapped.object_uids[0]
+    client = env.unwrapped.world.client
+    before = np.array(client.getBasePositionAndOrientation(body)[0])
+    ys, xs = np.nonzero(info["seg"] == 2)  # label 2: the purple tower
+    opts = ReachOptions(camera_unproject(env), K)
+    opts.begin(0, _row(xs.mean(), ys.mean()), (120, 160), obs["joint_pos"])
+    touched, frames = 0, 0
+    while not opts.done:
+        obs, _, _, _, info = env.step(opts.act(obs["joint_pos"]))
+        touched += 2 in info["touching"]
+        frames += 1
+    moved = np.array(client.getBasePositionAndOrientation(body)[0]) - before
+    assert touched >= 5 and frames <= ReachConfig().max_frames
+    assert moved[1] < -0.04 and abs(moved[0]) < 0.04  # pushed sideways, away from the shoulder
+    assert int((info["seg"] == 1).sum()) == 0  # the arm withdrawn out of the camera's view
+    np.testing.assert_allclose(hand_tip_fk(obs["joint_pos"]), ReachConfig().rest, atol=0.02)
+
+
+def test_reach_action_runs_one_whole_option_per_step_and_sums_the_reward() -> None:
+    from selfdisc_gym.wrappers import SelfPerception
+
+    env = ReachAction(SelfPerception(gym.make("SelfDiscover-v0", max_episode_steps=400)))
+    assert env.action_space == gym.spaces.Discrete(K + 1)
+    obs, _ = env.reset(seed=0, options={"scene": "paper-6"})
+    obs, reward, terminated, truncated, info = env.step(K)  # a sweep
+    assert 20 < info["option_frames"] <= ReachConfig().max_frames
+    assert np.isfinite(reward) and reward == pytest.approx(info["intrinsic_reward"])  # env reward is 0
+    env.close()
+    with pytest.raises(ValueError, match="objects"):
+        ReachAction(gym.make("SelfDiscover-v0"))  # not perception-wrapped
+
+
+class _CountingModel:
+    """Stands in for an SB3 model: always chooses the sweep, counts its decisions."""
+
+    action_space = gym.spaces.Discrete(K + 1)
+
+    def __init__(self) -> None:
+        self.calls = 0
+
+    def predict(self, obs: Any, deterministic: bool = True) -> tuple[np.ndarray, None]:
+        self.calls += 1
+        return np.array(K), None
+
+
+def test_learned_policy_decides_once_per_option_and_outputs_joint_velocities(env: Any) -> None:
+    from selfdisc_gym.wrappers import SelfPerception
+
+    wrapped = SelfPerception(gym.make("SelfDiscover-v0"))
+    model = _CountingModel()
+    policy = LearnedPolicy(model, None, reach=ReachOptions(camera_unproject(wrapped), K, seed=0))
+    obs, _ = wrapped.reset(seed=0, options={"scene": "paper-6"})
+    policy.reset(seed=0)
+    for _ in range(60):
+        action = policy(obs)
+        assert action.shape == (6,) and action.dtype == np.float32
+        obs, *_ = wrapped.step(action)
+    assert 1 <= model.calls < 60 // 20  # a sweep lasts well over 20 frames
+    wrapped.close()
