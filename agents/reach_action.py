@@ -193,6 +193,28 @@ def _option_index(option: Any, n: int) -> int:
     return k
 
 
+class RandomReach:
+    """Seeded callable ``obs -> action``: reach options chosen uniformly at random (the learned policy's
+    control: the same options without the learned choice). ``obs`` is `SelfPerception`'s observation."""
+
+    def __init__(self, unproject: Unproject, n_slots: int, seed: int | None = None,
+                 config: ReachConfig | None = None) -> None:
+        self.options = ReachOptions(unproject, n_slots, config, seed)
+        self.rng = np.random.default_rng(seed)
+
+    def reset(self, seed: int | None = None) -> None:
+        """A new episode: drop the current option; reseed both generators when ``seed`` is given."""
+        self.options.reset(seed)
+        if seed is not None:
+            self.rng = np.random.default_rng(seed)
+
+    def __call__(self, obs: dict[str, Any]) -> np.ndarray:
+        if self.options.done:
+            choice = int(self.rng.integers(0, self.options.n_options))
+            self.options.begin(choice, obs["objects"], np.shape(obs["image"])[:2], obs["joint_pos"])
+        return self.options.act(obs["joint_pos"])
+
+
 def camera_unproject(env: gym.Env) -> Unproject:
     """The env's own camera model as a pixel-to-table function (SelfDiscover-v0's ``camera``)."""
     camera = getattr(env.unwrapped, "camera", None)
