@@ -158,3 +158,35 @@ def test_learned_policy_decides_once_per_option_and_outputs_joint_velocities(env
         obs, *_ = wrapped.step(action)
     assert 1 <= model.calls < 60 // 20  # a sweep lasts well over 20 frames
     wrapped.close()
+
+
+def test_selfdisc_train_on_reach_options_saves_a_policy_that_replays_them(tmp_path: Any) -> None:
+    from selfdisc_gym.agents.cli import main
+    from selfdisc_gym.agents.policies import make_policy
+    from selfdisc_gym.wrappers import SelfPerception
+
+    out = tmp_path / "reach"
+    code = main(["train", "--action", "reach", "--timesteps", "16", "--out", str(out), "--n-envs", "1",
+                 "--episode-steps", "120", "--eval-scenes", "paper-6", "--eval-steps", "120", "--eval-freq", "16",
+                 "--checkpoint-freq", "16", "--no-progress", "--hp", "n_steps=8", "--hp", "batch_size=8",
+                 "--hp", "n_epochs=1"])
+    assert code == 0
+    assert (out / "checkpoints" / "ppo_16_steps.zip").is_file()
+    import json
+
+    summary = json.loads((out / "train.json").read_text())
+    assert summary["timesteps"] == 16 and np.isfinite(summary["intrinsic_mean"]) and summary["intrinsic_abs_mean"] > 0
+    run = summary["eval"]
+    assert run["total"] == 1 and run["episodes"] == 1
+    env = SelfPerception(gym.make("SelfDiscover-v0", max_episode_steps=40))
+    try:
+        policy = make_policy(str(out / "model.zip"), env, seed=0)
+        assert policy.reach is not None and policy.hand is None and policy.action_repeat == 1
+        obs, _ = env.reset(seed=0, options={"scene": "paper-6"})
+        policy.reset(seed=0)
+        for _ in range(40):
+            action = policy(obs)
+            assert action.shape == (6,) and np.all(np.abs(action) <= 1.0)
+            obs, *_ = env.step(action)
+    finally:
+        env.close()
