@@ -151,6 +151,7 @@ class Attention:
         self._hue_lut = np.clip((levels * c.hue_bins) // 180, 0, 255).astype(np.uint8)
         self._val_lut = np.clip(c.hue_bins + (levels * c.value_bins) // 256, 0, 255).astype(np.uint8)
         self._px_scale = self.ww / 160.0
+        self._levels = np.arange(256, dtype=np.float32)  # 8-bit levels, for the background tables
         refs = self.config.reference_colours
         if refs:
             ref = np.asarray(refs, dtype=np.uint8).reshape(-1, 1, 3)
@@ -202,9 +203,8 @@ class Attention:
         ``__init__``.)"""
         c = self.config
         chroma = cv2.inRange(hsv, (0, c.min_saturation, c.min_value), (255, 255, 255))
-        hue, _, val = cv2.split(hsv)
-        bins = cv2.LUT(val, self._val_lut)
-        cv2.copyTo(cv2.LUT(hue, self._hue_lut), chroma, bins)
+        bins = cv2.LUT(cv2.extractChannel(hsv, 2), self._val_lut)
+        cv2.copyTo(cv2.LUT(cv2.extractChannel(hsv, 0), self._hue_lut), chroma, bins)
         return bins
 
     def _near_background(self, lab: np.ndarray) -> np.ndarray:
@@ -213,16 +213,16 @@ class Attention:
 
         The test is on float32 squared distances summed in channel order; each channel's squared
         distance to a background colour is read from a 256-entry table (``cv2.LUT``), the same
-        float32 numbers as computing it on every pixel (``cv2.add`` of float32 is the IEEE sum)."""
+        float32 numbers as computing it on every pixel."""
         lim = self.config.mask_background_dist
-        d = np.arange(256, dtype=np.float32)[None, :, None] - self._bg_lab.astype(np.float32)[:, None, :]
-        tables = d * d  # (n_colours, 256 levels, 3 channels)
+        lim2 = np.float32(lim * lim)
+        d = self._levels - self._bg_lab.astype(np.float32)[:, :, None]
+        tables = d * d  # (n_colours, 3 channels, 256 levels)
         chans = cv2.split(np.ascontiguousarray(lab))
         near = np.zeros(lab.shape[:-1], dtype=bool)
         for sq in tables:  # a few background colours at most
-            d2 = cv2.add(cv2.LUT(chans[0], sq[:, 0]), cv2.LUT(chans[1], sq[:, 1]))
-            d2 = cv2.add(d2, cv2.LUT(chans[2], sq[:, 2]))
-            near |= d2.reshape(near.shape) < np.float32(lim * lim)
+            d2 = cv2.LUT(chans[0], sq[0]) + cv2.LUT(chans[1], sq[1]) + cv2.LUT(chans[2], sq[2])
+            near |= d2.reshape(near.shape) < lim2
         return near
 
     def _near_background_at(self, rgb: np.ndarray, where: np.ndarray) -> np.ndarray:
