@@ -46,3 +46,39 @@ def test_near_background_tables_match_direct_formula() -> None:
     np.testing.assert_array_equal(att._near_background(lab), want)
     where = rng.random((60, 80)) < 0.4
     np.testing.assert_array_equal(att._near_background_at(rgb, where), want & where)
+
+
+def test_norm_matches_numpy_linalg_norm_bit_for_bit() -> None:
+    from selfdisc_gym.wrappers.attention import _norm
+
+    rng = np.random.default_rng(2)
+    x = rng.normal(0, 50, (7, 5, 3))
+    np.testing.assert_array_equal(_norm(x, 2), np.linalg.norm(x, axis=2))
+    np.testing.assert_array_equal(_norm(x[:, 0], 1), np.linalg.norm(x[:, 0], axis=1))
+
+
+def test_rigid_shift_matches_per_axis_formula() -> None:
+    """Both axes at once give the docstring's per-axis rule (edges on the border do not count)."""
+    from selfdisc_gym.wrappers.attention import rigid_shift
+
+    rng = np.random.default_rng(3)
+    now = rng.integers(0, 20, (200, 4)).astype(float)
+    past = now + rng.integers(-3, 4, (200, 4))
+    w, h = 18.0, 15.0
+    for one_edge in (True, False):
+        want = []
+        for a, b in zip(now, past):
+            ok = [a[0] > 1 and b[0] > 1, a[1] > 1 and b[1] > 1, a[2] < w - 1 and b[2] < w - 1,
+                  a[3] < h - 1 and b[3] < h - 1]
+            d = a - b
+            axes = []
+            for lo, hi in ((0, 2), (1, 3)):
+                if ok[lo] and ok[hi]:
+                    same = np.sign(d[lo]) == np.sign(d[hi])
+                    axes.append(np.sign(d[lo]) * min(abs(d[lo]), abs(d[hi])) if same else 0.0)
+                elif one_edge:
+                    axes.append(d[lo] if ok[lo] else (d[hi] if ok[hi] else 0.0))
+                else:
+                    axes.append(0.0)
+            want.append(np.hypot(*axes))
+        np.testing.assert_array_equal(rigid_shift(now, past, w, h, one_edge), np.array(want))

@@ -293,7 +293,7 @@ class Attention:
         colour_contrast = np.clip(np.hypot(mean_lab[:, 1] - g[1], mean_lab[:, 2] - g[2]) / 60.0, 0, 1)
         intensity_contrast = np.clip(np.abs(mean_lab[:, 0] - g[0]) / 100.0, 0, 1)
         if self._ref_lab is not None:
-            d = np.linalg.norm(mean_lab[:, None, :] - self._ref_lab[None], axis=2).min(axis=1)
+            d = _norm(mean_lab[:, None, :] - self._ref_lab[None], 2).min(axis=1)
             bias = np.exp(-(d / 30.0) ** 2)
         else:
             bias = np.clip(np.hypot(mean_lab[:, 1] - 128.0, mean_lab[:, 2] - 128.0) / 60.0, 0, 1)
@@ -318,8 +318,8 @@ class Attention:
         taken = np.zeros(len(seg_ids), dtype=bool)
         if self.valid.any() and len(seg_ids):
             iou = _box_iou(self.bbox, seg_box)
-            dist = np.linalg.norm(self.centroid[:, None, :] - seg_cent[None], axis=2) / self._diag
-            cdist = np.linalg.norm(self.colour[:, None, :] - seg_lab[None], axis=2)
+            dist = _norm(self.centroid[:, None, :] - seg_cent[None], 2) / self._diag
+            cdist = _norm(self.colour[:, None, :] - seg_lab[None], 2)
             m = (c.w_match_overlap * iou + c.w_match_position * (1 - dist / c.match_max_dist)
                  + c.w_match_colour * (1 - cdist / c.match_max_colour))
             ok = (dist < c.match_max_dist) & (cdist < c.match_max_colour) & self.valid[:, None]
@@ -368,7 +368,7 @@ class Attention:
         if len(cand):
             if self._ior:
                 centres = np.stack([p for p, _ in self._ior])
-                dd = np.linalg.norm(seg_cent[cand][:, None, :] - centres[None], axis=2) / self._diag
+                dd = _norm(seg_cent[cand][:, None, :] - centres[None], 2) / self._diag
                 free_of_ior = (dd >= c.match_max_dist).all(axis=1)
                 if c.recall_over_ior and self._recall:  # a forgotten protoobject back: not inhibited
                     free_of_ior |= np.array([self._recall_match(seg_cent[j], seg_lab[j]) is not None
@@ -516,7 +516,7 @@ class Attention:
         self._bg_age += 1
         for j in big:  # a few segments per frame at most
             if len(self._bg_lab):
-                d = np.linalg.norm(self._bg_lab - mean_lab[j], axis=1)
+                d = _norm(self._bg_lab - mean_lab[j], 1)
                 i = int(np.argmin(d))
                 if d[i] < c.background_colour_dist:
                     self._bg_lab[i] = 0.9 * self._bg_lab[i] + 0.1 * mean_lab[j]
@@ -528,7 +528,7 @@ class Attention:
         self._bg_lab, self._bg_age = self._bg_lab[alive], self._bg_age[alive]
         if not len(self._bg_lab):
             return np.zeros(len(area), dtype=bool)
-        d = np.linalg.norm(mean_lab[:, None, :] - self._bg_lab[None], axis=2).min(axis=1)
+        d = _norm(mean_lab[:, None, :] - self._bg_lab[None], 2).min(axis=1)
         return d < c.background_colour_dist
 
     def _slot_motion(self, assigned: np.ndarray) -> np.ndarray:
@@ -558,8 +558,8 @@ class Attention:
         past = edges.copy()
         if self._prev_seg is not None and m and len(self._prev_seg[0]):
             p_edges, p_past, p_lab, p_cent = self._prev_seg
-            dist = np.linalg.norm(cent[:, None, :] - p_cent[None], axis=2) / self._diag
-            cdist = np.linalg.norm(lab[:, None, :] - p_lab[None], axis=2)
+            dist = _norm(cent[:, None, :] - p_cent[None], 2) / self._diag
+            cdist = _norm(lab[:, None, :] - p_lab[None], 2)
             cost = dist / c.match_max_dist + cdist / c.match_max_colour
             cost = np.where((dist < c.match_max_dist) & (cdist < c.match_max_colour), cost, np.inf)
             j = np.argmin(cost, axis=1)
@@ -581,16 +581,23 @@ def rigid_shift(now: np.ndarray, past: np.ndarray, width: float, height: float,
     as when the arm covers or uncovers one side of a still object), or, with ``one_edge``, the one
     valid edge's shift (a region cut by the image border cannot be told from background that the
     arm covers or uncovers, so ``one_edge=False`` leaves such an axis at 0)."""
-    lim_hi = np.array([width, height]) - 1.0
-    ok_lo = ~((now[:, :2] <= 1.0) | (past[:, :2] <= 1.0))  # x0, y0 off the border in both frames
-    ok_hi = ~((now[:, 2:] >= lim_hi) | (past[:, 2:] >= lim_hi))  # x1, y1
+    # an edge is on the border when it is there in either frame: the lower edges' smaller value,
+    # the upper edges' larger one
+    ok_lo = np.minimum(now[:, :2], past[:, :2]) > 1.0  # x0, y0 off the border in both frames
+    ok_hi = np.maximum(now[:, 2:], past[:, 2:]) < np.array([width - 1.0, height - 1.0])  # x1, y1
     d = now - past
     d_lo, d_hi = d[:, :2], d[:, 2:]  # both axes at once: columns x, y
-    agree = np.sign(d_lo) == np.sign(d_hi)
-    two = np.where(agree, np.sign(d_lo) * np.minimum(np.abs(d_lo), np.abs(d_hi)), 0.0)
+    sign_lo = np.sign(d_lo)
+    two = np.where(sign_lo == np.sign(d_hi), sign_lo * np.minimum(np.abs(d_lo), np.abs(d_hi)), 0.0)
     one = np.where(ok_lo, d_lo, np.where(ok_hi, d_hi, 0.0)) if one_edge else 0.0
     shift_xy = np.where(ok_lo & ok_hi, two, one)
     return np.hypot(shift_xy[:, 0], shift_xy[:, 1])
+
+
+def _norm(x: np.ndarray, axis: int) -> np.ndarray:
+    """``np.linalg.norm(x, axis=axis)`` of a real float array without its argument handling: the
+    same square root of the same sum of squares (numpy's own code for this case)."""
+    return np.sqrt(np.add.reduce(x * x, axis=axis))
 
 
 def _box_iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -599,8 +606,8 @@ def _box_iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     ax1, ay1 = ax0 + a[:, 2:3], ay0 + a[:, 3:4]
     bx0, by0 = b[None, :, 0], b[None, :, 1]
     bx1, by1 = bx0 + b[None, :, 2], by0 + b[None, :, 3]
-    iw = np.clip(np.minimum(ax1, bx1) - np.maximum(ax0, bx0), 0, None)
-    ih = np.clip(np.minimum(ay1, by1) - np.maximum(ay0, by0), 0, None)
+    iw = np.maximum(np.minimum(ax1, bx1) - np.maximum(ax0, bx0), 0)  # what np.clip(x, 0, None) calls
+    ih = np.maximum(np.minimum(ay1, by1) - np.maximum(ay0, by0), 0)
     inter = iw * ih
     union = a[:, 2:3] * a[:, 3:4] + b[None, :, 2] * b[None, :, 3] - inter
     return inter / np.maximum(union, 1e-9)

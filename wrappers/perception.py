@@ -91,6 +91,7 @@ class PerceptionStack:
         self._uu, self._vv = (uu + 0.5) * d, (vv + 0.5) * d  # node centres in pixels
         td = self.config.top_down
         self._line_start = (td.line_start[0] * self.w, td.line_start[1] * self.h)
+        self._uu0, self._vv0 = self._uu - self._line_start[0], self._vv - self._line_start[1]  # from the start
         self._sigma_px = td.sigma * self.w
         self.reset()
 
@@ -130,10 +131,10 @@ class PerceptionStack:
         du, dv = float(ee_uv[0]) - u0, float(ee_uv[1]) - v0
         seg2 = du * du + dv * dv
         if seg2 > 0:
-            t = np.clip(((self._uu - u0) * du + (self._vv - v0) * dv) / seg2, 0.0, 1.0)
+            t = np.clip((self._uu0 * du + self._vv0 * dv) / seg2, 0.0, 1.0)
         else:
             t = np.zeros_like(self._uu)
-        d2 = (self._uu - u0 - t * du) ** 2 + (self._vv - v0 - t * dv) ** 2
+        d2 = (self._uu0 - t * du) ** 2 + (self._vv0 - t * dv) ** 2
         return np.exp(-d2 / (2.0 * self._sigma_px ** 2))
 
     # -- per frame -------------------------------------------------------------------------------

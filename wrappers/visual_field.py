@@ -160,8 +160,9 @@ class VisualField:
         pb = float(p_body_moving)
         l = self._l
         lb = (1 - pb) * l[0] + pb * l[1]  # (v, s)
-        l0 = (1 - v) * lb[0, 0] + v * lb[1, 0]
-        l1 = (1 - v) * lb[0, 1] + v * lb[1, 1]
+        still = 1 - v
+        l0 = still * lb[0, 0] + v * lb[1, 0]
+        l1 = still * lb[0, 1] + v * lb[1, 1]
         return l0, l1
 
     def update(self, v_m: np.ndarray, p_body_moving: float) -> np.ndarray:
