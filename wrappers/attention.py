@@ -542,9 +542,10 @@ class Attention:
         disp = rigid_shift(self._hist[:, 0], self._hist[rows, idx], self.ww, self.wh,
                            c.border_one_edge) / self._px_scale
         ramp = np.clip((disp - c.move_low) / (c.move_high - c.move_low), 0.0, 1.0)
-        a0, a1 = self._hist_area[:, 0], self._hist_area[rows, idx]
-        ratio = np.maximum(a0, a1) / np.maximum(np.minimum(a0, a1), 1.0)
-        ramp = np.where(ratio > c.max_area_ratio, 0.5, ramp)  # occluded / merged: motion unknown
+        if c.max_area_ratio < np.inf:  # (off by default: no ratio exceeds infinity)
+            a0, a1 = self._hist_area[:, 0], self._hist_area[rows, idx]
+            ratio = np.maximum(a0, a1) / np.maximum(np.minimum(a0, a1), 1.0)
+            ramp = np.where(ratio > c.max_area_ratio, 0.5, ramp)  # occluded / merged: motion unknown
         seen = self.valid & (assigned >= 0) & (n >= 2)
         self.last_displacement = np.where(seen, disp, 0.0)
         return np.where(seen, ramp, 0.0)
@@ -563,7 +564,7 @@ class Attention:
             cost = dist / c.match_max_dist + cdist / c.match_max_colour
             cost = np.where((dist < c.match_max_dist) & (cdist < c.match_max_colour), cost, np.inf)
             j = np.argmin(cost, axis=1)
-            ok = np.isfinite(cost[np.arange(m), j])
+            ok = np.isfinite(cost.min(axis=1))  # the cost at j
             past = np.where(ok[:, None], p_edges[j], edges)
             two_ago = np.where(ok[:, None], p_past[j], edges)
             disp = np.where(ok, rigid_shift(edges, two_ago, self.ww, self.wh, c.border_one_edge), 0.0)

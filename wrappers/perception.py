@@ -91,7 +91,8 @@ class PerceptionStack:
         self._uu, self._vv = (uu + 0.5) * d, (vv + 0.5) * d  # node centres in pixels
         td = self.config.top_down
         self._line_start = (td.line_start[0] * self.w, td.line_start[1] * self.h)
-        self._uu0, self._vv0 = self._uu - self._line_start[0], self._vv - self._line_start[1]  # from the start
+        # node centres relative to the line start (the prior of _line reads them every frame)
+        self._uu0, self._vv0 = self._uu - self._line_start[0], self._vv - self._line_start[1]
         self._sigma_px = td.sigma * self.w
         self.reset()
 
@@ -113,7 +114,8 @@ class PerceptionStack:
     # -- helpers ---------------------------------------------------------------------------------
     def _pool(self, pix: np.ndarray) -> np.ndarray:
         gh, gw = self.grid_shape
-        return cv2.resize(pix.astype(np.float32), (gw, gh), interpolation=cv2.INTER_AREA).astype(np.float64)
+        pooled = cv2.resize(pix.astype(np.float32, copy=False), (gw, gh), interpolation=cv2.INTER_AREA)
+        return pooled.astype(np.float64)
 
     def _upsample(self, grid: np.ndarray, size: tuple[int, int]) -> np.ndarray:
         d = self.config.visual_field.decimation
@@ -158,7 +160,7 @@ class PerceptionStack:
         att = self.attention.update(image)
         labels = att.labels_work
         n_lab = int(labels.max()) + 1
-        om_label = att.segment_moving[:n_lab].astype(np.float32).copy()
+        om_label = att.segment_moving[:n_lab].astype(np.float32)  # a copy
         seen = att.valid & (att.segment > 0)
         om_label[att.segment[seen]] = np.maximum(om_label[att.segment[seen]], att.p_moving[seen])
         v_pix = np.maximum(att.motion, om_label.take(labels))  # take: a faster gather
@@ -201,7 +203,7 @@ class PerceptionStack:
             lut = np.zeros(n_lab, dtype=np.float32)
             lut[att.segment[self_seg]] = td.mask_peak
             p_e = np.maximum(p_e, lut.take(att.labels))
-        pix_td = combine_top_down(pix_vis, p_e, td).astype(np.float32)
+        pix_td = combine_top_down(pix_vis, p_e, td).astype(np.float32, copy=False)
         self_map = self._pool(pix_td)
         t6 = time.perf_counter()
         tm["top_down"] = t6 - t5
