@@ -82,3 +82,16 @@ def test_rigid_shift_matches_per_axis_formula() -> None:
                     axes.append(0.0)
             want.append(np.hypot(*axes))
         np.testing.assert_array_equal(rigid_shift(now, past, w, h, one_edge), np.array(want))
+
+
+def test_motion_table_matches_float32_ramp() -> None:
+    rng = np.random.default_rng(4)
+    att = Attention((60, 80))
+    a, b = (rng.integers(0, 256, (60, 80, 3), dtype=np.uint8) for _ in range(2))
+    np.testing.assert_array_equal(att._motion(a), np.zeros((60, 80), np.float32))
+    c = att.config
+    diff = np.abs(b.astype(np.int16) - a.astype(np.int16)).max(axis=2).astype(np.float32)
+    want = np.clip((diff - c.motion_low) / (c.motion_high - c.motion_low), 0.0, 1.0)
+    got = att._motion(b)
+    assert got.dtype == np.float32 and 0 < (got > 0).mean() < 1
+    np.testing.assert_array_equal(got, want)

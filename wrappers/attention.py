@@ -36,6 +36,7 @@ map are returned at full resolution):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import cv2
@@ -152,6 +153,8 @@ class Attention:
         self._val_lut = np.clip(c.hue_bins + (levels * c.value_bins) // 256, 0, 255).astype(np.uint8)
         self._px_scale = self.ww / 160.0
         self._levels = np.arange(256, dtype=np.float32)  # 8-bit levels, for the background tables
+        # frame-difference ramp of each 8-bit difference, in float32 as on a float32 difference image
+        self._motion_lut = np.clip((self._levels - c.motion_low) / (c.motion_high - c.motion_low), 0.0, 1.0)
         refs = self.config.reference_colours
         if refs:
             ref = np.asarray(refs, dtype=np.uint8).reshape(-1, 1, 3)
@@ -187,15 +190,15 @@ class Attention:
 
     # -- per frame ---------------------------------------------------------------------------
     def _motion(self, frame: np.ndarray) -> np.ndarray:
-        """Frame differencing: largest per-channel change of the smoothed colour frame."""
-        c = self.config
+        """Frame differencing: largest per-channel change of the smoothed colour frame, through the
+        float32 ramp from ``motion_low`` to ``motion_high`` (a table over the 256 levels)."""
         if self._prev_grey is None:
-            diff = np.zeros(frame.shape[:2], dtype=np.float32)
+            diff = np.zeros(frame.shape[:2], dtype=np.uint8)
         else:
             d0, d1, d2 = cv2.split(cv2.absdiff(frame, self._prev_grey))
-            diff = cv2.max(cv2.max(d0, d1), d2).astype(np.float32)
+            diff = cv2.max(cv2.max(d0, d1), d2)
         self._prev_grey = frame
-        return np.clip((diff - c.motion_low) / (c.motion_high - c.motion_low), 0.0, 1.0)
+        return cv2.LUT(diff, self._motion_lut)
 
     def _colour_bins(self, hsv: np.ndarray) -> np.ndarray:
         """Colour bin (uint8) of every pixel of a smoothed HSV frame: hue bin when chromatic, else
@@ -325,8 +328,8 @@ class Attention:
             ok = (dist < c.match_max_dist) & (cdist < c.match_max_colour) & self.valid[:, None]
             m = np.where(ok, m, -np.inf)
             for _ in range(k):
-                i, j = np.unravel_index(int(np.argmax(m)), m.shape)
-                if not np.isfinite(m[i, j]):
+                i, j = divmod(int(np.argmax(m)), m.shape[1])  # row, column of the best match
+                if not math.isfinite(m[i, j]):
                     break
                 assigned[i] = j
                 taken[j] = True

@@ -226,9 +226,11 @@ class PerceptionStack:
                                cfg.usability)
         self.p_usable = np.where(seen, gated, self.p_usable)
         self.p_usable[~att.valid] = cfg.usability.prior
-        for i in np.flatnonzero(att.valid):  # K slots, kept for re-identification
-            self._beliefs[int(att.ids[i])] = (float(self.p_self[i]), float(self.p_usable[i]),
-                                              int(self._out_frames[i]), float(self._self_motion[i]))
+        # K slots, kept for re-identification (tolist: the Python numbers of float() / int(), at once)
+        ids, ps, pu = att.ids.tolist(), self.p_self.tolist(), self.p_usable.tolist()
+        out, sm = self._out_frames.tolist(), self._self_motion.tolist()
+        for i in np.flatnonzero(att.valid).tolist():
+            self._beliefs[ids[i]] = (ps[i], pu[i], out[i], sm[i])
         tm["usability"] = time.perf_counter() - t6
 
         return Percept(
