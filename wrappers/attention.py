@@ -228,19 +228,17 @@ class Attention:
             near |= d2.reshape(near.shape) < lim2
         return near
 
-    def _near_background_at(self, rgb: np.ndarray, where: np.ndarray) -> np.ndarray:
-        """``_near_background`` of a uint8 RGB image's Lab colour, on the pixels where ``where`` is
-        true only (bool image; the others are False).
+    def _near_background_of(self, rgb: np.ndarray, where: np.ndarray) -> np.ndarray:
+        """``_near_background`` of the Lab colour of the pixels of a uint8 RGB image where ``where``
+        (bool image) is true: (n,) bool in raster order.
 
         ``cv2.cvtColor`` converts each pixel on its own, so the pixels are gathered (as 4-byte
         RGBA words, one ``np.compress``) and only those are converted to Lab."""
-        near = np.zeros(where.shape, dtype=bool)
-        if not where.any():
-            return near
         words = cv2.cvtColor(rgb, cv2.COLOR_RGB2RGBA).view(np.uint32).ravel()
         px = np.compress(where.ravel(), words).view(np.uint8).reshape(1, -1, 4)
-        near[where] = self._near_background(cv2.cvtColor(px, cv2.COLOR_RGB2LAB))[0]
-        return near
+        if not px.size:
+            return np.zeros(0, dtype=bool)
+        return self._near_background(cv2.cvtColor(px, cv2.COLOR_RGB2LAB))[0]
 
     def _segments(self, img: np.ndarray) -> tuple[np.ndarray, int, np.ndarray, np.ndarray, np.ndarray]:
         c = self.config
@@ -452,10 +450,10 @@ class Attention:
             return out
         sx, sy = self._to_full
         box = stats[ids]
-        x0 = max(int(np.floor(box[:, 0].min() * sx)) - 1, 0)
-        y0 = max(int(np.floor(box[:, 1].min() * sy)) - 1, 0)
-        x1 = min(int(np.ceil((box[:, 0] + box[:, 2]).max() * sx)) + 1, self.w)
-        y1 = min(int(np.ceil((box[:, 1] + box[:, 3]).max() * sy)) + 1, self.h)
+        bx0, by0 = box[:, :2].min(axis=0).tolist()
+        bx1, by1 = (box[:, :2] + box[:, 2:4]).max(axis=0).tolist()
+        x0, y0 = max(math.floor(bx0 * sx) - 1, 0), max(math.floor(by0 * sy) - 1, 0)
+        x1, y1 = min(math.ceil(bx1 * sx) + 1, self.w), min(math.ceil(by1 * sy) + 1, self.h)
         lut = np.zeros(n, dtype=np.int32)
         lut[ids] = ids
         crop = lut.take(full[y0:y1, x0:x1])  # attended labels only
@@ -470,7 +468,7 @@ class Attention:
         seg_bin = cv2.resize(self._lab_id, (self.w, self.h), interpolation=cv2.INTER_NEAREST)[y0:y1, x0:x1]
         keep = (self._colour_bins(cv2.cvtColor(sm, cv2.COLOR_RGB2HSV)) == seg_bin) & (crop > 0)
         if len(self._bg_lab):
-            keep &= ~self._near_background_at(sm, keep)
+            keep[keep] = ~self._near_background_of(sm, keep)
         out[y0:y1, x0:x1] = crop * keep  # label where kept, else 0
         return out
 
