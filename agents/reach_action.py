@@ -56,7 +56,7 @@ class ReachConfig:
     approach: float = 0.08  # m, the push starts this far before the object's centre; chosen (hand 8 cm wide)
     through: float = 0.06  # m, the push ends this far past the centre; chosen (pushes 6-12 cm)
     push_height: float = 0.015  # m, hand tip above the table while pushing: below every object's top; naive.py
-    travel_height: float = 0.10  # m, hand tip above the table while travelling (clears every object); chosen
+    travel_height: float = 0.16  # m, hand tip above the table while travelling: clears every object (the tallest, 12 cm); scenes.py
     travel_speed: float = 0.4  # m/s, lifted moves (the naive sweeps reach about 0.37 m/s); chosen
     push_speed: float = 0.25  # m/s, the push itself (the naive motion's hand speed); naive.py
     tolerance: float = 0.01  # m, a waypoint within this distance of the tip is reached; chosen
@@ -65,6 +65,9 @@ class ReachConfig:
     margin: float = 0.06  # m, targets are clipped to the objects' area widened by this (reachable); hand_action.py
     wait_frames: int = 10  # frames an empty slot's option holds the arm still; chosen
     max_frames: int = 180  # frames an option may last at most (6 s), then the policy decides again; chosen
+    stall_frames: int = 6  # frames over which a pushing hand must advance ... ; chosen
+    stall_distance: float = 0.005  # m ... or it is stalled against something fixed and hops over it; chosen
+    hop: float = 0.18  # m, a stalled push lifts and lowers this far on: an 8 cm block plus the 8 cm hand; chosen
     rest: tuple[float, float, float] = (0.30, 0.45, 0.90)  # m, world: the hand out of the camera's view (0 arm pixels); measured
     roll: float = 0.0  # rad, wrist 3 during the options (the push moved objects alike for rolls in [-1.2, 1.6])
     dt: float = 1.0 / 30.0  # s, the env's control period
@@ -106,6 +109,7 @@ class ReachOptions:
         self._wait = 0
         self._frames = 0  # frames spent on the current waypoint
         self._elapsed = 0  # frames spent on the current option
+        self._tips: list[np.ndarray] = []  # tip positions on the current waypoint (stall detection)
 
     @property
     def n_options(self) -> int:
@@ -120,7 +124,7 @@ class ReachOptions:
         """Drop the current option (a new episode); reseed when ``seed`` is given."""
         if seed is not None:
             self.rng = np.random.default_rng(seed)
-        self._plan, self._wait, self._frames, self._elapsed = [], 0, 0, 0
+        self._plan, self._wait, self._frames, self._elapsed, self._tips = [], 0, 0, 0, []
 
     def begin(self, option: Any, objects: np.ndarray, image_shape: tuple[int, int], joint_pos: np.ndarray) -> None:
         """Plan option ``option`` from the current object table (K, 8) and the image's (H, W)."""
@@ -129,12 +133,14 @@ class ReachOptions:
         if rows.ndim != 2 or rows.shape[0] != self.n_slots or rows.shape[1] < 3:
             raise ValueError(f"ReachOptions: objects must be ({self.n_slots}, 8) rows [valid, cx, cy, ...], "
                              f"got shape {rows.shape}")
+        if not np.isfinite(rows[:, :3]).all():
+            raise ValueError("ReachOptions: objects must be finite (valid, cx, cy are NaN or inf)")
         c = self.config
         tip = hand_tip_fk(np.asarray(joint_pos, dtype=np.float64))
-        self._plan, self._wait, self._frames, self._elapsed = [], 0, 0, 0
+        self._plan, self._wait, self._frames, self._elapsed, self._tips = [], 0, 0, 0, []
         (ax0, ax1), (ay0, ay1) = _area()
         mid_y = TABLE_CENTER[1]
-        if k == self.n_slots:  # sweep the area at a random depth, from the side the hand is nearer
+        if k == self.n_slots:  # sweep across the area at a random depth, from the side the hand is nearer
             x = float(self.rng.uniform(ax0, ax1))
             ys = (ay1 + c.margin, ay0 - c.margin) if tip[1] >= mid_y else (ay0 - c.margin, ay1 + c.margin)
             start, end = np.array([x, ys[0]]), np.array([x, ys[1]])
@@ -171,15 +177,54 @@ class ReachOptions:
             return np.zeros(N_JOINTS, dtype=np.float32)
         q = np.asarray(joint_pos, dtype=np.float64)
         c = self.config
+        tip = hand_tip_fk(q)
         while self._plan:
             goal, speed, budget = self._plan[0]
-            if self._frames >= budget or np.linalg.norm(hand_tip_fk(q) - goal[:3]) < c.tolerance:
+            if self._frames >= budget or np.linalg.norm(tip - goal[:3]) < c.tolerance:
                 self._plan.pop(0)
-                self._frames = 0
+                self._frames, self._tips = 0, []
+                continue
+            if self._stalled(tip, goal):
+                if np.linalg.norm(goal[:2] - tip[:2]) < c.tolerance:  # lowering onto something: stay above it
+                    self._plan.pop(0)
+                    self._frames, self._tips = 0, []
+                else:
+                    self._hop(tip, goal, speed)
                 continue
             self._frames += 1
+            self._tips.append(tip)
             return velocity_towards(q, goal, speed, c.dt)
         return np.zeros(N_JOINTS, dtype=np.float32)
+
+    def _stalled(self, tip: np.ndarray, goal: np.ndarray) -> bool:
+        """A low (pushing or lowering) move whose tip has not advanced ``stall_distance`` over
+        ``stall_frames`` frames: the hand is pressed against something that does not give (a fixed
+        object). A stalled lowering ends where it is; a stalled push hops (`_hop`)."""
+        c = self.config
+        low = goal[2] < TABLE_TOP + 0.5 * (c.push_height + c.travel_height)
+        if not low or len(self._tips) < c.stall_frames:
+            return False
+        return float(np.linalg.norm(tip - self._tips[-c.stall_frames])) < c.stall_distance
+
+    def _hop(self, tip: np.ndarray, goal: np.ndarray, speed: float) -> None:
+        """Replace a stalled push by a hop: lift, pass ``hop`` further towards the goal, lower, go on."""
+        c = self.config
+        self._plan.pop(0)
+        self._frames, self._tips = 0, []
+        ahead = goal[:2] - tip[:2]
+        dist = float(np.linalg.norm(ahead))
+        over = goal[:2] if dist <= c.hop else tip[:2] + ahead * (c.hop / dist)
+        up = TABLE_TOP + c.travel_height
+        hop = [(np.r_[tip[:2], up], c.travel_speed), (np.r_[over, up], c.travel_speed), (np.r_[over, goal[2]], c.travel_speed)]
+        if dist > c.hop:
+            hop.append((goal[:3], speed))
+        plan = []
+        prev = tip
+        for point, v in hop:
+            budget = int(np.ceil(np.linalg.norm(point - prev) / v / c.dt)) + c.slack_frames
+            plan.append((np.r_[point, c.roll], v, budget))
+            prev = point
+        self._plan[:0] = plan
 
 
 def _option_index(option: Any, n: int) -> int:

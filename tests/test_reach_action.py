@@ -190,3 +190,27 @@ def test_selfdisc_train_on_reach_options_saves_a_policy_that_replays_them(tmp_pa
             obs, *_ = env.step(action)
     finally:
         env.close()
+
+
+def test_a_push_stalled_against_a_fixed_object_hops_over_it_and_goes_on(env: Any) -> None:
+    obs, info = env.reset(seed=0, options={"scene": "paper-1"})  # the grey block (label 3) is fixed
+    body = env.unwrapped.object_uids[1]
+    client = env.unwrapped.world.client
+    block = np.array(client.getBasePositionAndOrientation(body)[0])
+    cfg = ReachConfig(through=0.25)  # a long push, as a sweep's
+    # a push aimed just beside the block: it starts clear of it and runs into its side
+    opts = ReachOptions(lambda uv, z: block[:2] + [0.0, 0.02], K, cfg)
+    opts.begin(0, _row(80, 60), (120, 160), obs["joint_pos"])
+    beyond, pressed, frames, hopped = np.inf, 0, 0, False
+    while not opts.done:
+        obs, _, _, _, info = env.step(opts.act(obs["joint_pos"]))
+        frames += 1
+        tip = hand_tip_fk(obs["joint_pos"])
+        pressed += 3 in info["touching"]
+        hopped |= pressed > 0 and tip[2] > TABLE_TOP + 0.1 and tip[1] < block[1] + 0.05
+        if tip[2] < TABLE_TOP + 0.03:
+            beyond = min(beyond, tip[1])
+    assert pressed >= 1 and hopped  # it ran into the block, then lifted over it
+    assert np.linalg.norm(np.array(client.getBasePositionAndOrientation(body)[0]) - block) < 1e-3  # fixed
+    assert beyond < block[1] - 0.05  # and pushed on, low, past the block's far side
+    assert frames < cfg.max_frames  # and the option ended on its own
