@@ -10,7 +10,10 @@ Pipeline, inside each `SubprocVecEnv` worker (the env is built in the worker, ne
 
     gym.make("selfdisc_gym:SelfDiscover-v0", max_episode_steps=episode_steps)
       -> SceneSampler (a training scene per episode) -> SelfPerception (config with the reward terms)
-      -> DiscoveryLog (ground-truth discovery into info, for logs only) -> PolicyObservation -> Monitor
+      -> DiscoveryLog (ground-truth discovery into info, for logs only)
+      -> ReachAction (default: the policy picks a protoobject to push or a sweep; reach_action.py)
+         | HandTargetAction + ActionRepeat (``--action hand``) | ActionRepeat (``--action joint``)
+      -> PolicyObservation -> Monitor
 
 PPO by default, SAC with ``--algo sac``; ``MultiInputPolicy`` on the perception maps, the object table
 and proprioception. Writes to ``--out``: ``model.zip`` (final), ``checkpoints/``, ``tb/`` (TensorBoard:
@@ -92,19 +95,19 @@ class TrainSettings:
     """Everything one training run depends on (written to ``train.json``)."""
 
     algo: str = "ppo"  # "ppo" (default) or "sac"
-    timesteps: int = 10_000  # policy decisions (SB3 timesteps) over all workers; frames = timesteps * action_repeat
+    timesteps: int = 2_000  # policy decisions (SB3 timesteps) over all workers (a reach option is ~60-150 frames)
     seed: int = 0  # seeds the algorithm and the workers (worker i gets seed + i)
     out: Path = Path("runs/train")  # output directory
     scenes: tuple[str, ...] = TRAIN_SCENES  # training scenes, one drawn per episode
     n_envs: int = 2  # SubprocVecEnv workers (1: DummyVecEnv in-process)
-    episode_steps: int = 300  # training episode length (TimeLimit); the evaluation uses 900
-    action_repeat: int = 5  # frames each policy action is held (ActionRepeat; LearnedPolicy replays it): 6 Hz
-    action: str = "hand"  # "hand": hand targets (hand_action.py); "joint": the env's joint velocities
+    episode_steps: int = 450  # training episode length in frames (TimeLimit); the evaluation uses 900
+    action_repeat: int = 5  # joint/hand actions: frames each is held (ActionRepeat; LearnedPolicy replays it): 6 Hz
+    action: str = "reach"  # "reach": options (reach_action.py); "hand": hand targets (hand_action.py); "joint": joint velocities
     eval_scenes: tuple[str, ...] = EVAL_SCENES  # held-out scenes of the training-time evaluation
     eval_seeds: tuple[int, ...] = EVAL_SEEDS  # held-out seeds of the training-time evaluation
     eval_steps: int = 300  # frames per held-out evaluation episode (stops early once all are discovered)
-    eval_freq: int = 10_000  # decisions between held-out evaluations (0: only at the end)
-    checkpoint_freq: int = 10_000  # decisions between checkpoints
+    eval_freq: int = 1_000  # decisions between held-out evaluations (0: only at the end)
+    checkpoint_freq: int = 1_000  # decisions between checkpoints
     intrinsic_weight: float = 1.0  # SelfPerception's intrinsic_weight
     reward_terms: tuple[str, ...] | None = ("usable_info", "certain_bonus")  # terms on (None: the wrapper's default); docs/TRAINING.md ablation
     reward_weights: tuple[tuple[str, float], ...] = ()  # (term, weight) overrides of the reward config
@@ -506,8 +509,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scenes", type=_names, default=d.scenes, help="training scenes, comma-separated (default: " + ",".join(d.scenes) + ")")
     parser.add_argument("--n-envs", type=int, default=d.n_envs, help="SubprocVecEnv workers (default: %(default)s)")
     parser.add_argument("--episode-steps", type=int, default=d.episode_steps, help="training episode length (default: %(default)s)")
-    parser.add_argument("--action-repeat", type=int, default=d.action_repeat, help="frames each action is held (default: %(default)s)")
-    parser.add_argument("--action", choices=ACTIONS, default=d.action, help="joint velocities or hand targets (default: %(default)s)")
+    parser.add_argument("--action-repeat", type=int, default=d.action_repeat, help="frames each joint/hand action is held; reach options are already extended in time (default: %(default)s)")
+    parser.add_argument("--action", choices=ACTIONS, default=d.action, help="reach options on the working memory's protoobjects, hand targets or joint velocities (default: %(default)s)")
     parser.add_argument("--eval-scenes", type=_names, default=d.eval_scenes, help="held-out scenes for the evaluation callback (default: " + ",".join(d.eval_scenes) + ")")
     parser.add_argument("--eval-seeds", type=_seeds, default=d.eval_seeds, help="held-out seeds (default: " + ",".join(map(str, d.eval_seeds)) + ")")
     parser.add_argument("--eval-steps", type=int, default=d.eval_steps, help="steps per held-out episode (default: %(default)s)")

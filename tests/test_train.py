@@ -233,27 +233,26 @@ def _zoo_scalars(text: str) -> dict[str, str]:
 def test_rl_zoo_hyperparameters_match_selfdisc_train_defaults() -> None:
     import ast
 
-    from selfdisc_gym.agents.train import HYPERPARAMS
+    from selfdisc_gym.agents.train import TrainSettings, _hyperparams
 
     text = (Path(__file__).parents[1] / "hyperparams" / "ppo.yml").read_text()
     scalars = _zoo_scalars(text)
     assert scalars["policy"].strip("'\"") == "MultiInputPolicy"
-    for name, value in HYPERPARAMS["ppo"].items():
+    for name, value in _hyperparams(TrainSettings()).items():  # PPO's, with the default action's overrides
         if name == "policy_kwargs":
             zoo = eval(ast.literal_eval(scalars[name]), {"dict": dict})  # "dict(...)" as rl-zoo3 reads it
             assert zoo == value
         else:
             assert float(scalars[name].replace("!!float ", "")) == float(value), name
-    from selfdisc_gym.agents.train import TrainSettings
-
     d = TrainSettings()
+    assert d.action == "reach"  # the chain below is the reach pipeline
     assert float(scalars["n_timesteps"].replace("!!float ", "")) == d.timesteps
     assert int(scalars["n_envs"]) == d.n_envs
     for line in ("selfdisc_gym.agents.reward_overrides.perception_with_reward",
                  f"terms: {list(d.reward_terms)!r}".replace("'", '"'),
-                 "selfdisc_gym.agents.hand_action.HandTargetAction",
+                 "selfdisc_gym.agents.reach_action.ReachAction",
                  "selfdisc_gym.agents.observation.PolicyObservation",
-                 f"repeat: {d.action_repeat}", f"max_episode_steps: {d.episode_steps // d.action_repeat}",
+                 f"max_episode_steps: {d.episode_steps}",
                  "scenes: " + repr(list(d.scenes)).replace("'", '"')):
         assert line in text, line
 
@@ -325,7 +324,7 @@ def real_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
     out = tmp_path_factory.mktemp("train_real")
     code = main([
-        "train", "--timesteps", "256", "--out", str(out), "--n-envs", "2", "--episode-steps", "64",
+        "train", "--action", "hand", "--timesteps", "256", "--out", str(out), "--n-envs", "2", "--episode-steps", "64",
         "--action-repeat", "2", "--eval-scenes", "paper-6", "--eval-seeds", "1000", "--eval-steps", "60",
         "--eval-freq", "128", "--checkpoint-freq", "128", "--no-progress",
         "--hp", "n_steps=64", "--hp", "batch_size=64", "--hp", "n_epochs=2",
@@ -371,7 +370,7 @@ def test_trained_model_plugs_into_the_evaluation_as_a_policy(real_run: Path) -> 
     env = SelfPerception(gym.make("selfdisc_gym:SelfDiscover-v0", max_episode_steps=30))
     try:
         policy = make_policy(str(real_run / "model.zip"), env, seed=0)
-        assert policy.action_repeat == 2 and policy.hand is not None  # trained on hand targets (the default)
+        assert policy.action_repeat == 2 and policy.hand is not None  # trained on hand targets (--action hand)
         record = run_episode(env, policy, "paper-7", 5, 30)
     finally:
         env.close()
@@ -439,10 +438,10 @@ def test_rl_zoo_wrapper_chain_builds_and_steps_the_real_env() -> None:
         module, name = dotted.rsplit(".", 1)
         env = getattr(importlib.import_module(module), name)(env, **kwargs)
     try:
-        assert env.action_space.shape == (4,)
+        assert env.action_space == gym.spaces.Discrete(7)  # six working-memory slots and the sweep
         obs, _ = env.reset(seed=0)
         assert env.observation_space.contains(obs)
-        obs, reward, _, _, info = env.step(env.action_space.sample())
-        assert np.isfinite(reward) and info["discovery"]["steps"] == 5  # one decision = five frames
+        obs, reward, _, _, info = env.step(6)
+        assert np.isfinite(reward) and info["discovery"]["steps"] == info["option_frames"] > 20  # one sweep
     finally:
         env.close()
