@@ -11,9 +11,11 @@ K + 1 options:
   model (`selfdisc_gym.camera.Camera.unproject`, at ``object_height`` above the table: the height whose
   ray best hits the centres of objects, rms 1.4 cm over 46 objects of random scenes); the hand lifts,
   travels above the point's side, lowers, pushes through the point sideways away from the shoulder
-  (the arm then stays behind the object as the camera sees it, instead of hiding it), lifts, and withdraws the arm out of the camera's view (``rest``), so that the working memory fills
-  with the scene rather than with pieces of the arm and the camera sees what the push did. An empty slot holds the arm still
-  ``wait_frames`` frames (a wasted decision).
+  (the arm then stays behind the object as the camera sees it, instead of hiding it), lifts, and
+  withdraws the arm out of the camera's view (``rest``), so that the working memory fills with the scene
+  rather than with pieces of the arm, and the camera sees what the push did. A push that stalls against
+  something fixed lifts and goes on ``hop`` further. An empty slot holds the arm still ``wait_frames``
+  frames (a wasted decision).
 - ``i = K``, **sweep**: one lateral sweep of the hand just above the table, across the whole objects'
   area at a random depth (the option's own generator), as the naive motion's sweeps, then the same
   withdrawal; it finds objects that are not in the working memory yet.
@@ -77,8 +79,11 @@ class ReachConfig:
             raise ValueError("ReachConfig: approach, through, speeds, tolerance and dt must be positive")
         if not 0 < self.push_height < self.travel_height:
             raise ValueError("ReachConfig: 0 < push_height < travel_height is required")
-        if self.wait_frames < 1 or self.slack_frames < 0 or self.max_frames < 1:
-            raise ValueError("ReachConfig: wait_frames >= 1, max_frames >= 1 and slack_frames >= 0 are required")
+        if self.wait_frames < 1 or self.slack_frames < 0 or self.max_frames < 1 or self.stall_frames < 1:
+            raise ValueError("ReachConfig: wait_frames, max_frames and stall_frames >= 1 and slack_frames >= 0 "
+                             "are required")
+        if self.hop <= 0 or self.stall_distance < 0:
+            raise ValueError("ReachConfig: hop > 0 and stall_distance >= 0 are required")
 
 
 def _area() -> tuple[tuple[float, float], tuple[float, float]]:
