@@ -210,7 +210,7 @@ def run(args: argparse.Namespace) -> int:
         npz = os.path.join(runs_dir, key + ".frames.npz")
         if frames and os.path.exists(npz):
             snapshots[key] = load_snapshots(npz)
-    written = plots.make_all(fig_dir, paper_runs, snapshots, illusion_runs)
+    written = plots.make_all(fig_dir, paper_runs, snapshots, illusion_runs, by_policy)
     settings = {"command": _command(args), "scenes": scenes, "seeds": seeds, "steps": args.steps,
                 "policies": [spec for _, spec in policies], "n_runs_paper": len(paper_runs),
                 "resumed_runs": len(plan) - len(todo), "eval_wall_s": round(time.perf_counter() - t_start, 1)}

@@ -4,7 +4,8 @@ Fig. 2: P(B_M) against the true arm motion. Fig. 3: P(self) and P(usable) of one
 over time, with P(T), the object's true contact and P(moving). Fig. 4: two moments of a discovery
 (early, and when the push makes an object usable): signals, visual-field self-detection, the working
 memory, each protoobject's P(out) and P(usable). Fig. 5: saliency, moving protoobjects, P(self) and
-the self / out / unknown picture. Fig. 6: instants of the illusion scene.
+the self / out / unknown picture. Fig. 6: instants of the illusion scene. Policies: the share of usable
+objects discovered by each step, one curve per policy (when more than one policy is evaluated).
 """
 
 from __future__ import annotations
@@ -177,15 +178,49 @@ def fig6_illusion(record: Mapping[str, Any], frames: Sequence[Mapping[str, Any]]
     plt.close(fig)
 
 
+def discovery_curve(runs: Sequence[Mapping[str, Any]], steps: int) -> np.ndarray:
+    """Share of the runs' usable objects discovered by each step 1..``steps`` (pooled over runs)."""
+    found = [o["discovered_step"] for r in runs for o in r["objects"] if o["usable"]]
+    if not found:
+        return np.zeros(steps)
+    hits = np.array([s for s in found if s is not None], dtype=np.int64)
+    counts = np.bincount(np.clip(hits, 1, steps), minlength=steps + 1)[1:]
+    return np.cumsum(counts) / len(found)
+
+
+def fig_policies(by_policy: Mapping[str, Sequence[Mapping[str, Any]]], path: str) -> None:
+    """Discovery curves of several policies on the same runs, with each one's false discoveries."""
+    fig, ax = plt.subplots(figsize=(7.5, 4.0))
+    for name, runs in by_policy.items():
+        steps = max(int(r["n_steps"]) for r in runs)
+        curve = discovery_curve(runs, steps)
+        false = sum(len(r["false"]) for r in runs)
+        ax.plot(_t(range(1, steps + 1)), 100 * curve, label=f"{name} ({false} false)")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("usable objects discovered (%)")
+    ax.set_ylim(0, 100)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8)
+    ax.set_title("discovery by policy, pooled over the evaluated runs")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def make_all(
     out_dir: str,
     records: Sequence[Mapping[str, Any]],
     snapshots: Mapping[str, Sequence[Mapping[str, Any]]],
     illusion: Sequence[Mapping[str, Any]],
+    by_policy: Mapping[str, Sequence[Mapping[str, Any]]] | None = None,
 ) -> list[str]:
-    """Write every figure into ``out_dir``; ``snapshots`` maps a run key to its frames. Returns file names."""
+    """Write every figure into ``out_dir``; ``snapshots`` maps a run key to its frames; ``by_policy``
+    (two or more policies) adds the discovery curves. Returns file names."""
     os.makedirs(out_dir, exist_ok=True)
     written = []
+    if by_policy and len(by_policy) > 1:
+        fig_policies(by_policy, os.path.join(out_dir, "policies_discovery.png"))
+        written.append("policies_discovery.png")
     if records:
         fig2_arm_moving(records[0], os.path.join(out_dir, "fig2_arm_moving.png"))
         written.append("fig2_arm_moving.png")

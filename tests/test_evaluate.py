@@ -152,3 +152,17 @@ def test_demo_writes_a_video_a_summary_and_an_account(tmp_path: Path, capsys: py
     assert (tmp_path / "summary.png").stat().st_size > 10_000
     out = capsys.readouterr().out
     assert "What the robot found" in out and "usable objects discovered" in out
+
+
+def test_discovery_curve_pools_usable_objects_over_runs() -> None:
+    from selfdisc_gym.agents.plots import discovery_curve
+
+    runs = [
+        {"objects": [{"usable": True, "discovered_step": 3}, {"usable": True, "discovered_step": None},
+                     {"usable": False, "discovered_step": None}]},
+        {"objects": [{"usable": True, "discovered_step": 5}]},
+    ]
+    curve = discovery_curve(runs, 6)
+    assert curve.shape == (6,)
+    np.testing.assert_allclose(curve, [0, 0, 1 / 3, 1 / 3, 2 / 3, 2 / 3])
+    assert not discovery_curve([{"objects": []}], 4).any()
