@@ -17,6 +17,7 @@ Example::
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import os
 import re
@@ -116,6 +117,18 @@ def make_env(steps: int) -> Any:
     return SelfPerception(gym.make("SelfDiscover-v0", max_episode_steps=steps))
 
 
+def policy_digest(spec: str) -> str | None:
+    """SHA-256 of a model file named by ``spec`` (None for a builtin policy): a saved run is resumed only
+    for the very model that made it, not for another file at the same path."""
+    if not os.path.isfile(spec):
+        return None
+    digest = hashlib.sha256()
+    with open(spec, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
 def _load_done(path: str, spec: str, steps: int, need_frames: bool) -> dict[str, Any] | None:
     if not os.path.exists(path) or (need_frames and not os.path.exists(path[:-5] + ".frames.npz")):
         return None
@@ -124,7 +137,9 @@ def _load_done(path: str, spec: str, steps: int, need_frames: bool) -> dict[str,
             rec = json.load(f)
     except (OSError, json.JSONDecodeError):
         return None
-    return rec if rec.get("policy_spec") == spec and rec.get("steps_requested") == steps else None
+    same = (rec.get("policy_spec") == spec and rec.get("steps_requested") == steps
+            and rec.get("policy_digest") == policy_digest(spec))
+    return rec if same else None
 
 
 def run(args: argparse.Namespace) -> int:
@@ -187,7 +202,7 @@ def run(args: argparse.Namespace) -> int:
             rec = run_episode(env, policy, scene, seed, args.steps, on_step=tick, snapshots=snaps)
             bar.update(args.steps - done_steps[0])
             rec.update({"key": key, "scene": scene, "seed": seed, "policy": name, "policy_spec": spec,
-                        "steps_requested": args.steps})
+                        "policy_digest": policy_digest(spec), "steps_requested": args.steps})
             if snaps is not None:
                 snaps.save(path[:-5] + ".frames.npz")
             tmp = path + ".tmp"
