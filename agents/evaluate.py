@@ -129,7 +129,8 @@ def policy_digest(spec: str) -> str | None:
     return digest.hexdigest()
 
 
-def _load_done(path: str, spec: str, steps: int, need_frames: bool) -> dict[str, Any] | None:
+def _load_done(path: str, spec: str, steps: int, need_frames: bool, digest: str | None = None) -> dict[str, Any] | None:
+    """The saved run at ``path`` if it was made by the same policy (spec and model ``digest``) and steps."""
     if not os.path.exists(path) or (need_frames and not os.path.exists(path[:-5] + ".frames.npz")):
         return None
     try:
@@ -138,7 +139,7 @@ def _load_done(path: str, spec: str, steps: int, need_frames: bool) -> dict[str,
     except (OSError, json.JSONDecodeError):
         return None
     same = (rec.get("policy_spec") == spec and rec.get("steps_requested") == steps
-            and rec.get("policy_digest") == policy_digest(spec))
+            and rec.get("policy_digest") == digest)
     return rec if same else None
 
 
@@ -173,11 +174,12 @@ def run(args: argparse.Namespace) -> int:
         plan += [(ILLUSION, seed, name, spec, seed == seeds[0]) for seed in seeds]
 
     records: dict[str, dict[str, Any]] = {}
+    digests = {spec: policy_digest(spec) for _, spec in policies}  # once per model file
     todo = []
     for scene, seed, name, spec, frames in plan:
         key = f"{scene}__s{seed}__{name}"
         path = os.path.join(runs_dir, key + ".json")
-        done = _load_done(path, spec, args.steps, frames) if args.resume else None
+        done = _load_done(path, spec, args.steps, frames, digests[spec]) if args.resume else None
         if done is not None:
             records[key] = done
         else:
@@ -202,7 +204,7 @@ def run(args: argparse.Namespace) -> int:
             rec = run_episode(env, policy, scene, seed, args.steps, on_step=tick, snapshots=snaps)
             bar.update(args.steps - done_steps[0])
             rec.update({"key": key, "scene": scene, "seed": seed, "policy": name, "policy_spec": spec,
-                        "policy_digest": policy_digest(spec), "steps_requested": args.steps})
+                        "policy_digest": digests[spec], "steps_requested": args.steps})
             if snaps is not None:
                 snaps.save(path[:-5] + ".frames.npz")
             tmp = path + ".tmp"

@@ -8,8 +8,8 @@ K + 1 options:
 
 - ``i < K``, **push protoobject i**: the slot's centroid pixel (``objects[i, 1:3]`` of
   `SelfPerception`'s observation) is turned into a point on the table through the robot's own camera
-  model (`selfdisc_gym.camera.Camera.unproject`, at ``object_height`` above the table: the height whose
-  ray best hits the centres of objects, rms 1.4 cm over 46 objects of random scenes); the hand lifts,
+  model (`selfdisc_gym.camera.Camera.unproject`, at ``object_height`` above the table: there the ray of
+  an object's centroid pixel passes within 2 cm rms of its centre, tested on random scenes); the hand lifts,
   travels above the point's side, lowers, pushes through the point sideways away from the shoulder
   (the arm then stays behind the object as the camera sees it, instead of hiding it), lifts, and
   withdraws the arm out of the camera's view (``rest``), so that the working memory fills with the scene
@@ -44,7 +44,7 @@ from gymnasium import spaces
 from selfdisc_gym.agents.action_repeat import RewardParts
 from selfdisc_gym.agents.hand_action import velocity_towards
 from selfdisc_gym.robot import N_JOINTS, hand_tip_fk
-from selfdisc_gym.scenes import OBJECT_AREA, TABLE_CENTER, TABLE_TOP
+from selfdisc_gym.scenes import OBJECT_AREA, TABLE_CENTER, TABLE_TOP, table_to_world
 
 #: Pixel (u, v) and a height (m) to world (x, y): the robot's model of its head camera.
 Unproject = Callable[[np.ndarray, float], np.ndarray]
@@ -54,7 +54,7 @@ Unproject = Callable[[np.ndarray, float], np.ndarray]
 class ReachConfig:
     """Geometry and speeds of the reach-and-push and sweep options."""
 
-    object_height: float = 0.04  # m above the table where a centroid pixel is unprojected; fit (module doc)
+    object_height: float = 0.04  # m above the table where a centroid pixel is unprojected; fit, tested (module doc)
     approach: float = 0.08  # m, the push starts this far before the object's centre; chosen (hand 8 cm wide)
     through: float = 0.06  # m, the push ends this far past the centre; chosen (pushes 6-12 cm)
     push_height: float = 0.015  # m, hand tip above the table while pushing: below every object's top; naive.py
@@ -71,7 +71,7 @@ class ReachConfig:
     stall_distance: float = 0.005  # m ... or it is stalled against something fixed and hops over it; chosen
     hop: float = 0.18  # m, a stalled push lifts and lowers this far on: an 8 cm block plus the 8 cm hand; chosen
     rest: tuple[float, float, float] = (0.30, 0.45, 0.90)  # m, world: the hand out of the camera's view (0 arm pixels); measured
-    roll: float = 0.0  # rad, wrist 3 during the options (the push moved objects alike for rolls in [-1.2, 1.6])
+    roll: float = 0.0  # rad, wrist 3 during the options; chosen (the roll made little difference to trial pushes)
     dt: float = 1.0 / 30.0  # s, the env's control period
 
     def __post_init__(self) -> None:
@@ -89,7 +89,8 @@ class ReachConfig:
 def _area() -> tuple[tuple[float, float], tuple[float, float]]:
     """World (x, y) ranges of the objects' area (table frame ``OBJECT_AREA`` moved by the table's centre)."""
     (x0, x1), (y0, y1) = OBJECT_AREA
-    return (TABLE_CENTER[0] + x0, TABLE_CENTER[0] + x1), (TABLE_CENTER[1] + y0, TABLE_CENTER[1] + y1)
+    (wx0, wy0), (wx1, wy1) = table_to_world((x0, y0)), table_to_world((x1, y1))
+    return (wx0, wx1), (wy0, wy1)
 
 
 class ReachOptions:
@@ -131,6 +132,10 @@ class ReachOptions:
             self.rng = np.random.default_rng(seed)
         self._plan, self._wait, self._frames, self._elapsed, self._tips = [], 0, 0, 0, []
 
+    def start(self, option: Any, obs: dict[str, Any]) -> None:
+        """`begin` from `SelfPerception`'s observation (its ``objects``, ``image`` and ``joint_pos``)."""
+        self.begin(option, obs["objects"], np.shape(obs["image"])[:2], obs["joint_pos"])
+
     def begin(self, option: Any, objects: np.ndarray, image_shape: tuple[int, int], joint_pos: np.ndarray) -> None:
         """Plan option ``option`` from the current object table (K, 8) and the image's (H, W)."""
         k = _option_index(option, self.n_options)
@@ -171,8 +176,18 @@ class ReachOptions:
         self._add(np.r_[end, up], np.asarray(c.rest), c.travel_speed)
 
     def _add(self, a: np.ndarray, b: np.ndarray, speed: float) -> None:
-        budget = int(np.ceil(np.linalg.norm(b - a) / speed / self.config.dt)) + self.config.slack_frames
-        self._plan.append((np.r_[b, self.config.roll], speed, budget))
+        self._plan.append(self._waypoint(a, b, speed))
+
+    def _waypoint(self, a: np.ndarray, b: np.ndarray, speed: float) -> tuple[np.ndarray, float, int]:
+        """A move from ``a`` to ``b`` (x, y, z): its goal with the roll, its speed and its frame budget."""
+        c = self.config
+        budget = int(np.ceil(np.linalg.norm(b - a) / speed / c.dt)) + c.slack_frames
+        return np.r_[b, c.roll], speed, budget
+
+    def _next(self) -> None:
+        """Drop the current waypoint."""
+        self._plan.pop(0)
+        self._frames, self._tips = 0, []
 
     def act(self, joint_pos: np.ndarray) -> np.ndarray:
         """The env's joint velocity action for this frame (zeros when the option is done)."""
@@ -186,14 +201,11 @@ class ReachOptions:
         while self._plan:
             goal, speed, budget = self._plan[0]
             if self._frames >= budget or np.linalg.norm(tip - goal[:3]) < c.tolerance:
-                self._plan.pop(0)
-                self._frames, self._tips = 0, []
+                self._next()
                 continue
             if self._stalled(tip, goal):
-                if np.linalg.norm(goal[:2] - tip[:2]) < c.tolerance:  # lowering onto something: stay above it
-                    self._plan.pop(0)
-                    self._frames, self._tips = 0, []
-                else:
+                self._next()
+                if np.linalg.norm(goal[:2] - tip[:2]) >= c.tolerance:  # a push (a lowering just stays above)
                     self._hop(tip, goal, speed)
                 continue
             self._frames += 1
@@ -212,24 +224,18 @@ class ReachOptions:
         return float(np.linalg.norm(tip - self._tips[-c.stall_frames])) < c.stall_distance
 
     def _hop(self, tip: np.ndarray, goal: np.ndarray, speed: float) -> None:
-        """Replace a stalled push by a hop: lift, pass ``hop`` further towards the goal, lower, go on."""
+        """In place of a stalled push: lift, pass ``hop`` further towards the goal, lower, go on."""
         c = self.config
-        self._plan.pop(0)
-        self._frames, self._tips = 0, []
         ahead = goal[:2] - tip[:2]
         dist = float(np.linalg.norm(ahead))
         over = goal[:2] if dist <= c.hop else tip[:2] + ahead * (c.hop / dist)
         up = TABLE_TOP + c.travel_height
-        hop = [(np.r_[tip[:2], up], c.travel_speed), (np.r_[over, up], c.travel_speed), (np.r_[over, goal[2]], c.travel_speed)]
+        points = [(np.r_[tip[:2], up], c.travel_speed), (np.r_[over, up], c.travel_speed),
+                  (np.r_[over, goal[2]], c.travel_speed)]
         if dist > c.hop:
-            hop.append((goal[:3], speed))
-        plan = []
-        prev = tip
-        for point, v in hop:
-            budget = int(np.ceil(np.linalg.norm(point - prev) / v / c.dt)) + c.slack_frames
-            plan.append((np.r_[point, c.roll], v, budget))
-            prev = point
-        self._plan[:0] = plan
+            points.append((goal[:3], speed))
+        starts = [tip] + [p for p, _ in points[:-1]]
+        self._plan[:0] = [self._waypoint(a, b, v) for a, (b, v) in zip(starts, points)]
 
 
 def _option_index(option: Any, n: int) -> int:
@@ -260,8 +266,7 @@ class RandomReach:
 
     def __call__(self, obs: dict[str, Any]) -> np.ndarray:
         if self.options.done:
-            choice = int(self.rng.integers(0, self.options.n_options))
-            self.options.begin(choice, obs["objects"], np.shape(obs["image"])[:2], obs["joint_pos"])
+            self.options.start(int(self.rng.integers(0, self.options.n_options)), obs)
         return self.options.act(obs["joint_pos"])
 
 
@@ -304,7 +309,7 @@ class ReachAction(gym.Wrapper):
         if self._obs is None:
             raise ValueError("ReachAction: step() before reset()")
         obs = self._obs
-        self.options.begin(action, obs["objects"], obs["image"].shape[:2], obs["joint_pos"])
+        self.options.start(action, obs)
         parts, frames = RewardParts(), 0
         while True:
             obs, reward, terminated, truncated, info = self.env.step(self.options.act(obs["joint_pos"]))

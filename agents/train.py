@@ -401,7 +401,7 @@ class LearnedPolicy:
     def __call__(self, obs: dict[str, Any]) -> np.ndarray:
         if self.reach is not None:
             if self.reach.done:
-                self.reach.begin(self._decide(obs), obs["objects"], np.shape(obs["image"])[:2], obs["joint_pos"])
+                self.reach.start(self._decide(obs), obs)
             return self.reach.act(obs["joint_pos"])
         if self._left == 0 or self._held is None:
             self._held = self._decide(obs).astype(np.float32)
@@ -450,7 +450,9 @@ def load_policy(path: str | Path, env: gym.Env) -> Callable[[dict[str, Any]], np
         hand = HandTargetConfig(**fields)
     elif meta.get("action") == "reach":
         fields = {k: tuple(v) if isinstance(v, list) else v for k, v in (meta.get("reach") or {}).items()}
-        k = observation.observation_space.spaces["objects"].shape[0] if "objects" in keys else 0
+        if "objects" not in keys:
+            raise ValueError(f"load_policy: {path} acts through reach options but does not observe 'objects'")
+        k = observation.observation_space.spaces["objects"].shape[0]
         reach = ReachOptions(camera_unproject(env), k, ReachConfig(**fields))
     return LearnedPolicy(model, observation, int(meta.get("action_repeat", 1)), hand, reach)
 

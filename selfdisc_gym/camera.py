@@ -152,7 +152,7 @@ class Camera:
         pixel fixes the normalised device coordinates (n_x, n_y), and (M_0 - n_x M_3) p = 0 and
         (M_1 - n_y M_3) p = 0 for p = (x, y, z, 1) are two linear equations in x and y. This is the
         robot's knowledge of its own camera (as ``ee_uv`` is), not of the scene."""
-        u, v = float(np.asarray(uv).reshape(-1)[0]), float(np.asarray(uv).reshape(-1)[1])
+        u, v = np.asarray(uv, dtype=np.float64).reshape(-1)[:2]
         c = self.config
         nx, ny = 2.0 * u / c.width - 1.0, 1.0 - 2.0 * v / c.height
         m = self._mvp

@@ -176,7 +176,7 @@ def test_resume_keys_a_saved_run_to_the_model_file_that_made_it(tmp_path: Path) 
     run = tmp_path / "run.json"
     run.write_text(json.dumps({"policy_spec": str(model), "steps_requested": 30,
                                "policy_digest": policy_digest(str(model))}))
-    assert _load_done(str(run), str(model), 30, need_frames=False) is not None
+    assert _load_done(str(run), str(model), 30, False, policy_digest(str(model))) is not None
     model.write_bytes(b"another model, same path")
-    assert _load_done(str(run), str(model), 30, need_frames=False) is None  # re-run, not resumed
+    assert _load_done(str(run), str(model), 30, False, policy_digest(str(model))) is None  # re-run, not resumed
     assert policy_digest("naive") is None

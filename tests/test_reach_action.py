@@ -214,3 +214,23 @@ def test_a_push_stalled_against_a_fixed_object_hops_over_it_and_goes_on(env: Any
     assert np.linalg.norm(np.array(client.getBasePositionAndOrientation(body)[0]) - block) < 1e-3  # fixed
     assert beyond < block[1] - 0.05  # and pushed on, low, past the block's far side
     assert frames < cfg.max_frames  # and the option ended on its own
+
+
+def test_object_height_is_where_a_centroid_pixel_hits_the_objects_centres(env: Any) -> None:
+    """ReachConfig.object_height: unprojecting each object's pixel centroid at that height lands near its
+    centre (random scenes), much nearer than on the table plane itself."""
+    camera = env.unwrapped.camera
+    client = env.unwrapped.world.client
+    errors: dict[float, list[float]] = {0.0: [], ReachConfig().object_height: []}
+    for seed in range(6):
+        _, info = env.reset(seed=seed, options={"scene": "random"})
+        for obj, body in zip(info["objects"], env.unwrapped.object_uids):
+            ys, xs = np.nonzero(info["seg"] == obj["label"])
+            if len(xs) < 20:  # hidden
+                continue
+            centre = np.array(client.getBasePositionAndOrientation(body)[0][:2])
+            for z in errors:
+                errors[z].append(float(np.linalg.norm(camera.unproject((xs.mean(), ys.mean()), TABLE_TOP + z) - centre)))
+    rms = {z: float(np.sqrt(np.mean(np.square(e)))) for z, e in errors.items()}
+    assert len(errors[0.0]) >= 15
+    assert rms[ReachConfig().object_height] < 0.02 < 0.03 < rms[0.0]
