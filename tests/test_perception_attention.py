@@ -70,7 +70,8 @@ def test_lost_protoobject_frees_its_slot_and_a_new_one_gets_a_new_id() -> None:
 
 
 def test_inhibition_of_return_delays_reattending_a_freed_place() -> None:
-    cfg = AttentionConfig(max_missing=1, ior_frames=10)
+    # re-identification off: a recalled protoobject is exempt from inhibition (test_perception_reidentification)
+    cfg = AttentionConfig(max_missing=1, ior_frames=10, recall_frames=0)
     att = Attention((H, W), cfg)
     att.update(_frame([(20, 30, 20, 16, RED)]))
     for k in range(3):

@@ -1,6 +1,7 @@
 """Re-identification: a forgotten protoobject that reappears near its place with its colour takes back
-its id, tracking age and beliefs (attention.py ``recall_frames``/``recall_dist``/``recall_over_ior``;
-perception.py). The mechanism is off by default (``recall_frames = 0``); these tests switch it on."""
+its id and tracking age, and (``recall_beliefs``) its beliefs (attention.py ``recall_frames``/
+``recall_dist``/``recall_over_ior``/``recall_beliefs``; perception.py). It is on by default
+(``recall_frames = 150``, beliefs not restored); ``recall_frames = 0`` turns it off."""
 
 from __future__ import annotations
 
@@ -58,7 +59,8 @@ def test_reappearing_protoobject_of_another_colour_or_place_is_new() -> None:
 
 
 def test_without_recall_the_reappearing_protoobject_is_new() -> None:
-    first_id, _, new_id, new_age, restored = _hide_and_show(AttentionConfig(), (40, 40, RED))  # default
+    assert AttentionConfig().recall_frames > 0  # on by default
+    first_id, _, new_id, new_age, restored = _hide_and_show(AttentionConfig(recall_frames=0), (40, 40, RED))
     assert not restored and new_id > first_id and new_age < 40
 
 
@@ -107,10 +109,44 @@ def _push_after_hiding(config: PerceptionConfig) -> np.ndarray:
 
 def test_reidentified_protoobject_is_discovered_by_a_push_soon_after_it_reappears() -> None:
     cfg = PerceptionConfig()
-    with_recall = _push_after_hiding(replace(cfg, attention=replace(cfg.attention, recall_frames=150)))
+    with_recall = _push_after_hiding(cfg)  # default: on
     assert np.isfinite(with_recall[84])  # re-attended before the push
     assert np.nanmax(with_recall[:85]) < 0.5 and np.nanmax(with_recall[85:]) > 0.5
     # without re-identification it restarts its 1 s of tracking and the push comes too soon
-    no_recall = _push_after_hiding(cfg)  # default: off
+    no_recall = _push_after_hiding(replace(cfg, attention=replace(cfg.attention, recall_frames=0)))
     assert np.isfinite(no_recall[84])
     assert np.nanmax(no_recall) <= cfg.usability.prior + 1e-9
+
+
+def _usable_then_hidden(recall_beliefs: bool) -> tuple[float, float, int, int]:
+    """Arm moves throughout; red box still 0-39, pushed (touch) 40-59, hidden 60-74 (forgotten), shown
+    still again 75-79. P(U) of the box's protoobject before hiding and on reappearing, and its age then."""
+    cfg = PerceptionConfig()
+    stack = PerceptionStack((H, W), 1, replace(cfg, attention=replace(cfg.attention, recall_beliefs=recall_beliefs)))
+    stack.motion = _ScriptedMotion()
+    x = 40.0
+    before = after = np.nan
+    age_before = age_after = -1
+    for k in range(80):
+        touching = 40 <= k < 60
+        x += 1.5 if touching else 0.0
+        force = np.zeros(8)
+        force[0] = 3.0 if touching else 0.0
+        p = stack.step(_frame([] if 60 <= k < 75 else [(x, 40, RED)]), np.array([0.99]), force, None, None)
+        ages = stack.attention.age
+        if k == 59:
+            before, age_before = float(p.p_usable[p.valid][0]), int(ages[p.valid][0])
+        if k == 75:
+            assert p.valid.sum() == 1
+            after, age_after = float(p.p_usable[p.valid][0]), int(ages[p.valid][0])
+    return before, after, age_before, age_after
+
+
+def test_reidentified_protoobject_keeps_its_history_and_its_beliefs_only_when_asked() -> None:
+    before, after, age_before, age_after = _usable_then_hidden(recall_beliefs=False)  # the default
+    assert before > 0.9  # discovered by the push
+    assert age_after > age_before  # its tracking history is back ...
+    # ... its P(usable) starts afresh: the prior (0.1) after one frame's update, not the 0.9+ it had
+    assert abs(after - PerceptionConfig().usability.prior) < 0.02
+    before, after, _, _ = _usable_then_hidden(recall_beliefs=True)
+    assert after > 0.9 and abs(after - before) < 0.02  # the belief it had when forgotten (one frame on)

@@ -21,10 +21,11 @@ map are returned at full resolution):
    attention moves on; a slot whose segment's colour has drifted more than ``match_max_colour``
    from the colour it first held is a new protoobject (new id). Free slots take the most salient unattended, uninhibited segments; when all
    slots are taken, a candidate replaces the least salient slot only if it is ``replace_margin``
-   times more salient and that slot is at least ``min_age`` frames old. Optional re-identification
-   (``recall_frames`` > 0; off by default): a protoobject that left memory is remembered that many
-   frames, and a new slot within ``recall_dist`` of its place and of its colour takes back its id and
-   age (and, in ``PerceptionStack``, its beliefs) instead of starting anew.
+   times more salient and that slot is at least ``min_age`` frames old. Re-identification
+   (``recall_frames`` > 0, on by default; 0 turns it off): a protoobject that left memory is remembered
+   that many frames, and a new slot within ``recall_dist`` of its place and of its colour takes back its
+   id and age instead of starting anew; in ``PerceptionStack`` it also takes back the usability gate's
+   counts, and its P(self) and P(usable) only with ``recall_beliefs`` (off: they start afresh).
 4. **O_M** per protoobject: a soft ramp of the rigid translation of its box over ``history`` frames
    (``rigid_shift``: edges on the image border do not count, and the two edges of an axis must move
    together, so an arm covering one side of a still object is not motion), and **V_M** per pixel:
@@ -92,7 +93,8 @@ class AttentionConfig:
     mask_background_dist: float = 12.0  # Lab distance to a background colour that drops a mask pixel; chosen
     background_bin: bool = True  # pixels within mask_background_dist of a background colour: own class; chosen
     min_thickness: int = 2  # narrower segments (working pixels) are colour fringes along edges; chosen
-    recall_frames: int = 0  # frames a forgotten protoobject is remembered to re-identify it (0: off); chosen
+    recall_frames: int = 150  # frames a forgotten protoobject is remembered to re-identify it (0: off); chosen, docs/RESULTS.md
+    recall_beliefs: bool = False  # a re-identified protoobject also takes back P(self), P(usable); chosen, idem
     recall_dist: float = 0.1  # centroid distance (fraction of diagonal) to re-identify it; chosen
     recall_over_ior: bool = True  # a re-identified protoobject is exempt from inhibition of return; chosen
 

@@ -185,8 +185,9 @@ class PerceptionStack:
         self.p_self[att.new] = np.clip(start[att.new], po_cfg.p_min, po_cfg.p_max)
         self.p_usable[att.new] = cfg.usability.prior
         back = np.flatnonzero(att.restored) if len(att.restored) else np.zeros(0, dtype=np.int64)
-        for i in back:  # a re-identified protoobject takes back its beliefs
-            self.p_self[i], self.p_usable[i] = self._beliefs[int(att.ids[i])][:2]
+        if cfg.attention.recall_beliefs:
+            for i in back:  # a re-identified protoobject takes back its beliefs
+                self.p_self[i], self.p_usable[i] = self._beliefs[int(att.ids[i])][:2]
         upd = protoobject_self_update(self.p_self, att.p_moving, self.p_body_moving, p_touch_held, p_vis,
                                       cfg.protoobject)
         self.p_self = np.where(seen, upd, self.p_self)
