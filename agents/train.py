@@ -103,6 +103,7 @@ class TrainSettings:
     episode_steps: int = 450  # training episode length in frames (TimeLimit); the evaluation uses 900
     action_repeat: int = 5  # joint/hand actions: frames each is held (ActionRepeat; LearnedPolicy replays it): 6 Hz
     action: str = "reach"  # "reach": options (reach_action.py); "hand": hand targets (hand_action.py); "joint": joint velocities
+    policy_net: str = "auto"  # "slot": SlotPolicy (slot_policy.py, reach options only); "mlp": SB3's MultiInputPolicy; "auto": slot for reach
     eval_scenes: tuple[str, ...] = EVAL_SCENES  # held-out scenes of the training-time evaluation
     eval_seeds: tuple[int, ...] = EVAL_SEEDS  # held-out seeds of the training-time evaluation
     eval_steps: int = 300  # frames per held-out evaluation episode (stops early once all are discovered)
@@ -207,6 +208,33 @@ def make_vec_env(factory: Callable[[], gym.Env], n_envs: int, action_repeat: int
 # --------------------------------------------------------------------------------------------- training
 
 
+#: The policy networks: ``slot`` (one scorer shared by the working memory's slots, slot_policy.py) or
+#: ``mlp`` (SB3's MultiInputPolicy over the flattened observation); ``auto`` is slot for reach options.
+POLICY_NETS = ("auto", "slot", "mlp")
+
+
+def policy_net(settings: TrainSettings) -> str:
+    """The policy network ``settings`` resolves to: "slot" or "mlp"."""
+    if settings.policy_net not in POLICY_NETS:
+        raise ValueError(f"policy_net must be one of {list(POLICY_NETS)}, got {settings.policy_net!r}")
+    net = settings.policy_net
+    if net == "auto":
+        net = "slot" if settings.action == "reach" and settings.algo == "ppo" else "mlp"
+    if net == "slot" and (settings.action != "reach" or settings.algo != "ppo"):
+        raise ValueError("policy_net 'slot' scores reach options with PPO: it needs --action reach and --algo ppo, "
+                         f"got --action {settings.action} --algo {settings.algo}")
+    return net
+
+
+def policy_class(settings: TrainSettings) -> Any:
+    """What SB3 is given as ``policy``: `SlotPolicy` or the name ``"MultiInputPolicy"``."""
+    if policy_net(settings) == "slot":
+        from selfdisc_gym.agents.slot_policy import SlotPolicy
+
+        return SlotPolicy
+    return "MultiInputPolicy"
+
+
 def _hyperparams(settings: TrainSettings) -> dict[str, Any]:
     if settings.algo not in HYPERPARAMS:
         raise ValueError(f"algo must be one of {sorted(HYPERPARAMS)}, got {settings.algo!r}")
@@ -252,12 +280,13 @@ def train(
         eval_factory = SelfDiscoverFactory(settings.eval_scenes, settings.eval_steps, perception, settings.intrinsic_weight)
 
     algo_class = {"ppo": PPO, "sac": SAC}[settings.algo]
+    policy = policy_class(settings)
     started = time.perf_counter()
     repeat = frames_per_action(settings.action, settings.action_repeat)
     venv = make_vec_env(factory, settings.n_envs, repeat, settings.action)
     try:
         model = algo_class(
-            "MultiInputPolicy",
+            policy,
             venv,
             seed=settings.seed,
             tensorboard_log=str(out / "tb"),
@@ -513,6 +542,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--episode-steps", type=int, default=d.episode_steps, help="training episode length (default: %(default)s)")
     parser.add_argument("--action-repeat", type=int, default=d.action_repeat, help="frames each joint/hand action is held; reach options are already extended in time (default: %(default)s)")
     parser.add_argument("--action", choices=ACTIONS, default=d.action, help="reach options on the working memory's protoobjects, hand targets or joint velocities (default: %(default)s)")
+    parser.add_argument("--policy-net", choices=POLICY_NETS, default=d.policy_net, help="policy network: one scorer shared by the working memory's slots (slot, reach options only), SB3's MLP (mlp), or slot for reach options and mlp otherwise (auto) (default: %(default)s)")
     parser.add_argument("--eval-scenes", type=_names, default=d.eval_scenes, help="held-out scenes for the evaluation callback (default: " + ",".join(d.eval_scenes) + ")")
     parser.add_argument("--eval-seeds", type=_seeds, default=d.eval_seeds, help="held-out seeds (default: " + ",".join(map(str, d.eval_seeds)) + ")")
     parser.add_argument("--eval-steps", type=int, default=d.eval_steps, help="steps per held-out episode (default: %(default)s)")
@@ -541,6 +571,7 @@ def settings_from_args(args: argparse.Namespace) -> TrainSettings:
         episode_steps=args.episode_steps,
         action_repeat=args.action_repeat,
         action=args.action,
+        policy_net=args.policy_net,
         eval_scenes=tuple(args.eval_scenes),
         eval_seeds=tuple(args.eval_seeds),
         eval_steps=args.eval_steps,

@@ -14,7 +14,9 @@
 #   ReachAction             the policy picks a working-memory protoobject to push, or a sweep; a fixed
 #                           controller plays the whole option (one decision = one push, 60-150 frames)
 #   PolicyObservation       the policy's input: self map, object table, proprioception
-# n_timesteps counts decisions (options).
+# n_timesteps counts decisions (options). The network is SB3's MultiInputPolicy, as with
+# `selfdisc train --policy-net mlp`: rl-zoo3 names only SB3's own policies, so the default network of
+# `selfdisc train`, SlotPolicy (selfdisc_gym.agents.slot_policy), is not available from this file.
 SelfDiscover-v0:
   env_wrapper:
     - gymnasium.wrappers.TimeLimit:

@@ -237,7 +237,9 @@ def test_rl_zoo_hyperparameters_match_selfdisc_train_defaults() -> None:
 
     text = (Path(__file__).parents[1] / "hyperparams" / "ppo.yml").read_text()
     scalars = _zoo_scalars(text)
-    assert scalars["policy"].strip("'\"") == "MultiInputPolicy"
+    from selfdisc_gym.agents.train import policy_class
+
+    assert scalars["policy"].strip("'\"") == policy_class(TrainSettings(policy_net="mlp")) == "MultiInputPolicy"
     for name, value in _hyperparams(TrainSettings()).items():  # PPO's, with the default action's overrides
         if name == "policy_kwargs":
             zoo = eval(ast.literal_eval(scalars[name]), {"dict": dict})  # "dict(...)" as rl-zoo3 reads it
