@@ -46,6 +46,8 @@ from selfdisc_gym.agents.hand_action import velocity_towards
 from selfdisc_gym.robot import N_JOINTS, hand_tip_fk
 from selfdisc_gym.scenes import OBJECT_AREA, TABLE_CENTER, TABLE_TOP, table_to_world
 
+#: The observation key `ReachAction` adds: each slot's protoobject's pushes so far (`PushMemory`).
+PUSHED = "pushed"
 #: Pixel (u, v) and a height (m) to world (x, y): the robot's model of its head camera.
 Unproject = Callable[[np.ndarray, float], np.ndarray]
 
@@ -270,6 +272,47 @@ class RandomReach:
         return self.options.act(obs["joint_pos"])
 
 
+class PushMemory:
+    """Which protoobjects this episode's options have pushed, by the perception's own protoobject ids.
+
+    The beliefs alone do not tell an agent what it has tried: Eq. 5's touch cue is global, so every
+    still protoobject loses P(usable) while the hand pushes another one, and an object never touched
+    looks like one that was pushed and did not move. The memory gives each slot the number of pushes
+    its protoobject has had, as ``min(n, cap) / cap`` in [0, 1] (``features``); ids come from
+    `SelfPerception.protoobject_ids` (kept through occlusions by re-identification).
+    """
+
+    def __init__(self, cap: int = 3) -> None:
+        if cap < 1:
+            raise ValueError(f"PushMemory: cap must be >= 1, got {cap}")
+        self.cap = int(cap)
+        self.counts: dict[int, int] = {}
+
+    def reset(self) -> None:
+        self.counts = {}
+
+    def record(self, option: int, ids: np.ndarray) -> None:
+        """Option ``option`` is about to be played: count a push of its slot's protoobject (if any)."""
+        if 0 <= option < len(ids) and ids[option] >= 0:
+            key = int(ids[option])
+            self.counts[key] = self.counts.get(key, 0) + 1
+
+    def features(self, ids: np.ndarray) -> np.ndarray:
+        """(K,) float32 in [0, 1]: each slot's protoobject's pushes so far (0 for an empty slot)."""
+        return np.array([min(self.counts.get(int(i), 0), self.cap) / self.cap if i >= 0 else 0.0 for i in ids],
+                        dtype=np.float32)
+
+
+def perception_ids(env: gym.Env) -> Callable[[], np.ndarray]:
+    """A function returning the working memory's protoobject ids of the `SelfPerception` inside ``env``."""
+    try:
+        env.get_wrapper_attr("protoobject_ids")
+    except AttributeError as error:
+        raise ValueError("reach options remember their pushes by protoobject id: the env must be wrapped in "
+                         "SelfPerception (its protoobject_ids)") from error
+    return lambda: np.asarray(env.get_wrapper_attr("protoobject_ids"))
+
+
 def camera_unproject(env: gym.Env) -> Unproject:
     """The env's own camera model as a pixel-to-table function (SelfDiscover-v0's ``camera``)."""
     camera = getattr(env.unwrapped, "camera", None)
@@ -285,7 +328,8 @@ class ReachAction(gym.Wrapper):
     The wrapped env must be `SelfPerception`-wrapped SelfDiscover (observation keys ``objects``,
     ``joint_pos`` and ``image``). The returned reward and the reward parts in ``info`` are summed over the
     option's frames; ``info["option_frames"]`` says how many frames it took. An episode end inside the
-    option stops it.
+    option stops it. The observation gains ``pushed`` (K,): each slot's protoobject's pushes so far
+    (`PushMemory`).
     """
 
     def __init__(self, env: gym.Env, config: ReachConfig | None = None) -> None:
@@ -296,20 +340,28 @@ class ReachAction(gym.Wrapper):
                              "'joint_pos' and 'image'")
         k = space.spaces["objects"].shape[0]
         self.options = ReachOptions(camera_unproject(env), k, config)
+        self.memory = PushMemory()
+        self._ids = perception_ids(env)
         self.action_space = spaces.Discrete(self.options.n_options)
+        self.observation_space = spaces.Dict({**space.spaces, PUSHED: spaces.Box(0.0, 1.0, (k,), np.float32)})
         self._obs: dict[str, Any] | None = None
+
+    def _observe(self, obs: dict[str, Any]) -> dict[str, Any]:
+        return {**obs, PUSHED: self.memory.features(self._ids())}
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict]:
         obs, info = self.env.reset(seed=seed, options=options)
         self.options.reset(seed)
+        self.memory.reset()
         self._obs = obs
-        return obs, info
+        return self._observe(obs), info
 
     def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict]:
         if self._obs is None:
             raise ValueError("ReachAction: step() before reset()")
         obs = self._obs
         self.options.start(action, obs)
+        self.memory.record(_option_index(action, self.options.n_options), self._ids())
         parts, frames = RewardParts(), 0
         while True:
             obs, reward, terminated, truncated, info = self.env.step(self.options.act(obs["joint_pos"]))
@@ -320,4 +372,4 @@ class ReachAction(gym.Wrapper):
         self._obs = obs
         info = parts.info(info)
         info["option_frames"] = frames
-        return obs, parts.total, terminated, truncated, info
+        return self._observe(obs), parts.total, terminated, truncated, info

@@ -37,6 +37,8 @@ from torch import nn
 EMPTY_PENALTY = 20.0
 #: The observation key of the object table (rows ``[valid, cx, cy, w, h, p_self, p_usable, p_moving]``).
 OBJECTS = "objects"
+#: Observation keys of shape (K,) read as one more column of the slots' rows when present (reach_action.py).
+SLOT_COLUMNS = ("pushed",)
 
 
 def _check_space(observation_space: gym.Space, action_space: gym.Space | None = None) -> tuple[int, int]:
@@ -54,17 +56,25 @@ def _check_space(observation_space: gym.Space, action_space: gym.Space | None = 
 
 
 class SlotExtractor(BaseFeaturesExtractor):
-    """Flatten the Dict observation with the object table first: ``[objects (K*F), the rest (sorted keys)]``."""
+    """Flatten the Dict observation slots first: ``[slot rows (K x (F + columns)), the rest (sorted keys)]``,
+    where a slot's row is its object-table row followed by its entry of each `SLOT_COLUMNS` key present."""
 
     def __init__(self, observation_space: spaces.Dict) -> None:
         k, f = _check_space(observation_space)
-        self.rest_keys = tuple(sorted(key for key in observation_space.spaces if key != OBJECTS))
-        rest = sum(int(np.prod(observation_space.spaces[key].shape)) for key in self.rest_keys)
-        super().__init__(observation_space, features_dim=k * f + rest)
-        self.n_slots, self.slot_dim, self.context_dim = k, f, rest
+        sub = observation_space.spaces
+        self.columns = tuple(key for key in SLOT_COLUMNS if key in sub)
+        for key in self.columns:
+            if sub[key].shape != (k,):
+                raise ValueError(f"SlotPolicy: {key!r} must have shape ({k},), one entry per slot, got {sub[key].shape}")
+        self.rest_keys = tuple(sorted(key for key in sub if key != OBJECTS and key not in self.columns))
+        rest = sum(int(np.prod(sub[key].shape)) for key in self.rest_keys)
+        row = f + len(self.columns)
+        super().__init__(observation_space, features_dim=k * row + rest)
+        self.n_slots, self.slot_dim, self.context_dim = k, row, rest
 
     def forward(self, observations: dict[str, torch.Tensor]) -> torch.Tensor:
-        parts = [observations[OBJECTS].flatten(1)] + [observations[key].flatten(1) for key in self.rest_keys]
+        rows = torch.cat([observations[OBJECTS]] + [observations[key].unsqueeze(-1) for key in self.columns], dim=2)
+        parts = [rows.flatten(1)] + [observations[key].flatten(1) for key in self.rest_keys]
         return torch.cat(parts, dim=1)
 
 

@@ -44,8 +44,9 @@ import numpy as np
 from selfdisc_gym.agents.action_repeat import ActionRepeat
 from selfdisc_gym.agents.discovery_log import DiscoveryLog
 from selfdisc_gym.agents.hand_action import HandTargetAction, HandTargetConfig, hand_target_velocity
-from selfdisc_gym.agents.observation import POLICY_KEYS, PolicyObservation
-from selfdisc_gym.agents.reach_action import ReachAction, ReachConfig, ReachOptions, camera_unproject
+from selfdisc_gym.agents.observation import PolicyObservation
+from selfdisc_gym.agents.reach_action import (PUSHED, PushMemory, ReachAction, ReachConfig, ReachOptions,
+                                              camera_unproject, perception_ids)
 from selfdisc_gym.agents.scene_sampler import SceneSampler
 
 #: Scenes of the paper (ten discovery experiments, one layout) and the project's extra scenes.
@@ -159,7 +160,7 @@ class SelfDiscoverFactory:
 ACTIONS = ("joint", "hand", "reach")
 
 
-def policy_env(base: gym.Env, action: str = "joint", keys: Sequence[str] = POLICY_KEYS) -> gym.Env:
+def policy_env(base: gym.Env, action: str = "joint", keys: Sequence[str] | None = None) -> gym.Env:
     """Stack the logging, the action space and the policy's observation on a perception-wrapped env."""
     if action not in ACTIONS:
         raise ValueError(f"action must be one of {list(ACTIONS)}, got {action!r}")
@@ -168,7 +169,7 @@ def policy_env(base: gym.Env, action: str = "joint", keys: Sequence[str] = POLIC
         env = HandTargetAction(env, HandTargetConfig())
     elif action == "reach":
         env = ReachAction(env, ReachConfig())
-    return PolicyObservation(env, keys=tuple(keys))
+    return PolicyObservation(env, keys=keys)
 
 
 def frames_per_action(action: str, action_repeat: int) -> int:
@@ -409,7 +410,8 @@ class LearnedPolicy:
     """
 
     def __init__(self, model: Any, observation: PolicyObservation | None, action_repeat: int = 1,
-                 hand: HandTargetConfig | None = None, reach: ReachOptions | None = None) -> None:
+                 hand: HandTargetConfig | None = None, reach: ReachOptions | None = None,
+                 memory: tuple[PushMemory, Callable[[], np.ndarray]] | None = None) -> None:
         if action_repeat < 1:
             raise ValueError(f"LearnedPolicy: action_repeat must be >= 1, got {action_repeat}")
         if hand is not None and reach is not None:
@@ -419,10 +421,13 @@ class LearnedPolicy:
         self.action_repeat = int(action_repeat)
         self.hand = hand
         self.reach = reach
+        self.memory = memory  # (PushMemory, ids getter) for a policy that observes its pushes, as ReachAction
         self._held: np.ndarray | None = None
         self._left = 0
 
     def _decide(self, obs: dict[str, Any]) -> np.ndarray:
+        if self.memory is not None:
+            obs = {**obs, PUSHED: self.memory[0].features(self.memory[1]())}
         policy_obs = obs if self.observation is None else self.observation.observation(obs)
         action, _ = self.model.predict(policy_obs, deterministic=True)
         return np.asarray(action).reshape(self.model.action_space.shape)
@@ -430,7 +435,10 @@ class LearnedPolicy:
     def __call__(self, obs: dict[str, Any]) -> np.ndarray:
         if self.reach is not None:
             if self.reach.done:
-                self.reach.start(self._decide(obs), obs)
+                option = self._decide(obs)
+                if self.memory is not None:
+                    self.memory[0].record(int(np.asarray(option).reshape(-1)[0]), self.memory[1]())
+                self.reach.start(option, obs)
             return self.reach.act(obs["joint_pos"])
         if self._left == 0 or self._held is None:
             self._held = self._decide(obs).astype(np.float32)
@@ -445,6 +453,8 @@ class LearnedPolicy:
         self._held, self._left = None, 0
         if self.reach is not None:
             self.reach.reset(seed)
+        if self.memory is not None:
+            self.memory[0].reset()
 
 
 def load_policy(path: str | Path, env: gym.Env) -> Callable[[dict[str, Any]], np.ndarray]:
@@ -467,12 +477,16 @@ def load_policy(path: str | Path, env: gym.Env) -> Callable[[dict[str, Any]], np
         raise ValueError(f"load_policy: {path} is not a Stable-Baselines3 model zip ({error})") from error
     model = algo.load(path, device="cpu")
     keys = tuple(model.observation_space.spaces)
-    observation = PolicyObservation(env, keys=keys)
+    meta = getattr(model, "selfdisc", None) or {}
+    # a reach policy that observes its pushes sees the observation of ReachAction (which adds them)
+    remembers = PUSHED in keys
+    if remembers and meta.get("action") != "reach":
+        raise ValueError(f"load_policy: {path} observes {PUSHED!r} but was not trained on reach options")
+    observation = PolicyObservation(ReachAction(env) if remembers else env, keys=keys)
     for key in keys:
         want, got = model.observation_space.spaces[key].shape, observation.observation_space.spaces[key].shape
         if want != got:
             raise ValueError(f"load_policy: observation key {key!r} has shape {got}, the policy expects {want}")
-    meta = getattr(model, "selfdisc", None) or {}
     hand, reach = None, None
     if meta.get("action") == "hand":
         fields = {k: tuple(v) if isinstance(v, list) else v for k, v in (meta.get("hand") or {}).items()}
@@ -483,7 +497,8 @@ def load_policy(path: str | Path, env: gym.Env) -> Callable[[dict[str, Any]], np
             raise ValueError(f"load_policy: {path} acts through reach options but does not observe 'objects'")
         k = observation.observation_space.spaces["objects"].shape[0]
         reach = ReachOptions(camera_unproject(env), k, ReachConfig(**fields))
-    return LearnedPolicy(model, observation, int(meta.get("action_repeat", 1)), hand, reach)
+    memory = (PushMemory(), perception_ids(env)) if remembers else None
+    return LearnedPolicy(model, observation, int(meta.get("action_repeat", 1)), hand, reach, memory)
 
 
 # ------------------------------------------------------------------------------------------------- CLI

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import selfdisc_gym  # noqa: F401  (registers SelfDiscover-v0)
-from selfdisc_gym.agents.reach_action import ReachAction, ReachConfig, ReachOptions, camera_unproject
+from selfdisc_gym.agents.reach_action import PushMemory, ReachAction, ReachConfig, ReachOptions, camera_unproject
 from selfdisc_gym.agents.train import LearnedPolicy
 from selfdisc_gym.robot import hand_tip_fk
 from selfdisc_gym.scenes import TABLE_CENTER, TABLE_TOP
@@ -131,6 +131,42 @@ def test_reach_action_runs_one_whole_option_per_step_and_sums_the_reward() -> No
         ReachAction(gym.make("SelfDiscover-v0"))  # not perception-wrapped
 
 
+def test_push_memory_counts_pushes_per_protoobject_id_and_follows_it_to_another_slot() -> None:
+    memory = PushMemory(cap=2)
+    ids = np.array([7, -1, 3, -1, -1, -1])
+    memory.record(0, ids)
+    memory.record(1, ids)  # an empty slot: nothing to remember
+    memory.record(K, ids)  # the sweep pushes no protoobject
+    np.testing.assert_allclose(memory.features(ids), [0.5, 0, 0, 0, 0, 0])
+    memory.record(0, ids)
+    memory.record(0, ids)  # capped at 2 pushes
+    moved = np.array([3, -1, -1, -1, 7, -1])  # protoobject 7 now sits in slot 4
+    np.testing.assert_allclose(memory.features(moved), [0, 0, 0, 0, 1.0, 0])
+    memory.reset()
+    assert not memory.features(moved).any()
+
+
+def test_reach_action_observes_which_protoobjects_it_pushed() -> None:
+    from selfdisc_gym.wrappers import SelfPerception
+
+    env = ReachAction(SelfPerception(gym.make("SelfDiscover-v0", max_episode_steps=400)))
+    try:
+        assert env.observation_space["pushed"].shape == (K,)
+        obs, _ = env.reset(seed=0, options={"scene": "paper-6"})
+        assert not obs["pushed"].any()
+        slot = int(np.flatnonzero(obs["objects"][:, 0] > 0.5)[0])
+        pushed_id = int(env.get_wrapper_attr("protoobject_ids")[slot])
+        obs, *_ = env.step(slot)
+        ids = env.get_wrapper_attr("protoobject_ids")
+        expect = np.where(ids == pushed_id, 1.0 / 3.0, 0.0)
+        assert expect.any()  # the pushed protoobject is still attended after its push
+        np.testing.assert_allclose(obs["pushed"], expect, atol=1e-6)
+        obs, _ = env.reset(seed=1, options={"scene": "paper-6"})
+        assert not obs["pushed"].any()  # a new episode forgets
+    finally:
+        env.close()
+
+
 class _CountingModel:
     """Stands in for an SB3 model: always chooses the sweep, counts its decisions."""
 
@@ -182,6 +218,8 @@ def test_selfdisc_train_on_reach_options_saves_a_policy_that_replays_them(tmp_pa
     try:
         policy = make_policy(str(out / "model.zip"), env, seed=0)
         assert policy.reach is not None and policy.hand is None and policy.action_repeat == 1
+        assert policy.memory is not None  # it observed its pushes in training, so it does here too
+        assert "pushed" in policy.model.observation_space.spaces
         obs, _ = env.reset(seed=0, options={"scene": "paper-6"})
         policy.reset(seed=0)
         for _ in range(40):

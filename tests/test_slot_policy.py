@@ -21,6 +21,7 @@ class _Slots(gym.Env):
     """Random object tables (about a third of the slots empty); the reward pays for option 2."""
 
     observation_space = spaces.Dict({"objects": spaces.Box(0, 1, (K, 8), np.float32),
+                                     "pushed": spaces.Box(0, 1, (K,), np.float32),
                                      "touching": spaces.Box(0, 1, (1,), np.float32)})
     action_space = spaces.Discrete(K + 1)
 
@@ -31,7 +32,8 @@ class _Slots(gym.Env):
     def _obs(self) -> dict[str, np.ndarray]:
         rows = self.np_random.random((K, 8)).astype(np.float32)
         rows[:, 0] = rows[:, 0] > 0.3
-        return {"objects": rows, "touching": np.zeros(1, np.float32)}
+        pushed = (self.np_random.integers(0, 4, K) / 3).astype(np.float32)
+        return {"objects": rows, "pushed": pushed, "touching": np.zeros(1, np.float32)}
 
     def step(self, action: Any) -> tuple[dict, float, bool, bool, dict]:
         return self._obs(), float(int(action) == 2), False, False, {}
@@ -57,10 +59,25 @@ def test_the_choice_follows_the_slots_content_not_their_order(model: Any) -> Non
     obs["objects"][:, 0] = 1.0  # all valid, so that every slot's score counts
     perm = np.array([3, 1, 0, 5, 2, 4])
     p = _probs(model, obs)
-    q = _probs(model, {"objects": obs["objects"][perm], "touching": obs["touching"]})
+    q = _probs(model, {"objects": obs["objects"][perm], "pushed": obs["pushed"][perm], "touching": obs["touching"]})
     assert np.ptp(p[:K]) > 1e-4  # the slots are scored differently ...
     np.testing.assert_allclose(q[:K], p[:K][perm], rtol=1e-5, atol=1e-7)  # ... by what they hold
     assert q[K] == pytest.approx(p[K], rel=1e-5)  # the sweep does not depend on the order either
+
+
+def test_the_pushes_are_a_column_of_each_slots_row(model: Any) -> None:
+    extractor = model.policy.features_extractor
+    assert extractor.columns == ("pushed",) and extractor.slot_dim == 9 and extractor.rest_keys == ("touching",)
+    obs, _ = _Slots().reset(seed=4)
+    obs["objects"][:, 0] = 1.0
+    obs["pushed"][:] = 0.0
+    before = _probs(model, obs)
+    obs["pushed"][2] = 1.0  # only slot 2's row changes ...
+    after = _probs(model, obs)
+    others = [0, 1, 3, 4, 5]
+    ratio = after[others] / before[others]
+    np.testing.assert_allclose(ratio, ratio[0], rtol=1e-5)  # ... so only slot 2's logit (and the sweep's) moves
+    assert abs(after[2] - before[2]) > 1e-6
 
 
 def test_an_empty_slot_is_never_chosen(model: Any) -> None:

@@ -96,6 +96,7 @@ class SelfPerception(gym.Wrapper):
         self._n_motion = self._motion_size(space)
         h, w = self._image_shape
         self.stack: PerceptionStack | None = None
+        self._ids = np.full(self.config.attention.n_slots, -1, dtype=np.int64)
         if self._n_motion is not None:
             self.stack = PerceptionStack((h, w), self._n_motion, self.config)
         d = self.config.visual_field.decimation
@@ -195,7 +196,9 @@ class SelfPerception(gym.Wrapper):
             ee = np.asarray(ee, dtype=np.float64).reshape(-1)
             if ee.shape != (2,):
                 raise ValueError(f"sensor 'ee_uv' must give 2 numbers (u, v), got shape {ee.shape}")
-        return self.stack.step(img, motion, force, prox, ee)
+        p = self.stack.step(img, motion, force, prox, ee)
+        self._ids = np.where(p.valid, p.ids, -1).astype(np.int64)
+        return p
 
     def _augment(self, obs: dict[str, Any], p: Percept) -> dict[str, Any]:
         h, w = self._image_shape
@@ -238,6 +241,13 @@ class SelfPerception(gym.Wrapper):
             "saliency": p.saliency, "v_m": p.v_m.astype(np.float32), "reward_terms": dict(terms),
             "timings": dict(p.timings),
         }
+
+    @property
+    def protoobject_ids(self) -> np.ndarray:
+        """(K,) int64: the id of the protoobject in each working-memory slot (-1: empty), as of the last
+        observation; the same ids as ``info["perception"]["protoobjects"]``, kept through occlusions by
+        re-identification. An agent can remember what it did to which protoobject by them."""
+        return self._ids.copy()
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         obs, info = self.env.reset(seed=seed, options=options)
