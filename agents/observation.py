@@ -30,9 +30,6 @@ from gymnasium import spaces
 POLICY_KEYS: tuple[str, ...] = (
     "self_map", "objects", "body_moving", "touching", "joint_pos", "joint_vel", "ee_uv",
 )
-#: Keys the policy also observes by default when the wrapped env has them: ``pushed`` (K,), each
-#: working-memory slot's protoobject's pushes so far, added by `reach_action.ReachAction`.
-OPTIONAL_KEYS: tuple[str, ...] = ("pushed",)
 #: Keys rescaled from their finite Box bounds to [-1, 1].
 _BOUNDED_KEYS = ("joint_pos", "joint_vel")
 #: Range of the end effector's pixel as a fraction of the image (it may be out of view).
@@ -46,8 +43,8 @@ class PolicyObservation(gym.ObservationWrapper):
 
     Args:
         env: an env whose observation is the `SelfPerception` Dict (it must hold every key of ``keys``).
-        keys: the observation keys to keep (default: ``POLICY_KEYS``, and those of ``OPTIONAL_KEYS`` the
-            env has); ``"image"`` is accepted for a pixel policy but is not a default.
+        keys: the observation keys to keep (default: ``POLICY_KEYS``); ``"image"`` is accepted for a pixel
+            policy, and ``"pushed"`` (`reach_action.ReachAction`) for `SlotPolicy`, but neither is a default.
         map_pool: the self map's pooling factor (1: none); the map's sides must be divisible by it.
 
     Raises:
@@ -55,7 +52,7 @@ class PolicyObservation(gym.ObservationWrapper):
             does not divide the self map.
     """
 
-    def __init__(self, env: gym.Env, keys: tuple[str, ...] | list[str] | None = None, map_pool: int = MAP_POOL) -> None:
+    def __init__(self, env: gym.Env, keys: tuple[str, ...] | list[str] = POLICY_KEYS, map_pool: int = MAP_POOL) -> None:
         super().__init__(env)
         if not isinstance(map_pool, int) or map_pool < 1:
             raise ValueError(f"PolicyObservation: map_pool must be a positive integer, got {map_pool!r}")
@@ -63,8 +60,6 @@ class PolicyObservation(gym.ObservationWrapper):
         space = env.observation_space
         if not isinstance(space, spaces.Dict):
             raise ValueError(f"PolicyObservation: observation_space must be a Dict, got {type(space).__name__}")
-        if keys is None:
-            keys = POLICY_KEYS + tuple(k for k in OPTIONAL_KEYS if k in space.spaces)
         keys = tuple(keys)
         if not keys:
             raise ValueError("PolicyObservation: keys must name at least one observation key")

@@ -18,7 +18,8 @@ Sets, Zaheer et al. 2017):
 so that whatever the scorer learns about one slot holds for all, and an empty slot (a wasted decision
 in `ReachOptions`) is all but excluded by construction. The value function is the usual MLP over all
 inputs. Everything else is Stable-Baselines3's PPO (`ActorCriticPolicy`): ``selfdisc train --policy-net
-slot`` (the default with ``--action reach``) passes this class instead of ``"MultiInputPolicy"``.
+slot`` passes this class instead of ``"MultiInputPolicy"`` (the default; the two are compared in
+``docs/TRAINING.md``).
 """
 
 from __future__ import annotations

@@ -44,7 +44,7 @@ import numpy as np
 from selfdisc_gym.agents.action_repeat import ActionRepeat
 from selfdisc_gym.agents.discovery_log import DiscoveryLog
 from selfdisc_gym.agents.hand_action import HandTargetAction, HandTargetConfig, hand_target_velocity
-from selfdisc_gym.agents.observation import PolicyObservation
+from selfdisc_gym.agents.observation import POLICY_KEYS, PolicyObservation
 from selfdisc_gym.agents.reach_action import (PUSHED, PushMemory, ReachAction, ReachConfig, ReachOptions,
                                               camera_unproject, perception_ids)
 from selfdisc_gym.agents.scene_sampler import SceneSampler
@@ -96,7 +96,7 @@ class TrainSettings:
     """Everything one training run depends on (written to ``train.json``)."""
 
     algo: str = "ppo"  # "ppo" (default) or "sac"
-    timesteps: int = 4_000  # policy decisions (SB3 timesteps) over all workers (a reach option is ~60-150 frames)
+    timesteps: int = 2_000  # policy decisions (SB3 timesteps) over all workers (a reach option is ~60-150 frames)
     seed: int = 0  # seeds the algorithm and the workers (worker i gets seed + i)
     out: Path = Path("runs/train")  # output directory
     scenes: tuple[str, ...] = TRAIN_SCENES  # training scenes, one drawn per episode
@@ -104,7 +104,7 @@ class TrainSettings:
     episode_steps: int = 450  # training episode length in frames (TimeLimit); the evaluation uses 900
     action_repeat: int = 5  # joint/hand actions: frames each is held (ActionRepeat; LearnedPolicy replays it): 6 Hz
     action: str = "reach"  # "reach": options (reach_action.py); "hand": hand targets (hand_action.py); "joint": joint velocities
-    policy_net: str = "auto"  # "slot": SlotPolicy (slot_policy.py, reach options only); "mlp": SB3's MultiInputPolicy; "auto": slot for reach
+    policy_net: str = "mlp"  # "mlp": SB3's MultiInputPolicy; "slot": SlotPolicy (slot_policy.py, reach options with PPO); docs/TRAINING.md
     eval_scenes: tuple[str, ...] = EVAL_SCENES  # held-out scenes of the training-time evaluation
     eval_seeds: tuple[int, ...] = EVAL_SEEDS  # held-out seeds of the training-time evaluation
     eval_steps: int = 300  # frames per held-out evaluation episode (stops early once all are discovered)
@@ -160,7 +160,7 @@ class SelfDiscoverFactory:
 ACTIONS = ("joint", "hand", "reach")
 
 
-def policy_env(base: gym.Env, action: str = "joint", keys: Sequence[str] | None = None) -> gym.Env:
+def policy_env(base: gym.Env, action: str = "joint", keys: Sequence[str] = POLICY_KEYS) -> gym.Env:
     """Stack the logging, the action space and the policy's observation on a perception-wrapped env."""
     if action not in ACTIONS:
         raise ValueError(f"action must be one of {list(ACTIONS)}, got {action!r}")
@@ -169,7 +169,7 @@ def policy_env(base: gym.Env, action: str = "joint", keys: Sequence[str] | None 
         env = HandTargetAction(env, HandTargetConfig())
     elif action == "reach":
         env = ReachAction(env, ReachConfig())
-    return PolicyObservation(env, keys=keys)
+    return PolicyObservation(env, keys=tuple(keys))
 
 
 def frames_per_action(action: str, action_repeat: int) -> int:
@@ -178,7 +178,7 @@ def frames_per_action(action: str, action_repeat: int) -> int:
 
 
 def _worker_env(factory: Callable[[], gym.Env], action_repeat: int = 1, action: str = "joint",
-                monitor: bool = True) -> gym.Env:
+                monitor: bool = True, keys: Sequence[str] = POLICY_KEYS) -> gym.Env:
     """Worker entry point: limit native threads, build the env, hold actions, add SB3's Monitor."""
     try:
         import cv2
@@ -186,7 +186,7 @@ def _worker_env(factory: Callable[[], gym.Env], action_repeat: int = 1, action: 
         cv2.setNumThreads(1)
     except ImportError:  # pragma: no cover - opencv is a dependency
         pass
-    env = policy_env(factory(), action)
+    env = policy_env(factory(), action, keys)
     if action_repeat > 1:
         env = ActionRepeat(env, action_repeat)
     if monitor:
@@ -196,22 +196,23 @@ def _worker_env(factory: Callable[[], gym.Env], action_repeat: int = 1, action: 
     return env
 
 
-def make_vec_env(factory: Callable[[], gym.Env], n_envs: int, action_repeat: int = 1, action: str = "joint") -> Any:
+def make_vec_env(factory: Callable[[], gym.Env], n_envs: int, action_repeat: int = 1, action: str = "joint",
+                 keys: Sequence[str] = POLICY_KEYS) -> Any:
     """`SubprocVecEnv` of ``n_envs`` workers (forkserver), or an in-process `DummyVecEnv` for one."""
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
     if n_envs < 1:
         raise ValueError(f"n_envs must be >= 1, got {n_envs}")
-    fns = [functools.partial(_worker_env, factory, action_repeat, action) for _ in range(n_envs)]
+    fns = [functools.partial(_worker_env, factory, action_repeat, action, keys=tuple(keys)) for _ in range(n_envs)]
     return DummyVecEnv(fns) if n_envs == 1 else SubprocVecEnv(fns)
 
 
 # --------------------------------------------------------------------------------------------- training
 
 
-#: The policy networks: ``slot`` (one scorer shared by the working memory's slots, slot_policy.py) or
-#: ``mlp`` (SB3's MultiInputPolicy over the flattened observation); ``auto`` is slot for reach options.
-POLICY_NETS = ("auto", "slot", "mlp")
+#: The policy networks: ``mlp`` (SB3's MultiInputPolicy over the flattened observation) or ``slot`` (one
+#: scorer shared by the working memory's slots, which also observes its pushes; slot_policy.py).
+POLICY_NETS = ("mlp", "slot")
 
 
 def policy_net(settings: TrainSettings) -> str:
@@ -219,12 +220,15 @@ def policy_net(settings: TrainSettings) -> str:
     if settings.policy_net not in POLICY_NETS:
         raise ValueError(f"policy_net must be one of {list(POLICY_NETS)}, got {settings.policy_net!r}")
     net = settings.policy_net
-    if net == "auto":
-        net = "slot" if settings.action == "reach" and settings.algo == "ppo" else "mlp"
     if net == "slot" and (settings.action != "reach" or settings.algo != "ppo"):
         raise ValueError("policy_net 'slot' scores reach options with PPO: it needs --action reach and --algo ppo, "
                          f"got --action {settings.action} --algo {settings.algo}")
     return net
+
+
+def policy_keys(settings: TrainSettings) -> tuple[str, ...]:
+    """What the policy observes: ``POLICY_KEYS``, and for `SlotPolicy` also its pushes (``pushed``)."""
+    return POLICY_KEYS + ((PUSHED,) if policy_net(settings) == "slot" else ())
 
 
 def policy_class(settings: TrainSettings) -> Any:
@@ -284,7 +288,8 @@ def train(
     policy = policy_class(settings)
     started = time.perf_counter()
     repeat = frames_per_action(settings.action, settings.action_repeat)
-    venv = make_vec_env(factory, settings.n_envs, repeat, settings.action)
+    keys = policy_keys(settings)
+    venv = make_vec_env(factory, settings.n_envs, repeat, settings.action, keys)
     try:
         model = algo_class(
             policy,
@@ -306,7 +311,7 @@ def train(
         reward_log = RewardPartsCallback(settings.intrinsic_weight)
         episodes = [(scene, seed) for scene in settings.eval_scenes for seed in settings.eval_seeds]
         evaluation = DiscoveryEvalCallback(
-            functools.partial(policy_env_from, eval_factory, settings.action),
+            functools.partial(policy_env_from, eval_factory, settings.action, keys),
             episodes,
             settings.eval_steps,
             settings.eval_freq if settings.eval_freq > 0 else settings.timesteps + 1,
@@ -345,9 +350,9 @@ def train(
     return summary
 
 
-def policy_env_from(factory: Callable[[], gym.Env], action: str = "joint") -> gym.Env:
+def policy_env_from(factory: Callable[[], gym.Env], action: str = "joint", keys: Sequence[str] = POLICY_KEYS) -> gym.Env:
     """The evaluation env: ``factory()`` with `DiscoveryLog`, the action space and `PolicyObservation`."""
-    return policy_env(factory(), action)
+    return policy_env(factory(), action, keys)
 
 
 def command_for(settings: TrainSettings) -> str:
@@ -557,7 +562,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--episode-steps", type=int, default=d.episode_steps, help="training episode length (default: %(default)s)")
     parser.add_argument("--action-repeat", type=int, default=d.action_repeat, help="frames each joint/hand action is held; reach options are already extended in time (default: %(default)s)")
     parser.add_argument("--action", choices=ACTIONS, default=d.action, help="reach options on the working memory's protoobjects, hand targets or joint velocities (default: %(default)s)")
-    parser.add_argument("--policy-net", choices=POLICY_NETS, default=d.policy_net, help="policy network: one scorer shared by the working memory's slots (slot, reach options only), SB3's MLP (mlp), or slot for reach options and mlp otherwise (auto) (default: %(default)s)")
+    parser.add_argument("--policy-net", choices=POLICY_NETS, default=d.policy_net, help="policy network: SB3's MLP (mlp), or one scorer shared by the working memory's slots that also observes its pushes (slot; reach options with PPO) (default: %(default)s)")
     parser.add_argument("--eval-scenes", type=_names, default=d.eval_scenes, help="held-out scenes for the evaluation callback (default: " + ",".join(d.eval_scenes) + ")")
     parser.add_argument("--eval-seeds", type=_seeds, default=d.eval_seeds, help="held-out seeds (default: " + ",".join(map(str, d.eval_seeds)) + ")")
     parser.add_argument("--eval-steps", type=int, default=d.eval_steps, help="steps per held-out episode (default: %(default)s)")

@@ -29,7 +29,7 @@ SelfDiscover-v0:
     - selfdisc_gym.agents.reach_action.ReachAction
     - selfdisc_gym.agents.observation.PolicyObservation
   n_envs: 2
-  n_timesteps: !!float 4e3
+  n_timesteps: !!float 2e3
   policy: 'MultiInputPolicy'
   n_steps: 64
   batch_size: 64

@@ -196,13 +196,14 @@ def test_learned_policy_decides_once_per_option_and_outputs_joint_velocities(env
     wrapped.close()
 
 
-def test_selfdisc_train_on_reach_options_saves_a_policy_that_replays_them(tmp_path: Any) -> None:
+@pytest.mark.parametrize("net", ["mlp", "slot"])
+def test_selfdisc_train_on_reach_options_saves_a_policy_that_replays_them(tmp_path: Any, net: str) -> None:
     from selfdisc_gym.agents.cli import main
     from selfdisc_gym.agents.policies import make_policy
     from selfdisc_gym.wrappers import SelfPerception
 
     out = tmp_path / "reach"
-    code = main(["train", "--action", "reach", "--timesteps", "16", "--out", str(out), "--n-envs", "1",
+    code = main(["train", "--action", "reach", "--policy-net", net, "--timesteps", "16", "--out", str(out), "--n-envs", "1",
                  "--episode-steps", "120", "--eval-scenes", "paper-6", "--eval-steps", "120", "--eval-freq", "16",
                  "--checkpoint-freq", "16", "--no-progress", "--hp", "n_steps=8", "--hp", "batch_size=8",
                  "--hp", "n_epochs=1"])
@@ -218,8 +219,8 @@ def test_selfdisc_train_on_reach_options_saves_a_policy_that_replays_them(tmp_pa
     try:
         policy = make_policy(str(out / "model.zip"), env, seed=0)
         assert policy.reach is not None and policy.hand is None and policy.action_repeat == 1
-        assert policy.memory is not None  # it observed its pushes in training, so it does here too
-        assert "pushed" in policy.model.observation_space.spaces
+        # the slot scorer observed its pushes in training, so it does here too; the MLP does not
+        assert (policy.memory is not None) == (net == "slot") == ("pushed" in policy.model.observation_space.spaces)
         obs, _ = env.reset(seed=0, options={"scene": "paper-6"})
         policy.reset(seed=0)
         for _ in range(40):

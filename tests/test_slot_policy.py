@@ -112,10 +112,14 @@ def test_slot_policy_rejects_spaces_it_cannot_score() -> None:
             PPO(SlotPolicy, env, device="cpu")
 
 
-def test_policy_net_is_the_slot_scorer_for_reach_options_and_the_mlp_otherwise() -> None:
-    assert policy_net(TrainSettings()) == "slot" and policy_class(TrainSettings()) is SlotPolicy
-    assert policy_net(TrainSettings(action="hand")) == "mlp"
-    assert policy_class(TrainSettings(policy_net="mlp")) == "MultiInputPolicy"
+def test_policy_net_slot_scores_reach_options_and_observes_the_pushes() -> None:
+    from selfdisc_gym.agents.observation import POLICY_KEYS
+    from selfdisc_gym.agents.train import policy_keys
+
+    slot = TrainSettings(policy_net="slot")
+    assert policy_net(slot) == "slot" and policy_class(slot) is SlotPolicy
+    assert policy_keys(slot) == (*POLICY_KEYS, "pushed")
+    assert policy_class(TrainSettings()) == "MultiInputPolicy" and policy_keys(TrainSettings()) == POLICY_KEYS
     with pytest.raises(ValueError, match="--action reach"):
         policy_net(TrainSettings(action="joint", policy_net="slot"))
     with pytest.raises(ValueError, match="policy_net must be one of"):
