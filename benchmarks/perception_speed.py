@@ -3,7 +3,9 @@
 Runs SelfDiscover-v0 with the naive motion at 160x120 and 320x240, records the observations, then
 feeds them through ``PerceptionStack`` (the math of ``SelfPerception`` without the Gymnasium
 adapter) and prints, per image size, the median time per frame of the whole stack and of each layer
-beside the env's own median step time measured in the same run, and their ratio.
+beside the env's own median step time measured in the same run, and their ratio; and, as a reference
+measured in the same run on the same frames, the stack with re-identification off
+(``AttentionConfig(recall_frames=0)``, the default before it was switched on).
 Target (issue 3): at most 2 ms per frame at 160x120.
 
     python benchmarks/perception_speed.py [--steps 300] [--repeats 5] [--sizes 160x120,320x240]
@@ -15,13 +17,14 @@ from __future__ import annotations
 
 import argparse
 import time
+from dataclasses import replace
 
 import gymnasium as gym
 import numpy as np
 
 import selfdisc_gym  # noqa: F401  (registers SelfDiscover-v0)
 from selfdisc_gym.agents.naive import NaiveMotion
-from selfdisc_gym.wrappers import PerceptionStack
+from selfdisc_gym.wrappers import PerceptionConfig, PerceptionStack
 from selfdisc_gym.wrappers.perception import LAYERS
 
 
@@ -37,17 +40,24 @@ def measure(width: int, height: int, steps: int, seed: int, repeats: int) -> dic
         env_times.append(time.perf_counter() - t0)
         frames.append(obs)
     env.close()
+    # the defaults, and re-identification off as a reference, passes interleaved so both see the same load
+    default = PerceptionConfig()
+    no_recall = replace(default, attention=replace(default.attention, recall_frames=0))
     totals, layers = [], {name: [] for name in LAYERS}
+    reference: list[float] = []
     for _ in range(repeats):  # fresh beliefs each pass; the first frame (no history) is left out
-        stack = PerceptionStack((height, width), frames[0]["accel"].size)
-        for n, o in enumerate(frames):
-            t0 = time.perf_counter()
-            p = stack.step(o["image"], o["accel"], o["force"], o["proximity"], o["ee_uv"])
-            if n:
-                totals.append(time.perf_counter() - t0)
-                for name in LAYERS:
-                    layers[name].append(p.timings[name])
-    out = {"env_step": float(np.median(env_times)) * 1e3, "perception": float(np.median(totals)) * 1e3}
+        for config, sink in ((default, totals), (no_recall, reference)):
+            stack = PerceptionStack((height, width), frames[0]["accel"].size, config)
+            for n, o in enumerate(frames):
+                t0 = time.perf_counter()
+                p = stack.step(o["image"], o["accel"], o["force"], o["proximity"], o["ee_uv"])
+                if n:
+                    sink.append(time.perf_counter() - t0)
+                    if sink is totals:
+                        for name in LAYERS:
+                            layers[name].append(p.timings[name])
+    out = {"env_step": float(np.median(env_times)) * 1e3, "perception": float(np.median(totals)) * 1e3,
+           "no_recall": float(np.median(reference)) * 1e3}
     out.update({name: float(np.median(v)) * 1e3 for name, v in layers.items()})
     return out
 
@@ -64,7 +74,8 @@ def main() -> None:
         r = measure(w, h, args.steps, args.seed, args.repeats)
         print(f"{w}x{h}: perception {r['perception']:.3f} ms/frame (median of {args.repeats} x {args.steps}), "
               f"env step {r['env_step']:.3f} ms, perception/env = {r['perception'] / r['env_step']:.2f}, "
-              f"wrapped env ~{1e3 / (r['perception'] + r['env_step']):.0f} steps/s")
+              f"wrapped env ~{1e3 / (r['perception'] + r['env_step']):.0f} steps/s; re-identification off "
+              f"{r['no_recall']:.3f} ms (defaults / off = {r['perception'] / r['no_recall']:.2f})")
         for name in LAYERS:
             print(f"    {name:13s} {r[name]:.3f} ms")
 
