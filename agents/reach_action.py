@@ -134,12 +134,13 @@ class ReachOptions:
             self.rng = np.random.default_rng(seed)
         self._plan, self._wait, self._frames, self._elapsed, self._tips = [], 0, 0, 0, []
 
-    def start(self, option: Any, obs: dict[str, Any]) -> None:
+    def start(self, option: Any, obs: dict[str, Any]) -> int:
         """`begin` from `SelfPerception`'s observation (its ``objects``, ``image`` and ``joint_pos``)."""
-        self.begin(option, obs["objects"], np.shape(obs["image"])[:2], obs["joint_pos"])
+        return self.begin(option, obs["objects"], np.shape(obs["image"])[:2], obs["joint_pos"])
 
-    def begin(self, option: Any, objects: np.ndarray, image_shape: tuple[int, int], joint_pos: np.ndarray) -> None:
-        """Plan option ``option`` from the current object table (K, 8) and the image's (H, W)."""
+    def begin(self, option: Any, objects: np.ndarray, image_shape: tuple[int, int], joint_pos: np.ndarray) -> int:
+        """Plan option ``option`` from the current object table (K, 8) and the image's (H, W); return
+        the option's index (validated)."""
         k = _option_index(option, self.n_options)
         rows = np.asarray(objects, dtype=np.float64)
         if rows.ndim != 2 or rows.shape[0] != self.n_slots or rows.shape[1] < 3:
@@ -158,7 +159,7 @@ class ReachOptions:
             start, end = np.array([x, ys[0]]), np.array([x, ys[1]])
         elif rows[k, 0] < 0.5:  # an empty slot: nothing to reach
             self._wait = c.wait_frames
-            return
+            return k
         else:
             h, w = image_shape
             uv = np.array([rows[k, 1] * w, rows[k, 2] * h])
@@ -176,6 +177,7 @@ class ReachOptions:
         self._add(np.r_[start, low], np.r_[end, low], c.push_speed)
         self._add(np.r_[end, low], np.r_[end, up], c.travel_speed)
         self._add(np.r_[end, up], np.asarray(c.rest), c.travel_speed)
+        return k
 
     def _add(self, a: np.ndarray, b: np.ndarray, speed: float) -> None:
         self._plan.append(self._waypoint(a, b, speed))
@@ -360,8 +362,7 @@ class ReachAction(gym.Wrapper):
         if self._obs is None:
             raise ValueError("ReachAction: step() before reset()")
         obs = self._obs
-        self.options.start(action, obs)
-        self.memory.record(_option_index(action, self.options.n_options), self._ids())
+        self.memory.record(self.options.start(action, obs), self._ids())
         parts, frames = RewardParts(), 0
         while True:
             obs, reward, terminated, truncated, info = self.env.step(self.options.act(obs["joint_pos"]))

@@ -440,10 +440,9 @@ class LearnedPolicy:
     def __call__(self, obs: dict[str, Any]) -> np.ndarray:
         if self.reach is not None:
             if self.reach.done:
-                option = self._decide(obs)
+                option = self.reach.start(self._decide(obs), obs)
                 if self.memory is not None:
-                    self.memory[0].record(int(np.asarray(option).reshape(-1)[0]), self.memory[1]())
-                self.reach.start(option, obs)
+                    self.memory[0].record(option, self.memory[1]())
             return self.reach.act(obs["joint_pos"])
         if self._left == 0 or self._held is None:
             self._held = self._decide(obs).astype(np.float32)

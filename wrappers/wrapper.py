@@ -96,7 +96,6 @@ class SelfPerception(gym.Wrapper):
         self._n_motion = self._motion_size(space)
         h, w = self._image_shape
         self.stack: PerceptionStack | None = None
-        self._ids = np.full(self.config.attention.n_slots, -1, dtype=np.int64)
         if self._n_motion is not None:
             self.stack = PerceptionStack((h, w), self._n_motion, self.config)
         d = self.config.visual_field.decimation
@@ -196,9 +195,7 @@ class SelfPerception(gym.Wrapper):
             ee = np.asarray(ee, dtype=np.float64).reshape(-1)
             if ee.shape != (2,):
                 raise ValueError(f"sensor 'ee_uv' must give 2 numbers (u, v), got shape {ee.shape}")
-        p = self.stack.step(img, motion, force, prox, ee)
-        self._ids = np.where(p.valid, p.ids, -1).astype(np.int64)
-        return p
+        return self.stack.step(img, motion, force, prox, ee)
 
     def _augment(self, obs: dict[str, Any], p: Percept) -> dict[str, Any]:
         h, w = self._image_shape
@@ -247,7 +244,10 @@ class SelfPerception(gym.Wrapper):
         """(K,) int64: the id of the protoobject in each working-memory slot (-1: empty), as of the last
         observation; the same ids as ``info["perception"]["protoobjects"]``, kept through occlusions by
         re-identification. An agent can remember what it did to which protoobject by them."""
-        return self._ids.copy()
+        if self.stack is None:  # nothing perceived yet
+            return np.full(self.config.attention.n_slots, -1, dtype=np.int64)
+        att = self.stack.attention
+        return np.where(att.valid, att.ids, -1).astype(np.int64)
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         obs, info = self.env.reset(seed=seed, options=options)
