@@ -15,7 +15,7 @@ from selfdisc_gym import robot as robot_mod
 from selfdisc_gym.camera import Camera, CameraConfig
 from selfdisc_gym.objects import build_object, build_stage
 from selfdisc_gym.robot import N_JOINTS, VELOCITY_LIMITS, Robot
-from selfdisc_gym.scenes import SCENE_NAMES, ObjectSpec, resolve_scene, validate_scene
+from selfdisc_gym.scenes import ObjectSpec, is_scene_name, resolve_scene, unknown_scene_message, validate_scene
 from selfdisc_gym.skin import Skin, SkinConfig
 from selfdisc_gym.world import ROBOT_GROUP, WORLD_GROUP, PhysicsConfig, World
 
@@ -155,8 +155,8 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
         except (TypeError, ValueError):
             raise ValueError(f"image_size must be (width, height), got {image_size!r}") from None
         if isinstance(scene, str):
-            if scene not in SCENE_NAMES:
-                raise ValueError(f"unknown scene {scene!r}; known scenes: {', '.join(SCENE_NAMES)}")
+            if not is_scene_name(scene):
+                raise ValueError(unknown_scene_message(scene))
         else:
             validate_scene(scene)
         if min(image_noise, light_variation) < 0:
