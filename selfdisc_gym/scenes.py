@@ -104,12 +104,13 @@ def _is_number(v: Any) -> bool:
     return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, (bool, np.bool_))
 
 
-def _floats(value: Any, n: int, field: str, index: int) -> tuple[float, ...]:
-    """``n`` finite numbers from a number (n = 1) or a list / tuple / 1-D array; strings and bools refused."""
-    items = [value] if n == 1 and _is_number(value) else value
+def _floats(value: Any, n: int, field: str, index: int, scalar: bool = False) -> tuple[float, ...]:
+    """A list / tuple / 1-D array of ``n`` finite numbers (one number alone if n = 1), or with ``scalar``
+    exactly one number; strings and bools are refused."""
+    items = [value] if n == 1 and _is_number(value) else None if scalar else value
     if isinstance(items, np.ndarray) and items.ndim == 1 and items.dtype.kind in "iuf":
         items = items.tolist()
-    what = "a finite number" if n == 1 else f"{n} finite numbers"
+    what = "a finite number" if scalar else f"{n} finite numbers"
     if not isinstance(items, (list, tuple)) or len(items) != n or not all(_is_number(v) for v in items):
         raise ValueError(f"object {index}: {field!r} must be {what}, got {value!r}")
     out = tuple(float(v) for v in items)
@@ -161,12 +162,12 @@ def validate_spec(spec: Any, index: int = 0) -> ObjectSpec:
     if "mass" in spec:
         if kind != "movable":
             raise ValueError(f"object {index}: 'mass' is for movable objects only; a {kind} object has none")
-        (mass,) = _floats(spec["mass"], 1, "mass", index)
+        (mass,) = _floats(spec["mass"], 1, "mass", index, scalar=True)
         if not 0.0 < mass <= _MAX_MASS:
             raise ValueError(f"object {index}: 'mass' must lie in (0, {_MAX_MASS}] kg, got {mass}")
     yaw = 0.0
     if "yaw" in spec:
-        (yaw,) = _floats(spec["yaw"], 1, "yaw", index)
+        (yaw,) = _floats(spec["yaw"], 1, "yaw", index, scalar=True)
         if abs(yaw) > _MAX_YAW:
             raise ValueError(f"object {index}: 'yaw' must lie in [-{_MAX_YAW}, {_MAX_YAW}] rad, got {yaw}")
     name = spec.get("name", f"{kind} {shape} {index}")

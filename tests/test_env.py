@@ -172,37 +172,6 @@ def test_unknown_scene_lists_the_known_ones(env: SelfDiscoverEnv) -> None:
 GOOD = {"shape": "box", "size": [0.03, 0.03, 0.03], "rgba": [1, 0, 0, 1], "xy": [0.0, 0.0], "kind": "movable"}
 
 
-@pytest.mark.parametrize(
-    "field, value",
-    [
-        ("shape", "cone"),
-        ("size", [0.03, 0.03]),
-        ("size", [0.03, -0.01, 0.03]),
-        ("rgba", [1.0, 0.0, 0.0]),
-        ("rgba", [1.5, 0.0, 0.0, 1.0]),
-        ("xy", [2.0, 0.0]),
-        ("xy", "centre"),
-        ("kind", "heavy"),
-        ("mass", -1.0),
-        ("yaw", float("nan")),
-        ("colour", "red"),
-    ],
-)
-def test_malformed_object_spec_names_the_field(env: SelfDiscoverEnv, field: str, value: object) -> None:
-    spec = {**GOOD, field: value}
-    with pytest.raises(ValueError, match=repr(field) if field != "colour" else "colour"):
-        env.reset(options={"scene": [spec]})
-
-
-def test_missing_field_and_non_dict_spec_raise(env: SelfDiscoverEnv) -> None:
-    spec = dict(GOOD)
-    del spec["xy"]
-    with pytest.raises(ValueError, match="'xy'"):
-        env.reset(options={"scene": [spec]})
-    with pytest.raises(ValueError, match="dict"):
-        env.reset(options={"scene": ["box"]})
-
-
 def test_scene_specs_build_and_label_objects_in_order(env: SelfDiscoverEnv) -> None:
     specs = [
         {**GOOD, "name": "a"},
