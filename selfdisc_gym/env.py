@@ -13,6 +13,7 @@ from gymnasium.utils import EzPickle
 
 from selfdisc_gym import robot as robot_mod
 from selfdisc_gym.camera import Camera, CameraConfig
+from selfdisc_gym.meshes import MeshUploader
 from selfdisc_gym.objects import build_object, build_stage
 from selfdisc_gym.robot import N_JOINTS, VELOCITY_LIMITS, Robot
 from selfdisc_gym.scenes import SCENE_NAMES, ObjectSpec, resolve_scene, validate_scene
@@ -200,6 +201,7 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
         self._q = np.zeros(N_JOINTS)
         self._label_of: dict[int, int] = {}
         self._last_image: np.ndarray | None = None
+        self._mesh_uploader = MeshUploader()  # reused lists for pybullet's mesh visuals (see meshes.py)
 
     # ------------------------------------------------------------------ building
     def _build(self, specs: list[ObjectSpec]) -> None:
@@ -215,7 +217,7 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
         c.setCollisionFilterPair(self.robot.uid, stage[0], -1, -1, 0)  # the pedestal stands on the floor
         eye = np.array(self.camera_config.eye)
         self.specs = specs
-        self.object_uids = [build_object(c, s, eye, WORLD_GROUP, -1) for s in specs]
+        self.object_uids = [build_object(c, s, eye, WORLD_GROUP, -1, self._mesh_uploader) for s in specs]
         self._objects_info = [
             {"label": 2 + i, "name": s.name, "kind": s.kind, "usable": s.kind == "movable", "shape": s.shape}
             for i, s in enumerate(specs)
@@ -310,7 +312,7 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
 
         get_pose = c.getBasePositionAndOrientation
         objects = []
-        for i, (uid, o, (x0, y0, z0)) in enumerate(zip(self.object_uids, self._objects_info, self._start_xyz)):
+        for i, (uid, o, (x0, y0, z0)) in enumerate(zip(self.object_uids, self._objects_info, self._start_xyz, strict=True)):
             x, y, z = get_pose(uid)[0]
             if not self._moved[i] and (x - x0) ** 2 + (y - y0) ** 2 + (z - z0) ** 2 > _MOVED_DISTANCE**2:
                 self._moved[i] = True

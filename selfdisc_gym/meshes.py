@@ -3,13 +3,52 @@
 TinyRenderer's cost follows the triangle count, and pybullet's own cylinder and sphere visuals are
 finely tessellated; these few-segment meshes keep a frame cheap. Collision shapes stay pybullet's exact
 primitives. Triangles are wound counter-clockwise seen from outside.
+
+pybullet's ``createVisualShape(GEOM_MESH, vertices=..., indices=...)`` keeps two references to the
+vertex list, to every vertex in it and to the index list it is given, and never releases them: a fresh
+mesh per reset leaks about 4 kB. :class:`MeshUploader` hands pybullet the same Python lists every time
+(one vertex buffer per vertex count, refilled in place with the very same values, and index lists
+interned by content), so the leaked references pin a bounded set of lists and memory stays flat.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import Any
+
 import numpy as np
 
 Mesh = tuple[list[list[float]], list[int]]
+
+
+class MeshUploader:
+    """Creates mesh visual shapes in one pybullet client through reused argument lists.
+
+    One uploader per client (per env): the buffers are refilled before each call, so two threads must
+    not share one. The numbers passed are the mesh's own, so the shapes are identical to passing the
+    mesh directly.
+    """
+
+    def __init__(self) -> None:
+        self._vertex_buffers: dict[int, list[list[float]]] = {}
+        self._index_lists: dict[tuple[int, ...], list[int]] = {}
+
+    def visual(self, c: Any, mesh: tuple[Sequence[Sequence[float]], Sequence[int]], **kwargs: Any) -> int:
+        """``c.createVisualShape(GEOM_MESH, ...)`` of ``mesh`` (vertices, indices); returns the shape id."""
+        verts, idx = mesh
+        buf = self._vertex_buffers.get(len(verts))
+        if buf is None:
+            buf = self._vertex_buffers[len(verts)] = [[0.0, 0.0, 0.0] for _ in verts]
+        for row, v in zip(buf, verts, strict=True):
+            row[:] = v  # same list object, the mesh's own numbers
+        key = tuple(int(i) for i in idx)
+        indices = self._index_lists.setdefault(key, list(key))
+        return int(c.createVisualShape(c.GEOM_MESH, vertices=buf, indices=indices, **kwargs))
+
+    @property
+    def n_buffers(self) -> int:
+        """How many distinct vertex buffers and index lists are held (bounded by the mesh kinds)."""
+        return len(self._vertex_buffers) + len(self._index_lists)
 
 
 def cylinder(radius: float, height: float, segments: int = 10) -> Mesh:

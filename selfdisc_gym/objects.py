@@ -47,14 +47,11 @@ def build_stage(c: Any, group: int, mask: int) -> tuple[int, int]:
     return floor, table
 
 
-def _visual(c: Any, shape: str, size: tuple[float, ...], rgba: list[float]) -> int:
+def _visual(c: Any, shape: str, size: tuple[float, ...], rgba: list[float], uploader: meshes.MeshUploader) -> int:
     if shape == "box":
         return c.createVisualShape(c.GEOM_BOX, halfExtents=list(size), rgbaColor=rgba)
-    if shape == "cylinder":
-        v, i = meshes.cylinder(size[0], size[1])
-    else:
-        v, i = meshes.sphere(size[0])
-    return c.createVisualShape(c.GEOM_MESH, vertices=v, indices=i, rgbaColor=rgba)
+    mesh = meshes.cylinder(size[0], size[1]) if shape == "cylinder" else meshes.sphere(size[0])
+    return uploader.visual(c, mesh, rgbaColor=rgba)
 
 
 def _collision(c: Any, shape: str, size: tuple[float, ...]) -> int:
@@ -73,7 +70,7 @@ def _yaw_quat(c: Any, yaw: float) -> list[float]:
     return list(c.getQuaternionFromEuler([0.0, 0.0, yaw]))
 
 
-def _build_truck(c: Any, spec: ObjectSpec, pos: list[float]) -> int:
+def _build_truck(c: Any, spec: ObjectSpec, pos: list[float], uploader: meshes.MeshUploader) -> int:
     """Chassis, cabin, cargo bed and four wheels in the spec's bounding box (half-extents hx, hy, hz)."""
     hx, hy, hz = spec.size
     wheel_r = 0.25 * hz
@@ -91,8 +88,7 @@ def _build_truck(c: Any, spec: ObjectSpec, pos: list[float]) -> int:
          c.createCollisionShape(c.GEOM_BOX, halfExtents=cargo),
          [-hx + cargo[0], 0.0, chassis_z + chassis[2] + cargo[2]]),
     ]  # fmt: skip
-    wv, wi = meshes.cylinder(wheel_r, 0.3 * hy, segments=8)
-    wheel_vis = c.createVisualShape(c.GEOM_MESH, vertices=wv, indices=wi, rgbaColor=dark)
+    wheel_vis = uploader.visual(c, meshes.cylinder(wheel_r, 0.3 * hy, segments=8), rgbaColor=dark)
     roll = c.getQuaternionFromEuler([np.pi / 2, 0.0, 0.0])
     for sx in (-0.65, 0.65):
         for sy in (-1.0, 1.0):
@@ -167,7 +163,7 @@ def _sticker_faces(spec: ObjectSpec, eye: np.ndarray, centre: np.ndarray) -> lis
     return faces
 
 
-def _build_sticker(c: Any, spec: ObjectSpec, eye: np.ndarray) -> int:
+def _build_sticker(c: Any, spec: ObjectSpec, eye: np.ndarray, uploader: meshes.MeshUploader) -> int:
     wx, wy = table_to_world(spec.xy)
     centre = np.array([wx, wy, TABLE_TOP])
     faces = _sticker_faces(spec, eye, centre)
@@ -179,8 +175,8 @@ def _build_sticker(c: Any, spec: ObjectSpec, eye: np.ndarray) -> int:
     )
     visuals = []
     for k, (poly, shade) in enumerate(faces):
-        v, i = meshes.flat_polygon(poly, z=thick * (1.2 + 0.2 * k))
-        visuals.append(c.createVisualShape(c.GEOM_MESH, vertices=v, indices=i, rgbaColor=_shade(spec.rgba, shade)))
+        mesh = meshes.flat_polygon(poly, z=thick * (1.2 + 0.2 * k))
+        visuals.append(uploader.visual(c, mesh, rgbaColor=_shade(spec.rgba, shade)))
     n = len(visuals) - 1
     return c.createMultiBody(
         baseMass=0,
@@ -201,21 +197,26 @@ def _build_sticker(c: Any, spec: ObjectSpec, eye: np.ndarray) -> int:
     )
 
 
-def build_object(c: Any, spec: ObjectSpec, eye: np.ndarray, group: int, mask: int) -> int:
-    """Create one object body from a validated spec; returns its body id."""
+def build_object(
+    c: Any, spec: ObjectSpec, eye: np.ndarray, group: int, mask: int, uploader: meshes.MeshUploader
+) -> int:
+    """Create one object body from a validated spec; returns its body id.
+
+    ``uploader`` creates the mesh visuals (one per client, kept across resets; see meshes.py).
+    """
     if spec.kind == "sticker":
-        uid = _build_sticker(c, spec, eye)
+        uid = _build_sticker(c, spec, eye, uploader)
     else:
         wx, wy = table_to_world(spec.xy)
         pos = [wx, wy, TABLE_TOP + spec.height / 2 + 1e-4]
         if spec.shape == "truck":
-            uid = _build_truck(c, spec, pos)
+            uid = _build_truck(c, spec, pos, uploader)
         else:
             mass = spec.mass if spec.kind == "movable" else 0.0
             uid = c.createMultiBody(
                 mass,
                 _collision(c, spec.shape, spec.size),
-                _visual(c, spec.shape, spec.size, list(spec.rgba)),
+                _visual(c, spec.shape, spec.size, list(spec.rgba), uploader),
                 pos,
                 _yaw_quat(c, spec.yaw),
                 useMaximalCoordinates=True,  # a plain rigid body: half the solver cost of a one-link multibody

@@ -95,7 +95,7 @@ def test_same_seed_and_actions_give_bit_identical_observations_for_100_steps() -
     finally:
         a.close()
         b.close()
-    for t, (oa, ob) in enumerate(zip(ra, rb)):
+    for t, (oa, ob) in enumerate(zip(ra, rb, strict=True)):
         for k in OBS_KEYS:
             assert np.array_equal(oa[k], ob[k]), (t, k)
     # and the episode did something: the arm moved and the camera saw it
@@ -106,7 +106,7 @@ def test_same_seed_and_actions_give_bit_identical_observations_for_100_steps() -
 def test_reset_with_seed_then_reset_without_is_reproducible_and_seeds_differ(env: SelfDiscoverEnv) -> None:
     first = [env.reset(seed=5)[0], env.reset()[0]]
     again = [env.reset(seed=5)[0], env.reset()[0]]
-    for x, y in zip(first, again):
+    for x, y in zip(first, again, strict=True):
         for k in OBS_KEYS:
             assert np.array_equal(x[k], y[k]), k
     # the second reset continues the generator: a different start (joint jitter, image noise)
