@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 from typing import Any
 
 import cv2
@@ -12,6 +11,7 @@ from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
 from selfdisc_gym import robot as robot_mod
+from selfdisc_gym import validation as check
 from selfdisc_gym.camera import Camera, CameraConfig
 from selfdisc_gym.meshes import MeshUploader
 from selfdisc_gym.objects import build_object, build_stage
@@ -110,14 +110,22 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
     `gym.make("SelfDiscover-v0", render_mode=None, scene="paper-1", image_size=(160, 120), ...)`:
 
     - `render_mode`: None, "rgb_array" (`render()` returns the last camera frame) or "human" (the
-      pybullet GUI window; needs a display).
+      pybullet GUI window). "human" needs a display: without one (`DISPLAY` unset) it is refused with
+      a ValueError, and an instance's `metadata["render_modes"]` lists only the modes that can run here
+      (headless: ["rgb_array"]; the class attribute lists both). An instance's `metadata["render_fps"]`
+      is its `control_hz`, so recorded videos play in robot time.
     - `scene`: the default scene: "paper-1" ... "paper-10", "illusion", "random", or a list of object
       specs (see `selfdisc_gym.scenes`). `reset(options={"scene": X})` switches scene; the choice stays
-      for later resets.
-    - `image_size`: (width, height) of the camera image.
-    - `accel_noise` (0.05 m/s^2), `force_noise` (0.02 N), `proximity_noise` (0.01): std of the skin's
-      Gaussian noise; `image_noise` (2.0 grey levels) and `light_variation` (0.15): camera noise.
-    - `control_hz` (30.0) and `substeps` (4, so physics at 120 Hz).
+      for later resets; `options` must be None or a dict with only that key.
+    - `image_size`: (width, height) of the camera image, two integers in [16, 1024].
+    - `accel_noise` (0.05 m/s^2, at most 16 g), `force_noise` (0.02 N, at most 200), `proximity_noise`
+      (0.01, at most 1): std of the skin's Gaussian noise; `image_noise` (2.0 grey levels, at most 255)
+      and `light_variation` (0.15, at most 1): camera noise. All finite and >= 0.
+    - `control_hz` (30.0, a real number in [1, 240]) and `substeps` (4, an integer in [1, 100], so
+      physics at 120 Hz); the physics rate `control_hz * substeps` must be at least 60 Hz.
+
+    Every argument is checked before pybullet is touched (`selfdisc_gym.validation`): a wrong type
+    raises TypeError, a value out of range ValueError, naming the argument and what it expects.
 
     Scenes: the ten `paper-N` experiments share one layout with 13 movable objects in all; `paper-8`
     is the chain push of the paper's Fig. 4 (two boxes side by side); `paper-1`, `-3`, `-5`, `-9` add a
@@ -147,29 +155,37 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
             self, render_mode, scene, image_size, accel_noise, force_noise, proximity_noise,
             image_noise, light_variation, control_hz, substeps,
         )  # fmt: skip
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
-        if render_mode == "human" and not os.environ.get("DISPLAY"):
-            raise ValueError("render_mode='human' opens the pybullet GUI and needs a display (DISPLAY is not set)")
-        try:
-            width, height = (int(v) for v in image_size)
-        except (TypeError, ValueError):
-            raise ValueError(f"image_size must be (width, height), got {image_size!r}") from None
+        self.render_mode = check.render_mode(render_mode, type(self).metadata["render_modes"])
+        width, height = check.image_size(image_size)
+        check.scene_type("scene", scene)
         if isinstance(scene, str):
             if scene not in SCENE_NAMES:
                 raise ValueError(f"unknown scene {scene!r}; known scenes: {', '.join(SCENE_NAMES)}")
         else:
             validate_scene(scene)
-        if min(image_noise, light_variation) < 0:
-            raise ValueError(f"image_noise and light_variation must be >= 0, got {image_noise}, {light_variation}")
-        self.render_mode = render_mode
+        noise = {
+            name: check.noise(name, value, limit, why)
+            for name, value, limit, why in (
+                ("accel_noise", accel_noise, _ACCEL_RANGE, "std in m/s^2, at most the accelerometer's full scale"),
+                ("force_noise", force_noise, _FORCE_RANGE, "std in N, at most the force sensor's full scale"),
+                ("proximity_noise", proximity_noise, 1.0, "std, at most the proximity reading's range"),
+                ("image_noise", image_noise, 255.0, "std in grey levels, at most the pixel range"),
+                ("light_variation", light_variation, 1.0, "at 1 the light strength varies by +-50%"),
+            )
+        }
+        hz = check.real("control_hz", control_hz, *check.CONTROL_HZ_RANGE, "Hz")
+        n_sub = check.integer("substeps", substeps, *check.SUBSTEPS_RANGE, "physics steps per control step")
+        check.physics_rate(hz, n_sub)
+        # per instance: the frame rate follows control_hz; "human" is listed only where a display exists
+        modes = [m for m in type(self).metadata["render_modes"] if m != "human" or check.display_available()]
+        self.metadata = {**type(self).metadata, "render_modes": modes, "render_fps": hz}
         self._scene: str | list[dict[str, Any]] = scene
-        self.physics = PhysicsConfig(control_hz=float(control_hz), substeps=int(substeps))
+        self.physics = PhysicsConfig(control_hz=hz, substeps=n_sub)
         self.camera_config = CameraConfig(
-            width=width, height=height, image_noise=float(image_noise), light_variation=float(light_variation)
+            width=width, height=height, image_noise=noise["image_noise"], light_variation=noise["light_variation"]
         )
         self.skin_config = SkinConfig(
-            accel_noise=float(accel_noise), force_noise=float(force_noise), proximity_noise=float(proximity_noise)
+            accel_noise=noise["accel_noise"], force_noise=noise["force_noise"], proximity_noise=noise["proximity_noise"]
         )
         self.world = World(self.physics, gui=render_mode == "human")
         self.skin = Skin(self.skin_config, self.physics.gravity, self.world.dt_control)
@@ -235,17 +251,18 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        seed = check.seed(seed)
+        options = check.reset_options(options, ("scene",))
+        saved = self._np_random, self._np_random_seed
         super().reset(seed=seed)
-        options = dict(options or {})
-        unknown = set(options) - {"scene"}
-        if unknown:
-            raise ValueError(f"unknown reset option(s) {sorted(unknown)}; the only option is 'scene'")
         rng = self.np_random
+        try:
+            specs = resolve_scene(options.get("scene", self._scene), rng)
+        except BaseException:
+            self._np_random, self._np_random_seed = saved  # a refused scene leaves the env as it was
+            raise
         if "scene" in options:
-            specs = resolve_scene(options["scene"], rng)
             self._scene = options["scene"]
-        else:
-            specs = resolve_scene(self._scene, rng)
         q0 = robot_mod.HOME + rng.uniform(-_HOME_JITTER, _HOME_JITTER, N_JOINTS)
         self.camera.randomize(rng)
         self._build(specs)

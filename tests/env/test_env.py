@@ -51,11 +51,11 @@ def test_spaces_keys_shapes_and_types(env: SelfDiscoverEnv) -> None:
     assert env.observation_space.contains(obs)
 
 
-def test_metadata_is_a_class_constant_and_image_size_is_honoured() -> None:
+def test_metadata_is_copied_per_instance_and_image_size_is_honoured() -> None:
     e = SelfDiscoverEnv(image_size=(96, 64), render_mode="rgb_array")
     try:
-        assert SelfDiscoverEnv.metadata["render_modes"] == ["rgb_array", "human"]
-        assert e.metadata is SelfDiscoverEnv.metadata
+        assert SelfDiscoverEnv.metadata == {"render_modes": ["rgb_array", "human"], "render_fps": 30}
+        assert e.metadata is not SelfDiscoverEnv.metadata
         obs, info = e.reset(seed=1)
         assert obs["image"].shape == (64, 96, 3) and info["seg"].shape == (64, 96)
         frame = e.render()
