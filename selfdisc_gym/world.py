@@ -4,12 +4,18 @@ One :class:`BulletClient` per env (never the module-level functions, which talk 
 guarded ``close()``, and a ``rebuild()`` that goes through ``resetSimulation`` so every episode starts
 from the same physics state bit for bit (``resetJointState`` alone keeps contact and warm-start caches;
 see the design notes on pybullet). pybullet is imported here, lazily, so ``import selfdisc_gym`` stays
-light.
+light, and only through :func:`import_pybullet`, which keeps the C extension's banner ("pybullet build
+time: ...", printed on import) off stdout and stderr, and the "argv[0]=" line of each connection off stdout.
 """
 
 from __future__ import annotations
 
+import contextlib
+import os
+import sys
+from collections.abc import Iterator
 from dataclasses import dataclass
+from types import ModuleType
 from typing import Any
 
 #: Collision group of the robot's links; rays are cast with a mask that excludes it.
@@ -28,12 +34,67 @@ class PhysicsConfig:
     solver_iterations: int = 20  # constraint solver iterations: ample for light pushes, 1.5x cheaper than the default 50
 
 
+def _flush_c_stdio() -> None:
+    """Flush the C library's stdio buffers (printf output to a pipe waits there until exit)."""
+    try:
+        import ctypes
+
+        ctypes.CDLL(None).fflush(None)
+    except (OSError, AttributeError, TypeError):  # pragma: no cover - no POSIX libc (Windows)
+        pass
+
+
+def _flush_python_streams() -> None:
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(Exception):
+            stream.flush()
+
+
+@contextlib.contextmanager
+def quiet_output(fds: tuple[int, ...] = (1,)) -> Iterator[None]:
+    """Send the file descriptors ``fds`` (1 stdout, 2 stderr) to the null device for the block.
+
+    What C code prints there is dropped. Python's own streams are flushed first and C's stdio buffers
+    before the descriptors are restored, so nothing printed inside leaks out later and nothing printed
+    before is lost.
+    """
+    _flush_python_streams()
+    saved: list[tuple[int, int]] = []
+    for fd in fds:
+        with contextlib.suppress(OSError):  # a closed descriptor: nothing to protect
+            saved.append((fd, os.dup(fd)))
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        for fd, _ in saved:
+            os.dup2(devnull, fd)
+        yield
+    finally:
+        _flush_python_streams()
+        _flush_c_stdio()
+        for fd, copy in saved:
+            os.dup2(copy, fd)
+            os.close(copy)
+        os.close(devnull)
+
+
+def import_pybullet() -> ModuleType:
+    """The ``pybullet`` module; its first import runs with stdout and stderr quiet.
+
+    The extension prints its build time on import (to stdout in older releases, stderr in newer ones).
+    """
+    if "pybullet" not in sys.modules:
+        with quiet_output((1, 2)):
+            import pybullet  # noqa: F401  (registered in sys.modules)
+    return sys.modules["pybullet"]
+
+
 def _caching_client_class() -> type:
     """A ``BulletClient`` that keeps the bound calls it hands out (one ``functools.partial`` per name).
 
     ``BulletClient.__getattr__`` builds a new partial on every attribute access, about 7 microseconds
     each; a step makes a dozen such calls. Cached in the instance's dict, later lookups are plain.
     """
+    import_pybullet()
     from pybullet_utils import bullet_client
 
     class CachingBulletClient(bullet_client.BulletClient):  # type: ignore[misc]
@@ -50,8 +111,7 @@ class World:
     """Owns the pybullet client of one env and resets it to an empty world with gravity."""
 
     def __init__(self, physics: PhysicsConfig, gui: bool = False) -> None:
-        import pybullet
-
+        pybullet = import_pybullet()
         if physics.control_hz <= 0 or physics.substeps < 1:
             raise ValueError(
                 f"control_hz must be > 0 and substeps >= 1, got {physics.control_hz} and {physics.substeps}"
@@ -59,7 +119,9 @@ class World:
         self.physics = physics
         self.pb = pybullet
         mode = pybullet.GUI if gui else pybullet.DIRECT
-        self.client = _caching_client_class()(connection_mode=mode)
+        client_class = _caching_client_class()
+        with quiet_output((1,)):  # the server prints "argv[0]=" to stdout on connecting; errors stay visible
+            self.client = client_class(connection_mode=mode)
         if gui:
             self.client.configureDebugVisualizer(pybullet.COV_ENABLE_GUI, 0)
         self._closed = False
