@@ -306,7 +306,9 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
         q, qd = self.robot.joint_state()
         self._q = q
         if states is None:
-            states = c.getLinkStates(self.robot.uid, self._query_links, computeLinkVelocity=1, computeForwardKinematics=1)
+            states = c.getLinkStates(
+                self.robot.uid, self._query_links, computeLinkVelocity=1, computeForwardKinematics=1
+            )
         n = len(self.skin.links)
         # one array of (COM position, link position, COM velocity, angular velocity) per skin link
         flat = np.array([s[0] + s[4] + s[6] + s[7] for s in states[:n]])
@@ -329,7 +331,9 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
 
         get_pose = c.getBasePositionAndOrientation
         objects = []
-        for i, (uid, o, (x0, y0, z0)) in enumerate(zip(self.object_uids, self._objects_info, self._start_xyz, strict=True)):
+        for i, (uid, o, (x0, y0, z0)) in enumerate(
+            zip(self.object_uids, self._objects_info, self._start_xyz, strict=True)
+        ):
             x, y, z = get_pose(uid)[0]
             if not self._moved[i] and (x - x0) ** 2 + (y - y0) ** 2 + (z - z0) ** 2 > _MOVED_DISTANCE**2:
                 self._moved[i] = True
@@ -362,7 +366,7 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
 
     # ------------------------------------------------------------------ rendering, lifetime
     def render(self) -> np.ndarray | None:
-        """"rgb_array": the last camera frame (a copy); "human": nothing (the GUI shows the world)."""
+        """The last camera frame (a copy) in "rgb_array" mode; None in "human" (the GUI shows the world)."""
         if self.render_mode == "rgb_array":
             if self._last_image is None:
                 raise RuntimeError("call reset() before render()")

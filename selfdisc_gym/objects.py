@@ -97,7 +97,9 @@ def _build_truck(c: Any, spec: ObjectSpec, pos: list[float], uploader: meshes.Me
     m = spec.mass if spec.kind == "movable" else 0.0
     # the chassis box carries the collision down to the table: its shape spans the wheels' height
     base_col = c.createCollisionShape(
-        c.GEOM_BOX, halfExtents=[hx, hy, wheel_r + chassis[2]], collisionFramePosition=[0, 0, -hz + wheel_r + chassis[2]]
+        c.GEOM_BOX,
+        halfExtents=[hx, hy, wheel_r + chassis[2]],
+        collisionFramePosition=[0, 0, -hz + wheel_r + chassis[2]],
     )
     base_vis = c.createVisualShape(
         c.GEOM_BOX, halfExtents=chassis, rgbaColor=body_rgba, visualFramePosition=[0, 0, chassis_z]

@@ -102,7 +102,7 @@ class Robot:
 
     def reset(self, q: np.ndarray) -> None:
         """Put the joints at ``q`` at rest (only after a rebuild; see world.py)."""
-        for j, qi in zip(self.joints, q):
+        for j, qi in zip(self.joints, q, strict=True):
             self.client.resetJointState(self.uid, j, float(qi), 0.0)
         self.command(np.zeros(N_JOINTS), q)
 

@@ -114,17 +114,17 @@ class Skin:
         counts = np.bincount(self._ray_slot)
         self._ray_block = np.zeros((len(counts), 3, counts.max()))
         self._ray_take = np.empty(len(self._ray_slot), dtype=int)
-        for l in range(len(counts)):
-            rows = np.flatnonzero(self._ray_slot == l)
-            self._ray_block[l, :, : len(rows)] = self._ray_local[rows].T
-            self._ray_take[rows] = l * counts.max() + np.arange(len(rows))
+        for link in range(len(counts)):
+            rows = np.flatnonzero(self._ray_slot == link)
+            self._ray_block[link, :, : len(rows)] = self._ray_local[rows].T
+            self._ray_take[rows] = link * counts.max() + np.arange(len(rows))
         # reading_i = Rt_i (b_l + M_l p_i): coefficients of each link's (b, vec(M)) in each cell's reading
         n_links = len(self.links)
         self._accel_map = np.zeros((3 * self.n_cells, 12 * n_links))
-        for i, (l, p, rt) in enumerate(zip(self.slot, self.pos, self._rot_t)):
-            rows = slice(3 * i, 3 * i + 3)
-            self._accel_map[rows, 12 * l : 12 * l + 3] = rt
-            self._accel_map[rows, 12 * l + 3 : 12 * l + 12] = np.einsum("cj,k->cjk", rt, p).reshape(3, 9)
+        for i, (link, p, rt) in enumerate(zip(self.slot, self.pos, self._rot_t, strict=True)):
+            cell = slice(3 * i, 3 * i + 3)
+            self._accel_map[cell, 12 * link : 12 * link + 3] = rt
+            self._accel_map[cell, 12 * link + 3 : 12 * link + 12] = np.einsum("cj,k->cjk", rt, p).reshape(3, 9)
         self.gravity = np.array([0.0, 0.0, -gravity])
         self.dt = dt
         self.link_ids = np.zeros(len(self.links), dtype=int)
@@ -134,7 +134,7 @@ class Skin:
     def attach(self, link_index: dict[str, int]) -> None:
         """Bind the skin links to the loaded robot's link indices."""
         self.link_ids = np.array([link_index[n] for n in self.links])
-        self._slot_of = {int(l): i for i, l in enumerate(self.link_ids)}
+        self._slot_of = {int(link): i for i, link in enumerate(self.link_ids)}
 
     def reset(self, lin_vel: np.ndarray, ang_vel: np.ndarray) -> None:
         """Start the velocity differences from the links' current COM velocities."""

@@ -29,9 +29,11 @@ class PhysicsConfig:
     """Rates of the simulation."""
 
     control_hz: float = 30.0  # control (observation / action) rate; the paper's camera runs at video rate
-    substeps: int = 4  # physics steps per control step: 120 Hz; half the physics cost of 240 Hz, stable for these light pushes
+    # physics steps per control step: 120 Hz; half the physics cost of 240 Hz, stable for these light pushes
+    substeps: int = 4
     gravity: float = 9.81  # m/s^2, along -z
-    solver_iterations: int = 20  # constraint solver iterations: ample for light pushes, 1.5x cheaper than the default 50
+    # constraint solver iterations: ample for light pushes, 1.5x cheaper than the default 50
+    solver_iterations: int = 20
 
 
 def _flush_c_stdio() -> None:

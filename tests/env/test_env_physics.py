@@ -15,7 +15,14 @@ STILL = np.zeros(6, np.float32)
 
 
 def _box(xy: tuple[float, float], kind: str = "movable", **extra: object) -> dict:
-    return {"shape": "box", "size": [0.03, 0.03, 0.04], "rgba": [0.9, 0.1, 0.1, 1], "xy": list(xy), "kind": kind, **extra}
+    return {
+        "shape": "box",
+        "size": [0.03, 0.03, 0.04],
+        "rgba": [0.9, 0.1, 0.1, 1],
+        "xy": list(xy),
+        "kind": kind,
+        **extra,
+    }
 
 
 @pytest.fixture(scope="module")
