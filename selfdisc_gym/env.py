@@ -15,7 +15,7 @@ from selfdisc_gym import validation as check
 from selfdisc_gym.camera import Camera, CameraConfig
 from selfdisc_gym.meshes import MeshUploader
 from selfdisc_gym.objects import build_object, build_stage
-from selfdisc_gym.robot import N_JOINTS, VELOCITY_LIMITS, Robot
+from selfdisc_gym.robot import ARM_POINTS, N_JOINTS, VELOCITY_LIMITS, Robot
 from selfdisc_gym.scenes import ObjectSpec, is_scene_name, resolve_scene, unknown_scene_message, validate_scene
 from selfdisc_gym.skin import Skin, SkinConfig
 from selfdisc_gym.world import ROBOT_GROUP, WORLD_GROUP, PhysicsConfig, World
@@ -77,6 +77,7 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
     | `joint_pos` | (6,) float32 | joint angles (rad) |
     | `joint_vel` | (6,) float32 | joint speeds (rad/s), within +-20 |
     | `ee_uv` | (2,) float32 | the end effector's pixel (u column, v row) from the robot's kinematics and the camera's own matrices; may lie outside the image (bounded to 10 image sizes beyond it) |
+    | `arm_uv` | (4, 2) float32 | the pixels of the arm's chain, shoulder, elbow, wrist and hand tip (the last is `ee_uv`), from the same kinematics and camera model; bounded as `ee_uv` |
 
     Cells 0-11 are on the upper arm, 12-23 on the forearm, 24-32 on the hand (32 is the hand's tip).
 
@@ -204,6 +205,10 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
                 "joint_pos": spaces.Box(-2 * np.pi, 2 * np.pi, (N_JOINTS,), np.float32),
                 "joint_vel": spaces.Box(-_JOINT_SPEED_RANGE, _JOINT_SPEED_RANGE, (N_JOINTS,), np.float32),
                 "ee_uv": spaces.Box(self._uv_lo, self._uv_hi, (2,), np.float32),
+                "arm_uv": spaces.Box(
+                    np.tile(self._uv_lo, (len(ARM_POINTS), 1)), np.tile(self._uv_hi, (len(ARM_POINTS), 1)),
+                    (len(ARM_POINTS), 2), np.float32,
+                ),
             }
         )
         self.robot: Robot | None = None
@@ -347,6 +352,9 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
         np.minimum(np.maximum(joint_vel, -_JOINT_SPEED_RANGE, out=joint_vel), _JOINT_SPEED_RANGE, out=joint_vel)
         ee_uv = self.camera.project_point(ee)
         np.minimum(np.maximum(ee_uv, self._uv_lo, out=ee_uv), self._uv_hi, out=ee_uv)
+        # the arm's chain through the camera: the skin links' frames (shoulder, elbow, wrist) and the tip
+        arm_uv = np.array([self.camera.project_point(states[i][4]) for i in range(n)] + [ee_uv], np.float32)
+        np.minimum(np.maximum(arm_uv, self._uv_lo, out=arm_uv), self._uv_hi, out=arm_uv)
         obs = {
             "image": image,
             "accel": accel,
@@ -355,6 +363,7 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
             "joint_pos": q.astype(np.float32),
             "joint_vel": joint_vel,
             "ee_uv": ee_uv,
+            "arm_uv": arm_uv,
         }
         info = {
             "seg": seg,

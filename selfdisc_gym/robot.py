@@ -36,6 +36,9 @@ FOREARM_LENGTH = 0.40  # m, elbow to wrist centre
 HAND_LENGTH = 0.14  # m, wrist centre to the hand's tip (the end effector)
 #: Link names carrying skin (upper arm, forearm, hand), see ``skin.py``.
 SKIN_LINKS = ("upper_arm", "forearm", "hand")
+#: The arm's chain as the observation ``arm_uv`` gives it: the skin links' frames (at the shoulder-lift,
+#: elbow and wrist-3 joints) and the hand's tip.
+ARM_POINTS = ("shoulder", "elbow", "wrist", "tip")
 
 
 def urdf_path() -> str:

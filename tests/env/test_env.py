@@ -13,7 +13,7 @@ import selfdisc_gym  # noqa: F401  (registers the env)
 from selfdisc_gym.env import SelfDiscoverEnv
 from selfdisc_gym.scenes import SCENE_NAMES
 
-OBS_KEYS = {"image", "accel", "force", "proximity", "joint_pos", "joint_vel", "ee_uv"}
+OBS_KEYS = {"image", "accel", "force", "proximity", "joint_pos", "joint_vel", "ee_uv", "arm_uv"}
 
 
 @pytest.fixture(scope="module")

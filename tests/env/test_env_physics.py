@@ -288,3 +288,23 @@ def test_image_noise_and_light_variation_are_on_by_default() -> None:
     diff = frames[-1] - frames[-2]  # the arm is still by now: the difference is the noise
     assert diff.std() == pytest.approx(np.sqrt(2) * 2.0, rel=0.25)
     assert abs(bg1 - bg2) > 0.5  # another seed, another light
+
+
+def test_arm_uv_is_the_arm_chain_through_the_camera_and_ends_at_ee_uv(clean: SelfDiscoverEnv) -> None:
+    from selfdisc_gym.agents.naive import NaiveMotion
+
+    obs, _ = clean.reset(seed=2, options={"scene": "paper-4"})
+    policy = NaiveMotion(seed=2)
+    h, w = obs["image"].shape[:2]
+    near, checked = 0, 0
+    for _ in range(120):
+        obs, _, _, _, info = clean.step(policy(obs))
+        arm = obs["arm_uv"]
+        assert arm.shape == (4, 2) and arm.dtype == np.float32
+        np.testing.assert_array_equal(arm[-1], obs["ee_uv"])
+        # the forearm's middle (elbow to wrist) is on the robot whenever it is in view
+        u, v = (arm[1] + arm[2]) / 2
+        if 2 <= u < w - 2 and 2 <= v < h - 2:
+            checked += 1
+            near += bool((info["seg"][int(v) - 2 : int(v) + 3, int(u) - 2 : int(u) + 3] == 1).any())
+    assert checked > 30 and near >= 0.9 * checked, (near, checked)
