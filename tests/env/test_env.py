@@ -75,16 +75,18 @@ def test_gymnasium_check_env_passes_without_warnings(env: SelfDiscoverEnv) -> No
     assert [str(w.message) for w in caught] == []
 
 
-def test_sb3_check_env_passes_with_only_the_named_accel_shape_warning(env: SelfDiscoverEnv) -> None:
+def test_sb3_check_env_passes_with_only_the_named_shape_warnings(env: SelfDiscoverEnv) -> None:
     from stable_baselines3.common.env_checker import check_env
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         check_env(env)
     messages = [str(w.message) for w in caught]
-    # The one accepted warning: the contract fixes accel as (n_cells, 3) (ARCHITECTURE.md); SB3 prefers
-    # 1-D vectors. Policies flatten it (MultiInputPolicy's Flatten extractor does so already).
-    assert len(messages) == 1 and "accel" in messages[0] and "unconventional shape" in messages[0], messages
+    # The accepted warnings: the contract fixes accel as (n_cells, 3) and arm_uv as (4, 2); SB3 prefers
+    # 1-D vectors. Policies flatten them (MultiInputPolicy's Flatten extractor does so already).
+    assert len(messages) == 2, messages
+    assert all("unconventional shape" in m for m in messages), messages
+    assert {"accel", "arm_uv"} == {m.split()[2] for m in messages}, messages
 
 
 def test_same_seed_and_actions_give_bit_identical_observations_for_100_steps() -> None:
