@@ -2,17 +2,20 @@
 
 ``SelfPerception`` wraps any Gymnasium env with a camera image and proprioception; each layer of the
 paper's hierarchical model is one module with its own frozen parameter dataclass, gathered in
-``PerceptionConfig``.
+``PerceptionConfig``. ``equation_table()`` (``equations.py``) lists which module holds which equation.
 """
 
-from .attention import Attention, AttentionConfig
+from .attention import Attention, AttentionConfig, AttentionOutput, visual_motion
 from .cusum import ArmMotionFilter, CusumDetector, MotionConfig
-from .perception import PerceptionConfig, PerceptionStack
-from .protoobject import ProtoobjectConfig
+from .perception import BeliefStore, PerceptionConfig, PerceptionStack
+from .protoobject import ProtoobjectConfig, ProtoobjectSelf
 from .reward import IntrinsicReward, RewardConfig
+from .segmentation import Segmentation, Segments
+from .top_down import TopDown, TopDownConfig, line_prior
 from .touch import TouchConfig, touch_probability
-from .usability import TABLE_II, UsabilityConfig
-from .visual_field import TopDownConfig, VisualField, VisualFieldConfig
+from .usability import TABLE_II, Usability, UsabilityConfig, UsabilityGate
+from .visual_field import NodeGrid, VisualField, VisualFieldConfig
+from .working_memory import WorkingMemory
 from .wrapper import DEFAULT_SENSORS, SelfPerception
 
 __all__ = [
@@ -21,18 +24,30 @@ __all__ = [
     "ArmMotionFilter",
     "Attention",
     "AttentionConfig",
+    "AttentionOutput",
+    "BeliefStore",
     "CusumDetector",
     "IntrinsicReward",
     "MotionConfig",
+    "NodeGrid",
     "PerceptionConfig",
     "PerceptionStack",
     "ProtoobjectConfig",
+    "ProtoobjectSelf",
     "RewardConfig",
+    "Segmentation",
+    "Segments",
     "SelfPerception",
+    "TopDown",
     "TopDownConfig",
     "TouchConfig",
+    "Usability",
     "UsabilityConfig",
+    "UsabilityGate",
     "VisualField",
     "VisualFieldConfig",
+    "WorkingMemory",
+    "line_prior",
     "touch_probability",
+    "visual_motion",
 ]

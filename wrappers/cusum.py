@@ -1,7 +1,7 @@
-"""Arm moving, Eq. 1: a two-sided CUSUM mean-change detector per channel and the recursive P(B_M).
+"""Eq. 1: arm moving, a two-sided CUSUM mean-change detector per channel and the recursive P(B_M).
 
 Each channel (one accelerometer axis of one skin cell, or one joint velocity) runs the detector of
-the paper's section III-A, with the reading fixed in METHOD.md "Signals":
+the paper's section III-A, with the reading fixed in docs/METHOD.md "Signals":
 
     z   = (x - mu) / sigma
     g+ <- max(0, g+ + z - nu),   g- <- max(0, g- - z - nu),   alarm when g+ > h or g- > h
@@ -38,18 +38,18 @@ __all__ = ["MotionConfig", "CusumDetector", "ArmMotionFilter"]
 class MotionConfig:
     """Parameters of the CUSUM detector and of the P(B_M) filter (Eq. 1)."""
 
-    window: int = 6  # samples in the initial / re-estimation window; chosen, see METHOD.md "Left open"
-    h: float = 6.0  # alarm threshold on g+ / g- (in sigmas); chosen, see METHOD.md "Left open"
-    nu: float = 1.0  # drift subtracted per sample (in sigmas); chosen, see METHOD.md "Left open"
+    window: int = 6  # samples in the initial / re-estimation window; chosen, see docs/METHOD.md "Left open"
+    h: float = 6.0  # alarm threshold on g+ / g- (in sigmas); chosen, see docs/METHOD.md "Left open"
+    nu: float = 1.0  # drift subtracted per sample (in sigmas); chosen, see docs/METHOD.md "Left open"
     refresh_quiet: bool = True  # also re-estimate after `window` quiet samples; chosen, module docstring
     min_variance: float = 1e-4  # MIN_VARIANCE floor of sigma^2 (signal units^2); paper fn. 3, value chosen
     hold: int = 1  # change_i = 1 while channel i alarmed within the last `hold` samples; chosen, idem
-    p_change_moving: float = 0.05  # P(change_i = 1 | B_M = 1) per channel; chosen, see METHOD.md "Left open"
+    p_change_moving: float = 0.05  # P(change_i = 1 | B_M = 1) per channel; chosen, see docs/METHOD.md "Left open"
     p_change_still: float = 0.04  # P(change_i = 1 | B_M = 0) per channel (held false alarms); chosen, idem
     max_channel_evidence: float = 8.0  # cap on |log-likelihood ratio| summed over channels per frame; chosen
-    p_switch: float = 0.02  # P(B_M^k != B_M^{k-1}); METHOD.md "Signals" (small switching probability)
-    p_min: float = 0.01  # lower clamp of P(B_M); METHOD.md "Signals"
-    p_max: float = 0.99  # upper clamp of P(B_M); METHOD.md "Signals"
+    p_switch: float = 0.02  # P(B_M^k != B_M^{k-1}); docs/METHOD.md "Signals" (small switching probability)
+    p_min: float = 0.01  # lower clamp of P(B_M); docs/METHOD.md "Signals"
+    p_max: float = 0.99  # upper clamp of P(B_M); docs/METHOD.md "Signals"
     prior: float = 0.5  # P(B_M) before any sample; chosen (no knowledge)
 
     def __post_init__(self) -> None:

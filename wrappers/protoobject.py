@@ -1,6 +1,6 @@
-"""Protoobject self, Eq. 3: P(self) of each attended protoobject.
+"""Eq. 3: protoobject self, P(self) of each attended protoobject.
 
-As METHOD.md "Layer 2" reads it:
+As docs/METHOD.md "Layer 2" reads it:
 
     P(S_k) ∝ (1 - P(T)) * sum_b P(O_M | B_M = b, S) P(B_M = b) * P(S_prev) + P(T) * P(S_prev)
 
@@ -20,26 +20,30 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ProtoobjectConfig", "protoobject_self_update"]
+__all__ = ["ProtoobjectConfig", "ProtoobjectSelf", "protoobject_self_update", "mean_under_labels"]
 
 
 @dataclass(frozen=True)
 class ProtoobjectConfig:
     """Parameters of the protoobject self layer (Eq. 3)."""
 
-    p_move_self_body_moving: float = 0.8  # P(O_M=1 | B_M=1, S); chosen, see METHOD.md "Left open"
+    p_move_self_body_moving: float = 0.8  # P(O_M=1 | B_M=1, S); chosen, see docs/METHOD.md "Left open"
     p_move_self_body_still: float = 0.05  # P(O_M=1 | B_M=0, S); chosen, idem
     p_move_out_body_moving: float = 0.1  # P(O_M=1 | B_M=1, Out); chosen, idem
     p_move_out_body_still: float = 0.1  # P(O_M=1 | B_M=0, Out); chosen, idem
     low_level_weight: float = 0.05  # beta: pull of the visual-field P(S) under the mask; chosen, idem
     prior: float = 0.5  # P(self) of a newly attended protoobject without visual-field start; chosen
     start_from_visual_field: bool = True  # a new protoobject starts at the mean P(S) under its mask; chosen
-    p_min: float = 0.01  # lower clamp; chosen (as P(B_M), METHOD.md "Signals")
+    p_min: float = 0.01  # lower clamp; chosen (as P(B_M), docs/METHOD.md "Signals")
     p_max: float = 0.99  # upper clamp; chosen, idem
 
     def __post_init__(self) -> None:
-        for name in ("p_move_self_body_moving", "p_move_self_body_still",
-                     "p_move_out_body_moving", "p_move_out_body_still"):
+        for name in (
+            "p_move_self_body_moving",
+            "p_move_self_body_still",
+            "p_move_out_body_moving",
+            "p_move_out_body_still",
+        ):
             v = getattr(self, name)
             if not 0 < v < 1:
                 raise ValueError(f"ProtoobjectConfig.{name} must lie in (0, 1), got {v}")
@@ -74,3 +78,44 @@ def protoobject_self_update(
     a_out = (1 - p_touch) * l_out * (1 - prior) + p_touch * (1 - prior)
     post = a_self / (a_self + a_out)
     return np.clip(post, cfg.p_min, cfg.p_max)
+
+
+def mean_under_labels(labels: np.ndarray, values: np.ndarray, n_labels: int) -> np.ndarray:
+    """(n_labels,) mean of ``values`` over the pixels of each label of ``labels`` (0 where none)."""
+    flat = labels.ravel()
+    cnt = np.bincount(flat, minlength=n_labels)
+    total = np.bincount(flat, weights=values.ravel().astype(np.float64), minlength=n_labels)
+    return total / np.maximum(cnt, 1)
+
+
+class ProtoobjectSelf:
+    """P(self) of the K working-memory slots, frame after frame (Eq. 3)."""
+
+    def __init__(self, n_slots: int, config: ProtoobjectConfig | None = None) -> None:
+        self.config = config or ProtoobjectConfig()
+        self.n_slots = int(n_slots)
+        self.reset()
+
+    def reset(self) -> None:
+        self.p = np.full(self.n_slots, self.config.prior)
+
+    def start(self, new: np.ndarray, p_visual: np.ndarray) -> None:
+        """Newly attended protoobjects start from the visual field under their mask (or the prior)."""
+        cfg = self.config
+        start = p_visual if cfg.start_from_visual_field else np.full_like(p_visual, cfg.prior)
+        self.p[new] = np.clip(start[new], cfg.p_min, cfg.p_max)
+
+    def update(
+        self,
+        seen: np.ndarray,
+        valid: np.ndarray,
+        p_moving: np.ndarray,
+        p_body_moving: float,
+        p_touch: float,
+        p_visual: np.ndarray,
+    ) -> np.ndarray:
+        """Eq. 3 on the slots seen this frame; empty slots return to the prior. Returns P(self)."""
+        upd = protoobject_self_update(self.p, p_moving, p_body_moving, p_touch, p_visual, self.config)
+        self.p = np.where(seen, upd, self.p)
+        self.p[~valid] = self.config.prior
+        return self.p

@@ -1,4 +1,4 @@
-"""Intrinsic reward from the perception beliefs only (never from ground truth).
+"""Beyond the paper: the intrinsic reward, from the perception beliefs only (never from ground truth).
 
 Terms (each weighted and switchable in ``RewardConfig``; H(p) = -p log2 p - (1-p) log2 (1-p)):
 
@@ -26,7 +26,7 @@ __all__ = ["RewardConfig", "IntrinsicReward", "binary_entropy"]
 
 @dataclass(frozen=True)
 class RewardConfig:
-    """Weights and switches of the intrinsic reward terms (issue 5 item 1)."""
+    """Weights and switches of the intrinsic reward terms."""
 
     use_self_info: bool = True  # switch of the self-map information gain; chosen
     w_self_info: float = 10.0  # weight of the self-map information gain (bits per node); chosen
@@ -67,8 +67,9 @@ class IntrinsicReward:
         self._prev_touch = 0.0
         self._touch_onsets = 0
 
-    def __call__(self, self_map: np.ndarray, ids: np.ndarray, p_usable: np.ndarray,
-                 p_touch: float) -> tuple[float, dict[str, float]]:
+    def __call__(
+        self, self_map: np.ndarray, ids: np.ndarray, p_usable: np.ndarray, p_touch: float
+    ) -> tuple[float, dict[str, float]]:
         """Return (weighted total, raw terms) for this frame; the first frame of an episode pays 0."""
         c = self.config
         terms = dict.fromkeys(self.TERMS, 0.0)
@@ -80,7 +81,7 @@ class IntrinsicReward:
         pu = np.asarray(p_usable, dtype=np.float64).reshape(-1)
         gain = 0.0
         current: dict[int, float] = {}
-        for i, p in zip(ids_l, pu):
+        for i, p in zip(ids_l, pu, strict=True):
             current[i] = float(p)
             if i in self._prev_usable:
                 d = float(binary_entropy(self._prev_usable[i]) - binary_entropy(p))

@@ -1,6 +1,6 @@
-"""Arm touching, Eq. 2: noisy-OR fusion of per-cell force and proximity models into P(T).
+"""Eq. 2: arm touching, noisy-OR fusion of per-cell force and proximity models into P(T).
 
-Read as in METHOD.md "Signals":
+Read as in docs/METHOD.md "Signals":
 
     P(T) = 1 - (1 - P(T_prior)) * prod_i q_f(i) * q_p(i)
 
@@ -28,12 +28,12 @@ __all__ = ["TouchConfig", "touch_probability"]
 class TouchConfig:
     """Per-cell force / proximity models and prior of Eq. 2."""
 
-    prior: float = 0.01  # P(T_prior), touching with no cell evidence; chosen, see METHOD.md "Left open"
+    prior: float = 0.01  # P(T_prior), touching with no cell evidence; chosen, see docs/METHOD.md "Left open"
     force_low: float = 0.3  # N: below this a cell's force reads as untouched (q_f = 1); chosen, idem
     force_high: float = 1.5  # N: at and above this q_f = 1 - force_p_max; chosen, idem
     force_p_max: float = 0.95  # strength of one cell's force evidence; chosen, idem
     proximity_low: float = 0.9  # proximity below this reads as untouched (q_p = 1); chosen, idem
-    proximity_high: float = 0.99  # saturation level meaning contact; METHOD.md "Signals", value chosen
+    proximity_high: float = 0.99  # saturation level meaning contact; docs/METHOD.md "Signals", value chosen
     proximity_p_max: float = 0.9  # strength of one cell's proximity evidence; chosen, idem
     hold_frames: int = 10  # layers 2-3 read max P(T) over this many frames (a touch episode); chosen
 

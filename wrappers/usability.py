@@ -1,6 +1,6 @@
-"""Object use, Eq. 5 (recursive) with Table II as an explicit table.
+"""Eq. 5 and Table II: object use, the recursive P(usable) per protoobject and its gate.
 
-METHOD.md "Layer 3" fixes the reading:
+docs/METHOD.md "Layer 3" fixes the reading:
 
     P(U_k) ∝ P(O_M | B_M, T, U) * sum_s P(S = s | U) P(S = s | B_M, T, O_M) * P(U_{k-1})
 
@@ -10,7 +10,7 @@ likelihood is marginalised over P(B_M), P(T), P(O_M) and the low-level P(S) (sof
 
     L(U) = sum_{b,t,o,s} P(b) P(t) P(o) P(s) * P(O_M = o | b, t, U) * P(S = s | U, t)
 
-Two declared choices (METHOD.md "Left open"), each behind a flag so the printed form stays available:
+Two declared choices (docs/METHOD.md "Left open"), each behind a flag so the printed form stays available:
 
 * ``s_term_needs_touch``: P(S | U) of Table II is applied in the touching branch (t = 1) only; under
   t = 0 it is uniform. Applied every frame, its 0.53 / 0.47 asymmetry multiplies the odds of every
@@ -39,12 +39,21 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["UsabilityConfig", "TABLE_II", "table_ii", "usability_tensor", "usability_update", "usability_gate"]
+__all__ = [
+    "UsabilityConfig",
+    "TABLE_II",
+    "table_ii",
+    "usability_tensor",
+    "usability_update",
+    "usability_gate",
+    "UsabilityGate",
+    "Usability",
+]
 
 P_U = 1.0 / 8.0  # Table II "uniform", P_u
 P_O = 0.15  # Table II "outbody mov", P_o
 
-#: Table II as METHOD.md gives it: (B_M, T, O_M) -> (P(O_M | B_M, T, U=1), P(O_M | B_M, T, U=0)).
+#: Table II as docs/METHOD.md gives it: (B_M, T, O_M) -> (P(O_M | B_M, T, U=1), P(O_M | B_M, T, U=0)).
 TABLE_II: dict[tuple[int, int, int], tuple[float, float]] = {
     (0, 0, 0): (P_U, P_U),
     (0, 1, 0): (0.08, P_U),
@@ -64,7 +73,7 @@ P_S_GIVEN_U = np.array([[0.5, 0.5], [0.53, 0.47]])
 class UsabilityConfig:
     """Parameters of the usability layer (Eq. 5)."""
 
-    prior: float = 0.1  # P(U_0) of a newly attended protoobject; chosen, see METHOD.md "Left open"
+    prior: float = 0.1  # P(U_0) of a newly attended protoobject; chosen, see docs/METHOD.md "Left open"
     p_min: float = 0.05  # lower clamp of P(U); chosen (keeps a push discoverable within 2-3 frames)
     min_outbody_frames: int = 5  # frames it was still while the arm moved, untouched; chosen, docstring
     min_age: int = 30  # frames (1 s) a protoobject is tracked before its usability is updated; chosen
@@ -82,13 +91,14 @@ class UsabilityConfig:
 
 
 def table_ii(b_m: int, t: int, o_m: int, u: int) -> float:
-    """P(O_M = o_m | B_M = b_m, T = t, U = u) from Table II (METHOD.md's index order)."""
+    """P(O_M = o_m | B_M = b_m, T = t, U = u) from Table II (docs/METHOD.md's index order)."""
     usable, not_usable = TABLE_II[(int(b_m), int(t), int(o_m))]
     return usable if u else not_usable
 
 
-def usability_tensor(config: UsabilityConfig | None = None,
-                     self_motion: tuple[float, float] = (0.05, 0.8)) -> np.ndarray:
+def usability_tensor(
+    config: UsabilityConfig | None = None, self_motion: tuple[float, float] = (0.05, 0.8)
+) -> np.ndarray:
     """Likelihood tensor K[u, b, t, o, s] = P(O_M = o | b, t, u[, s]) * P(S = s | u[, t]).
 
     ``self_motion`` = (P(O_M=1 | B_M=0, S=1), P(O_M=1 | B_M=1, S=1)), the self motion model of Eq. 3
@@ -153,3 +163,79 @@ def usability_gate(
     vetoed = np.asarray(self_motion, dtype=np.float64) > cfg.self_motion_veto
     gated = np.where(vetoed, np.minimum(p_new, p_prev), p_new)
     return np.where(ready, gated, p_prev)
+
+
+class UsabilityGate:
+    """The per-slot state ``usability_gate`` reads: frames each protoobject was seen still while the
+    arm moved untouched (its own outbody cue), and its moved-with-the-untouched-arm score."""
+
+    def __init__(self, n_slots: int, config: UsabilityConfig | None = None) -> None:
+        self.config = config or UsabilityConfig()
+        self.n_slots = int(n_slots)
+        self.reset()
+
+    def reset(self) -> None:
+        self.outbody_frames = np.zeros(self.n_slots, dtype=np.int64)
+        self.self_motion = np.zeros(self.n_slots)
+
+    def restart(self, fresh: np.ndarray) -> None:
+        """Slots with a new protoobject, or none, start from zero."""
+        self.outbody_frames[fresh] = 0
+        self.self_motion[fresh] = 0.0
+
+    def observe(self, seen: np.ndarray, p_moving: np.ndarray, p_body_moving: float, p_touch: float) -> None:
+        """Count a still (untouched) frame of a moving arm; accumulate motion with the untouched arm."""
+        quiet = seen & (p_moving < 0.5) & (p_body_moving > 0.5) & (p_touch < 0.5)
+        self.outbody_frames += quiet
+        # moved with the arm while it touched nothing: the self cue of Eq. 3, not a push
+        with_arm = np.where(seen, p_moving, 0.0) * p_body_moving * (1.0 - p_touch)
+        self.self_motion = self.config.self_motion_decay * self.self_motion + with_arm
+
+    def __call__(self, p_prev: np.ndarray, p_new: np.ndarray, age: np.ndarray) -> np.ndarray:
+        return usability_gate(p_prev, p_new, age, self.outbody_frames, self.self_motion, self.config)
+
+
+class Usability:
+    """P(usable) of the K working-memory slots, frame after frame (Eq. 5 and its gate)."""
+
+    def __init__(
+        self, n_slots: int, config: UsabilityConfig | None = None, self_motion: tuple[float, float] = (0.05, 0.8)
+    ) -> None:
+        self.config = config or UsabilityConfig()
+        self.n_slots = int(n_slots)
+        self.tensor = usability_tensor(self.config, self_motion)
+        self.gate = UsabilityGate(n_slots, self.config)
+        self.reset()
+
+    def reset(self) -> None:
+        self.p = np.full(self.n_slots, self.config.prior)
+        self.gate.reset()
+
+    def start(self, new: np.ndarray) -> None:
+        """Newly attended protoobjects start from the prior."""
+        self.p[new] = self.config.prior
+
+    def update(
+        self,
+        seen: np.ndarray,
+        valid: np.ndarray,
+        new: np.ndarray,
+        age: np.ndarray,
+        p_moving: np.ndarray,
+        p_self: np.ndarray,
+        p_body_moving: float,
+        p_touch: float,
+        recalled: list[tuple[int, int, float]],
+    ) -> np.ndarray:
+        """Eq. 5 through the gate on the slots seen this frame; empty slots return to the prior.
+        ``recalled`` = (slot, outbody frames, self-motion score) of re-identified protoobjects, whose
+        gate state comes back. Returns P(usable)."""
+        cfg = self.config
+        upd = usability_update(self.p, p_body_moving, p_touch, p_moving, p_self, self.tensor, cfg)
+        self.gate.restart(new | ~valid)
+        for i, out, sm in recalled:
+            self.gate.outbody_frames[i], self.gate.self_motion[i] = out, sm
+        self.gate.observe(seen, p_moving, p_body_moving, p_touch)
+        self.p = np.where(seen, self.gate(self.p, upd, age), self.p)
+        self.p[~valid] = cfg.prior
+        return self.p

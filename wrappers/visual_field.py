@@ -1,7 +1,7 @@
-"""Visual field, Eqs. 6-8: the velocity-aware self grid, and the top-down prior P(E) (section IV-C).
+"""Eqs. 6-8: the visual field, a velocity-aware self grid P(S) over 5x5-pixel nodes.
 
 One node per ``decimation`` x ``decimation`` pixels carries P(S) and P(W_d) over five motion
-hypotheses d = stay, up, down, left, right. METHOD.md "Layer 1" fixes the Bayesian-occupancy form
+hypotheses d = stay, up, down, left, right. docs/METHOD.md "Layer 1" fixes the Bayesian-occupancy form
 of Eq. 7 (the velocity factor multiplies both branches):
 
     s_d = T_d P(S),  w_d = T_d P(W_d)
@@ -29,19 +29,18 @@ one node only in the fraction r = ``motion_rate`` of frames that matches the arm
 (about 1 pixel per frame against 5-pixel nodes; r = 1 is the paper's every-frame shift). Both are
 declared choices. ``printed_form=True`` uses Eq. 7 exactly as printed (P(W_d) inside the epsilon branch).
 
-Top-down (section IV-C): P(E) is a smoothed mixture of Gaussians along the straight line from an
-image corner (bottom-left by default) to the end effector's pixel, maximised with the masks of the
-protoobjects whose P(self) exceeds kappa; the combined map is w P(S) + (1 - w) P(E).
+``NodeGrid`` is the node lattice over the image (pooling pixels to nodes, upsampling nodes to pixels,
+node centres) that V_M, P(S) and the top-down prior (``top_down.py``) share.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
-__all__ = ["VisualFieldConfig", "TopDownConfig", "VisualField", "shift", "padded_shift_index", "line_prior",
-           "combine_top_down"]
+__all__ = ["VisualFieldConfig", "VisualField", "NodeGrid", "padded_shift_index"]
 
 # direction index -> (row step, column step) the content moves by
 _DIRS = ((0, 0), (-1, 0), (1, 0), (0, -1), (0, 1))
@@ -54,7 +53,7 @@ class VisualFieldConfig:
     decimation: int = 5  # pixels per node side; paper Table II (5x5 pixels/node)
     p_a: tuple[float, float, float, float, float] = (0.1, 0.225, 0.225, 0.225, 0.225)  # P_A; Table II
     eps: float = 1e-4  # non-constant velocity epsilon; paper Table II
-    l_move_body_moving_self: float = 0.3  # l(V=1 | B=1, S=1); measured rate on arm nodes, METHOD.md "Left open"
+    l_move_body_moving_self: float = 0.3  # l(V=1 | B=1, S=1); measured rate on arm nodes, docs/METHOD.md "Left open"
     l_still_body_moving_self: float = 0.7  # l(V=0 | B=1, S=1); 1 - the above, idem
     l_move_body_moving_out: float = 0.03  # l(V=1 | B=1, S=0); measured rate off the arm, idem
     l_still_body_moving_out: float = 0.97  # l(V=0 | B=1, S=0); 1 - the above, idem
@@ -67,7 +66,7 @@ class VisualFieldConfig:
     motion_rate: float = 0.2  # r: node shifts per frame of a moving arm (~1 px/frame / 5 px); chosen, idem
     p_min: float = 0.01  # lower clamp of P(S); chosen (keeps nodes responsive)
     p_max: float = 0.99  # upper clamp of P(S); chosen, idem
-    printed_form: bool = False  # True: Eq. 7 exactly as printed; METHOD.md "Layer 1" (flag only)
+    printed_form: bool = False  # True: Eq. 7 exactly as printed; docs/METHOD.md "Layer 1" (flag only)
 
     def __post_init__(self) -> None:
         if self.decimation < 1:
@@ -78,39 +77,6 @@ class VisualFieldConfig:
             raise ValueError(f"VisualFieldConfig.motion_rate must lie in (0, 1], got {self.motion_rate}")
         if not 0 < self.eps < 0.5:
             raise ValueError(f"VisualFieldConfig.eps must lie in (0, 0.5), got {self.eps}")
-
-
-@dataclass(frozen=True)
-class TopDownConfig:
-    """Parameters of the top-down prior P(E) (section IV-C)."""
-
-    weight: float = 0.5  # w in w P(S) + (1 - w) P(E); chosen, see METHOD.md "Left open"
-    kappa: float = 0.8  # P(self) above which a protoobject's mask enters P(E); paper Table II
-    line_start: tuple[float, float] = (0.0, 1.0)  # (u, v) as image fractions: bottom-left; paper IV-C
-    sigma: float = 0.08  # Gaussian width along the line, fraction of the image width; chosen, idem
-    line_peak: float = 0.9  # P(E) on the line; chosen, idem
-    mask_peak: float = 1.0  # P(E) on a self protoobject's mask; chosen, idem
-    floor: float = 0.3  # P(E) far from any embodiment cue; chosen, idem
-
-    def __post_init__(self) -> None:
-        if not 0 < self.weight < 1:
-            raise ValueError(f"TopDownConfig.weight must lie in (0, 1), got {self.weight}")
-        if not 0 <= self.floor <= self.line_peak <= 1 or not 0 <= self.mask_peak <= 1:
-            raise ValueError("TopDownConfig: 0 <= floor <= line_peak <= 1 and mask_peak in [0, 1]")
-
-
-def shift(grid: np.ndarray, dr: int, dc: int, fill: float) -> np.ndarray:
-    """Move the content of ``grid`` (..., Gh, Gw) by (dr, dc) nodes; vacated nodes get ``fill``."""
-    if dr == 0 and dc == 0:
-        return grid
-    out = np.full_like(grid, fill)
-    h, w = grid.shape[-2:]
-    src_r = slice(max(0, -dr), h - max(0, dr))
-    dst_r = slice(max(0, dr), h - max(0, -dr))
-    src_c = slice(max(0, -dc), w - max(0, dc))
-    dst_c = slice(max(0, dc), w - max(0, -dc))
-    out[..., dst_r, dst_c] = grid[..., src_r, src_c]
-    return out
 
 
 def padded_shift_index(shape: tuple[int, int], dirs: tuple[tuple[int, int], ...] = _DIRS) -> np.ndarray:
@@ -136,10 +102,14 @@ class VisualField:
         # l[b, v, s] likelihood table
         self._l = np.array(
             [
-                [[c.l_still_body_still_out, c.l_still_body_still_self],
-                 [c.l_move_body_still_out, c.l_move_body_still_self]],
-                [[c.l_still_body_moving_out, c.l_still_body_moving_self],
-                 [c.l_move_body_moving_out, c.l_move_body_moving_self]],
+                [
+                    [c.l_still_body_still_out, c.l_still_body_still_self],
+                    [c.l_move_body_still_out, c.l_move_body_still_self],
+                ],
+                [
+                    [c.l_still_body_moving_out, c.l_still_body_moving_self],
+                    [c.l_move_body_moving_out, c.l_move_body_moving_self],
+                ],
             ]
         )
         # T_d for all d by one take from grids padded with their fill (0.5 for P(S), uniform for P(W))
@@ -158,8 +128,8 @@ class VisualField:
         """L0, L1 = P(V_M, B_M | S = 0 / 1) per node, marginalised over P(B_M) and the soft V_M."""
         v = np.clip(np.asarray(v_m, dtype=np.float64), 0.0, 1.0)
         pb = float(p_body_moving)
-        l = self._l
-        lb = (1 - pb) * l[0] + pb * l[1]  # (v, s)
+        lik = self._l
+        lb = (1 - pb) * lik[0] + pb * lik[1]  # (v, s)
         still = 1 - v
         l0 = still * lb[0, 0] + v * lb[1, 0]
         l1 = still * lb[0, 1] + v * lb[1, 1]
@@ -199,28 +169,35 @@ class VisualField:
         return self.p_self
 
 
-def line_prior(
-    shape: tuple[int, int], start_uv: tuple[float, float], end_uv: np.ndarray | None, sigma_px: float
-) -> np.ndarray:
-    """exp(-d^2 / 2 sigma^2) with d the distance of each cell centre (rows, cols of ``shape`` in
-    pixel units) to the segment from ``start_uv`` to ``end_uv``; zeros when ``end_uv`` is None/NaN.
+class NodeGrid:
+    """The node lattice of the visual field over an (H, W) image, ``decimation`` pixels per node side
+    (the last row / column of nodes may reach past the image)."""
 
-    The Gaussian of the distance to a segment is the smoothed (continuous, max-normalised) mixture of
-    Gaussians centred along it."""
-    h, w = shape
-    if end_uv is None or not np.all(np.isfinite(end_uv)):
-        return np.zeros(shape)
-    u0, v0 = float(start_uv[0]), float(start_uv[1])
-    du, dv = float(end_uv[0]) - u0, float(end_uv[1]) - v0
-    vv, uu = np.mgrid[0:h, 0:w]
-    uu = uu + 0.5
-    vv = vv + 0.5
-    seg2 = du * du + dv * dv
-    t = np.clip(((uu - u0) * du + (vv - v0) * dv) / seg2, 0.0, 1.0) if seg2 > 0 else np.zeros(shape)
-    d2 = (uu - u0 - t * du) ** 2 + (vv - v0 - t * dv) ** 2
-    return np.exp(-d2 / (2.0 * sigma_px * sigma_px))
+    def __init__(self, image_shape: tuple[int, int], decimation: int) -> None:
+        self.h, self.w = int(image_shape[0]), int(image_shape[1])
+        self.decimation = d = int(decimation)
+        self.shape = (-(-self.h // d), -(-self.w // d))
 
+    def centres(self) -> tuple[np.ndarray, np.ndarray]:
+        """(u, v) pixel coordinates of every node centre, two (Gh, Gw) float64 arrays."""
+        d = self.decimation
+        vv, uu = np.mgrid[0 : self.shape[0], 0 : self.shape[1]].astype(np.float64)
+        return (uu + 0.5) * d, (vv + 0.5) * d
 
-def combine_top_down(p_self: np.ndarray, p_e: np.ndarray, config: TopDownConfig) -> np.ndarray:
-    """Section IV-C: w P(S) + (1 - w) P(E)."""
-    return config.weight * p_self + (1.0 - config.weight) * p_e
+    def pool(self, pix: np.ndarray) -> np.ndarray:
+        """Area-average a pixel map (any resolution of the image) to the nodes, float64 (Gh, Gw)."""
+        gh, gw = self.shape
+        pooled = cv2.resize(pix.astype(np.float32, copy=False), (gw, gh), interpolation=cv2.INTER_AREA)
+        return pooled.astype(np.float64)
+
+    def upsample(self, grid: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+        """Bilinear float32 map of a node grid at ``size`` = (rows, cols), the image or a scaled copy."""
+        d = self.decimation
+        gh, gw = self.shape
+        h, w = size
+        up = cv2.resize(
+            grid.astype(np.float32),
+            (round(gw * d * w / self.w), round(gh * d * h / self.h)),
+            interpolation=cv2.INTER_LINEAR,
+        )
+        return up[:h, :w]

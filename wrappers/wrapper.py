@@ -1,4 +1,4 @@
-"""``SelfPerception``: the paper's hierarchical perception as a Gymnasium wrapper.
+"""Beyond the paper: ``SelfPerception``, the hierarchical perception as a Gymnasium wrapper.
 
 Any environment with a Dict observation holding a camera image and some proprioception can be
 wrapped; the default ``sensors`` fit ``SelfDiscover-v0``.
@@ -13,7 +13,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from .perception import PerceptionConfig, PerceptionStack, Percept
+from .perception import Percept, PerceptionConfig, PerceptionStack
 from .reward import IntrinsicReward
 
 __all__ = ["SelfPerception", "DEFAULT_SENSORS"]
@@ -77,8 +77,13 @@ class SelfPerception(gym.Wrapper):
     same perception bit for bit.
     """
 
-    def __init__(self, env: gym.Env, sensors: dict[str, Any] | None = None,
-                 config: PerceptionConfig | None = None, intrinsic_weight: float = 1.0) -> None:
+    def __init__(
+        self,
+        env: gym.Env,
+        sensors: dict[str, Any] | None = None,
+        config: PerceptionConfig | None = None,
+        intrinsic_weight: float = 1.0,
+    ) -> None:
         super().__init__(env)
         if config is not None and not isinstance(config, PerceptionConfig):
             raise ValueError(f"config must be a PerceptionConfig, got {type(config).__name__}")
@@ -90,7 +95,8 @@ class SelfPerception(gym.Wrapper):
         if not isinstance(space, spaces.Dict):
             raise ValueError(
                 f"SelfPerception needs a Dict observation space, got {type(space).__name__}; wrap the env "
-                "so that it returns a dict (e.g. gymnasium.wrappers.AddRenderObservation(render_only=False))")
+                "so that it returns a dict (e.g. gymnasium.wrappers.AddRenderObservation(render_only=False))"
+            )
         self.sensors = self._check_sensors(dict(DEFAULT_SENSORS) if sensors is None else dict(sensors), space)
         self._image_shape = self._image_size(space)
         self._n_motion = self._motion_size(space)
@@ -122,16 +128,16 @@ class SelfPerception(gym.Wrapper):
         if "image" not in sensors or "motion" not in sensors:
             raise ValueError("sensors must give 'image' (HxWx3 uint8) and 'motion' (float arrays)")
         for name, src in sensors.items():
-            srcs = src if (name == "motion" and isinstance(src, Sequence) and not isinstance(src, str)) \
-                else [src]
+            srcs = src if (name == "motion" and isinstance(src, Sequence) and not isinstance(src, str)) else [src]
             for s in srcs:
                 if callable(s):
                     continue
                 if not isinstance(s, str):
                     raise ValueError(f"sensors[{name!r}] must be an observation key or a callable, got {s!r}")
                 if s not in space.spaces:
-                    raise ValueError(f"sensors[{name!r}] = {s!r} is not a key of the observation "
-                                     f"(keys: {sorted(space.spaces)})")
+                    raise ValueError(
+                        f"sensors[{name!r}] = {s!r} is not a key of the observation (keys: {sorted(space.spaces)})"
+                    )
         return sensors
 
     def _image_size(self, space: spaces.Dict) -> tuple[int, int]:
@@ -141,8 +147,10 @@ class SelfPerception(gym.Wrapper):
             return int(shape[0]), int(shape[1])
         sub = space.spaces[src]
         if not isinstance(sub, spaces.Box) or len(sub.shape) != 3 or sub.shape[2] != 3 or sub.dtype != np.uint8:
-            raise ValueError(f"sensor 'image' = observation[{src!r}] must be an HxWx3 uint8 image, got "
-                             f"{getattr(sub, 'shape', None)} {getattr(sub, 'dtype', None)}")
+            raise ValueError(
+                f"sensor 'image' = observation[{src!r}] must be an HxWx3 uint8 image, got "
+                f"{getattr(sub, 'shape', None)} {getattr(sub, 'dtype', None)}"
+            )
         return int(sub.shape[0]), int(sub.shape[1])
 
     def _motion_size(self, space: spaces.Dict) -> int | None:
@@ -163,8 +171,7 @@ class SelfPerception(gym.Wrapper):
     @staticmethod
     def _check_image(img: np.ndarray, key: str) -> np.ndarray:
         if img.ndim != 3 or img.shape[2] != 3 or img.dtype != np.uint8:
-            raise ValueError(f"sensor {key!r} must be an HxWx3 uint8 image, got shape {img.shape} "
-                             f"dtype {img.dtype}")
+            raise ValueError(f"sensor {key!r} must be an HxWx3 uint8 image, got shape {img.shape} dtype {img.dtype}")
         return img
 
     # -- per step ------------------------------------------------------------------------------
@@ -224,18 +231,29 @@ class SelfPerception(gym.Wrapper):
         # A slot remembered but not seen this frame covers no pixel: an all-False (H, W) mask, so every
         # mask has the image's shape as the contract says; ``visible`` tells the two cases apart.
         protos = [
-            {"slot": int(i), "id": int(p.ids[i]),
-             "mask": p.masks[i] if p.masks[i].shape == shape else np.zeros(shape, dtype=bool),
-             "visible": p.masks[i].shape == shape,
-             "p_self": float(p.p_self[i]), "p_usable": float(p.p_usable[i]), "p_moving": float(p.p_moving[i]),
-             "bbox": tuple(int(x) for x in p.bbox[i])}
+            {
+                "slot": int(i),
+                "id": int(p.ids[i]),
+                "mask": p.masks[i] if p.masks[i].shape == shape else np.zeros(shape, dtype=bool),
+                "visible": p.masks[i].shape == shape,
+                "p_self": float(p.p_self[i]),
+                "p_usable": float(p.p_usable[i]),
+                "p_moving": float(p.p_moving[i]),
+                "bbox": tuple(int(x) for x in p.bbox[i]),
+            }
             for i in np.flatnonzero(p.valid)
         ]
         return {
-            "self_map": p.self_map.astype(np.float32), "self_map_visual": p.self_map_visual.astype(np.float32),
-            "pixel_self": p.pixel_self, "pixel_self_visual": p.pixel_self_visual.astype(np.float32),
-            "p_body_moving": p.p_body_moving, "p_touch": p.p_touch, "protoobjects": protos,
-            "saliency": p.saliency, "v_m": p.v_m.astype(np.float32), "reward_terms": dict(terms),
+            "self_map": p.self_map.astype(np.float32),
+            "self_map_visual": p.self_map_visual.astype(np.float32),
+            "pixel_self": p.pixel_self,
+            "pixel_self_visual": p.pixel_self_visual.astype(np.float32),
+            "p_body_moving": p.p_body_moving,
+            "p_touch": p.p_touch,
+            "protoobjects": protos,
+            "saliency": p.saliency,
+            "v_m": p.v_m.astype(np.float32),
+            "reward_terms": dict(terms),
             "timings": dict(p.timings),
         }
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from selfdisc_gym.wrappers import TouchConfig, touch_probability
 
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
+from selfdisc_gym.wrappers import SelfPerception
 
 import selfdisc_gym  # noqa: F401
-from selfdisc_gym.wrappers import SelfPerception
 
 STEPS = 250
 
@@ -23,9 +23,17 @@ def run() -> list[dict]:
     out = []
     for _ in range(STEPS):
         obs, reward, terminated, truncated, info = env.step(policy(obs))
-        out.append({"seg": info["seg"], "p": info["perception"], "moving": info["arm_moving"],
-                    "objects": info["objects"], "reward": reward, "intrinsic": info["intrinsic_reward"],
-                    "ok": env.observation_space.contains(obs)})
+        out.append(
+            {
+                "seg": info["seg"],
+                "p": info["perception"],
+                "moving": info["arm_moving"],
+                "objects": info["objects"],
+                "reward": reward,
+                "intrinsic": info["intrinsic_reward"],
+                "ok": env.observation_space.contains(obs),
+            }
+        )
     env.close()
     return out
 

@@ -1,12 +1,11 @@
-"""Visual field (Eqs. 6-8) and the top-down prior on synthetic grids where the answer is known."""
+"""Visual field (Eqs. 6-8, visual_field.py) on synthetic grids where the answer is known."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from selfdisc_gym.wrappers import TopDownConfig, VisualField, VisualFieldConfig
-from selfdisc_gym.wrappers.visual_field import combine_top_down, line_prior, shift
+from selfdisc_gym.wrappers import NodeGrid, VisualField, VisualFieldConfig
+from selfdisc_gym.wrappers.visual_field import _DIRS, padded_shift_index
 
 GRID = (24, 32)
 
@@ -17,14 +16,63 @@ def _blob(col: int, row: int = 10, size: int = 4) -> np.ndarray:
     return v
 
 
+def _shift(grid: np.ndarray, dr: int, dc: int, fill: float) -> np.ndarray:
+    """T_d by slicing: the content of ``grid`` moved by (dr, dc) nodes, vacated nodes ``fill``."""
+    out = np.full_like(grid, fill)
+    h, w = grid.shape
+    out[max(0, dr) : h - max(0, -dr), max(0, dc) : w - max(0, -dc)] = grid[
+        max(0, -dr) : h - max(0, dr), max(0, -dc) : w - max(0, dc)
+    ]
+    return out
+
+
+def _take_shift(grid: np.ndarray, fill: float) -> np.ndarray:
+    """T_d for every d as VisualField.update makes it: one take from the grid padded with ``fill``."""
+    padded = np.full((grid.shape[0] + 2, grid.shape[1] + 2), fill)
+    padded[1:-1, 1:-1] = grid
+    return padded.take(padded_shift_index(grid.shape))
+
+
 def test_shift_moves_content_and_fills_the_border() -> None:
     g = np.arange(12.0).reshape(3, 4)
-    right = shift(g, 0, 1, 0.5)
+    moved = _take_shift(g, 0.5)
+    right = moved[_DIRS.index((0, 1))]
     np.testing.assert_array_equal(right[:, 1:], g[:, :-1])
     assert np.all(right[:, 0] == 0.5)
-    up = shift(g, -1, 0, 0.5)
+    up = moved[_DIRS.index((-1, 0))]
     np.testing.assert_array_equal(up[:-1], g[1:])
     assert np.all(up[-1] == 0.5)
+    np.testing.assert_array_equal(moved[0], g)
+
+
+def test_padded_shift_index_matches_slicing() -> None:
+    rng = np.random.default_rng(0)
+    grid = rng.random((7, 9))
+    moved = _take_shift(grid, 0.5)
+    for i, (dr, dc) in enumerate(_DIRS):
+        np.testing.assert_array_equal(moved[i], _shift(grid, dr, dc, 0.5))
+
+
+def test_padded_shift_index_rejects_long_moves() -> None:
+    with pytest.raises(ValueError, match="at most one node"):
+        padded_shift_index((4, 4), ((2, 0),))
+
+
+def test_node_grid_covers_the_image_and_pools_and_upsamples_consistently() -> None:
+    grid = NodeGrid((120, 160), 5)
+    assert grid.shape == (24, 32)
+    uu, vv = grid.centres()
+    assert uu[0, 0] == 2.5 and vv[-1, -1] == 117.5
+    assert NodeGrid((121, 160), 5).shape == (25, 32)  # a partial last row of nodes
+    pix = np.zeros((120, 160), np.float32)
+    pix[:, :80] = 1.0
+    pooled = grid.pool(pix)
+    np.testing.assert_array_equal(pooled[:, :16], 1.0)
+    np.testing.assert_array_equal(pooled[:, 16:], 0.0)
+    up = grid.upsample(pooled, (120, 160))
+    assert up.shape == (120, 160) and up.dtype == np.float32
+    np.testing.assert_allclose(up[:, :75], 1.0, atol=1e-6)
+    np.testing.assert_allclose(up[:, 85:], 0.0, atol=1e-6)
 
 
 def test_no_evidence_keeps_p_self_at_one_half() -> None:
@@ -39,7 +87,7 @@ def test_printed_form_drifts_from_one_half_without_evidence() -> None:
     vf = VisualField(GRID, VisualFieldConfig(printed_form=True))
     for _ in range(50):
         p = vf.update(np.zeros(GRID), 0.01)
-    assert p[5:-5, 5:-5].max() < 0.4  # why METHOD.md keeps this form behind a flag
+    assert p[5:-5, 5:-5].max() < 0.4  # why docs/METHOD.md keeps this form behind a flag
 
 
 STEPS = 115  # the blob moves one node (5 px) every 5 frames, 1 px per frame like the simulated arm
@@ -88,23 +136,8 @@ def test_self_belief_persists_while_everything_is_still() -> None:
     assert p[10:14, col : col + 4].mean() > 0.6 and before > 0.9
 
 
-def test_line_prior_peaks_on_the_segment_and_is_zero_without_an_end_effector() -> None:
-    pe = line_prior((120, 160), (0.0, 120.0), np.array([80.0, 40.0]), sigma_px=8.0)
-    assert pe[int(120 - 40.5), 40] > 0.9  # on the line half way
-    assert pe[5, 150] < 1e-3
-    assert not line_prior((120, 160), (0.0, 120.0), np.array([np.nan, 3.0]), 8.0).any()
-
-
-def test_combined_map_is_w_p_s_plus_one_minus_w_p_e() -> None:
-    cfg = TopDownConfig(weight=0.7)
-    out = combine_top_down(np.full((2, 2), 0.5), np.array([[0.0, 1.0], [0.2, 0.8]]), cfg)
-    np.testing.assert_allclose(out, 0.7 * 0.5 + 0.3 * np.array([[0.0, 1.0], [0.2, 0.8]]))
-
-
 def test_bad_configuration_names_the_field() -> None:
     with pytest.raises(ValueError, match="p_a"):
         VisualFieldConfig(p_a=(0.5, 0.5, 0.1, 0.1, 0.1))
-    with pytest.raises(ValueError, match="weight"):
-        TopDownConfig(weight=1.5)
     with pytest.raises(ValueError, match="shape"):
         VisualField(GRID).update(np.zeros((3, 3)), 0.5)

@@ -1,21 +1,20 @@
-"""Usability (Eq. 5, Table II) and protoobject self (Eq. 3), including the paper's Fig. 3."""
+"""Usability (Eq. 5, Table II, usability.py) and its gate, including the paper's Fig. 3."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from selfdisc_gym.wrappers import TABLE_II, ProtoobjectConfig, UsabilityConfig
-from selfdisc_gym.wrappers.protoobject import protoobject_self_update
+from selfdisc_gym.wrappers import TABLE_II, UsabilityConfig
 from selfdisc_gym.wrappers.usability import (
     P_S_GIVEN_U,
     table_ii,
+    usability_gate,
     usability_tensor,
     usability_update,
 )
 
 PU, PO = 1 / 8, 0.15
-#: METHOD.md "Layer 3", row by row: (B_M, T, O_M, P(O_M|..,U=1), P(O_M|..,U=0))
+#: docs/METHOD.md "Layer 3", row by row: (B_M, T, O_M, P(O_M|..,U=1), P(O_M|..,U=0))
 METHOD_TABLE = [
     (0, 0, 0, PU, PU),
     (0, 1, 0, 0.08, PU),
@@ -108,29 +107,14 @@ def test_usability_posterior_stays_clamped() -> None:
     assert p.max() <= cfg.p_max + 1e-12 and p.min() >= cfg.p_min - 1e-12
 
 
-def _run_s(frames: list[tuple[float, float, float, float]], cfg: ProtoobjectConfig | None = None) -> np.ndarray:
-    cfg = cfg or ProtoobjectConfig()
-    p = np.array([cfg.prior])
-    out = []
-    for bm, t, om, vis in frames:
-        p = protoobject_self_update(p, np.array([om]), bm, t, np.array([vis]), cfg)
-        out.append(p[0])
-    return np.array(out)
-
-
-def test_eq3_object_moving_with_the_arm_becomes_self() -> None:
-    assert _run_s([(0.99, 0.01, 0.95, 0.5)] * 30)[-1] > 0.9
-
-
-def test_eq3_object_still_while_the_arm_moves_becomes_out() -> None:
-    assert _run_s([(0.99, 0.01, 0.02, 0.5)] * 30)[-1] < 0.1
-
-
-def test_eq3_motion_while_touching_is_no_evidence() -> None:
-    p = _run_s([(0.99, 1.0, 0.95, 0.5)] * 30)
-    np.testing.assert_allclose(p, 0.5)
-
-
-def test_eq3_low_level_field_pulls_the_prior() -> None:
-    p = _run_s([(0.01, 0.01, 0.0, 0.95)] * 60)  # no motion cue at all; visual field says self
-    assert p[-1] > 0.85
+def test_gate_function_entry_by_entry() -> None:
+    cfg = UsabilityConfig(min_age=30, min_outbody_frames=5, self_motion_veto=1.0)
+    prev = np.full(5, 0.2)
+    new = np.array([0.6, 0.6, 0.6, 0.6, 0.1])
+    age = np.array([30, 29, 40, 40, 40])
+    quiet = np.array([5, 5, 4, 5, 5])
+    score = np.array([0.0, 0.0, 0.0, 1.5, 1.5])
+    out = usability_gate(prev, new, age, quiet, score, cfg)
+    # ready and not vetoed -> new; too young -> prev; too few quiet frames -> prev;
+    # vetoed -> no rise; vetoed but falling -> falls
+    np.testing.assert_allclose(out, [0.6, 0.2, 0.2, 0.2, 0.1])

@@ -8,7 +8,6 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
-
 from selfdisc_gym.wrappers import Attention, AttentionConfig, PerceptionConfig, PerceptionStack
 
 H, W = 120, 160

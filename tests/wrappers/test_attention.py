@@ -3,14 +3,14 @@
 from __future__ import annotations
 
 import numpy as np
-
 from selfdisc_gym.wrappers import Attention, AttentionConfig
 
 H, W = 120, 160
 
 
-def _frame(objs: list[tuple[int, int, int, int, tuple[int, int, int]]], noise: float = 2.0,
-           seed: int = 0) -> np.ndarray:
+def _frame(
+    objs: list[tuple[int, int, int, int, tuple[int, int, int]]], noise: float = 2.0, seed: int = 0
+) -> np.ndarray:
     rng = np.random.default_rng(seed)
     img = np.full((H, W, 3), 110.0)
     for x, y, w, h, rgb in objs:
@@ -29,7 +29,7 @@ def test_two_coloured_boxes_become_two_protoobjects_with_their_boxes() -> None:
     assert out.valid.sum() == 2
     boxes = sorted(tuple(b) for b in out.bbox[out.valid])
     expected = [(20, 30, 20, 16), (100, 70, 24, 20)]
-    for got, exp in zip(boxes, expected):
+    for got, exp in zip(boxes, expected, strict=True):
         assert np.abs(np.array(got) - np.array(exp)).max() <= 4, (got, exp)
     assert len(set(out.ids[out.valid].tolist())) == 2
     # saliency is high on the objects and zero on the background
@@ -94,9 +94,13 @@ def test_rigid_shift_counts_translation_but_not_one_sided_occlusion() -> None:
     from selfdisc_gym.wrappers.attention import rigid_shift
 
     past = np.array([[10.0, 10.0, 20.0, 20.0]] * 3)
-    now = np.array([[13.0, 10.0, 23.0, 20.0],   # translated 3 px right
-                    [10.0, 10.0, 16.0, 20.0],   # right side covered: one edge moved
-                    [10.0, 14.0, 20.0, 24.0]])  # translated 4 px down
+    now = np.array(
+        [
+            [13.0, 10.0, 23.0, 20.0],  # translated 3 px right
+            [10.0, 10.0, 16.0, 20.0],  # right side covered: one edge moved
+            [10.0, 14.0, 20.0, 24.0],
+        ]
+    )  # translated 4 px down
     np.testing.assert_allclose(rigid_shift(now, past, 80, 60), [3.0, 0.0, 4.0])
     # a box cut by the left border moves with its one free edge, unless one_edge is off
     border_past, border_now = np.array([[0.0, 10.0, 20.0, 20.0]]), np.array([[0.0, 10.0, 25.0, 20.0]])
@@ -109,8 +113,7 @@ def _cut_band(cfg: AttentionConfig) -> list[tuple[int, ...]]:
     for k in range(60):  # a static blue band across the top for 2 s
         att.update(_frame([(0, 0, 160, 30, BLUE)], seed=k))
     for k in range(3):  # then the red "arm" cuts it, a green object stands below
-        out = att.update(_frame([(0, 0, 160, 30, BLUE), (60, 0, 20, 50, RED), (100, 80, 20, 16, GREEN)],
-                                seed=99 + k))
+        out = att.update(_frame([(0, 0, 160, 30, BLUE), (60, 0, 20, 50, RED), (100, 80, 20, 16, GREEN)], seed=99 + k))
     return [tuple(int(x) for x in b) for b in out.bbox[out.valid]]
 
 
@@ -144,4 +147,3 @@ def test_object_of_the_tables_hue_bin_is_cut_from_the_table() -> None:
     assert inside > 0.9 * 24 * 14 and masks[0].sum() - inside < 2 * (24 + 14)
     without, _ = _brick_on_table(AttentionConfig(background_static_frames=20, background_bin=False))
     assert not without, without  # merged with the table (one image-wide background segment)
-

@@ -4,14 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from selfdisc_gym.wrappers import ArmMotionFilter, CusumDetector, MotionConfig
 
 
 def test_step_alarms_within_three_samples_of_the_step() -> None:
     rng = np.random.default_rng(0)
     delays = []
-    for trial in range(20):
+    for _ in range(20):
         det = CusumDetector(1)
         x = np.concatenate([rng.normal(0.0, 0.05, 100), rng.normal(0.5, 0.05, 30)])
         first = None

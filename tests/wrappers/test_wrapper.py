@@ -8,12 +8,19 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium import spaces
-
 from selfdisc_gym.wrappers import PerceptionConfig, RewardConfig, SelfPerception
 
 H, W = 120, 160
-INFO_KEYS = {"self_map", "self_map_visual", "pixel_self", "pixel_self_visual", "p_body_moving", "p_touch",
-             "protoobjects", "saliency"}
+INFO_KEYS = {
+    "self_map",
+    "self_map_visual",
+    "pixel_self",
+    "pixel_self_visual",
+    "p_body_moving",
+    "p_touch",
+    "protoobjects",
+    "saliency",
+}
 PROTO_KEYS = {"slot", "id", "mask", "visible", "p_self", "p_usable", "p_moving", "bbox"}
 
 
@@ -26,11 +33,13 @@ class BarArmEnv(gym.Env):
         self.force_nan = force_nan
         self.image_dtype = image_dtype
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
-        self.observation_space = spaces.Dict({
-            "image": spaces.Box(0, 255, (H, W, 3), image_dtype),
-            "joint_vel": spaces.Box(-np.inf, np.inf, (2,), np.float32),
-            "force": spaces.Box(0.0, np.inf, (8,), np.float32),
-        })
+        self.observation_space = spaces.Dict(
+            {
+                "image": spaces.Box(0, 255, (H, W, 3), image_dtype),
+                "joint_vel": spaces.Box(-np.inf, np.inf, (2,), np.float32),
+                "force": spaces.Box(0.0, np.inf, (8,), np.float32),
+            }
+        )
 
     def _obs(self) -> dict[str, np.ndarray]:
         img = np.full((H, W, 3), 100.0)
@@ -137,8 +146,11 @@ def test_returned_reward_is_env_reward_plus_weighted_intrinsic() -> None:
 
 
 def test_reward_terms_can_be_switched_off() -> None:
-    cfg = PerceptionConfig(reward=RewardConfig(use_self_info=False, use_usable_info=False,
-                                               use_certain_bonus=False, use_touch_novelty=False))
+    cfg = PerceptionConfig(
+        reward=RewardConfig(
+            use_self_info=False, use_usable_info=False, use_certain_bonus=False, use_touch_novelty=False
+        )
+    )
     env = SelfPerception(BarArmEnv(), sensors=SENSORS, config=cfg)
     env.reset(seed=0)
     for a in _actions(30):
@@ -148,7 +160,7 @@ def test_reward_terms_can_be_switched_off() -> None:
 
 def test_same_seed_gives_the_same_perception_bit_for_bit(episode) -> None:
     again = _run(SelfPerception(BarArmEnv(), sensors=SENSORS), 240)
-    for (o1, r1, i1), (o2, r2, i2) in zip(episode, again):
+    for (o1, r1, i1), (o2, r2, i2) in zip(episode, again, strict=True):
         for key in ("self_map", "objects", "body_moving", "touching"):
             np.testing.assert_array_equal(o1[key], o2[key])
         assert r1 == r2
@@ -175,9 +187,11 @@ def test_self_map_finds_the_moving_bar_far_better_than_chance(episode) -> None:
         pred = info["perception"]["pixel_self"] > 0.6
         ious.append((true & pred).sum() / max((true | pred).sum(), 1))
     assert np.mean(ious) > 0.4, np.mean(ious)
-    vis = [((i["seg"] == 1) & (i["perception"]["pixel_self_visual"] > 0.6)).sum()
-           / max(((i["seg"] == 1) | (i["perception"]["pixel_self_visual"] > 0.6)).sum(), 1)
-           for _, _, i in episode[100:]]
+    vis = [
+        ((i["seg"] == 1) & (i["perception"]["pixel_self_visual"] > 0.6)).sum()
+        / max(((i["seg"] == 1) | (i["perception"]["pixel_self_visual"] > 0.6)).sum(), 1)
+        for _, _, i in episode[100:]
+    ]
     assert np.mean(vis) > 0.3, np.mean(vis)
 
 
@@ -190,15 +204,14 @@ def test_still_box_is_out_and_not_usable(episode) -> None:
 def test_nan_force_cells_do_not_poison_the_beliefs() -> None:
     clean = _run(SelfPerception(BarArmEnv(), sensors=SENSORS), 60)
     nan = _run(SelfPerception(BarArmEnv(force_nan=True), sensors=SENSORS), 60)
-    for (o1, _, i1), (o2, _, i2) in zip(clean, nan):
+    for (o1, _, _), (o2, _, _) in zip(clean, nan, strict=True):
         assert np.isfinite(o2["touching"]).all() and np.isfinite(o2["self_map"]).all()
         np.testing.assert_allclose(o1["touching"], o2["touching"], atol=1e-6)
         np.testing.assert_array_equal(o1["self_map"], o2["self_map"])
 
 
 def test_nan_motion_channel_is_ignored() -> None:
-    env = SelfPerception(BarArmEnv(), sensors={"image": "image",
-                                               "motion": lambda o: np.r_[o["joint_vel"], np.nan]})
+    env = SelfPerception(BarArmEnv(), sensors={"image": "image", "motion": lambda o: np.r_[o["joint_vel"], np.nan]})
     obs, _ = env.reset(seed=0)
     moving = []
     for k, a in enumerate(_actions(40)):

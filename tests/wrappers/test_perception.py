@@ -19,8 +19,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-
-from selfdisc_gym.wrappers import PerceptionConfig, PerceptionStack, UsabilityConfig
+from selfdisc_gym.wrappers import PerceptionConfig, PerceptionStack
 
 H, W = 120, 160
 TABLE = (146, 121, 95)
@@ -117,18 +116,3 @@ def test_object_never_seen_still_while_the_arm_moved_gains_nothing() -> None:
     run = _run(PerceptionConfig(), arm_moves_early=False)  # the arm starts moving with the push
     # the push runs 30 frames; the first min_outbody_frames frames of it have touch, so no quiet frame
     assert np.nanmax(run["red"]) <= PerceptionConfig().usability.prior + 1e-9
-
-
-def test_gate_function_entry_by_entry() -> None:
-    from selfdisc_gym.wrappers.usability import usability_gate
-
-    cfg = UsabilityConfig(min_age=30, min_outbody_frames=5, self_motion_veto=1.0)
-    prev = np.full(5, 0.2)
-    new = np.array([0.6, 0.6, 0.6, 0.6, 0.1])
-    age = np.array([30, 29, 40, 40, 40])
-    quiet = np.array([5, 5, 4, 5, 5])
-    score = np.array([0.0, 0.0, 0.0, 1.5, 1.5])
-    out = usability_gate(prev, new, age, quiet, score, cfg)
-    # ready and not vetoed -> new; too young -> prev; too few quiet frames -> prev;
-    # vetoed -> no rise; vetoed but falling -> falls
-    np.testing.assert_allclose(out, [0.6, 0.2, 0.2, 0.2, 0.1])

@@ -1,28 +1,11 @@
-"""The fast forms used per frame give the same numbers as the simple formulas they replace."""
+"""Segmentation (segmentation.py): the fast forms used per frame give the same numbers as the simple
+formulas they replace."""
 
 from __future__ import annotations
 
 import cv2
 import numpy as np
-import pytest
-
-from selfdisc_gym.wrappers.attention import Attention
-from selfdisc_gym.wrappers.visual_field import _DIRS, padded_shift_index, shift
-
-
-def test_padded_shift_index_matches_shift() -> None:
-    rng = np.random.default_rng(0)
-    grid = rng.random((7, 9))
-    idx = padded_shift_index(grid.shape)
-    padded = np.full((9, 11), 0.5)
-    padded[1:-1, 1:-1] = grid
-    for i, (dr, dc) in enumerate(_DIRS):
-        np.testing.assert_array_equal(padded.take(idx[i]), shift(grid, dr, dc, 0.5))
-
-
-def test_padded_shift_index_rejects_long_moves() -> None:
-    with pytest.raises(ValueError, match="at most one node"):
-        padded_shift_index((4, 4), ((2, 0),))
+from selfdisc_gym.wrappers.segmentation import Segmentation, norm_rows, rigid_shift
 
 
 def _near_direct(lab: np.ndarray, bg: np.ndarray, lim: float) -> np.ndarray:
@@ -35,41 +18,41 @@ def _near_direct(lab: np.ndarray, bg: np.ndarray, lim: float) -> np.ndarray:
 
 def test_near_background_tables_match_direct_formula() -> None:
     rng = np.random.default_rng(1)
-    att = Attention((60, 80))
+    seg = Segmentation((60, 80))
     rgb = rng.integers(0, 256, (60, 80, 3), dtype=np.uint8)
     lab = cv2.cvtColor(rgb, cv2.COLOR_RGB2LAB)
     # background colours on actual pixels' colours (plus a fraction) so that some pixels are near
-    att._bg_lab = lab.reshape(-1, 3)[[5, 900, 3000]].astype(np.float64) + np.array([0.3, -0.7, 0.45])
-    lim = att.config.mask_background_dist
-    want = _near_direct(lab, att._bg_lab, lim)
+    seg._bg_lab = lab.reshape(-1, 3)[[5, 900, 3000]].astype(np.float64) + np.array([0.3, -0.7, 0.45])
+    lim = seg.config.mask_background_dist
+    want = _near_direct(lab, seg._bg_lab, lim)
     assert 0 < want.sum() < want.size
-    np.testing.assert_array_equal(att._near_background(lab), want)
+    np.testing.assert_array_equal(seg._near_background(lab), want)
     where = rng.random((60, 80)) < 0.4
-    np.testing.assert_array_equal(att._near_background_of(rgb, where), want[where])
+    np.testing.assert_array_equal(seg._near_background_of(rgb, where), want[where])
 
 
-def test_norm_matches_numpy_linalg_norm_bit_for_bit() -> None:
-    from selfdisc_gym.wrappers.attention import _norm
-
+def test_norm_rows_matches_numpy_linalg_norm_bit_for_bit() -> None:
     rng = np.random.default_rng(2)
     x = rng.normal(0, 50, (7, 5, 3))
-    np.testing.assert_array_equal(_norm(x, 2), np.linalg.norm(x, axis=2))
-    np.testing.assert_array_equal(_norm(x[:, 0], 1), np.linalg.norm(x[:, 0], axis=1))
+    np.testing.assert_array_equal(norm_rows(x, 2), np.linalg.norm(x, axis=2))
+    np.testing.assert_array_equal(norm_rows(x[:, 0], 1), np.linalg.norm(x[:, 0], axis=1))
 
 
 def test_rigid_shift_matches_per_axis_formula() -> None:
     """Both axes at once give the docstring's per-axis rule (edges on the border do not count)."""
-    from selfdisc_gym.wrappers.attention import rigid_shift
-
     rng = np.random.default_rng(3)
     now = rng.integers(0, 20, (200, 4)).astype(float)
     past = now + rng.integers(-3, 4, (200, 4))
     w, h = 18.0, 15.0
     for one_edge in (True, False):
         want = []
-        for a, b in zip(now, past):
-            ok = [a[0] > 1 and b[0] > 1, a[1] > 1 and b[1] > 1, a[2] < w - 1 and b[2] < w - 1,
-                  a[3] < h - 1 and b[3] < h - 1]
+        for a, b in zip(now, past, strict=True):
+            ok = [
+                a[0] > 1 and b[0] > 1,
+                a[1] > 1 and b[1] > 1,
+                a[2] < w - 1 and b[2] < w - 1,
+                a[3] < h - 1 and b[3] < h - 1,
+            ]
             d = a - b
             axes = []
             for lo, hi in ((0, 2), (1, 3)):
@@ -86,12 +69,12 @@ def test_rigid_shift_matches_per_axis_formula() -> None:
 
 def test_motion_table_matches_float32_ramp() -> None:
     rng = np.random.default_rng(4)
-    att = Attention((60, 80))
+    seg = Segmentation((60, 80))
     a, b = (rng.integers(0, 256, (60, 80, 3), dtype=np.uint8) for _ in range(2))
-    np.testing.assert_array_equal(att._motion(a), np.zeros((60, 80), np.float32))
-    c = att.config
+    np.testing.assert_array_equal(seg._motion(a), np.zeros((60, 80), np.float32))
+    c = seg.config
     diff = np.abs(b.astype(np.int16) - a.astype(np.int16)).max(axis=2).astype(np.float32)
     want = np.clip((diff - c.motion_low) / (c.motion_high - c.motion_low), 0.0, 1.0)
-    got = att._motion(b)
+    got = seg._motion(b)
     assert got.dtype == np.float32 and 0 < (got > 0).mean() < 1
     np.testing.assert_array_equal(got, want)

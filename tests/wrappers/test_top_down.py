@@ -1,0 +1,60 @@
+"""The top-down prior P(E) and the combined map (section IV-C, top_down.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from selfdisc_gym.wrappers import NodeGrid, TopDown, TopDownConfig, line_prior
+from selfdisc_gym.wrappers.top_down import LinePrior, combine_top_down
+
+
+def test_line_prior_peaks_on_the_segment_and_is_zero_without_an_end_effector() -> None:
+    pe = line_prior((120, 160), (0.0, 120.0), np.array([80.0, 40.0]), sigma_px=8.0)
+    assert pe[int(120 - 40.5), 40] > 0.9  # on the line half way
+    assert pe[5, 150] < 1e-3
+    assert not line_prior((120, 160), (0.0, 120.0), np.array([np.nan, 3.0]), 8.0).any()
+    assert not line_prior((120, 160), (0.0, 120.0), None, 8.0).any()
+
+
+def test_line_prior_is_the_gaussian_of_the_distance_to_the_segment() -> None:
+    # points beside the segment from (0, 0) to (10, 0): distance to the segment, not to the line
+    u, v = np.array([5.0, -3.0, 14.0]), np.array([2.0, 0.0, 3.0])
+    got = LinePrior(u, v, (0.0, 0.0), 2.0)(np.array([10.0, 0.0]))
+    d2 = np.array([2.0**2, 3.0**2, 4.0**2 + 3.0**2])
+    np.testing.assert_allclose(got, np.exp(-d2 / 8.0), rtol=1e-12)
+    # a segment of length 0 is a point
+    np.testing.assert_allclose(
+        LinePrior(u, v, (0.0, 0.0), 2.0)(np.array([0.0, 0.0])), np.exp(-(u**2 + v**2) / 8.0), rtol=1e-12
+    )
+
+
+def test_combined_map_is_w_p_s_plus_one_minus_w_p_e() -> None:
+    cfg = TopDownConfig(weight=0.7)
+    out = combine_top_down(np.full((2, 2), 0.5), np.array([[0.0, 1.0], [0.2, 0.8]]), cfg)
+    np.testing.assert_allclose(out, 0.7 * 0.5 + 0.3 * np.array([[0.0, 1.0], [0.2, 0.8]]))
+
+
+def test_stack_prior_is_the_line_prior_on_the_nodes_and_the_self_masks() -> None:
+    grid = NodeGrid((120, 160), 5)
+    cfg = TopDownConfig()
+    td = TopDown(grid, cfg)
+    ee = np.array([100.0, 30.0])
+    labels = np.zeros((120, 160), np.int32)
+    labels[10:20, 140:150] = 3  # a self protoobject's mask far from the line
+    labels[60:70, 10:20] = 2  # another segment, not self
+    p_e = td.prior(ee, labels, np.array([3]), 4)
+    uu, vv = grid.centres()
+    line = LinePrior(uu, vv, (0.0, 120.0), cfg.sigma * 160)(ee)
+    want = grid.upsample(cfg.floor + (cfg.line_peak - cfg.floor) * line, (120, 160))
+    mask = labels == 3
+    np.testing.assert_array_equal(p_e[~mask], want[~mask])
+    np.testing.assert_array_equal(p_e[mask], cfg.mask_peak)
+    assert p_e[100, 20] > 0.8 and p_e[5, 155] < cfg.floor + 0.01  # on the line, far from it
+    pix, nodes = td.combine(np.full((120, 160), 0.2, np.float32), p_e)
+    assert pix.dtype == np.float32 and nodes.shape == grid.shape
+    np.testing.assert_allclose(pix, 0.5 * 0.2 + 0.5 * p_e, rtol=1e-6)
+
+
+def test_bad_configuration_names_the_field() -> None:
+    with pytest.raises(ValueError, match="weight"):
+        TopDownConfig(weight=1.5)

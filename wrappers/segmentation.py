@@ -1,0 +1,367 @@
+"""Section III-B: bottom-up segments, saliency, frame-difference motion and protoobject masks.
+
+Per frame, on the whole image at once (numpy / OpenCV, no per-pixel Python), at a working
+resolution of ``work_width`` pixels across (the image is area-averaged down; masks and the saliency
+map are returned at full resolution by ``attention.py``):
+
+1. **Segments.** The image is smoothed, each pixel is labelled by colour (hue bin when saturated,
+   intensity bin otherwise) and the connected regions of equal label are the segments (pixels on a
+   label boundary belong to none). Segments smaller than ``min_area_frac`` or larger than
+   ``max_area_frac`` of the image, or touching more than ``max_borders`` image borders (table,
+   floor), are background and dropped; so are the pieces of a static background (table, wall) the
+   arm cuts off (segments within ``background_colour_dist`` of a remembered background colour).
+2. **Saliency** of each segment: a weighted sum of colour contrast (chroma distance to the image
+   mean), intensity contrast (lightness distance to the image mean), colour bias (similarity to
+   reference colours, or chroma when none are given) and optical flow (mean frame-difference motion
+   under the segment, from low-resolution frame differencing, and the segment's two-frame rigid
+   shift). The pixel saliency map is each segment's score on its pixels, in [0, 1].
+3. **Masks** at full resolution keep only the pixels of a segment's own colour bin that are not of a
+   remembered background colour (``refine_masks``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from .attention_config import AttentionConfig
+
+__all__ = ["Segmentation", "Segments", "rigid_shift", "norm_rows"]
+
+
+@dataclass
+class Segments:
+    """One frame's segments at the working resolution (per-label arrays have one entry per label)."""
+
+    labels: np.ndarray  # (h, w) int32 segment label per working pixel (0: none)
+    n: int  # number of labels
+    stats: np.ndarray  # (n, 5) OpenCV component stats (left, top, width, height, area)
+    motion: np.ndarray  # (h, w) float32 frame-difference motion in [0, 1]
+    score: np.ndarray  # (n,) saliency of every label (0 when dropped)
+    segment_moving: np.ndarray  # (n,) two-frame rigid shift of every salient segment in [0, 1]
+    ids: np.ndarray  # (m,) labels of the kept segments
+    salient: np.ndarray  # (m,) bool, kept segment salient by contrast and colour bias alone
+    box: np.ndarray  # (m, 4) float x, y, w, h working pixels
+    centroid: np.ndarray  # (m, 2) float u, v working pixels
+    lab: np.ndarray  # (m, 3) float mean Lab colour
+    seg_score: np.ndarray  # (m,) saliency of the kept segments
+    area: np.ndarray  # (m,) float working pixels
+
+
+class Segmentation:
+    """Colour segments, saliency and the background memory on (H, W, 3) uint8 frames."""
+
+    def __init__(self, image_shape: tuple[int, int], config: AttentionConfig | None = None) -> None:
+        self.config = config or AttentionConfig()
+        self.h, self.w = int(image_shape[0]), int(image_shape[1])
+        self.ww = min(self.w, self.config.work_width)
+        self.wh = max(1, int(round(self.h * self.ww / self.w)))
+        self.to_full = (self.w / self.ww, self.h / self.wh)
+        self.diag = float(np.hypot(self.wh, self.ww))
+        self.px_scale = self.ww / 160.0
+        c = self.config
+        levels = np.arange(256, dtype=np.int64)  # hue is 0-179 in 8-bit HSV
+        self._hue_lut = np.clip((levels * c.hue_bins) // 180, 0, 255).astype(np.uint8)
+        self._val_lut = np.clip(c.hue_bins + (levels * c.value_bins) // 256, 0, 255).astype(np.uint8)
+        self._levels = np.arange(256, dtype=np.float32)  # 8-bit levels, for the background tables
+        # frame-difference ramp of each 8-bit difference, in float32 as on a float32 difference image
+        self._motion_lut = np.clip((self._levels - c.motion_low) / (c.motion_high - c.motion_low), 0.0, 1.0)
+        refs = self.config.reference_colours
+        if refs:
+            ref = np.asarray(refs, dtype=np.uint8).reshape(-1, 1, 3)
+            self._ref_lab: np.ndarray | None = cv2.cvtColor(ref, cv2.COLOR_RGB2LAB).reshape(-1, 3).astype(np.float64)
+        else:
+            self._ref_lab = None
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the previous frame, the segments' motion and the background colours."""
+        self._prev_grey: np.ndarray | None = None
+        self._prev_seg: tuple[np.ndarray, ...] | None = None
+        self._bg_lab = np.zeros((0, 3))
+        self._static = np.zeros((self.wh, self.ww), dtype=np.int64)
+        self._bg_age = np.zeros(0, dtype=np.int64)
+        self._lab_id = np.zeros((self.wh, self.ww), dtype=np.uint8)
+
+    # -- pixels --------------------------------------------------------------------------------
+    def _motion(self, frame: np.ndarray) -> np.ndarray:
+        """Frame differencing: largest per-channel change of the smoothed colour frame, through the
+        float32 ramp from ``motion_low`` to ``motion_high`` (a table over the 256 levels)."""
+        if self._prev_grey is None:
+            diff = np.zeros(frame.shape[:2], dtype=np.uint8)
+        else:
+            d0, d1, d2 = cv2.split(cv2.absdiff(frame, self._prev_grey))
+            diff = cv2.max(cv2.max(d0, d1), d2)
+        self._prev_grey = frame
+        return cv2.LUT(diff, self._motion_lut)
+
+    def _colour_bins(self, hsv: np.ndarray) -> np.ndarray:
+        """Colour bin (uint8) of every pixel of a smoothed HSV frame: hue bin when chromatic, else
+        lightness bin. (Look-up tables on the channels; the same numbers as the integer formulas in
+        ``__init__``.)"""
+        c = self.config
+        chroma = cv2.inRange(hsv, (0, c.min_saturation, c.min_value), (255, 255, 255))
+        bins = cv2.LUT(cv2.extractChannel(hsv, 2), self._val_lut)
+        cv2.copyTo(cv2.LUT(cv2.extractChannel(hsv, 0), self._hue_lut), chroma, bins)
+        return bins
+
+    def _near_background(self, lab: np.ndarray) -> np.ndarray:
+        """Pixels of a uint8 Lab image (any shape (..., 3)) within ``mask_background_dist`` of a
+        remembered background colour.
+
+        The test is on float32 squared distances summed in channel order; each channel's squared
+        distance to a background colour is read from a 256-entry table (``cv2.LUT``), the same
+        float32 numbers as computing it on every pixel."""
+        lim = self.config.mask_background_dist
+        lim2 = np.float32(lim * lim)
+        d = self._levels - self._bg_lab.astype(np.float32)[:, :, None]
+        tables = d * d  # (n_colours, 3 channels, 256 levels)
+        chans = cv2.split(np.ascontiguousarray(lab))
+        near = np.zeros(lab.shape[:-1], dtype=bool)
+        for sq in tables:  # a few background colours at most
+            d2 = cv2.LUT(chans[0], sq[0]) + cv2.LUT(chans[1], sq[1]) + cv2.LUT(chans[2], sq[2])
+            near |= d2.reshape(near.shape) < lim2
+        return near
+
+    def _near_background_of(self, rgb: np.ndarray, where: np.ndarray) -> np.ndarray:
+        """``_near_background`` of the Lab colour of the pixels of a uint8 RGB image where ``where``
+        (bool image) is true: (n,) bool in raster order.
+
+        ``cv2.cvtColor`` converts each pixel on its own, so the pixels are gathered (as 4-byte
+        RGBA words, one ``np.compress``) and only those are converted to Lab."""
+        words = cv2.cvtColor(rgb, cv2.COLOR_RGB2RGBA).view(np.uint32).ravel()
+        px = np.compress(where.ravel(), words).view(np.uint8).reshape(1, -1, 4)
+        if not px.size:
+            return np.zeros(0, dtype=bool)
+        return self._near_background(cv2.cvtColor(px, cv2.COLOR_RGB2LAB))[0]
+
+    def _components(self, img: np.ndarray) -> tuple[np.ndarray, int, np.ndarray, np.ndarray, np.ndarray]:
+        """Connected regions of equal colour bin: labels, count, stats, centroids, smoothed image."""
+        c = self.config
+        if self.ww != self.w:
+            img = cv2.resize(img, (self.ww, self.wh), interpolation=cv2.INTER_AREA)
+        sm = cv2.blur(img, (c.blur, c.blur)) if c.blur > 1 else img
+        lab_id = self._colour_bins(cv2.cvtColor(sm, cv2.COLOR_RGB2HSV))
+        if c.background_bin and len(self._bg_lab):
+            # pixels of a remembered background colour form their own class, so an object of the
+            # table's hue bin (a yellow brick on a brown table) is cut from the table
+            near = self._near_background(cv2.cvtColor(sm, cv2.COLOR_RGB2LAB))
+            np.putmask(lab_id, near, c.hue_bins + c.value_bins)
+        self._lab_id = lab_id
+        edge = np.zeros(lab_id.shape, dtype=bool)
+        dh = lab_id[:, 1:] != lab_id[:, :-1]
+        dv = lab_id[1:, :] != lab_id[:-1, :]
+        edge[:, 1:] |= dh
+        edge[1:, :] |= dv
+        interior = (~edge).astype(np.uint8)
+        n, labels, stats, cents = cv2.connectedComponentsWithStats(interior, connectivity=4)
+        return labels, n, stats, cents, sm
+
+    # -- segments ------------------------------------------------------------------------------
+    def update(self, image: np.ndarray) -> Segments:
+        """Segment one frame, score every segment and update the background memory."""
+        c = self.config
+        labels, n, stats, cents, sm = self._components(image)
+        motion = self._motion(sm)
+        flat = labels.ravel()
+        area = stats[:, cv2.CC_STAT_AREA].astype(np.float64)
+        total = float(self.wh * self.ww)
+        keep, borders = self._size_filter(stats, area, total)
+        safe_area = np.maximum(area, 1.0)
+        mean_lab = self._mean_lab(sm, flat, n, safe_area)
+        self._static = np.where(motion > 0.1, 0, self._static + 1)
+        static_frac = (
+            np.bincount(flat, weights=(self._static >= c.background_static_frames).ravel(), minlength=n) / safe_area
+        )
+        wide = ((borders >= 3) | (area > c.max_area_frac * total)) & (static_frac > 0.9)
+        keep &= ~self._background(mean_lab, area, wide, total)
+        seg_motion = np.bincount(flat, weights=motion.ravel().astype(np.float64), minlength=n) / safe_area
+        static = self._static_saliency(mean_lab, area, total)
+        seg_ids = np.flatnonzero(keep)
+        x0, y0 = stats[:, cv2.CC_STAT_LEFT], stats[:, cv2.CC_STAT_TOP]
+        x1, y1 = x0 + stats[:, cv2.CC_STAT_WIDTH], y0 + stats[:, cv2.CC_STAT_HEIGHT]
+        edges_all = np.stack([x0, y0, x1, y1], axis=1).astype(np.float64)
+        seg_move = np.zeros(n)
+        seg_move[seg_ids] = self._segment_motion(edges_all[seg_ids], mean_lab[seg_ids], cents[seg_ids])
+        flow = np.maximum(np.clip(seg_motion * 3.0, 0, 1), seg_move)
+        salient = keep & (static >= c.min_static_saliency)
+        score = np.where(keep, static + c.w_motion * flow, 0.0)
+        seg_move = np.where(salient, seg_move, 0.0)  # V_M: the motion of salient segments only
+        return Segments(
+            labels=labels,
+            n=n,
+            stats=stats,
+            motion=motion,
+            score=score,
+            segment_moving=seg_move,
+            ids=seg_ids,
+            salient=salient[seg_ids],
+            box=stats[seg_ids, :4].astype(np.float64),
+            centroid=cents[seg_ids],
+            lab=mean_lab[seg_ids],
+            seg_score=score[seg_ids],
+            area=area[seg_ids],
+        )
+
+    def _size_filter(self, stats: np.ndarray, area: np.ndarray, total: float) -> tuple[np.ndarray, np.ndarray]:
+        """Segments of an object's size, off most image borders and thick enough; and border counts."""
+        c = self.config
+        keep = (area >= c.min_area_frac * total) & (area <= c.max_area_frac * total)
+        x0, y0 = stats[:, cv2.CC_STAT_LEFT], stats[:, cv2.CC_STAT_TOP]
+        x1, y1 = x0 + stats[:, cv2.CC_STAT_WIDTH], y0 + stats[:, cv2.CC_STAT_HEIGHT]
+        borders = (x0 <= 1).astype(int) + (y0 <= 1) + (x1 >= self.ww - 1) + (y1 >= self.wh - 1)
+        keep &= borders <= c.max_borders
+        keep &= np.minimum(stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_HEIGHT]) >= c.min_thickness
+        keep[0] = False
+        return keep, borders
+
+    @staticmethod
+    def _mean_lab(sm: np.ndarray, flat: np.ndarray, n: int, safe_area: np.ndarray) -> np.ndarray:
+        """Lab of each segment's mean colour (8-bit OpenCV scale), not of every pixel."""
+        rgb_f = sm.reshape(-1, 3).astype(np.float64)
+        mean_rgb = (
+            np.stack([np.bincount(flat, weights=rgb_f[:, i], minlength=n) for i in range(3)], axis=1)
+            / safe_area[:, None]
+        )
+        mean_lab = cv2.cvtColor(np.clip(mean_rgb, 0, 255).astype(np.uint8)[None], cv2.COLOR_RGB2LAB)[0]
+        return mean_lab.astype(np.float64)
+
+    def _static_saliency(self, mean_lab: np.ndarray, area: np.ndarray, total: float) -> np.ndarray:
+        """Colour contrast, intensity contrast and colour bias of every segment, weighted."""
+        c = self.config
+        g = mean_lab.T @ area / total
+        colour_contrast = np.clip(np.hypot(mean_lab[:, 1] - g[1], mean_lab[:, 2] - g[2]) / 60.0, 0, 1)
+        intensity_contrast = np.clip(np.abs(mean_lab[:, 0] - g[0]) / 100.0, 0, 1)
+        if self._ref_lab is not None:
+            d = norm_rows(mean_lab[:, None, :] - self._ref_lab[None], 2).min(axis=1)
+            bias = np.exp(-((d / 30.0) ** 2))
+        else:
+            bias = np.clip(np.hypot(mean_lab[:, 1] - 128.0, mean_lab[:, 2] - 128.0) / 60.0, 0, 1)
+        return c.w_colour * colour_contrast + c.w_intensity * intensity_contrast + c.w_bias * bias
+
+    def _background(self, mean_lab: np.ndarray, area: np.ndarray, wide: np.ndarray, total: float) -> np.ndarray:
+        """Segments of a remembered background colour (bool per label).
+
+        The colours of the large segments that span the image (three or more borders, or larger than
+        ``max_area_frac``: table, wall) and have not changed for ``background_static_frames``
+        frames are remembered for ``background_memory`` frames; a segment within
+        ``background_colour_dist`` of one is a piece of that background that the arm cut off, not a
+        protoobject. (A large segment that moves now and then is the arm, not background.)"""
+        c = self.config
+        big = np.flatnonzero(wide & (area >= c.background_min_frac * total))
+        big = big[big > 0]
+        self._bg_age += 1
+        for j in big:  # a few segments per frame at most
+            if len(self._bg_lab):
+                d = norm_rows(self._bg_lab - mean_lab[j], 1)
+                i = int(np.argmin(d))
+                if d[i] < c.background_colour_dist:
+                    self._bg_lab[i] = 0.9 * self._bg_lab[i] + 0.1 * mean_lab[j]
+                    self._bg_age[i] = 0
+                    continue
+            self._bg_lab = np.vstack([self._bg_lab, mean_lab[j]])
+            self._bg_age = np.append(self._bg_age, 0)
+        alive = self._bg_age <= c.background_memory
+        self._bg_lab, self._bg_age = self._bg_lab[alive], self._bg_age[alive]
+        if not len(self._bg_lab):
+            return np.zeros(len(area), dtype=bool)
+        d = norm_rows(mean_lab[:, None, :] - self._bg_lab[None], 2).min(axis=1)
+        return d < c.background_colour_dist
+
+    def _segment_motion(self, edges: np.ndarray, lab: np.ndarray, cent: np.ndarray) -> np.ndarray:
+        """Rigid shift of every kept segment over two frames, each matched to its nearest previous
+        segment of similar colour (pixels at 160 wide); 0 for segments with no match."""
+        c = self.config
+        m = len(edges)
+        disp = np.zeros(m)
+        past = edges.copy()
+        if self._prev_seg is not None and m and len(self._prev_seg[0]):
+            p_edges, p_past, p_lab, p_cent = self._prev_seg
+            dist = norm_rows(cent[:, None, :] - p_cent[None], 2) / self.diag
+            cdist = norm_rows(lab[:, None, :] - p_lab[None], 2)
+            cost = dist / c.match_max_dist + cdist / c.match_max_colour
+            cost = np.where((dist < c.match_max_dist) & (cdist < c.match_max_colour), cost, np.inf)
+            j = np.argmin(cost, axis=1)
+            ok = np.isfinite(cost.min(axis=1))  # the cost at j
+            past = np.where(ok[:, None], p_edges[j], edges)
+            two_ago = np.where(ok[:, None], p_past[j], edges)
+            disp = np.where(ok, rigid_shift(edges, two_ago, self.ww, self.wh, c.border_one_edge), 0.0)
+            disp = disp / self.px_scale
+        self._prev_seg = (edges, past, lab, cent)
+        return np.clip((disp - c.segment_move_low) / (c.segment_move_high - c.segment_move_low), 0.0, 1.0)
+
+    # -- full resolution -----------------------------------------------------------------------
+    def refine(self, image: np.ndarray, full: np.ndarray, ids: np.ndarray, stats: np.ndarray, n: int) -> np.ndarray:
+        """Full-resolution labels of the attended segments ``ids`` (0 elsewhere), from the
+        nearest-neighbour upsampled working labels ``full``.
+
+        The upsampled labels bleed one working pixel into the background around each segment; only
+        the full-resolution pixels of their segment's own colour bin that are not of a remembered
+        background colour are kept (a table pixel of the red box's hue bin is table). A pixel's
+        fate depends on itself, its label and its blur neighbourhood only, so the work is done on
+        the box around the attended segments (working boxes from ``stats``, grown by a pixel of
+        rounding and by the blur radius read around it) and gives the numbers of the whole image."""
+        out = np.zeros((self.h, self.w), dtype=np.int32)
+        if not len(ids):
+            return out
+        x0, y0, x1, y1 = self._refine_box(stats[ids])
+        lut = np.zeros(n, dtype=np.int32)
+        lut[ids] = ids
+        crop = lut.take(full[y0:y1, x0:x1])  # attended labels only
+        sm = self._smoothed_crop(image, x0, y0, x1, y1)
+        # a segment's pixels share one colour bin: its bin upsampled is the label's bin
+        seg_bin = cv2.resize(self._lab_id, (self.w, self.h), interpolation=cv2.INTER_NEAREST)[y0:y1, x0:x1]
+        keep = (self._colour_bins(cv2.cvtColor(sm, cv2.COLOR_RGB2HSV)) == seg_bin) & (crop > 0)
+        if len(self._bg_lab):
+            keep[keep] = ~self._near_background_of(sm, keep)
+        out[y0:y1, x0:x1] = crop * keep  # label where kept, else 0
+        return out
+
+    def _refine_box(self, box: np.ndarray) -> tuple[int, int, int, int]:
+        """Full-resolution box (x0, y0, x1, y1) around working boxes, grown by a pixel of rounding."""
+        sx, sy = self.to_full
+        bx0, by0 = box[:, :2].min(axis=0).tolist()
+        bx1, by1 = (box[:, :2] + box[:, 2:4]).max(axis=0).tolist()
+        x0, y0 = max(math.floor(bx0 * sx) - 1, 0), max(math.floor(by0 * sy) - 1, 0)
+        x1, y1 = min(math.ceil(bx1 * sx) + 1, self.w), min(math.ceil(by1 * sy) + 1, self.h)
+        return x0, y0, x1, y1
+
+    def _smoothed_crop(self, image: np.ndarray, x0: int, y0: int, x1: int, y1: int) -> np.ndarray:
+        """The blurred full-resolution image on a box, read from a margin of the blur radius."""
+        c = self.config
+        if c.blur <= 1:
+            return image[y0:y1, x0:x1]
+        r = c.blur // 2  # the box filter reads at most this far on each side
+        px0, py0 = max(x0 - r, 0), max(y0 - r, 0)
+        sm = cv2.blur(image[py0 : min(y1 + r, self.h), px0 : min(x1 + r, self.w)], (c.blur, c.blur))
+        return sm[y0 - py0 : y1 - py0, x0 - px0 : x1 - px0]
+
+
+def rigid_shift(now: np.ndarray, past: np.ndarray, width: float, height: float, one_edge: bool = True) -> np.ndarray:
+    """Rigid translation (pixels) of boxes given as edges (x0, y0, x1, y1), (n, 4) each.
+
+    An edge counts only if it is off the image border in both frames; the translation along an
+    axis is the smaller shift of its two edges when both move the same way (0 when they disagree,
+    as when the arm covers or uncovers one side of a still object), or, with ``one_edge``, the one
+    valid edge's shift (a region cut by the image border cannot be told from background that the
+    arm covers or uncovers, so ``one_edge=False`` leaves such an axis at 0)."""
+    # an edge is on the border when it is there in either frame: the lower edges' smaller value,
+    # the upper edges' larger one
+    ok_lo = np.minimum(now[:, :2], past[:, :2]) > 1.0  # x0, y0 off the border in both frames
+    ok_hi = np.maximum(now[:, 2:], past[:, 2:]) < np.array([width - 1.0, height - 1.0])  # x1, y1
+    d = now - past
+    d_lo, d_hi = d[:, :2], d[:, 2:]  # both axes at once: columns x, y
+    sign_lo = np.sign(d_lo)
+    two = np.where(sign_lo == np.sign(d_hi), sign_lo * np.minimum(np.abs(d_lo), np.abs(d_hi)), 0.0)
+    one = np.where(ok_lo, d_lo, np.where(ok_hi, d_hi, 0.0)) if one_edge else 0.0
+    shift_xy = np.where(ok_lo & ok_hi, two, one)
+    return np.hypot(shift_xy[:, 0], shift_xy[:, 1])
+
+
+def norm_rows(x: np.ndarray, axis: int) -> np.ndarray:
+    """``np.linalg.norm(x, axis=axis)`` of a real float array without its argument handling: the
+    same square root of the same sum of squares (numpy's own code for this case)."""
+    return np.sqrt(np.add.reduce(x * x, axis=axis))

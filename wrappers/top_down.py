@@ -1,0 +1,109 @@
+"""Section IV-C: the top-down prior P(E) and the combined self map w P(S) + (1 - w) P(E).
+
+P(E) says where the arm can appear, from what the robot knows of its own body:
+
+* a smoothed mixture of Gaussians along the straight line from an image corner (``line_start``,
+  bottom-left by default) to the end effector's pixel (from the robot's kinematics and camera model),
+  read as the Gaussian of each node centre's distance to that segment (the continuous,
+  max-normalised form of Gaussians centred along it), scaled from ``floor`` to ``line_peak``;
+* maximised with ``mask_peak`` on the masks of the attended protoobjects whose P(self) exceeds
+  ``kappa``.
+
+The line prior is computed on the visual field's nodes and upsampled to pixels; the combined map
+w P(S) + (1 - w) P(E) is formed at pixel resolution and pooled back to the nodes. Without an end
+effector pixel (missing or non-finite) the line term is 0 and P(E) is ``floor`` off the masks.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .visual_field import NodeGrid
+
+__all__ = ["TopDownConfig", "TopDown", "LinePrior", "line_prior", "combine_top_down"]
+
+
+@dataclass(frozen=True)
+class TopDownConfig:
+    """Parameters of the top-down prior P(E) (section IV-C)."""
+
+    weight: float = 0.5  # w in w P(S) + (1 - w) P(E); chosen, see docs/METHOD.md "Left open"
+    kappa: float = 0.8  # P(self) above which a protoobject's mask enters P(E); paper Table II
+    line_start: tuple[float, float] = (0.0, 1.0)  # (u, v) as image fractions: bottom-left; paper IV-C
+    sigma: float = 0.08  # Gaussian width along the line, fraction of the image width; chosen, idem
+    line_peak: float = 0.9  # P(E) on the line; chosen, idem
+    mask_peak: float = 1.0  # P(E) on a self protoobject's mask; chosen, idem
+    floor: float = 0.3  # P(E) far from any embodiment cue; chosen, idem
+
+    def __post_init__(self) -> None:
+        if not 0 < self.weight < 1:
+            raise ValueError(f"TopDownConfig.weight must lie in (0, 1), got {self.weight}")
+        if not 0 <= self.floor <= self.line_peak <= 1 or not 0 <= self.mask_peak <= 1:
+            raise ValueError("TopDownConfig: 0 <= floor <= line_peak <= 1 and mask_peak in [0, 1]")
+
+
+class LinePrior:
+    """exp(-d^2 / 2 sigma^2) with d the distance of fixed points (u, v) to the segment from a fixed
+    start to a given end point, all in pixels."""
+
+    def __init__(self, u: np.ndarray, v: np.ndarray, start_uv: tuple[float, float], sigma_px: float) -> None:
+        self.start = (float(start_uv[0]), float(start_uv[1]))
+        # the points relative to the line start, read every frame
+        self._u0, self._v0 = u - self.start[0], v - self.start[1]
+        self.sigma_px = float(sigma_px)
+
+    def __call__(self, end_uv: np.ndarray | None) -> np.ndarray:
+        """The prior on the points; zeros when ``end_uv`` is None or not finite."""
+        if end_uv is None or not np.all(np.isfinite(end_uv)):
+            return np.zeros(self._u0.shape)
+        u0, v0 = self.start
+        du, dv = float(end_uv[0]) - u0, float(end_uv[1]) - v0
+        seg2 = du * du + dv * dv
+        if seg2 > 0:
+            t = np.clip((self._u0 * du + self._v0 * dv) / seg2, 0.0, 1.0)
+        else:
+            t = np.zeros_like(self._u0)
+        d2 = (self._u0 - t * du) ** 2 + (self._v0 - t * dv) ** 2
+        return np.exp(-d2 / (2.0 * self.sigma_px**2))
+
+
+def line_prior(
+    shape: tuple[int, int], start_uv: tuple[float, float], end_uv: np.ndarray | None, sigma_px: float
+) -> np.ndarray:
+    """``LinePrior`` on the cell centres of a (rows, cols) ``shape`` in pixel units."""
+    vv, uu = np.mgrid[0 : shape[0], 0 : shape[1]].astype(np.float64)
+    return LinePrior(uu + 0.5, vv + 0.5, start_uv, sigma_px)(end_uv)
+
+
+def combine_top_down(p_self: np.ndarray, p_e: np.ndarray, config: TopDownConfig) -> np.ndarray:
+    """Section IV-C: w P(S) + (1 - w) P(E)."""
+    return config.weight * p_self + (1.0 - config.weight) * p_e
+
+
+class TopDown:
+    """P(E) on the visual field's ``NodeGrid`` and its combination with P(S), per frame."""
+
+    def __init__(self, grid: NodeGrid, config: TopDownConfig | None = None) -> None:
+        self.config = td = config or TopDownConfig()
+        self.grid = grid
+        uu, vv = grid.centres()
+        self.line = LinePrior(uu, vv, (td.line_start[0] * grid.w, td.line_start[1] * grid.h), td.sigma * grid.w)
+
+    def prior(self, ee_uv: np.ndarray | None, labels: np.ndarray, self_labels: np.ndarray, n_labels: int) -> np.ndarray:
+        """P(E) (H, W) float32: the line prior to ``ee_uv``, raised to ``mask_peak`` on the pixels of
+        ``labels`` (an (H, W) label image) whose label is in ``self_labels`` (labels < ``n_labels``)."""
+        td = self.config
+        p_e = td.floor + (td.line_peak - td.floor) * self.line(ee_uv)
+        p_e = self.grid.upsample(p_e, (self.grid.h, self.grid.w))
+        if len(self_labels):
+            lut = np.zeros(n_labels, dtype=np.float32)
+            lut[self_labels] = td.mask_peak
+            p_e = np.maximum(p_e, lut.take(labels))
+        return p_e
+
+    def combine(self, pixel_self: np.ndarray, p_e: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(pixel map float32 (H, W), node map (Gh, Gw)) of w P(S) + (1 - w) P(E)."""
+        pix = combine_top_down(pixel_self, p_e, self.config).astype(np.float32, copy=False)
+        return pix, self.grid.pool(pix)

@@ -1,0 +1,270 @@
+"""Section III-B: the working memory of protoobjects (slots, inhibition of return, re-identification) and O_M.
+
+``n_slots`` slots hold the protoobjects attention attends to, frame after frame:
+
+* **Association.** Each slot is associated with the segment that best matches it by box overlap,
+  centroid distance and colour (greedy, best pair first). A slot whose segment's colour has drifted
+  more than ``match_max_colour`` from the colour it first held is a new protoobject (new id).
+* **Forgetting and inhibition of return.** A slot unmatched for ``max_missing`` frames is freed, and
+  its place is inhibited for ``ior_frames`` frames, so attention moves on.
+* **Filling.** Free slots take the most salient unattended, uninhibited segments; when all slots are
+  taken, a candidate replaces the least salient slot only if it is ``replace_margin`` times more
+  salient and that slot is at least ``min_age`` frames old.
+* **Re-identification** (``recall_frames`` > 0, on by default; 0 turns it off): a protoobject that left
+  memory is remembered that many frames, and a new slot within ``recall_dist`` of its place and of its
+  colour takes back its id and age instead of starting anew (``recall_over_ior``: exempt from
+  inhibition of return); in ``PerceptionStack`` it also takes back the usability gate's counts, and its
+  P(self) and P(usable) only with ``recall_beliefs`` (off: they start afresh).
+* **O_M** per protoobject: a soft ramp of the rigid translation of its box over ``history`` frames
+  (``rigid_shift``: edges on the image border do not count, and the two edges of an axis must move
+  together, so an arm covering one side of a still object is not motion).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .attention_config import AttentionConfig
+from .segmentation import Segments, norm_rows, rigid_shift
+
+__all__ = ["WorkingMemory", "box_iou"]
+
+#: A forgotten protoobject: (id, centroid, last colour, first colour, age, frames left).
+Recalled = tuple[int, np.ndarray, np.ndarray, np.ndarray, int, int]
+
+
+class WorkingMemory:
+    """A K-slot working memory over the segments of a ``Segmentation`` of one working resolution."""
+
+    def __init__(self, work_shape: tuple[int, int], config: AttentionConfig | None = None) -> None:
+        self.config = config or AttentionConfig()
+        self.wh, self.ww = int(work_shape[0]), int(work_shape[1])
+        self.diag = float(np.hypot(self.wh, self.ww))
+        self.px_scale = self.ww / 160.0
+        self.reset()
+
+    def reset(self) -> None:
+        """Empty every slot and forget the inhibited places and the remembered protoobjects."""
+        k = self.config.n_slots
+        self._next_id = 0
+        self.valid = np.zeros(k, dtype=bool)
+        self.ids = np.full(k, -1, dtype=np.int64)
+        self.bbox = np.zeros((k, 4))
+        self.centroid = np.zeros((k, 2))
+        self.area = np.zeros(k)
+        self.colour = np.zeros((k, 3))
+        self.colour0 = np.zeros((k, 3))  # colour when the slot's protoobject was first attended
+        self.sal = np.zeros(k)
+        self.age = np.zeros(k, dtype=np.int64)
+        self.missing = np.zeros(k, dtype=np.int64)
+        self._hist = np.zeros((k, self.config.history + 1, 4))  # box edges x0, y0, x1, y1
+        self._hist_area = np.zeros((k, self.config.history + 1))
+        self._hist_n = np.zeros(k, dtype=np.int64)
+        self._ior: list[tuple[np.ndarray, int]] = []  # (centre u, v), frames left
+        self._recall: list[Recalled] = []
+        self.last_displacement = np.zeros(k)
+
+    def update(self, segs: Segments) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """One frame: associate, age, forget and fill the slots from ``segs``.
+
+        Returns (assigned, new, restored, p_moving), each (K,): the index into ``segs.ids`` of each
+        slot's segment (-1: none), whether the slot got a new protoobject, whether that one was
+        re-identified, and P(O_M)."""
+        k = self.config.n_slots
+        assigned, taken = self._associate(segs)
+        self._ior = [(p, t - 1) for p, t in self._ior if t > 1]
+        self._recall = [r[:5] + (r[5] - 1,) for r in self._recall if r[5] > 1]
+        new = np.zeros(k, dtype=bool)
+        restored = np.zeros(k, dtype=bool)
+        self._age_slots(segs, assigned, new)
+        self._fill(segs, assigned, taken, new, restored)
+        return assigned, new, restored, self._slot_motion(assigned)
+
+    def _associate(self, segs: Segments) -> tuple[np.ndarray, np.ndarray]:
+        """Greedy best-first matching of slots to segments by overlap, position and colour."""
+        c = self.config
+        k = c.n_slots
+        assigned = np.full(k, -1, dtype=np.int64)  # index into segs.ids
+        taken = np.zeros(len(segs.ids), dtype=bool)
+        if not (self.valid.any() and len(segs.ids)):
+            return assigned, taken
+        iou = box_iou(self.bbox, segs.box)
+        dist = norm_rows(self.centroid[:, None, :] - segs.centroid[None], 2) / self.diag
+        cdist = norm_rows(self.colour[:, None, :] - segs.lab[None], 2)
+        m = (
+            c.w_match_overlap * iou
+            + c.w_match_position * (1 - dist / c.match_max_dist)
+            + c.w_match_colour * (1 - cdist / c.match_max_colour)
+        )
+        ok = (dist < c.match_max_dist) & (cdist < c.match_max_colour) & self.valid[:, None]
+        m = np.where(ok, m, -np.inf)
+        for _ in range(k):
+            i, j = divmod(int(np.argmax(m)), m.shape[1])  # row, column of the best match
+            if not math.isfinite(m[i, j]):
+                break
+            assigned[i] = j
+            taken[j] = True
+            m[i, :] = -np.inf
+            m[:, j] = -np.inf
+        return assigned, taken
+
+    def _age_slots(self, segs: Segments, assigned: np.ndarray, new: np.ndarray) -> None:
+        """Update matched slots (a colour drift starts a new protoobject), age and free unmatched ones."""
+        c = self.config
+        for i in range(c.n_slots):
+            if not self.valid[i]:
+                continue
+            j = assigned[i]
+            if j >= 0 and np.linalg.norm(segs.lab[j] - self.colour0[i]) > c.match_max_colour:
+                # the slot drifted onto something of another colour than it first held: a new one
+                self._forget(i)
+                self.ids[i] = self._next_id
+                self._next_id += 1
+                self.age[i] = -1
+                self._hist_n[i] = 0
+                self.colour0[i] = segs.lab[j]
+                new[i] = True
+            if j >= 0:
+                self._set_slot(segs, i, j)
+                self.missing[i] = 0
+            else:
+                self.missing[i] += 1
+                if self.missing[i] > c.max_missing:
+                    self._ior.append((self.centroid[i].copy(), c.ior_frames))
+                    self._forget(i)
+                    self.valid[i] = False
+                    self.ids[i] = -1
+            self.age[i] += 1
+
+    def _candidates(self, segs: Segments, taken: np.ndarray) -> np.ndarray:
+        """Salient unattended segments off inhibited places and attended boxes, most salient first."""
+        c = self.config
+        cand = np.flatnonzero(~taken & (segs.seg_score >= c.min_saliency) & segs.salient)
+        if not len(cand):
+            return cand
+        if self._ior:
+            centres = np.stack([p for p, _ in self._ior])
+            dd = norm_rows(segs.centroid[cand][:, None, :] - centres[None], 2) / self.diag
+            free_of_ior = (dd >= c.match_max_dist).all(axis=1)
+            if c.recall_over_ior and self._recall:  # a forgotten protoobject back: not inhibited
+                free_of_ior |= np.array(
+                    [self._recall_match(segs.centroid[j], segs.lab[j]) is not None for j in cand], dtype=bool
+                )
+            cand = cand[free_of_ior]
+        if self.valid.any() and len(cand):  # not on an attended protoobject
+            inside = box_iou(segs.box[cand], self.bbox[self.valid]) > 0.2
+            cand = cand[~inside.any(axis=1)]
+        return cand[np.argsort(-segs.seg_score[cand], kind="stable")]
+
+    def _fill(
+        self, segs: Segments, assigned: np.ndarray, taken: np.ndarray, new: np.ndarray, restored: np.ndarray
+    ) -> None:
+        """Free slots, then the weakest old slot, take the candidates (inhibiting the replaced place)."""
+        c = self.config
+        for j in self._candidates(segs, taken):
+            free = np.flatnonzero(~self.valid)
+            if len(free):
+                i = int(free[0])
+            else:
+                weak = np.where(self.age >= c.min_age, self.sal, np.inf)
+                i = int(np.argmin(weak))
+                if not segs.seg_score[j] > c.replace_margin * weak[i]:
+                    break
+                self._ior.append((self.centroid[i].copy(), c.ior_frames))
+                self._forget(i)
+            self.valid[i] = True
+            self.missing[i] = 0
+            self._hist_n[i] = 0
+            if self._take(i, segs.centroid[j], segs.lab[j]):
+                restored[i] = True
+            new[i] = True
+            assigned[i] = j
+            self._set_slot(segs, i, j)
+
+    def _take(self, i: int, cent: np.ndarray, lab: np.ndarray) -> bool:
+        """Give slot ``i`` a new id, or a forgotten protoobject's id, age and first colour if it is
+        back near its place, of its colour (then True)."""
+        r = self._recall_match(cent, lab)
+        if r is None:
+            self.ids[i] = self._next_id
+            self._next_id += 1
+            self.age[i] = 0
+            self.colour0[i] = lab
+            return False
+        rec = self._recall.pop(r)
+        self.ids[i] = rec[0]
+        self.age[i] = rec[4]
+        self.colour0[i] = rec[3]
+        return True
+
+    def _forget(self, i: int) -> None:
+        """Remember slot ``i``'s protoobject for ``recall_frames`` frames after it leaves memory."""
+        c = self.config
+        if c.recall_frames > 0 and self.ids[i] >= 0:
+            self._recall.append(
+                (
+                    int(self.ids[i]),
+                    self.centroid[i].copy(),
+                    self.colour[i].copy(),
+                    self.colour0[i].copy(),
+                    int(self.age[i]),
+                    c.recall_frames,
+                )
+            )
+
+    def _recall_match(self, cent: np.ndarray, lab: np.ndarray) -> int | None:
+        """Index of the nearest remembered protoobject within ``recall_dist`` and of the same colour."""
+        c = self.config
+        best, best_d = None, np.inf
+        for n, (_, rc, col, col0, _, _) in enumerate(self._recall):
+            d = float(np.linalg.norm(cent - rc)) / self.diag
+            cd = min(float(np.linalg.norm(lab - col)), float(np.linalg.norm(lab - col0)))
+            if d < c.recall_dist and cd < c.match_max_colour and d < best_d:
+                best, best_d = n, d
+        return best
+
+    def _set_slot(self, segs: Segments, i: int, j: int) -> None:
+        box = segs.box[j]
+        self.bbox[i] = box
+        self.centroid[i] = segs.centroid[j]
+        self.area[i] = segs.area[j]
+        self.colour[i] = segs.lab[j]
+        self.sal[i] = segs.seg_score[j]
+        self._hist[i, 1:] = self._hist[i, :-1].copy()
+        self._hist[i, 0] = (box[0], box[1], box[0] + box[2], box[1] + box[3])
+        self._hist_area[i, 1:] = self._hist_area[i, :-1].copy()
+        self._hist_area[i, 0] = segs.area[j]
+        self._hist_n[i] += 1
+
+    def _slot_motion(self, assigned: np.ndarray) -> np.ndarray:
+        """P(O_M): soft ramp of the rigid translation (``rigid_shift``) of each slot's box over
+        ``history`` frames; 0.5 (unknown) when its area changed by more than ``max_area_ratio`` over
+        that time (partly occluded, or merged with / split from a neighbour)."""
+        c = self.config
+        n = np.minimum(self._hist_n, c.history + 1)
+        idx = np.maximum(n - 1, 0)
+        rows = np.arange(c.n_slots)
+        disp = rigid_shift(self._hist[:, 0], self._hist[rows, idx], self.ww, self.wh, c.border_one_edge) / self.px_scale
+        ramp = np.clip((disp - c.move_low) / (c.move_high - c.move_low), 0.0, 1.0)
+        if c.max_area_ratio < np.inf:  # (off by default: no ratio exceeds infinity)
+            a0, a1 = self._hist_area[:, 0], self._hist_area[rows, idx]
+            ratio = np.maximum(a0, a1) / np.maximum(np.minimum(a0, a1), 1.0)
+            ramp = np.where(ratio > c.max_area_ratio, 0.5, ramp)  # occluded / merged: motion unknown
+        seen = self.valid & (assigned >= 0) & (n >= 2)
+        self.last_displacement = np.where(seen, disp, 0.0)
+        return np.where(seen, ramp, 0.0)
+
+
+def box_iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """IoU of boxes (x, y, w, h): a (n, 4), b (m, 4) -> (n, m)."""
+    ax0, ay0 = a[:, 0:1], a[:, 1:2]
+    ax1, ay1 = ax0 + a[:, 2:3], ay0 + a[:, 3:4]
+    bx0, by0 = b[None, :, 0], b[None, :, 1]
+    bx1, by1 = bx0 + b[None, :, 2], by0 + b[None, :, 3]
+    iw = np.maximum(np.minimum(ax1, bx1) - np.maximum(ax0, bx0), 0)  # what np.clip(x, 0, None) calls
+    ih = np.maximum(np.minimum(ay1, by1) - np.maximum(ay0, by0), 0)
+    inter = iw * ih
+    union = a[:, 2:3] * a[:, 3:4] + b[None, :, 2] * b[None, :, 3] - inter
+    return inter / np.maximum(union, 1e-9)
