@@ -8,9 +8,31 @@ are in docs/METHOD.md "Visual cues".
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import ClassVar
+
+from .validation import (
+    FLAG,
+    FRAMES,
+    NON_NEGATIVE,
+    POSITIVE,
+    PROBABILITY,
+    Custom,
+    Int,
+    Real,
+    Rule,
+    is_int,
+    validate,
+)
 
 __all__ = ["AttentionConfig"]
+
+
+def _rgb_colours(value: object) -> bool:
+    return isinstance(value, (tuple, list)) and all(
+        isinstance(c, (tuple, list)) and len(c) == 3 and all(is_int(x) and 0 <= int(x) <= 255 for x in c) for c in value
+    )
 
 
 @dataclass(frozen=True)
@@ -67,17 +89,68 @@ class AttentionConfig:
     recall_dist: float = 0.1  # centroid distance (fraction of diagonal) to re-identify it; chosen
     recall_over_ior: bool = True  # a re-identified protoobject is exempt from inhibition of return; chosen
 
+    RULES: ClassVar[dict[str, Rule]] = {
+        "n_slots": Int(1, 64),
+        "work_width": Int(8, 4096),
+        "blur": Int(1, 31),
+        # colour bins are uint8 labels: hue bins, value bins and the background class share 0-255
+        "hue_bins": Int(1, 180),
+        "min_saturation": Int(0, 255),
+        "min_value": Int(0, 255),
+        "value_bins": Int(1, 254),
+        "min_area_frac": Real(0.0, 1.0, lo_open=True),
+        "max_area_frac": Real(0.0, 1.0, lo_open=True),
+        "max_borders": Int(0, 4),
+        "background_static_frames": Int(1, 10**6),
+        "background_min_frac": PROBABILITY,
+        "background_colour_dist": NON_NEGATIVE,
+        "background_memory": FRAMES,
+        "w_colour": NON_NEGATIVE,
+        "w_intensity": NON_NEGATIVE,
+        "w_bias": NON_NEGATIVE,
+        "w_motion": NON_NEGATIVE,
+        "reference_colours": Custom(_rgb_colours, "a tuple of (r, g, b) integer triples in [0, 255]"),
+        "motion_low": Real(0.0, 255.0),
+        "motion_high": Real(0.0, 255.0),
+        "match_max_dist": POSITIVE,
+        "match_max_colour": POSITIVE,
+        "max_area_ratio": Real(1.0, math.inf),
+        "w_match_overlap": NON_NEGATIVE,
+        "w_match_position": NON_NEGATIVE,
+        "w_match_colour": NON_NEGATIVE,
+        "max_missing": FRAMES,
+        "ior_frames": FRAMES,
+        "replace_margin": NON_NEGATIVE,
+        "min_age": FRAMES,
+        "min_saliency": NON_NEGATIVE,
+        "min_static_saliency": NON_NEGATIVE,
+        "history": Int(1, 1000),
+        "move_low": NON_NEGATIVE,
+        "move_high": NON_NEGATIVE,
+        "border_one_edge": FLAG,
+        "segment_move_low": NON_NEGATIVE,
+        "segment_move_high": NON_NEGATIVE,
+        "refine_masks": FLAG,
+        "mask_background_dist": NON_NEGATIVE,
+        "background_bin": FLAG,
+        "min_thickness": Int(0, 4096),
+        "recall_frames": FRAMES,
+        "recall_beliefs": FLAG,
+        "recall_dist": NON_NEGATIVE,
+        "recall_over_ior": FLAG,
+    }
+
+    ORDER: ClassVar[tuple[tuple[str, str, bool], ...]] = (
+        ("min_area_frac", "max_area_frac", True),
+        ("motion_low", "motion_high", True),
+        ("move_low", "move_high", True),
+        ("segment_move_low", "segment_move_high", True),
+    )  # (low, high, strict): low < high when strict, else low <= high
+
     def __post_init__(self) -> None:
-        if self.n_slots < 1:
-            raise ValueError(f"AttentionConfig.n_slots must be >= 1, got {self.n_slots}")
-        if not 0 < self.min_area_frac < self.max_area_frac <= 1:
-            raise ValueError("AttentionConfig: 0 < min_area_frac < max_area_frac <= 1 is required")
-        if self.motion_high <= self.motion_low or self.move_high <= self.move_low:
-            raise ValueError("AttentionConfig: each *_high must exceed its *_low")
-        if self.history < 1 or self.work_width < 8:
-            raise ValueError("AttentionConfig: history >= 1 and work_width >= 8 are required")
-        if self.recall_frames < 0 or self.recall_dist < 0:
+        validate(self, self.RULES, self.ORDER)
+        if self.hue_bins + self.value_bins > 255:
             raise ValueError(
-                f"AttentionConfig: recall_frames and recall_dist must be >= 0, got "
-                f"{self.recall_frames}, {self.recall_dist}"
+                f"AttentionConfig: hue_bins + value_bins <= 255 is required (the colour bins and the background "
+                f"class are uint8 labels), got hue_bins={self.hue_bins}, value_bins={self.value_bins}"
             )

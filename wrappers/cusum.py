@@ -28,8 +28,11 @@ numpy; a non-finite sample is ignored on its channel (it neither enters the wind
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
+
+from .validation import FLAG, NON_NEGATIVE, OPEN_PROBABILITY, POSITIVE, PROBABILITY, Int, Rule, validate
 
 __all__ = ["MotionConfig", "CusumDetector", "ArmMotionFilter"]
 
@@ -52,17 +55,28 @@ class MotionConfig:
     p_max: float = 0.99  # upper clamp of P(B_M); docs/METHOD.md "Signals"
     prior: float = 0.5  # P(B_M) before any sample; chosen (no knowledge)
 
+    RULES: ClassVar[dict[str, Rule]] = {
+        "window": Int(2, 100_000),
+        "h": POSITIVE,
+        "nu": NON_NEGATIVE,
+        "refresh_quiet": FLAG,
+        "min_variance": POSITIVE,
+        "hold": Int(1, 100_000),
+        "p_change_moving": OPEN_PROBABILITY,
+        "p_change_still": OPEN_PROBABILITY,
+        "max_channel_evidence": POSITIVE,
+        "p_switch": PROBABILITY,
+        "p_min": OPEN_PROBABILITY,
+        "p_max": OPEN_PROBABILITY,
+        "prior": PROBABILITY,
+    }
+
+    ORDER: ClassVar[tuple[tuple[str, str, bool], ...]] = (
+        ("p_min", "p_max", False),
+    )  # (low, high, strict): low < high when strict, else low <= high
+
     def __post_init__(self) -> None:
-        if self.hold < 1:
-            raise ValueError(f"MotionConfig.hold must be >= 1, got {self.hold}")
-        if self.window < 2:
-            raise ValueError(f"MotionConfig.window must be >= 2, got {self.window}")
-        if not (self.h > 0 and self.nu >= 0 and self.min_variance > 0):
-            raise ValueError("MotionConfig: h > 0, nu >= 0 and min_variance > 0 are required")
-        if not (0 < self.p_change_still < 1 and 0 < self.p_change_moving < 1):
-            raise ValueError("MotionConfig: change probabilities must lie in (0, 1)")
-        if not (0 < self.p_min < self.p_max < 1):
-            raise ValueError("MotionConfig: 0 < p_min < p_max < 1 is required")
+        validate(self, self.RULES, self.ORDER)
 
 
 class CusumDetector:

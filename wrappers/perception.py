@@ -15,7 +15,7 @@ Per frame (docs/METHOD.md "The three layers"):
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -46,6 +46,13 @@ class PerceptionConfig:
     protoobject: ProtoobjectConfig = field(default_factory=ProtoobjectConfig)  # Eq. 3, protoobject.py
     usability: UsabilityConfig = field(default_factory=UsabilityConfig)  # Eq. 5, usability.py
     reward: RewardConfig = field(default_factory=RewardConfig)  # intrinsic reward, reward.py
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            want = f.default_factory  # type: ignore[misc]  # the layer's config class
+            if not isinstance(value, want):  # type: ignore[arg-type]
+                raise ValueError(f"PerceptionConfig.{f.name} must be a {want.__name__}, got {value!r}")  # type: ignore[union-attr]
 
 
 @dataclass

@@ -17,8 +17,11 @@ The posterior is clamped to [p_min, p_max].
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
+
+from .validation import FLAG, OPEN_PROBABILITY, PROBABILITY, Rule, validate
 
 __all__ = ["ProtoobjectConfig", "ProtoobjectSelf", "protoobject_self_update", "mean_under_labels"]
 
@@ -37,18 +40,24 @@ class ProtoobjectConfig:
     p_min: float = 0.01  # lower clamp; chosen (as P(B_M), docs/METHOD.md "Signals")
     p_max: float = 0.99  # upper clamp; chosen, idem
 
+    RULES: ClassVar[dict[str, Rule]] = {
+        "p_move_self_body_moving": OPEN_PROBABILITY,
+        "p_move_self_body_still": OPEN_PROBABILITY,
+        "p_move_out_body_moving": OPEN_PROBABILITY,
+        "p_move_out_body_still": OPEN_PROBABILITY,
+        "low_level_weight": PROBABILITY,
+        "prior": PROBABILITY,
+        "start_from_visual_field": FLAG,
+        "p_min": PROBABILITY,
+        "p_max": PROBABILITY,
+    }
+
+    ORDER: ClassVar[tuple[tuple[str, str, bool], ...]] = (
+        ("p_min", "p_max", False),
+    )  # (low, high, strict): low < high when strict, else low <= high
+
     def __post_init__(self) -> None:
-        for name in (
-            "p_move_self_body_moving",
-            "p_move_self_body_still",
-            "p_move_out_body_moving",
-            "p_move_out_body_still",
-        ):
-            v = getattr(self, name)
-            if not 0 < v < 1:
-                raise ValueError(f"ProtoobjectConfig.{name} must lie in (0, 1), got {v}")
-        if not 0 <= self.low_level_weight <= 1:
-            raise ValueError("ProtoobjectConfig.low_level_weight must lie in [0, 1]")
+        validate(self, self.RULES, self.ORDER)
 
 
 def protoobject_self_update(

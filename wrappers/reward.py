@@ -18,10 +18,17 @@ The intrinsic reward is r = sum_term weight_term * r_term over the enabled terms
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
+from .validation import FINITE, FLAG, Custom, Rule, is_real, validate
+
 __all__ = ["RewardConfig", "IntrinsicReward", "binary_entropy"]
+
+
+def _thresholds(value: object) -> bool:
+    return isinstance(value, (tuple, list)) and all(is_real(t) and 0 < t < 1 for t in value)
 
 
 @dataclass(frozen=True)
@@ -39,10 +46,21 @@ class RewardConfig:
     w_touch_novelty: float = 0.1  # weight of the touch-onset term; chosen
     clip_negative: bool = True  # count entropy drops only; chosen
 
+    RULES: ClassVar[dict[str, Rule]] = {
+        "use_self_info": FLAG,
+        "w_self_info": FINITE,
+        "use_usable_info": FLAG,
+        "w_usable_info": FINITE,
+        "use_certain_bonus": FLAG,
+        "w_certain_bonus": FINITE,
+        "certain_thresholds": Custom(_thresholds, "a tuple of numbers in (0, 1)"),
+        "use_touch_novelty": FLAG,
+        "w_touch_novelty": FINITE,
+        "clip_negative": FLAG,
+    }
+
     def __post_init__(self) -> None:
-        for t in self.certain_thresholds:
-            if not 0 < t < 1:
-                raise ValueError(f"RewardConfig.certain_thresholds must lie in (0, 1), got {t}")
+        validate(self, self.RULES)
 
 
 def binary_entropy(p: np.ndarray) -> np.ndarray:

@@ -17,12 +17,18 @@ effector pixel (missing or non-finite) the line term is 0 and P(E) is ``floor`` 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
+from .validation import OPEN_PROBABILITY, POSITIVE, PROBABILITY, Custom, Rule, is_real, validate
 from .visual_field import NodeGrid
 
 __all__ = ["TopDownConfig", "TopDown", "LinePrior", "line_prior", "combine_top_down"]
+
+
+def _image_point(value: object) -> bool:
+    return isinstance(value, (tuple, list)) and len(value) == 2 and all(is_real(x) and 0 <= x <= 1 for x in value)
 
 
 @dataclass(frozen=True)
@@ -37,11 +43,22 @@ class TopDownConfig:
     mask_peak: float = 1.0  # P(E) on a self protoobject's mask; chosen, idem
     floor: float = 0.3  # P(E) far from any embodiment cue; chosen, idem
 
+    RULES: ClassVar[dict[str, Rule]] = {
+        "weight": OPEN_PROBABILITY,
+        "kappa": PROBABILITY,
+        "line_start": Custom(_image_point, "(u, v), two numbers in [0, 1] (fractions of the image)"),
+        "sigma": POSITIVE,
+        "line_peak": PROBABILITY,
+        "mask_peak": PROBABILITY,
+        "floor": PROBABILITY,
+    }
+
+    ORDER: ClassVar[tuple[tuple[str, str, bool], ...]] = (
+        ("floor", "line_peak", False),
+    )  # (low, high, strict): low < high when strict, else low <= high
+
     def __post_init__(self) -> None:
-        if not 0 < self.weight < 1:
-            raise ValueError(f"TopDownConfig.weight must lie in (0, 1), got {self.weight}")
-        if not 0 <= self.floor <= self.line_peak <= 1 or not 0 <= self.mask_peak <= 1:
-            raise ValueError("TopDownConfig: 0 <= floor <= line_peak <= 1 and mask_peak in [0, 1]")
+        validate(self, self.RULES, self.ORDER)
 
 
 class LinePrior:

@@ -18,8 +18,11 @@ last ``hold_frames`` frames, since a pushed object keeps moving for a moment aft
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
+
+from .validation import FINITE, OPEN_PROBABILITY, Int, Real, Rule, validate
 
 __all__ = ["TouchConfig", "touch_probability"]
 
@@ -37,15 +40,24 @@ class TouchConfig:
     proximity_p_max: float = 0.9  # strength of one cell's proximity evidence; chosen, idem
     hold_frames: int = 10  # layers 2-3 read max P(T) over this many frames (a touch episode); chosen
 
+    RULES: ClassVar[dict[str, Rule]] = {
+        "prior": Real(0.0, 1.0, hi_open=True),
+        "force_low": FINITE,
+        "force_high": FINITE,
+        "force_p_max": OPEN_PROBABILITY,
+        "proximity_low": FINITE,
+        "proximity_high": FINITE,
+        "proximity_p_max": OPEN_PROBABILITY,
+        "hold_frames": Int(1, 100_000),
+    }
+
+    ORDER: ClassVar[tuple[tuple[str, str, bool], ...]] = (
+        ("force_low", "force_high", True),
+        ("proximity_low", "proximity_high", True),
+    )  # (low, high, strict): low < high when strict, else low <= high
+
     def __post_init__(self) -> None:
-        if not (0 <= self.prior < 1):
-            raise ValueError(f"TouchConfig.prior must lie in [0, 1), got {self.prior}")
-        if not (self.force_low < self.force_high and self.proximity_low < self.proximity_high):
-            raise ValueError("TouchConfig: each low threshold must be below its high threshold")
-        if self.hold_frames < 1:
-            raise ValueError(f"TouchConfig.hold_frames must be >= 1, got {self.hold_frames}")
-        if not (0 < self.force_p_max < 1 and 0 < self.proximity_p_max < 1):
-            raise ValueError("TouchConfig: p_max values must lie in (0, 1)")
+        validate(self, self.RULES, self.ORDER)
 
 
 def _q_untouched(x: np.ndarray, low: float, high: float, p_max: float) -> np.ndarray:

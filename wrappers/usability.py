@@ -35,9 +35,13 @@ the score m <- ``self_motion_decay`` * m + P(O_M) P(B_M) (1 - P(T)); while m exc
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
+
+from .validation import FLAG, FRAMES, OPEN_PROBABILITY, PROBABILITY, Real, Rule, validate
 
 __all__ = [
     "UsabilityConfig",
@@ -83,11 +87,25 @@ class UsabilityConfig:
     s_term_needs_touch: bool = True  # P(S|U) only in the touching branch; chosen, module docstring
     self_motion_is_body: bool = True  # object motion uninformative when s = 1; chosen, module docstring
 
+    RULES: ClassVar[dict[str, Rule]] = {
+        "prior": OPEN_PROBABILITY,
+        "p_min": OPEN_PROBABILITY,
+        "min_outbody_frames": FRAMES,
+        "min_age": FRAMES,
+        "p_max": OPEN_PROBABILITY,
+        "self_motion_decay": PROBABILITY,
+        "self_motion_veto": Real(0.0, math.inf),
+        "s_term_needs_touch": FLAG,
+        "self_motion_is_body": FLAG,
+    }
+
+    ORDER: ClassVar[tuple[tuple[str, str, bool], ...]] = (
+        ("p_min", "prior", False),
+        ("prior", "p_max", False),
+    )  # (low, high, strict): low < high when strict, else low <= high
+
     def __post_init__(self) -> None:
-        if self.min_age < 0:
-            raise ValueError(f"UsabilityConfig.min_age must be >= 0, got {self.min_age}")
-        if not (0 < self.p_min <= self.prior <= self.p_max < 1):
-            raise ValueError("UsabilityConfig: 0 < p_min <= prior <= p_max < 1 is required")
+        validate(self, self.RULES, self.ORDER)
 
 
 def table_ii(b_m: int, t: int, o_m: int, u: int) -> float:

@@ -35,15 +35,34 @@ node centres) that V_M, P(S) and the top-down prior (``top_down.py``) share.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import cv2
 import numpy as np
+
+from .validation import FLAG, PROBABILITY, Custom, Int, Real, Rule, is_real, validate
 
 __all__ = ["VisualFieldConfig", "VisualField", "NodeGrid", "padded_shift_index"]
 
 # direction index -> (row step, column step) the content moves by
 _DIRS = ((0, 0), (-1, 0), (1, 0), (0, -1), (0, 1))
+
+
+#: The likelihood fields of ``VisualFieldConfig``: l(V_M | B_M, S), each a probability in (0, 1].
+LIKELIHOODS = tuple(
+    f"l_{v}_body_{b}_{s}" for b in ("moving", "still") for v in ("move", "still") for s in ("self", "out")
+)
+
+
+def _direction_prior(value: object) -> bool:
+    return (
+        isinstance(value, (tuple, list))
+        and len(value) == 5
+        and all(is_real(p) and math.isfinite(p) and p > 0 for p in value)
+        and abs(sum(value) - 1.0) <= 1e-6
+    )
 
 
 @dataclass(frozen=True)
@@ -68,15 +87,25 @@ class VisualFieldConfig:
     p_max: float = 0.99  # upper clamp of P(S); chosen, idem
     printed_form: bool = False  # True: Eq. 7 exactly as printed; docs/METHOD.md "Layer 1" (flag only)
 
+    RULES: ClassVar[dict[str, Rule]] = {
+        "decimation": Int(1, 1024),
+        "p_a": Custom(_direction_prior, "5 positive finite numbers summing to 1"),
+        "eps": Real(0.0, 0.5, lo_open=True, hi_open=True),
+        **{name: Real(0.0, 1.0, lo_open=True) for name in LIKELIHOODS},
+        "velocity_mixing": PROBABILITY,
+        "body_gated_motion": FLAG,
+        "motion_rate": Real(0.0, 1.0, lo_open=True),
+        "p_min": PROBABILITY,
+        "p_max": PROBABILITY,
+        "printed_form": FLAG,
+    }
+
+    ORDER: ClassVar[tuple[tuple[str, str, bool], ...]] = (
+        ("p_min", "p_max", False),
+    )  # (low, high, strict): low < high when strict, else low <= high
+
     def __post_init__(self) -> None:
-        if self.decimation < 1:
-            raise ValueError(f"VisualFieldConfig.decimation must be >= 1, got {self.decimation}")
-        if len(self.p_a) != 5 or abs(sum(self.p_a) - 1) > 1e-6 or min(self.p_a) <= 0:
-            raise ValueError(f"VisualFieldConfig.p_a must be 5 positive numbers summing to 1, got {self.p_a}")
-        if not 0 < self.motion_rate <= 1:
-            raise ValueError(f"VisualFieldConfig.motion_rate must lie in (0, 1], got {self.motion_rate}")
-        if not 0 < self.eps < 0.5:
-            raise ValueError(f"VisualFieldConfig.eps must lie in (0, 0.5), got {self.eps}")
+        validate(self, self.RULES, self.ORDER)
 
 
 def padded_shift_index(shape: tuple[int, int], dirs: tuple[tuple[int, int], ...] = _DIRS) -> np.ndarray:

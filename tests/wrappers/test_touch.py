@@ -56,5 +56,5 @@ def test_absent_signals_mean_the_prior_only() -> None:
 
 
 def test_bad_thresholds_are_rejected() -> None:
-    with pytest.raises(ValueError, match="threshold"):
+    with pytest.raises(ValueError, match="force_low < force_high"):
         TouchConfig(force_low=2.0, force_high=1.0)
