@@ -28,6 +28,7 @@ MODULES = (
     "perception",
     "reward",
     "wrapper",
+    "sensors",
     "validation",
     "equations",
 )

@@ -6,7 +6,6 @@ wrapped; the default ``sensors`` fit ``SelfDiscover-v0``.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -15,22 +14,9 @@ from gymnasium import spaces
 
 from .perception import Percept, PerceptionConfig, PerceptionStack
 from .reward import IntrinsicReward
+from .sensors import DEFAULT_SENSORS, SensorReader
 
 __all__ = ["SelfPerception", "DEFAULT_SENSORS"]
-
-Sensor = str | Callable[[dict[str, Any]], np.ndarray]
-
-#: Where each signal is in SelfDiscover-v0's observation.
-DEFAULT_SENSORS: dict[str, Any] = {
-    "image": "image",
-    "motion": "accel",
-    "force": "force",
-    "proximity": "proximity",
-    "ee_uv": "ee_uv",
-}
-_KNOWN = ("image", "motion", "force", "proximity", "ee_uv")
-_ADDED = ("self_map", "objects", "body_moving", "touching")
-
 
 class SelfPerception(gym.Wrapper):
     """Self-detection and object discovery from multisensory cues (Lanillos et al.), as a wrapper.
@@ -48,6 +34,14 @@ class SelfPerception(gym.Wrapper):
       ``proximity`` means no touch (P(T) = 0); missing ``ee_uv`` means no line prior.
     - ``config``: a ``PerceptionConfig`` (frozen); ``None`` means the defaults.
     - ``intrinsic_weight``: returned reward = env reward + intrinsic_weight * intrinsic.
+
+    ## Bad observations (checked at every ``reset`` and ``step``, sensors.py)
+    Rejected with ``ValueError`` naming the signal: a missing key, a failing sensor callable, a
+    non-numeric value, an image that is not H x W x 3 uint8 of the first size, a motion / force /
+    proximity array of another length than the first one, an ``ee_uv`` that is not two numbers.
+    Tolerated (passed on unchanged, warned once per signal): NaN or infinite motion samples (ignored on
+    their channel by the CUSUM, a dropped sample) and force / proximity cells (ignored by Eq. 2, a dead
+    cell); a non-finite ``ee_uv`` means no line prior that frame.
 
     ## Added observation keys (the wrapped ones stay)
     - ``self_map`` float32 (1, Gh, Gw): P(self) per 5x5-pixel node, with top-down.
@@ -97,9 +91,10 @@ class SelfPerception(gym.Wrapper):
                 f"SelfPerception needs a Dict observation space, got {type(space).__name__}; wrap the env "
                 "so that it returns a dict (e.g. gymnasium.wrappers.AddRenderObservation(render_only=False))"
             )
-        self.sensors = self._check_sensors(dict(DEFAULT_SENSORS) if sensors is None else dict(sensors), space)
-        self._image_shape = self._image_size(space)
-        self._n_motion = self._motion_size(space)
+        self.reader = SensorReader(dict(DEFAULT_SENSORS) if sensors is None else dict(sensors), space)
+        self.sensors = self.reader.sensors
+        self._image_shape = self.reader.image_shape
+        self._n_motion = self.reader.n_motion
         h, w = self._image_shape
         self.stack: PerceptionStack | None = None
         if self._n_motion is not None:
@@ -119,90 +114,12 @@ class SelfPerception(gym.Wrapper):
         self.observation_space = spaces.Dict({**space.spaces, **added})
         self.rewarder = IntrinsicReward(self.config.reward)
 
-    # -- construction checks -------------------------------------------------------------------
-    @staticmethod
-    def _check_sensors(sensors: dict[str, Any], space: spaces.Dict) -> dict[str, Any]:
-        unknown = [k for k in sensors if k not in _KNOWN]
-        if unknown:
-            raise ValueError(f"unknown sensors {unknown}; expected keys among {list(_KNOWN)}")
-        if "image" not in sensors or "motion" not in sensors:
-            raise ValueError("sensors must give 'image' (HxWx3 uint8) and 'motion' (float arrays)")
-        for name, src in sensors.items():
-            srcs = src if (name == "motion" and isinstance(src, Sequence) and not isinstance(src, str)) else [src]
-            for s in srcs:
-                if callable(s):
-                    continue
-                if not isinstance(s, str):
-                    raise ValueError(f"sensors[{name!r}] must be an observation key or a callable, got {s!r}")
-                if s not in space.spaces:
-                    raise ValueError(
-                        f"sensors[{name!r}] = {s!r} is not a key of the observation (keys: {sorted(space.spaces)})"
-                    )
-        return sensors
-
-    def _image_size(self, space: spaces.Dict) -> tuple[int, int]:
-        src = self.sensors["image"]
-        if callable(src):  # checked on the first observation
-            shape = self._check_image(np.asarray(src(space.sample())), "image").shape
-            return int(shape[0]), int(shape[1])
-        sub = space.spaces[src]
-        if not isinstance(sub, spaces.Box) or len(sub.shape) != 3 or sub.shape[2] != 3 or sub.dtype != np.uint8:
-            raise ValueError(
-                f"sensor 'image' = observation[{src!r}] must be an HxWx3 uint8 image, got "
-                f"{getattr(sub, 'shape', None)} {getattr(sub, 'dtype', None)}"
-            )
-        return int(sub.shape[0]), int(sub.shape[1])
-
-    def _motion_size(self, space: spaces.Dict) -> int | None:
-        src = self.sensors["motion"]
-        srcs = src if isinstance(src, Sequence) and not isinstance(src, str) else [src]
-        n = 0
-        for s in srcs:
-            if callable(s):
-                return None  # sized on the first observation
-            sub = space.spaces[s]
-            if not isinstance(sub, spaces.Box) or not np.issubdtype(sub.dtype, np.floating):
-                raise ValueError(f"observation[{s!r}] (sensor 'motion') must be a float Box, got {sub}")
-            n += int(np.prod(sub.shape))
-        if n == 0:
-            raise ValueError("sensor 'motion' has no channels")
-        return n
-
-    @staticmethod
-    def _check_image(img: np.ndarray, key: str) -> np.ndarray:
-        if img.ndim != 3 or img.shape[2] != 3 or img.dtype != np.uint8:
-            raise ValueError(f"sensor {key!r} must be an HxWx3 uint8 image, got shape {img.shape} dtype {img.dtype}")
-        return img
-
     # -- per step ------------------------------------------------------------------------------
-    def _read(self, obs: dict[str, Any], name: str) -> np.ndarray | None:
-        src = self.sensors.get(name)
-        if src is None:
-            return None
-        if name == "motion" and isinstance(src, Sequence) and not isinstance(src, str):
-            parts = [np.asarray(s(obs) if callable(s) else obs[s], dtype=np.float64).reshape(-1) for s in src]
-            return np.concatenate(parts)
-        val = src(obs) if callable(src) else obs[src]
-        return None if val is None else np.asarray(val)
-
     def _perceive(self, obs: dict[str, Any]) -> Percept:
-        img = self._check_image(np.asarray(self._read(obs, "image")), "image")
-        if img.shape[:2] != self._image_shape:
-            raise ValueError(f"sensor 'image' changed size: expected {self._image_shape}, got {img.shape[:2]}")
-        motion = self._read(obs, "motion")
-        motion = None if motion is None else np.asarray(motion, dtype=np.float64).reshape(-1)
+        sig = self.reader.read(obs)
         if self.stack is None:
-            if motion is None or motion.size == 0:
-                raise ValueError("sensor 'motion' returned no channels")
-            self.stack = PerceptionStack(self._image_shape, motion.size, self.config)
-        force = self._read(obs, "force")
-        prox = self._read(obs, "proximity")
-        ee = self._read(obs, "ee_uv")
-        if ee is not None:
-            ee = np.asarray(ee, dtype=np.float64).reshape(-1)
-            if ee.shape != (2,):
-                raise ValueError(f"sensor 'ee_uv' must give 2 numbers (u, v), got shape {ee.shape}")
-        return self.stack.step(img, motion, force, prox, ee)
+            self.stack = PerceptionStack(self._image_shape, sig.motion.size, self.config)
+        return self.stack.step(sig.image, sig.motion, sig.force, sig.proximity, sig.ee_uv)
 
     def _augment(self, obs: dict[str, Any], p: Percept) -> dict[str, Any]:
         h, w = self._image_shape

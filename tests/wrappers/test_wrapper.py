@@ -203,7 +203,9 @@ def test_still_box_is_out_and_not_usable(episode) -> None:
 
 def test_nan_force_cells_do_not_poison_the_beliefs() -> None:
     clean = _run(SelfPerception(BarArmEnv(), sensors=SENSORS), 60)
-    nan = _run(SelfPerception(BarArmEnv(force_nan=True), sensors=SENSORS), 60)
+    with pytest.warns(RuntimeWarning, match="'force' gave non-finite values") as caught:
+        nan = _run(SelfPerception(BarArmEnv(force_nan=True), sensors=SENSORS), 60)
+    assert len(caught) == 1  # warned once, not on each of the 61 observations
     for (o1, _, _), (o2, _, _) in zip(clean, nan, strict=True):
         assert np.isfinite(o2["touching"]).all() and np.isfinite(o2["self_map"]).all()
         np.testing.assert_allclose(o1["touching"], o2["touching"], atol=1e-6)
@@ -212,7 +214,8 @@ def test_nan_force_cells_do_not_poison_the_beliefs() -> None:
 
 def test_nan_motion_channel_is_ignored() -> None:
     env = SelfPerception(BarArmEnv(), sensors={"image": "image", "motion": lambda o: np.r_[o["joint_vel"], np.nan]})
-    obs, _ = env.reset(seed=0)
+    with pytest.warns(RuntimeWarning, match="'motion' gave non-finite values"):
+        obs, _ = env.reset(seed=0)
     moving = []
     for k, a in enumerate(_actions(40)):
         obs, *_ = env.step(a)
