@@ -80,13 +80,21 @@ class Percept:
 
 class BeliefStore:
     """Beliefs of each protoobject id last seen in working memory: (P(self), P(usable), outbody
-    frames, self-motion score), for a re-identified protoobject to take back."""
+    frames, self-motion score), for a re-identified protoobject to take back.
+
+    Bounded: only the ids that can still come back are kept, those in working memory and those it
+    remembers for re-identification (``recall_frames``); any other id can never be restored, so
+    dropping it changes no output, and the store never holds more than the slots plus the remembered
+    protoobjects."""
 
     def __init__(self) -> None:
         self._beliefs: dict[int, tuple[float, float, int, float]] = {}
 
     def __len__(self) -> int:
         return len(self._beliefs)
+
+    def __contains__(self, pid: object) -> bool:
+        return pid in self._beliefs
 
     def clear(self) -> None:
         self._beliefs.clear()
@@ -102,12 +110,18 @@ class BeliefStore:
         p_usable: np.ndarray,
         outbody_frames: np.ndarray,
         self_motion: np.ndarray,
+        recallable: list[int],
     ) -> None:
-        """Store the beliefs of the valid slots (tolist: the Python numbers of float() / int(), at once)."""
+        """Store the beliefs of the valid slots (tolist: the Python numbers of float() / int(), at once)
+        and forget every id that is neither in a valid slot nor in ``recallable``."""
         ids_l, ps, pu = ids.tolist(), p_self.tolist(), p_usable.tolist()
         out, sm = outbody_frames.tolist(), self_motion.tolist()
-        for i in np.flatnonzero(valid).tolist():
+        slots = np.flatnonzero(valid).tolist()
+        for i in slots:
             self._beliefs[ids_l[i]] = (ps[i], pu[i], out[i], sm[i])
+        keep = {ids_l[i] for i in slots}.union(recallable)
+        if len(self._beliefs) > len(keep):
+            self._beliefs = {pid: b for pid, b in self._beliefs.items() if pid in keep}
 
 
 class PerceptionStack:
@@ -234,7 +248,10 @@ class PerceptionStack:
             recalled,
         )
         gate = self.usability.gate
-        self.beliefs.remember(att.ids, att.valid, self.p_self, self.p_usable, gate.outbody_frames, gate.self_motion)
+        recallable = self.attention.memory.remembered_ids()
+        self.beliefs.remember(
+            att.ids, att.valid, self.p_self, self.p_usable, gate.outbody_frames, gate.self_motion, recallable
+        )
         tm["usability"] = time.perf_counter() - t6
 
         return Percept(

@@ -66,6 +66,10 @@ class WorkingMemory:
         self._recall: list[Recalled] = []
         self.last_displacement = np.zeros(k)
 
+    def remembered_ids(self) -> list[int]:
+        """Ids of the forgotten protoobjects still remembered for re-identification."""
+        return [r[0] for r in self._recall]
+
     def update(self, segs: Segments) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """One frame: associate, age, forget and fill the slots from ``segs``.
 

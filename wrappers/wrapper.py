@@ -18,6 +18,7 @@ from .sensors import DEFAULT_SENSORS, SensorReader
 
 __all__ = ["SelfPerception", "DEFAULT_SENSORS"]
 
+
 class SelfPerception(gym.Wrapper):
     """Self-detection and object discovery from multisensory cues (Lanillos et al.), as a wrapper.
 

@@ -19,7 +19,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from selfdisc_gym.wrappers import PerceptionConfig, PerceptionStack
+from selfdisc_gym.wrappers import BeliefStore, PerceptionConfig, PerceptionStack
 
 H, W = 120, 160
 TABLE = (146, 121, 95)
@@ -116,3 +116,55 @@ def test_object_never_seen_still_while_the_arm_moved_gains_nothing() -> None:
     run = _run(PerceptionConfig(), arm_moves_early=False)  # the arm starts moving with the push
     # the push runs 30 frames; the first min_outbody_frames frames of it have touch, so no quiet frame
     assert np.nanmax(run["red"]) <= PerceptionConfig().usability.prior + 1e-9
+
+
+@pytest.mark.slow
+def test_belief_store_stays_bounded_over_a_6000_frame_episode() -> None:
+    """Boxes of many colours come and go at random places (some come back where they were): thousands
+    of frames issue hundreds of protoobject ids, but the store keeps only the ids that can still be
+    re-identified (in a slot, or remembered by the working memory)."""
+    h, w = 60, 80
+    rng = np.random.default_rng(7)
+    hues = [(200, 35, 27), (30, 60, 200), (40, 180, 70), (220, 200, 40), (180, 40, 180), (30, 190, 200)]
+    places = [(int(x), int(y)) for x, y in rng.integers(4, 60, (12, 2))]
+    stack = PerceptionStack((h, w), 0, PerceptionConfig())
+    shown: list[list[int]] = []  # [x, y, colour index, frames left]
+    peak, remembering = 0, 0
+    for _ in range(6000):
+        if len(shown) < 4 and rng.random() < 0.12:
+            x, y = places[int(rng.integers(len(places)))]
+            shown.append([x, y, int(rng.integers(len(hues))), int(rng.integers(6, 30))])
+        img = np.full((h, w, 3), (146, 121, 95), np.uint8)
+        for x, y, c, _ in shown:
+            img[y : y + 8, x : x + 8] = hues[c]
+        shown = [[x, y, c, n - 1] for x, y, c, n in shown if n > 1]
+        stack.step(img, None, None, None, None)
+        mem = stack.attention.memory
+        remembering += bool(mem.remembered_ids())
+        live = set(mem.ids[mem.valid].tolist()) | set(mem.remembered_ids())
+        assert all(pid in stack.beliefs for pid in mem.ids[mem.valid].tolist())
+        assert len(stack.beliefs) <= len(live)
+        peak = max(peak, len(stack.beliefs))
+    issued = stack.attention.memory._next_id
+    assert issued > 300, issued  # an unbounded store would hold every one of them (371 here)
+    assert peak <= 30, peak  # (20 here: six slots and the protoobjects remembered for 150 frames)
+    assert remembering > 3000  # forgotten protoobjects were remembered (and their beliefs kept) most of the time
+
+
+def test_belief_store_keeps_only_the_ids_that_can_come_back() -> None:
+    store = BeliefStore()
+    zeros = np.zeros(3)
+    store.remember(
+        np.array([3, 5, -1]),
+        np.array([True, True, False]),
+        np.array([0.1, 0.2, 0.5]),
+        np.array([0.3, 0.4, 0.1]),
+        np.array([1, 2, 0]),
+        np.array([0.0, 0.5, 0.0]),
+        [],
+    )
+    assert len(store) == 2 and store[5] == (0.2, 0.4, 2, 0.5)
+    # 3 left memory but is remembered for re-identification; 5 is gone for good; 7 is new
+    store.remember(np.array([7, -1, -1]), np.array([True, False, False]), zeros, zeros, zeros.astype(int), zeros, [3])
+    assert 3 in store and 7 in store and 5 not in store and len(store) == 2
+    assert store[3] == (0.1, 0.3, 1, 0.0)
