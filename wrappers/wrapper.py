@@ -6,6 +6,7 @@ wrapped; the default ``sensors`` fit ``SelfDiscover-v0``.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import gymnasium as gym
@@ -15,11 +16,12 @@ from gymnasium import spaces
 from .perception import Percept, PerceptionConfig, PerceptionStack
 from .reward import IntrinsicReward
 from .sensors import DEFAULT_SENSORS, SensorReader
+from .validation import is_real
 
 __all__ = ["SelfPerception", "DEFAULT_SENSORS"]
 
 
-class SelfPerception(gym.Wrapper):
+class SelfPerception(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """Self-detection and object discovery from multisensory cues (Lanillos et al.), as a wrapper.
 
     Each step feeds the wrapped observation through the hierarchical model (``perception.py``):
@@ -35,6 +37,7 @@ class SelfPerception(gym.Wrapper):
       ``proximity`` means no touch (P(T) = 0); missing ``ee_uv`` means no line prior.
     - ``config``: a ``PerceptionConfig`` (frozen); ``None`` means the defaults.
     - ``intrinsic_weight``: returned reward = env reward + intrinsic_weight * intrinsic.
+    - ``timings``: add the wall-clock seconds per layer to ``info["perception"]``.
 
     ## Bad observations (checked at every ``reset`` and ``step``, sensors.py)
     Rejected with ``ValueError`` naming the signal: a missing key, a failing sensor callable, a
@@ -56,7 +59,9 @@ class SelfPerception(gym.Wrapper):
       a list of dicts ``slot, id, mask (H, W) bool, visible, p_self, p_usable, p_moving, bbox (x, y, w,
       h)`` for the valid slots (``visible`` False: remembered, not seen this frame, mask all False);
       ``saliency`` (H, W) float32 in [0, 1]; ``v_m`` (Gh, Gw) motion evidence;
-      ``reward_terms`` the raw intrinsic terms; ``timings`` seconds per layer.
+      ``reward_terms`` the raw intrinsic terms; with ``timings=True`` also ``timings``, wall-clock
+      seconds per layer (off by default: the same seed and actions then give the same info, as
+      Gymnasium's ``check_env`` requires).
     - ``info["intrinsic_reward"]``: the intrinsic part of the returned reward.
 
     ## Intrinsic reward (``config.reward``, reward.py), with H the binary entropy in bits
@@ -78,14 +83,21 @@ class SelfPerception(gym.Wrapper):
         sensors: dict[str, Any] | None = None,
         config: PerceptionConfig | None = None,
         intrinsic_weight: float = 1.0,
+        timings: bool = False,
     ) -> None:
+        gym.utils.RecordConstructorArgs.__init__(
+            self, sensors=sensors, config=config, intrinsic_weight=intrinsic_weight, timings=timings
+        )
         super().__init__(env)
         if config is not None and not isinstance(config, PerceptionConfig):
             raise ValueError(f"config must be a PerceptionConfig, got {type(config).__name__}")
         self.config = config or PerceptionConfig()
-        if not np.isfinite(intrinsic_weight):
-            raise ValueError(f"intrinsic_weight must be finite, got {intrinsic_weight}")
+        if not is_real(intrinsic_weight) or not math.isfinite(intrinsic_weight):
+            raise ValueError(f"intrinsic_weight must be a finite number, got {intrinsic_weight!r}")
         self.intrinsic_weight = float(intrinsic_weight)
+        if not isinstance(timings, bool):
+            raise ValueError(f"timings must be True or False, got {timings!r}")
+        self.timings = timings
         space = env.observation_space
         if not isinstance(space, spaces.Dict):
             raise ValueError(
@@ -172,7 +184,6 @@ class SelfPerception(gym.Wrapper):
             "saliency": p.saliency,
             "v_m": p.v_m.astype(np.float32),
             "reward_terms": dict(terms),
-            "timings": dict(p.timings),
         }
 
     @property
@@ -194,6 +205,8 @@ class SelfPerception(gym.Wrapper):
         _, terms = self.rewarder(p.self_map_visual, p.ids[p.valid], p.p_usable[p.valid], p.p_touch)
         info = dict(info)
         info["perception"] = self._info(p, terms)
+        if self.timings:
+            info["perception"]["timings"] = dict(p.timings)
         info["intrinsic_reward"] = 0.0
         return self._augment(obs, p), info
 
@@ -203,6 +216,8 @@ class SelfPerception(gym.Wrapper):
         intrinsic, terms = self.rewarder(p.self_map_visual, p.ids[p.valid], p.p_usable[p.valid], p.p_touch)
         info = dict(info)
         info["perception"] = self._info(p, terms)
+        if self.timings:
+            info["perception"]["timings"] = dict(p.timings)
         info["intrinsic_reward"] = float(intrinsic)
         total = float(reward) + self.intrinsic_weight * float(intrinsic)
         return self._augment(obs, p), total, terminated, truncated, info

@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import os
+import warnings
+
 import gymnasium as gym
 import numpy as np
 import pytest
-from selfdisc_gym.wrappers import SelfPerception
+from selfdisc_gym.wrappers import AttentionConfig, PerceptionConfig, SelfPerception
+from selfdisc_gym.wrappers.perception import LAYERS
 
 import selfdisc_gym  # noqa: F401
 
@@ -77,3 +81,59 @@ def test_still_fixed_object_is_out_and_not_usable(run) -> None:
     assert seen, "the fixed block was never attended"
     ps, pu = np.array(seen).T
     assert np.median(ps) < 0.4 and pu.max() < 0.5
+
+
+def _check(env: gym.Env, **kw: bool) -> None:
+    from gymnasium.utils.env_checker import check_env
+
+    try:
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message=".*is different from the unwrapped version.*")
+            check_env(env, **kw)
+    finally:
+        env.close()
+
+
+def test_gymnasium_check_env_passes_on_the_wrapper_with_its_default_settings() -> None:
+    """Spaces, determinism of reset / step (same seed, same observations and info), and the close
+    check, which rebuilds the wrapped env from its spec (SelfPerception records its arguments). The
+    render modes are the environment's and are checked by the next test."""
+    _check(SelfPerception(gym.make("SelfDiscover-v0")), skip_render_check=True)
+
+
+def test_gymnasium_check_env_passes_in_full_where_every_render_mode_can_run() -> None:
+    env = SelfPerception(gym.make("SelfDiscover-v0"))
+    if "human" in env.metadata.get("render_modes", []) and not os.environ.get("DISPLAY"):
+        env.close()
+        pytest.skip("the env advertises render_mode='human', which needs a display; check_env rebuilds it so")
+    _check(env)
+
+
+def test_the_wrapper_is_rebuilt_from_its_spec_with_its_arguments() -> None:
+    config = PerceptionConfig(attention=AttentionConfig(recall_frames=0))
+    env = SelfPerception(gym.make("SelfDiscover-v0"), config=config, intrinsic_weight=0.5, timings=True)
+    again = env.spec.make()
+    try:
+        assert isinstance(again, SelfPerception)
+        assert again.config == config and again.intrinsic_weight == 0.5 and again.timings
+    finally:
+        env.close()
+        again.close()
+
+
+def test_timings_only_on_request() -> None:
+    env = SelfPerception(gym.make("SelfDiscover-v0"))
+    timed = SelfPerception(gym.make("SelfDiscover-v0"), timings=True)
+    try:
+        _, info = env.reset(seed=0)
+        _, timed_info = timed.reset(seed=0)
+        assert "timings" not in info["perception"]
+        assert set(timed_info["perception"]["timings"]) == set(LAYERS)
+        assert all(t >= 0.0 for t in timed_info["perception"]["timings"].values())
+        step_info = timed.step(timed.action_space.sample())[-1]
+        assert set(step_info["perception"]["timings"]) == set(LAYERS)
+    finally:
+        env.close()
+        timed.close()
+    with pytest.raises(ValueError, match="timings must be True or False"):
+        SelfPerception(gym.make("SelfDiscover-v0"), timings="yes")  # type: ignore[arg-type]
