@@ -115,7 +115,7 @@ class CusumDetector:
         self.mu[channels] = mean
         self.sigma[channels] = np.sqrt(np.maximum(var, self.config.min_variance))
 
-    def update(self, x: np.ndarray) -> np.ndarray:
+    def update(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Feed one sample per channel; return (alarm, usable) boolean arrays of shape (n_channels,).
 
         ``usable`` marks channels whose statistics are initialised and whose sample was finite.

@@ -63,7 +63,7 @@ class RewardConfig:
         validate(self, self.RULES)
 
 
-def binary_entropy(p: np.ndarray) -> np.ndarray:
+def binary_entropy(p: np.ndarray | float) -> np.ndarray:
     """H(p) in bits, elementwise."""
     p = np.clip(np.asarray(p, dtype=np.float64), 1e-12, 1 - 1e-12)
     return -(p * np.log2(p) + (1 - p) * np.log2(1 - p))

@@ -90,6 +90,7 @@ class Segmentation:
     def _motion(self, frame: np.ndarray) -> np.ndarray:
         """Frame differencing: largest per-channel change of the smoothed colour frame, through the
         float32 ramp from ``motion_low`` to ``motion_high`` (a table over the 256 levels)."""
+        diff: np.ndarray
         if self._prev_grey is None:
             diff = np.zeros(frame.shape[:2], dtype=np.uint8)
         else:

@@ -66,8 +66,9 @@ class SensorReader:
         self._lengths: dict[str, int] = {} if self.n_motion is None else {"motion": self.n_motion}
         for name in ("force", "proximity"):
             src = self.sensors.get(name)
-            if isinstance(src, str) and isinstance(space.spaces[src], spaces.Box):
-                self._lengths[name] = int(np.prod(space.spaces[src].shape))
+            sub = space.spaces[src] if isinstance(src, str) else None
+            if isinstance(sub, spaces.Box):
+                self._lengths[name] = int(np.prod(sub.shape))
         self._warned: set[str] = set()
 
     # -- construction ----------------------------------------------------------------------------

@@ -13,7 +13,7 @@ def _near_direct(lab: np.ndarray, bg: np.ndarray, lim: float) -> np.ndarray:
     px = lab.reshape(-1, 3).astype(np.float32)
     d = px[:, None, :] - bg.astype(np.float32)[None]
     d2 = d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2]
-    return (d2 < np.float32(lim * lim)).any(axis=1).reshape(lab.shape[:-1])
+    return np.asarray((d2 < np.float32(lim * lim)).any(axis=1)).reshape(lab.shape[:-1])
 
 
 def test_near_background_tables_match_direct_formula() -> None:
@@ -63,7 +63,7 @@ def test_rigid_shift_matches_per_axis_formula() -> None:
                     axes.append(d[lo] if ok[lo] else (d[hi] if ok[hi] else 0.0))
                 else:
                     axes.append(0.0)
-            want.append(np.hypot(*axes))
+            want.append(float(np.hypot(axes[0], axes[1])))
         np.testing.assert_array_equal(rigid_shift(now, past, w, h, one_edge), np.array(want))
 
 

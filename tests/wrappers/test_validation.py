@@ -128,14 +128,14 @@ def test_every_field_of_every_config_has_a_rule_and_the_defaults_pass() -> None:
 @pytest.mark.parametrize("cls", CONFIGS, ids=lambda c: c.__name__)
 @SETTINGS
 @given(data=st.data())
-def test_an_invalid_value_of_any_field_raises_naming_the_field(cls: type, data: st.DataObject) -> None:
+def test_an_invalid_value_of_any_field_raises_naming_the_field(cls: Any, data: st.DataObject) -> None:
     name = data.draw(st.sampled_from(sorted(cls.RULES)), label="field")
     value = data.draw(invalid(name, cls.RULES[name]), label="value")
     with pytest.raises(ValueError, match=rf"^{cls.__name__}\.{name} must be .*, got "):
         cls(**{name: value})
 
 
-def _put_in_order(cls: type, kw: dict[str, Any]) -> None:
+def _put_in_order(cls: Any, kw: dict[str, Any]) -> None:
     order = getattr(cls, "ORDER", ())
     for _ in range(len(order) + 1):  # chains (p_min <= prior <= p_max) settle in a few passes
         for low, high, _ in order:
@@ -148,7 +148,7 @@ def _put_in_order(cls: type, kw: dict[str, Any]) -> None:
 @pytest.mark.parametrize("cls", CONFIGS, ids=lambda c: c.__name__)
 @SETTINGS
 @given(data=st.data())
-def test_random_valid_configs_construct(cls: type, data: st.DataObject) -> None:
+def test_random_valid_configs_construct(cls: Any, data: st.DataObject) -> None:
     kw = {name: data.draw(valid(name, rule), label=name) for name, rule in sorted(cls.RULES.items())}
     _put_in_order(cls, kw)
     if cls is AttentionConfig:

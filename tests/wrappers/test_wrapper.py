@@ -92,7 +92,7 @@ def _run(env: gym.Env, n: int, seed: int = 0) -> list[tuple[dict, float, dict]]:
     out.append((obs, 0.0, info))
     for a in _actions(n):
         obs, r, _, _, info = env.step(a)
-        out.append((obs, r, info))
+        out.append((obs, float(r), info))
     return out
 
 
