@@ -11,7 +11,7 @@ from .perception import BeliefStore, PerceptionConfig, PerceptionStack
 from .protoobject import ProtoobjectConfig, ProtoobjectSelf
 from .reward import IntrinsicReward, RewardConfig
 from .segmentation import Segmentation, Segments
-from .top_down import TopDown, TopDownConfig, line_prior
+from .top_down import LinePrior, TopDown, TopDownConfig
 from .touch import TouchConfig, touch_probability
 from .usability import TABLE_II, Usability, UsabilityConfig, UsabilityGate
 from .visual_field import NodeGrid, VisualField, VisualFieldConfig
@@ -28,6 +28,7 @@ __all__ = [
     "BeliefStore",
     "CusumDetector",
     "IntrinsicReward",
+    "LinePrior",
     "MotionConfig",
     "NodeGrid",
     "PerceptionConfig",
@@ -47,7 +48,6 @@ __all__ = [
     "VisualField",
     "VisualFieldConfig",
     "WorkingMemory",
-    "line_prior",
     "touch_probability",
     "visual_motion",
 ]

@@ -24,7 +24,7 @@ import numpy as np
 from .validation import OPEN_PROBABILITY, POSITIVE, PROBABILITY, Custom, Rule, is_real, validate
 from .visual_field import NodeGrid
 
-__all__ = ["TopDownConfig", "TopDown", "LinePrior", "line_prior", "combine_top_down"]
+__all__ = ["TopDownConfig", "TopDown", "LinePrior", "combine_top_down"]
 
 
 def _image_point(value: object) -> bool:
@@ -84,14 +84,6 @@ class LinePrior:
             t = np.zeros_like(self._u0)
         d2 = (self._u0 - t * du) ** 2 + (self._v0 - t * dv) ** 2
         return np.exp(-d2 / (2.0 * self.sigma_px**2))
-
-
-def line_prior(
-    shape: tuple[int, int], start_uv: tuple[float, float], end_uv: np.ndarray | None, sigma_px: float
-) -> np.ndarray:
-    """``LinePrior`` on the cell centres of a (rows, cols) ``shape`` in pixel units."""
-    vv, uu = np.mgrid[0 : shape[0], 0 : shape[1]].astype(np.float64)
-    return LinePrior(uu + 0.5, vv + 0.5, start_uv, sigma_px)(end_uv)
 
 
 def combine_top_down(p_self: np.ndarray, p_e: np.ndarray, config: TopDownConfig) -> np.ndarray:

@@ -4,12 +4,18 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from selfdisc_gym.wrappers import NodeGrid, TopDown, TopDownConfig, line_prior
-from selfdisc_gym.wrappers.top_down import LinePrior, combine_top_down
+from selfdisc_gym.wrappers import LinePrior, NodeGrid, TopDown, TopDownConfig
+from selfdisc_gym.wrappers.top_down import combine_top_down
+
+
+def line_prior(shape: tuple[int, int], start: tuple[float, float], end: np.ndarray | None, sigma: float) -> np.ndarray:
+    """``LinePrior`` on the pixel centres of an image of ``shape``."""
+    vv, uu = np.mgrid[0 : shape[0], 0 : shape[1]].astype(np.float64)
+    return LinePrior(uu + 0.5, vv + 0.5, start, sigma)(end)
 
 
 def test_line_prior_peaks_on_the_segment_and_is_zero_without_an_end_effector() -> None:
-    pe = line_prior((120, 160), (0.0, 120.0), np.array([80.0, 40.0]), sigma_px=8.0)
+    pe = line_prior((120, 160), (0.0, 120.0), np.array([80.0, 40.0]), 8.0)
     assert pe[int(120 - 40.5), 40] > 0.9  # on the line half way
     assert pe[5, 150] < 1e-3
     assert not line_prior((120, 160), (0.0, 120.0), np.array([np.nan, 3.0]), 8.0).any()
