@@ -22,7 +22,7 @@ test: $(VENV)/.installed
 
 eval: $(VENV)/.installed
 	$(VENV)/bin/selfdisc eval --out docs --seeds 3 --report-name RESULTS.md --notes docs/results_notes.md \
-		--policy naive,random,random-reach,agents/policies/ppo_reach_seed1.zip
+		--policy naive,random,random-reach,ppo-reach
 
 bench: $(VENV)/.installed
 	$(PY) benchmarks/env_speed.py

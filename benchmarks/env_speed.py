@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from selfdisc_gym.agents.naive import NaiveMotion
+from selfdisc_gym.agents.policies.naive import NaiveMotion
 from selfdisc_gym.env import SelfDiscoverEnv
 from selfdisc_gym.objects import FLOOR_RGBA, TABLE_RGBA
 

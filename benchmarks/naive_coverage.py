@@ -16,7 +16,7 @@ import time
 
 import numpy as np
 
-from selfdisc_gym.agents.naive import NaiveMotion
+from selfdisc_gym.agents.policies.naive import NaiveMotion
 from selfdisc_gym.env import SelfDiscoverEnv
 
 

@@ -23,7 +23,7 @@ import gymnasium as gym
 import numpy as np
 
 import selfdisc_gym  # noqa: F401  (registers SelfDiscover-v0)
-from selfdisc_gym.agents.naive import NaiveMotion
+from selfdisc_gym.agents.policies.naive import NaiveMotion
 from selfdisc_gym.wrappers import PerceptionConfig, PerceptionStack
 from selfdisc_gym.wrappers.perception import LAYERS
 

@@ -14,8 +14,8 @@ import time
 
 import numpy as np
 
-from selfdisc_gym.agents.episode import EpisodeScorer
-from selfdisc_gym.agents.evaluate import make_env
+from selfdisc_gym.agents.evaluation.episode import EpisodeScorer
+from selfdisc_gym.agents.evaluation.evaluate import make_env
 from selfdisc_gym.agents.policies import make_policy
 
 

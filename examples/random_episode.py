@@ -17,7 +17,7 @@ import imageio.v3 as iio
 import numpy as np
 
 import selfdisc_gym  # noqa: F401
-from selfdisc_gym.agents.naive import NaiveMotion, RandomMotion
+from selfdisc_gym.agents.policies.naive import NaiveMotion, RandomMotion
 
 
 def main() -> None:

@@ -16,18 +16,18 @@
 #   PolicyObservation       the policy's input: self map, object table, proprioception
 # n_timesteps counts decisions (options). The network is SB3's MultiInputPolicy, as with
 # `selfdisc train --policy-net mlp`: rl-zoo3 names only SB3's own policies, so the default network of
-# `selfdisc train`, SlotPolicy (selfdisc_gym.agents.slot_policy), is not available from this file.
+# `selfdisc train`, SlotPolicy (selfdisc_gym.agents.policies.slot), is not available from this file.
 SelfDiscover-v0:
   env_wrapper:
     - gymnasium.wrappers.TimeLimit:
         max_episode_steps: 450
-    - selfdisc_gym.agents.scene_sampler.SceneSampler:
+    - selfdisc_gym.agents.training.scenes.SceneSampler:
         scenes: ["random", "paper-1", "paper-2", "paper-3", "paper-4", "paper-5"]
-    - selfdisc_gym.agents.reward_overrides.perception_with_reward:
+    - selfdisc_gym.agents.training.rewards.perception_with_reward:
         terms: ["usable_info", "certain_bonus"]
-    - selfdisc_gym.agents.discovery_log.DiscoveryLog
-    - selfdisc_gym.agents.reach_action.ReachAction
-    - selfdisc_gym.agents.observation.PolicyObservation
+    - selfdisc_gym.agents.training.discovery.DiscoveryLog
+    - selfdisc_gym.agents.policies.reach.ReachAction
+    - selfdisc_gym.agents.policies.observation.PolicyObservation
   n_envs: 2
   n_timesteps: !!float 2e3
   policy: 'MultiInputPolicy'

@@ -245,7 +245,7 @@ def test_seg_labels_match_objects_and_label_1_covers_the_robot(clean: SelfDiscov
 
 
 def test_ee_uv_lands_on_the_robot_and_the_arm_enters_from_the_bottom_left(clean: SelfDiscoverEnv) -> None:
-    from selfdisc_gym.agents.naive import NaiveMotion
+    from selfdisc_gym.agents.policies.naive import NaiveMotion
 
     obs, _ = clean.reset(seed=1, options={"scene": "paper-1"})
     policy = NaiveMotion(seed=1)
@@ -291,7 +291,7 @@ def test_image_noise_and_light_variation_are_on_by_default() -> None:
 
 
 def test_arm_uv_is_the_arm_chain_through_the_camera_and_ends_at_ee_uv(clean: SelfDiscoverEnv) -> None:
-    from selfdisc_gym.agents.naive import NaiveMotion
+    from selfdisc_gym.agents.policies.naive import NaiveMotion
 
     obs, _ = clean.reset(seed=2, options={"scene": "paper-4"})
     policy = NaiveMotion(seed=2)

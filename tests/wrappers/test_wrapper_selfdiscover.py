@@ -18,7 +18,7 @@ STEPS = 250
 
 @pytest.fixture(scope="module")
 def run() -> list[dict]:
-    from selfdisc_gym.agents.naive import NaiveMotion
+    from selfdisc_gym.agents.policies.naive import NaiveMotion
 
     env = SelfPerception(gym.make("SelfDiscover-v0"))
     policy = NaiveMotion(seed=0)

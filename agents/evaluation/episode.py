@@ -14,7 +14,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from selfdisc_gym.agents.metrics import (
+from selfdisc_gym.agents.evaluation.metrics import (
     DEFAULT,
     LEVELS,
     DiscoveryTracker,

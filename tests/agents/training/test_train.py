@@ -16,10 +16,12 @@ import numpy as np
 import pytest
 from gymnasium import spaces
 
-from selfdisc_gym.agents.discovery_log import DiscoveryLog
-from selfdisc_gym.agents.observation import POLICY_KEYS, PolicyObservation
-from selfdisc_gym.agents.scene_sampler import SceneSampler
-from selfdisc_gym.agents.train import TrainSettings, command_for, load_policy, train
+from selfdisc_gym.agents.training.discovery import DiscoveryLog
+from selfdisc_gym.agents.policies.observation import POLICY_KEYS, PolicyObservation
+from selfdisc_gym.agents.training.scenes import SceneSampler
+from selfdisc_gym.agents.policies.learned import load_policy
+from selfdisc_gym.agents.training.settings import TrainSettings, command_for
+from selfdisc_gym.agents.training.train import train
 
 H, W, K = 120, 160, 6
 
@@ -223,54 +225,8 @@ def test_command_for_lists_only_changed_options() -> None:
     assert command_for(settings) == "selfdisc train --timesteps 5000 --scenes random --reward-terms wrapper --hp n_steps=64"
 
 
-def _zoo_scalars(text: str) -> dict[str, str]:
-    """Top-level scalar hyperparameters of the SelfDiscover-v0 block of an rl-zoo3 yml (no yaml needed)."""
-    import re
-
-    return dict(re.findall(r"^  (\w+): (.+)$", text, flags=re.MULTILINE))
-
-
-def test_rl_zoo_hyperparameters_match_selfdisc_train_defaults() -> None:
-    import ast
-
-    from selfdisc_gym.agents.train import TrainSettings, _hyperparams
-
-    text = (Path(__file__).parents[1] / "hyperparams" / "ppo.yml").read_text()
-    scalars = _zoo_scalars(text)
-    from selfdisc_gym.agents.train import policy_class
-
-    assert scalars["policy"].strip("'\"") == policy_class(TrainSettings(policy_net="mlp")) == "MultiInputPolicy"
-    for name, value in _hyperparams(TrainSettings()).items():  # PPO's, with the default action's overrides
-        if name == "policy_kwargs":
-            zoo = eval(ast.literal_eval(scalars[name]), {"dict": dict})  # "dict(...)" as rl-zoo3 reads it
-            assert zoo == value
-        else:
-            assert float(scalars[name].replace("!!float ", "")) == float(value), name
-    d = TrainSettings()
-    assert d.action == "reach"  # the chain below is the reach pipeline
-    assert float(scalars["n_timesteps"].replace("!!float ", "")) == d.timesteps
-    assert int(scalars["n_envs"]) == d.n_envs
-    for line in ("selfdisc_gym.agents.reward_overrides.perception_with_reward",
-                 f"terms: {list(d.reward_terms)!r}".replace("'", '"'),
-                 "selfdisc_gym.agents.reach_action.ReachAction",
-                 "selfdisc_gym.agents.observation.PolicyObservation",
-                 f"max_episode_steps: {d.episode_steps}",
-                 "scenes: " + repr(list(d.scenes)).replace("'", '"')):
-        assert line in text, line
-
-
-def test_rl_zoo_hyperparameter_file_loads_in_rl_zoo3() -> None:
-    pytest.importorskip("rl_zoo3", reason="rl_zoo3 is optional; not installed")
-    import yaml
-
-    from rl_zoo3.utils import get_wrapper_class
-
-    conf = yaml.safe_load((Path(__file__).parents[1] / "hyperparams" / "ppo.yml").read_text())["SelfDiscover-v0"]
-    assert get_wrapper_class(conf) is not None
-
-
 def test_action_repeat_holds_the_action_and_sums_the_reward_parts() -> None:
-    from selfdisc_gym.agents.action_repeat import ActionRepeat
+    from selfdisc_gym.agents.policies.controllers import ActionRepeat
 
     env = ActionRepeat(SyntheticPerceptionEnv(), 3)
     env.reset(seed=0)
@@ -283,7 +239,7 @@ def test_action_repeat_holds_the_action_and_sums_the_reward_parts() -> None:
 
 
 def test_learned_policy_holds_each_decision_for_action_repeat_calls() -> None:
-    from selfdisc_gym.agents.train import LearnedPolicy
+    from selfdisc_gym.agents.policies.learned import LearnedPolicy
 
     class Counter:
         action_space = spaces.Box(-1, 1, (6,), np.float32)
@@ -301,7 +257,7 @@ def test_learned_policy_holds_each_decision_for_action_repeat_calls() -> None:
 
 
 def test_reward_overrides_switch_exactly_the_named_terms_and_set_weights() -> None:
-    from selfdisc_gym.agents.reward_overrides import apply_reward_overrides
+    from selfdisc_gym.agents.training.rewards import apply_reward_overrides
     from selfdisc_gym.wrappers import PerceptionConfig
 
     base = PerceptionConfig()
@@ -365,7 +321,7 @@ def test_real_training_intrinsic_reward_is_nonzero_and_finite_and_extrinsic_zero
 def test_trained_model_plugs_into_the_evaluation_as_a_policy(real_run: Path) -> None:
     import gymnasium as gym
 
-    from selfdisc_gym.agents.episode import run_episode
+    from selfdisc_gym.agents.evaluation.episode import run_episode
     from selfdisc_gym.agents.policies import make_policy
     from selfdisc_gym.wrappers import SelfPerception
 
@@ -377,73 +333,3 @@ def test_trained_model_plugs_into_the_evaluation_as_a_policy(real_run: Path) -> 
     finally:
         env.close()
     assert record["n_steps"] == 30
-
-
-def test_hand_target_action_maps_corners_to_the_widened_object_area() -> None:
-    from selfdisc_gym.agents.hand_action import HandTargetConfig, target_pose
-    from selfdisc_gym.scenes import OBJECT_AREA, TABLE_TOP, table_to_world
-
-    c = HandTargetConfig()
-    low = target_pose(np.array([-1, -1, -1, -1]), c)
-    high = target_pose(np.array([1, 1, 1, 1]), c)
-    assert np.allclose(low[:2], table_to_world((OBJECT_AREA[0][0] - c.margin, OBJECT_AREA[1][0] - c.margin)))
-    assert np.allclose(high[:2], table_to_world((OBJECT_AREA[0][1] + c.margin, OBJECT_AREA[1][1] + c.margin)))
-    assert np.allclose([low[2], high[2]], [TABLE_TOP + c.height[0], TABLE_TOP + c.height[1]])
-    assert np.allclose([low[3], high[3]], c.roll)
-    assert np.allclose(target_pose(np.array([5, 5, 5, 5]), c), high)  # clipped
-    with pytest.raises(ValueError, match="4 values"):
-        target_pose(np.zeros(6), c)
-
-
-def test_hand_target_velocity_moves_the_tip_towards_the_target_at_the_speed_limit() -> None:
-    from selfdisc_gym.agents.hand_action import HandTargetConfig, hand_target_velocity, target_pose
-    from selfdisc_gym.robot import HOME, VELOCITY_LIMITS, hand_tip_fk
-
-    c = HandTargetConfig()
-    action = np.array([0.5, 0.0, -1.0, 0.0])  # far from the home pose: down on the table
-    q = HOME.copy()
-    goal = target_pose(action, c)[:3]
-    before = np.linalg.norm(hand_tip_fk(q) - goal)
-    for _ in range(5):
-        v = hand_target_velocity(q, action, c)
-        assert v.shape == (6,) and v.dtype == np.float32 and np.all(np.abs(v) <= 1)
-        q = q + v * VELOCITY_LIMITS * c.dt  # what the env's velocity control does, ideally
-    moved = before - np.linalg.norm(hand_tip_fk(q) - goal)
-    assert 0.6 * 5 * c.max_speed * c.dt < moved <= 1.01 * 5 * c.max_speed * c.dt
-
-
-def _zoo_wrappers(text: str) -> list[tuple[str, dict[str, Any]]]:
-    """The env_wrapper list of the yml: (dotted name, kwargs) in order (values are JSON in this file)."""
-    import re
-
-    block = text.split("  env_wrapper:\n", 1)[1]
-    wrappers: list[tuple[str, dict[str, Any]]] = []
-    for line in block.splitlines():
-        if m := re.fullmatch(r"    - ([\w.]+):?", line):
-            wrappers.append((m.group(1), {}))
-        elif m := re.fullmatch(r"        (\w+): (.+)", line):
-            wrappers[-1][1][m.group(1)] = json.loads(m.group(2))
-        else:
-            break
-    return wrappers
-
-
-def test_rl_zoo_wrapper_chain_builds_and_steps_the_real_env() -> None:
-    """What rl-zoo3 does with the yml's env_wrapper list, without rl-zoo3: import each, apply in order."""
-    import importlib
-
-    import gymnasium as gym
-
-    text = (Path(__file__).parents[1] / "hyperparams" / "ppo.yml").read_text()
-    env = gym.make("selfdisc_gym:SelfDiscover-v0")
-    for dotted, kwargs in _zoo_wrappers(text):
-        module, name = dotted.rsplit(".", 1)
-        env = getattr(importlib.import_module(module), name)(env, **kwargs)
-    try:
-        assert env.action_space == gym.spaces.Discrete(7)  # six working-memory slots and the sweep
-        obs, _ = env.reset(seed=0)
-        assert env.observation_space.contains(obs)
-        obs, reward, _, _, info = env.step(6)
-        assert np.isfinite(reward) and info["discovery"]["steps"] == info["option_frames"] > 20  # one sweep
-    finally:
-        env.close()

@@ -5,7 +5,7 @@ perception has discovered so far, against the environment's ground truth in ``in
 the observation or the reward: the intrinsic reward comes from the wrapper's beliefs only (issue 5), and
 this file exists so that the discovery rate can be *logged* beside it.
 
-Discovery is scored exactly as the evaluation scores it, by `selfdisc_gym.agents.metrics.DiscoveryTracker`
+Discovery is scored exactly as the evaluation scores it, by `selfdisc_gym.agents.evaluation.metrics.DiscoveryTracker`
 (``METHOD.md``, evaluation protocol: a usable object is discovered when a protoobject matched to it
 has P(usable) (Eq. 5) above 0.5; anything else passing 0.5 is a false discovery, once per label).
 
@@ -21,7 +21,7 @@ from typing import Any, SupportsFloat
 import gymnasium as gym
 import numpy as np
 
-from selfdisc_gym.agents.metrics import DiscoveryTracker
+from selfdisc_gym.agents.evaluation.metrics import DiscoveryTracker
 
 #: Info keys too large to send through a worker's pipe every step.
 _HEAVY_INFO_KEYS = ("perception", "seg")

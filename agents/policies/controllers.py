@@ -3,7 +3,7 @@
 A velocity command held for k frames moves the arm k times as far per decision as one frame, so a
 learning agent's early, random actions sweep the table instead of jittering in place, and the credit
 for a push lands fewer decisions after its cause. The environment still runs, and the perception still
-sees, every frame. `ActionRepeat` is the training-side wrapper; `selfdisc_gym.agents.train.LearnedPolicy`
+sees, every frame. `ActionRepeat` is the training-side wrapper; `selfdisc_gym.agents.training.train.LearnedPolicy`
 holds its action the same number of calls, so the evaluation (which calls the policy every frame)
 replays exactly what was trained.
 """

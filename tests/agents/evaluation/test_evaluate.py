@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 
 from selfdisc_gym.agents import cli
-from selfdisc_gym.agents.episode import EpisodeScorer
-from selfdisc_gym.agents.evaluate import parse_policies, parse_scenes, parse_seeds
-from selfdisc_gym.agents.metrics import confusion_rows
-from selfdisc_gym.agents.report import aggregate
+from selfdisc_gym.agents.evaluation.episode import EpisodeScorer
+from selfdisc_gym.agents.evaluation.evaluate import parse_policies, parse_scenes, parse_seeds
+from selfdisc_gym.agents.evaluation.metrics import confusion_rows
+from selfdisc_gym.agents.evaluation.report import aggregate
 
 STEPS = 60
 FIGURES = ["fig2_arm_moving.png", "fig3_self_usable.png", "fig4_discovery.png", "fig5_self_detection.png",
@@ -155,7 +155,7 @@ def test_demo_writes_a_video_a_summary_and_an_account(tmp_path: Path, capsys: py
 
 
 def test_discovery_curve_pools_usable_objects_over_runs() -> None:
-    from selfdisc_gym.agents.plots import discovery_curve
+    from selfdisc_gym.agents.pictures.plots import discovery_curve
 
     runs = [
         {"objects": [{"usable": True, "discovered_step": 3}, {"usable": True, "discovered_step": None},
@@ -169,7 +169,7 @@ def test_discovery_curve_pools_usable_objects_over_runs() -> None:
 
 
 def test_resume_keys_a_saved_run_to_the_model_file_that_made_it(tmp_path: Path) -> None:
-    from selfdisc_gym.agents.evaluate import _load_done, policy_digest
+    from selfdisc_gym.agents.evaluation.evaluate import _load_done, policy_digest
 
     model = tmp_path / "model.zip"
     model.write_bytes(b"first model")

@@ -22,6 +22,8 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
+from selfdisc_gym.agents.policies.learned import LearnedPolicy
+
 #: Info key under which the perception wrapper may report its intrinsic reward terms (a dict name -> value).
 REWARD_TERMS_KEYS = ("intrinsic_terms", "reward_terms")
 
@@ -180,8 +182,6 @@ class DiscoveryEvalCallback(BaseCallback):
         """Run the held-out episodes now; log, record and return the pooled summary."""
         if self.env is None:
             self.env = self.make_env()
-
-        from selfdisc_gym.agents.train import LearnedPolicy
 
         # the evaluation env already gives the policy's observation; hold actions as in training
         policy = LearnedPolicy(self.model, None, self.action_repeat)

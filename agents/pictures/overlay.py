@@ -13,7 +13,7 @@ from typing import Any, Mapping, Sequence
 import cv2
 import numpy as np
 
-from selfdisc_gym.agents.metrics import DEFAULT, OUT, SELF, UNKNOWN, MetricsConfig, classify
+from selfdisc_gym.agents.evaluation.metrics import DEFAULT, OUT, SELF, UNKNOWN, MetricsConfig, classify
 
 #: RGB colours of the paper's figures
 MAGENTA = (255, 0, 255)  # self

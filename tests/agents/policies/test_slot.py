@@ -11,8 +11,8 @@ import pytest
 import torch
 from gymnasium import spaces
 
-from selfdisc_gym.agents.slot_policy import SlotPolicy
-from selfdisc_gym.agents.train import TrainSettings, policy_class, policy_net
+from selfdisc_gym.agents.policies.slot import SlotPolicy
+from selfdisc_gym.agents.training.settings import TrainSettings, policy_class, policy_net
 
 K = 6
 
@@ -113,8 +113,8 @@ def test_slot_policy_rejects_spaces_it_cannot_score() -> None:
 
 
 def test_policy_net_slot_scores_reach_options_and_observes_the_pushes() -> None:
-    from selfdisc_gym.agents.observation import POLICY_KEYS
-    from selfdisc_gym.agents.train import policy_keys
+    from selfdisc_gym.agents.policies.observation import POLICY_KEYS
+    from selfdisc_gym.agents.training.settings import policy_keys
 
     slot = TrainSettings(policy_net="slot")
     assert policy_net(slot) == "slot" and policy_class(slot) is SlotPolicy

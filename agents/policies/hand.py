@@ -12,7 +12,7 @@ joint velocity commands through the arm's hand-down inverse kinematics (``selfdi
 as the naive motion turns its waypoints into commands.
 
 `HandTargetAction` is the training-side wrapper (the env's action becomes the 4-vector);
-`selfdisc_gym.agents.train.LearnedPolicy` applies the same controller at evaluation time, so the
+`selfdisc_gym.agents.training.train.LearnedPolicy` applies the same controller at evaluation time, so the
 policy handed to `selfdisc eval` still outputs the env's six joint velocities.
 """
 

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import selfdisc_gym  # noqa: F401  (registers SelfDiscover-v0)
-from selfdisc_gym.agents.reach_action import PushMemory, ReachAction, ReachConfig, ReachOptions, camera_unproject
-from selfdisc_gym.agents.train import LearnedPolicy
+from selfdisc_gym.agents.policies.reach import PushMemory, ReachAction, ReachConfig, ReachOptions, camera_unproject
+from selfdisc_gym.agents.policies.learned import LearnedPolicy
 from selfdisc_gym.robot import hand_tip_fk
 from selfdisc_gym.scenes import TABLE_CENTER, TABLE_TOP
 

@@ -20,28 +20,18 @@ from typing import Any
 
 import numpy as np
 
-from selfdisc_gym.agents.episode import STEPS_PER_SECOND, run_episode
-from selfdisc_gym.agents.video import FORMATS, VideoWriter, resolve_format
-
-DEFAULT_SCENE = "paper-8"  # the paper's Fig. 4: one push makes two objects move
-
-
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--scene", default=DEFAULT_SCENE, help="scene name (default: %(default)s; try 'illusion')")
-    parser.add_argument("--seed", type=int, default=0, help="episode seed (default: 0)")
-    parser.add_argument("--steps", type=int, default=900, help="steps at 30 Hz (default: 900 = 30 s)")
-    parser.add_argument("--out", default=os.path.join("out", "demo"), help="output directory (default: out/demo)")
-    parser.add_argument("--policy", default="naive", help="naive, random or a saved SB3 model (default: naive)")
-    parser.add_argument("--video-format", default="auto", choices=FORMATS,
-                        help="auto: MP4 if imageio's FFMPEG backend is installed, else GIF (default: auto)")
+from selfdisc_gym.agents.evaluation.episode import STEPS_PER_SECOND, run_episode
+from selfdisc_gym.agents.pictures.video import VideoWriter, resolve_format
 
 
 def _seconds(step: int) -> str:
     return f"{step / STEPS_PER_SECOND:5.1f} s"
 
 
-def run(args: argparse.Namespace) -> int:
-    from selfdisc_gym.agents import evaluate, overlay
+def run_demo(args: argparse.Namespace) -> int:
+    """The demo of ``args`` (options: ``agents/cli/demo.py``): video, summary picture and account."""
+    from selfdisc_gym.agents.evaluation import evaluate
+    from selfdisc_gym.agents.pictures import overlay
     from selfdisc_gym.agents.policies import make_policy
 
     if args.steps < 1:
@@ -128,7 +118,7 @@ def _summary(rec: dict, first: tuple[str, np.ndarray] | None, last_frame: np.nda
 
 
 def _account(rec: dict, wall: float, video: str, summary: str, backend: str, n_frames: int) -> None:
-    from selfdisc_gym.agents.metrics import confusion_rows
+    from selfdisc_gym.agents.evaluation.metrics import confusion_rows
 
     print("\nWhat the robot found:")
     for o in rec["objects"]:

@@ -19,8 +19,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from selfdisc_gym.agents.episode import STEPS_PER_SECOND  # noqa: E402
-from selfdisc_gym.agents.overlay import (  # noqa: E402
+from selfdisc_gym.agents.evaluation.episode import STEPS_PER_SECOND  # noqa: E402
+from selfdisc_gym.agents.pictures.overlay import (  # noqa: E402
     MAGENTA,
     field_overlay,
     probability_image,

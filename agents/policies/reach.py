@@ -27,7 +27,7 @@ protoobject, which may be the arm itself or a printed sticker, and the policy ha
 
 `ReachOptions` is the controller, used frame by frame; `ReachAction` is the training-side wrapper that
 runs one whole option per `step` (summing rewards as `ActionRepeat` does);
-`selfdisc_gym.agents.train.LearnedPolicy` drives the same `ReachOptions` at evaluation time, so
+`selfdisc_gym.agents.training.train.LearnedPolicy` drives the same `ReachOptions` at evaluation time, so
 `selfdisc eval` still sends the env's six joint velocities every frame.
 """
 
@@ -41,8 +41,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from selfdisc_gym.agents.action_repeat import RewardParts
-from selfdisc_gym.agents.hand_action import velocity_towards
+from selfdisc_gym.agents.policies.controllers import RewardParts
+from selfdisc_gym.agents.policies.hand import velocity_towards
 from selfdisc_gym.robot import N_JOINTS, hand_tip_fk
 from selfdisc_gym.scenes import OBJECT_AREA, TABLE_CENTER, TABLE_TOP, table_to_world
 

@@ -17,6 +17,7 @@ Example::
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable, Sequence
 import hashlib
 import json
 import os
@@ -24,10 +25,9 @@ import re
 import time
 from typing import Any
 
-from selfdisc_gym.agents.episode import Snapshots, load_snapshots, run_episode
-from selfdisc_gym.agents.policies import make_policy, policy_name
+from selfdisc_gym.agents.evaluation.episode import Snapshots, load_snapshots, run_episode
+from selfdisc_gym.agents.policies import make_policy, model_path, policy_name
 
-DEFAULT_SCENES = "paper-1..paper-10"
 ILLUSION = "illusion"
 
 
@@ -73,26 +73,12 @@ def parse_policies(text: str) -> list[tuple[str, str]]:
     out: list[tuple[str, str]] = []
     for spec in dict.fromkeys(specs):
         name = policy_name(spec)
-        if name == "learned" and not os.path.isfile(spec):
+        if name == "learned" and model_path(spec) is None:
             raise ValueError(f"--policy: {spec!r} is neither 'naive' nor 'random' nor an existing model file "
                              "(expected the path of a .zip saved by `selfdisc train`)")
         n = sum(1 for nm, _ in out if nm.split("_")[0] == name)
         out.append((name if n == 0 else f"{name}_{n + 1}", spec))
     return out
-
-
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--out", default="results", help="output directory (default: results/)")
-    parser.add_argument("--scenes", default=DEFAULT_SCENES, help="comma-separated scenes or ranges (default: %(default)s)")
-    parser.add_argument("--seeds", default="3", help="a count N (seeds 0..N-1) or a comma-separated list (default: 3)")
-    parser.add_argument("--steps", type=int, default=900, help="steps per run at 30 Hz (default: 900 = 30 s, the registered limit)")
-    parser.add_argument("--policy", default="naive",
-                        help="comma-separated: naive, random, or a saved SB3 model path; the first makes the "
-                             "Fig. 7 table (default: naive)")
-    parser.add_argument("--resume", action="store_true", help="skip runs already saved in OUT/runs/")
-    parser.add_argument("--no-illusion", action="store_true", help="skip the illusion scene")
-    parser.add_argument("--report-name", default="results.md", help="name of the Markdown report in OUT (default: results.md)")
-    parser.add_argument("--notes", default=None, help="a Markdown file appended to the report as hand-written notes")
 
 
 def _command(args: argparse.Namespace) -> str:
@@ -120,10 +106,11 @@ def make_env(steps: int) -> Any:
 def policy_digest(spec: str) -> str | None:
     """SHA-256 of a model file named by ``spec`` (None for a builtin policy): a saved run is resumed only
     for the very model that made it, not for another file at the same path."""
-    if not os.path.isfile(spec):
+    path = None if policy_name(spec) != "learned" else model_path(spec)
+    if path is None:
         return None
     digest = hashlib.sha256()
-    with open(spec, "rb") as f:
+    with open(path, "rb") as f:
         for block in iter(lambda: f.read(1 << 20), b""):
             digest.update(block)
     return digest.hexdigest()
@@ -143,10 +130,19 @@ def _load_done(path: str, spec: str, steps: int, need_frames: bool, digest: str 
     return rec if same else None
 
 
-def run(args: argparse.Namespace) -> int:
+#: Draws the figures: (figure directory, paper runs, snapshots, illusion runs, runs by policy) -> paths written.
+Draw = Callable[[str, Sequence[dict[str, Any]], dict[str, Any], Sequence[dict[str, Any]], dict[str, Any]], list[str]]
+
+
+def evaluate(args: argparse.Namespace, draw: Draw | None = None) -> int:
+    """Run the plan of ``args`` (see ``agents/cli/eval.py``), write the runs, results.json and the report.
+
+    ``draw`` makes the figures (the command line passes `selfdisc_gym.agents.pictures.plots.make_all`);
+    None draws none. The evaluation itself imports neither the pictures nor the training.
+    """
     from tqdm import tqdm
 
-    from selfdisc_gym.agents import plots, report
+    from selfdisc_gym.agents.evaluation import report
 
     t_start = time.perf_counter()
     notes = ""
@@ -227,7 +223,7 @@ def run(args: argparse.Namespace) -> int:
         npz = os.path.join(runs_dir, key + ".frames.npz")
         if frames and os.path.exists(npz):
             snapshots[key] = load_snapshots(npz)
-    written = plots.make_all(fig_dir, paper_runs, snapshots, illusion_runs, by_policy)
+    written = draw(fig_dir, paper_runs, snapshots, illusion_runs, by_policy) if draw is not None else []
     settings = {"command": _command(args), "scenes": scenes, "seeds": seeds, "steps": args.steps,
                 "policies": [spec for _, spec in policies], "n_runs_paper": len(paper_runs),
                 "resumed_runs": len(plan) - len(todo), "eval_wall_s": round(time.perf_counter() - t_start, 1)}

@@ -16,7 +16,7 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from selfdisc_gym.agents.metrics import LEVELS, confusion_rows
+from selfdisc_gym.agents.evaluation.metrics import LEVELS, confusion_rows
 
 #: the paper's Fig. 7 (naive motion, 10 experiments); METHOD.md "Evaluation protocol"
 PAPER = {

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from selfdisc_gym.agents.metrics import (
+from selfdisc_gym.agents.evaluation.metrics import (
     OUT,
     SELF,
     UNATTENDED,

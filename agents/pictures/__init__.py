@@ -1,0 +1,1 @@
+"""Pictures: the evaluation's figures, perception overlays, videos and ``selfdisc demo``."""

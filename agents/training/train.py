@@ -1,0 +1,138 @@
+"""`selfdisc train`: curiosity-driven exploration with Stable-Baselines3, from the intrinsic reward alone.
+
+The agent replaces the paper's "preprogrammed naive motion" (section V-B) with a policy that learns to
+move so that the perception discovers usable objects sooner. Its reward is the `SelfPerception`
+wrapper's intrinsic reward (built from the wrapper's beliefs only; terms and equations in
+``wrappers/reward.py``); the environment's own reward is zero. Ground truth is read only to *log* and
+*evaluate* discovery (`DiscoveryLog`).
+
+The environments each worker builds are described in ``training/envs.py``; the settings and
+hyperparameters in ``training/settings.py``.
+
+PPO by default, SAC with ``--algo sac``; ``MultiInputPolicy`` on the perception maps, the object table
+and proprioception. Writes to ``--out``: ``model.zip`` (final), ``checkpoints/``, ``tb/`` (TensorBoard:
+``reward/intrinsic_*``, ``reward/extrinsic_*``, ``reward_terms/*``, ``discovery/*``, ``eval/*``),
+``eval/evaluations.json`` and ``eval/best_model.zip`` (held-out discovery during training),
+``train.json`` (settings, command, wall time, final held-out summary).
+
+`selfdisc_gym.agents.policies.learned.load_policy` turns a saved model into ``callable(wrapped_obs) ->
+action`` for the evaluation.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import json
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+
+from selfdisc_gym.agents.policies.hand import HandTargetConfig
+from selfdisc_gym.agents.policies.reach import ReachConfig
+from selfdisc_gym.agents.training.envs import SelfDiscoverFactory, make_vec_env, policy_env_from
+from selfdisc_gym.agents.training.settings import (TrainSettings, jsonable, command_for, frames_per_action,
+                                                   hyperparams_for, perception_config, policy_class, policy_keys)
+
+
+def train(
+    settings: TrainSettings,
+    factory: Callable[[], gym.Env] | None = None,
+    eval_factory: Callable[[], gym.Env] | None = None,
+) -> dict[str, Any]:
+    """Train, checkpoint and evaluate; return the run's summary (also written to ``out/train.json``).
+
+    Args:
+        settings: the run.
+        factory: builds one perception-wrapped training env (default: `SelfDiscoverFactory` over
+            ``settings.scenes``); tests pass a synthetic one.
+        eval_factory: builds the held-out evaluation env (default: the same with ``eval_steps``).
+    """
+    import torch
+    from stable_baselines3 import PPO, SAC
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+
+    from selfdisc_gym.agents.training.callbacks import DiscoveryEvalCallback, RewardPartsCallback
+
+    if settings.timesteps < 1:
+        raise ValueError(f"timesteps must be >= 1, got {settings.timesteps}")
+    if settings.episode_steps < 1 or settings.eval_steps < 1:
+        raise ValueError(f"episode_steps and eval_steps must be >= 1, got {settings.episode_steps}, {settings.eval_steps}")
+    params = hyperparams_for(settings)
+    torch.set_num_threads(max(1, settings.torch_threads))
+    out = Path(settings.out)
+    out.mkdir(parents=True, exist_ok=True)
+    perception = perception_config(settings)
+    if factory is None:
+        factory = SelfDiscoverFactory(settings.scenes, settings.episode_steps, perception, settings.intrinsic_weight)
+    if eval_factory is None:
+        eval_factory = SelfDiscoverFactory(settings.eval_scenes, settings.eval_steps, perception, settings.intrinsic_weight)
+
+    algo_class = {"ppo": PPO, "sac": SAC}[settings.algo]
+    policy = policy_class(settings)
+    started = time.perf_counter()
+    repeat = frames_per_action(settings.action, settings.action_repeat)
+    keys = policy_keys(settings)
+    venv = make_vec_env(factory, settings.n_envs, repeat, settings.action, keys)
+    try:
+        model = algo_class(
+            policy,
+            venv,
+            seed=settings.seed,
+            tensorboard_log=str(out / "tb"),
+            verbose=settings.verbose,
+            device="cpu",
+            **params,
+        )
+        # saved with the model (SB3 stores public attributes), read back by load_policy
+        model.selfdisc = {
+            "action_repeat": repeat,
+            "action": settings.action,
+            "hand": jsonable(dataclasses.asdict(HandTargetConfig())) if settings.action == "hand" else None,
+            "reach": jsonable(dataclasses.asdict(ReachConfig())) if settings.action == "reach" else None,
+            "command": command_for(settings),
+        }
+        reward_log = RewardPartsCallback(settings.intrinsic_weight)
+        episodes = [(scene, seed) for scene in settings.eval_scenes for seed in settings.eval_seeds]
+        evaluation = DiscoveryEvalCallback(
+            functools.partial(policy_env_from, eval_factory, settings.action, keys),
+            episodes,
+            settings.eval_steps,
+            settings.eval_freq if settings.eval_freq > 0 else settings.timesteps + 1,
+            out / "eval",
+            action_repeat=repeat,
+        )
+        checkpoints = CheckpointCallback(
+            save_freq=max(1, settings.checkpoint_freq // settings.n_envs),
+            save_path=str(out / "checkpoints"),
+            name_prefix=settings.algo,
+        )
+        model.learn(
+            total_timesteps=settings.timesteps,
+            callback=CallbackList([reward_log, checkpoints, evaluation]),
+            tb_log_name=settings.algo,
+            progress_bar=settings.progress_bar,
+        )
+        model.save(out / "model.zip")
+        # the final checkpoint, whatever the frequency, so a short run always leaves one
+        model.save(out / "checkpoints" / f"{settings.algo}_{model.num_timesteps}_steps.zip")
+    finally:
+        venv.close()
+    wall = time.perf_counter() - started
+    summary = {
+        "settings": jsonable(dataclasses.asdict(settings)),
+        "command": command_for(settings),
+        "wall_seconds": wall,
+        "steps_per_second": model.num_timesteps / wall,
+        "timesteps": int(model.num_timesteps),
+        "intrinsic_mean": reward_log.intrinsic_sum / max(1, reward_log.steps),
+        "intrinsic_abs_mean": reward_log.intrinsic_abs_sum / max(1, reward_log.steps),
+        "train_episodes": reward_log.episodes,
+        "eval": evaluation.history[-1]["summary"] if evaluation.history else None,
+    }
+    (out / "train.json").write_text(json.dumps(summary, indent=1))
+    return summary
+
