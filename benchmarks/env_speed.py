@@ -35,7 +35,7 @@ def _record(width: int, height: int, steps: int, seed: int) -> tuple[list[np.nda
     """Actions of the naive motion and the robot and object states they lead to (untimed)."""
     env = SelfDiscoverEnv(image_size=(width, height), scene="paper-1")
     obs, _ = env.reset(seed=seed)
-    policy = NaiveMotion(seed=seed)
+    policy = NaiveMotion(seed=seed, dt=env.dt)
     c, robot = env.world.client, env.robot
     assert robot is not None
     actions, states = [], []

@@ -26,7 +26,7 @@ def run_seed(env: SelfDiscoverEnv, seed: int, steps: int, verbose: bool) -> tupl
     stills = []
     for k in range(1, 11):
         obs, info = env.reset(seed=seed, options={"scene": f"paper-{k}"})
-        policy = NaiveMotion(seed=seed)
+        policy = NaiveMotion(seed=seed, dt=env.unwrapped.dt)
         touched: set[int] = set()
         still = 0
         for _ in range(steps):

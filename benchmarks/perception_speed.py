@@ -30,7 +30,7 @@ from selfdisc_gym.wrappers.perception import LAYERS
 
 def measure(width: int, height: int, steps: int, seed: int, repeats: int) -> dict[str, float]:
     env = gym.make("SelfDiscover-v0", image_size=(width, height))
-    policy = NaiveMotion(seed=seed)
+    policy = NaiveMotion(seed=seed, dt=env.unwrapped.dt)
     obs, _ = env.reset(seed=seed, options={"scene": "paper-1"})
     frames, env_times = [obs], []
     for _ in range(steps):

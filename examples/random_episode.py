@@ -31,7 +31,7 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
 
     env = gym.make("SelfDiscover-v0", scene=args.scene)
-    policy = RandomMotion(args.seed) if args.random else NaiveMotion(args.seed)
+    policy = RandomMotion(args.seed) if args.random else NaiveMotion(args.seed, dt=env.unwrapped.dt)
     obs, info = env.reset(seed=args.seed)
     tiles, accel, force, prox, moving, touching = [], [], [], [], [], []
     for t in range(args.steps):

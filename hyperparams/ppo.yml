@@ -11,12 +11,12 @@
 #   perception_with_reward  SelfPerception (default perception) with the chosen intrinsic terms
 #                           (selfdisc_gym.wrappers.SelfPerception configured; see docs/TRAINING.md)
 #   DiscoveryLog            ground-truth discovery into info for logs only (never reward or observation)
-#   ReachAction             the policy picks a working-memory protoobject to push, or a sweep; a fixed
+#   controlled (reach)      the policy picks a working-memory protoobject to push, or a sweep; a fixed
 #                           controller plays the whole option (one decision = one push, 60-150 frames)
 #   PolicyObservation       the policy's input: self map, object table, proprioception
 # n_timesteps counts decisions (options). The network is SB3's MultiInputPolicy, as with
-# `selfdisc train --policy-net mlp`: rl-zoo3 names only SB3's own policies, so the default network of
-# `selfdisc train`, SlotPolicy (selfdisc_gym.agents.policies.slot), is not available from this file.
+# `selfdisc train` (its default, --policy-net mlp): rl-zoo3 names only SB3's own policies, so the slot
+# network of `--policy-net slot`, SlotPolicy (selfdisc_gym.agents.policies.slot), is not available here.
 SelfDiscover-v0:
   env_wrapper:
     - gymnasium.wrappers.TimeLimit:
@@ -26,7 +26,8 @@ SelfDiscover-v0:
     - selfdisc_gym.agents.training.rewards.perception_with_reward:
         terms: ["usable_info", "certain_bonus"]
     - selfdisc_gym.agents.training.discovery.DiscoveryLog
-    - selfdisc_gym.agents.policies.reach.ReachAction
+    - selfdisc_gym.agents.training.envs.controlled:
+        action: "reach"
     - selfdisc_gym.agents.policies.observation.PolicyObservation
   n_envs: 2
   n_timesteps: !!float 2e3

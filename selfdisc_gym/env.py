@@ -128,6 +128,11 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
     Every argument is checked before pybullet is touched (`selfdisc_gym.validation`): a wrong type
     raises TypeError, a value out of range ValueError, naming the argument and what it expects.
 
+    Read-only properties for agents (reach them through wrappers with `env.get_wrapper_attr(name)`):
+    `dt`, the control period in seconds (1 / `control_hz`); `camera_model`, the robot's own model of
+    its head camera (`selfdisc_gym.camera.Camera`: `project(points)` world to pixel, `unproject(uv, z)`
+    pixel to the world point at height z).
+
     Scenes: the ten `paper-N` experiments share one layout with 13 movable objects in all; `paper-8`
     is the chain push of the paper's Fig. 4 (two boxes side by side); `paper-1`, `-3`, `-5`, `-9` add a
     fixed distractor. `illusion` is a flat cube sticker beside a toy truck. `random` draws 1 to 5 objects.
@@ -372,6 +377,17 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
             "touching": touching,
         }
         return obs, info
+
+    # ------------------------------------------------------------------ agents' view of the robot
+    @property
+    def dt(self) -> float:
+        """The control period in seconds: 1 / ``control_hz`` (one `step`)."""
+        return self.world.dt_control
+
+    @property
+    def camera_model(self) -> Camera:
+        """The robot's own model of its head camera (``project`` world to pixel, ``unproject`` back)."""
+        return self.camera
 
     # ------------------------------------------------------------------ rendering, lifetime
     def render(self) -> np.ndarray | None:

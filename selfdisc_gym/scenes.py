@@ -253,6 +253,8 @@ ILLUSION_SCENE: list[dict[str, Any]] = [
     _obj("truck", "truck", (0.065, 0.035, 0.04), (0.8, 0.15, 0.1, 1.0), (0.0, 0.07), mass=0.2),
 ]
 
+#: The paper's ten discovery experiments, in order: "paper-1" ... "paper-10".
+PAPER_SCENE_NAMES = tuple(PAPER_SCENES)
 SCENE_NAMES = (*PAPER_SCENES, "illusion", "random")
 #: The procedural suites (procedural.py): ``proc-train-<i>`` (i < 1000), ``proc-val-<i>``, ``proc-test-<i>`` (i < 100).
 SUITES = ("proc-train", "proc-val", "proc-test")
@@ -346,3 +348,10 @@ def resolve_scene(scene: Any, rng: np.random.Generator) -> list[ObjectSpec]:
 def table_to_world(xy: tuple[float, float]) -> tuple[float, float]:
     """Table-frame (x, y) to world (x, y), metres."""
     return TABLE_CENTER[0] + xy[0], TABLE_CENTER[1] + xy[1]
+
+
+def object_area_world() -> tuple[tuple[float, float], tuple[float, float]]:
+    """World ((x0, x1), (y0, y1)) ranges of the objects' area (``OBJECT_AREA`` moved by the table's centre)."""
+    (x0, x1), (y0, y1) = OBJECT_AREA
+    (wx0, wy0), (wx1, wy1) = table_to_world((x0, y0)), table_to_world((x1, y1))
+    return (wx0, wx1), (wy0, wy1)

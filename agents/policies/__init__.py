@@ -61,20 +61,22 @@ def make_policy(spec: str, env: Any, seed: int) -> Policy:
     if not isinstance(spec, str) or not spec:
         raise ValueError(f"policy: expected one of {list(BUILTIN)} or the path of a saved model, got {spec!r}")
     if spec == "naive":
+        from selfdisc_gym.agents.policies.controllers import control_period
         from selfdisc_gym.agents.policies.naive import NaiveMotion
 
-        return NaiveMotion(seed=seed)
+        return NaiveMotion(seed=seed, dt=control_period(env))
     if spec == "random":
         from selfdisc_gym.agents.policies.naive import RandomMotion
 
         return RandomMotion(seed=seed)
     if spec == "random-reach":
+        from selfdisc_gym.agents.policies.controllers import control_period
         from selfdisc_gym.agents.policies.reach import RandomReach, camera_unproject
 
         space = getattr(env, "observation_space", None)
         if space is None or "objects" not in getattr(space, "spaces", {}):
             raise ValueError("policy 'random-reach' needs SelfPerception's observation (an 'objects' table)")
-        return RandomReach(camera_unproject(env), space.spaces["objects"].shape[0], seed=seed)
+        return RandomReach(camera_unproject(env), space.spaces["objects"].shape[0], seed=seed, dt=control_period(env))
     path = model_path(spec)
     if path is None:
         raise ValueError(

@@ -1,7 +1,7 @@
 """Hand-target actions: the policy says where the hand should go, a fixed controller moves it there.
 
 A learned policy acting directly on six joint velocities spends most of a short training budget
-learning to coordinate the arm. The naive motion (``agents/naive.py``) already knows the arm's
+learning to coordinate the arm. The naive motion (``policies/naive.py``) already knows the arm's
 kinematics and the table's geometry; this action space gives the learner the same knowledge and leaves
 it only the choice the naive motion makes blindly: *where* to move the hand. An action
 ``a`` in [-1, 1]^4 names a hand-tip target over the objects' area (``x``, ``y``, widened by
@@ -11,19 +11,22 @@ tip towards the target at most ``max_speed`` (a straight line in space) and turn
 joint velocity commands through the arm's hand-down inverse kinematics (``selfdisc_gym.robot``), exactly
 as the naive motion turns its waypoints into commands.
 
-`HandTargetAction` is the training-side wrapper (the env's action becomes the 4-vector);
-`selfdisc_gym.agents.training.train.LearnedPolicy` applies the same controller at evaluation time, so the
-policy handed to `selfdisc eval` still outputs the env's six joint velocities.
+`HandTarget` is the `Controller` (``policies/controllers.py``): in training the controller wrapper of
+``training/envs.py`` makes the env's action the 4-vector; at evaluation `LearnedPolicy`
+(``policies/learned.py``) drives the same controller, so the policy handed to `selfdisc eval` still
+outputs the env's six joint velocities. The control period comes from the env (``dt``).
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, SupportsFloat
+from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+
+from selfdisc_gym.agents.policies.controllers import HeldAction
 
 from selfdisc_gym.robot import JOINT_LOWER, JOINT_UPPER, N_JOINTS, VELOCITY_LIMITS, hand_down_ik, hand_tip_fk
 from selfdisc_gym.scenes import OBJECT_AREA, TABLE_TOP, table_to_world
@@ -37,7 +40,6 @@ class HandTargetConfig:
     height: tuple[float, float] = (0.012, 0.15)  # m, hand tip above the table: the naive sweep's lowest to lifted; naive.py
     roll: tuple[float, float] = (-1.2, 1.2)  # rad, wrist 3 (the paddle's orientation), as the naive motion's; naive.py
     max_speed: float = 0.4  # m/s, hand tip speed limit (the naive sweeps reach about 0.37 m/s); chosen
-    dt: float = 1.0 / 30.0  # s, the env's control period
 
 
 def target_pose(action: np.ndarray, config: HandTargetConfig) -> np.ndarray:
@@ -75,34 +77,48 @@ def velocity_towards(joint_pos: np.ndarray, goal: np.ndarray, max_speed: float, 
     return np.clip((q_next - q) / dt / VELOCITY_LIMITS, -1.0, 1.0).astype(np.float32)
 
 
-def hand_target_velocity(joint_pos: np.ndarray, action: np.ndarray, config: HandTargetConfig) -> np.ndarray:
-    """The env's joint velocity action (float32 (6,), in [-1, 1]) that moves the hand towards the target."""
-    return velocity_towards(joint_pos, target_pose(action, config), config.max_speed, config.dt)
+def hand_target_velocity(joint_pos: np.ndarray, action: np.ndarray, config: HandTargetConfig,
+                         dt: float) -> np.ndarray:
+    """The env's joint velocity action (float32 (6,), in [-1, 1]) that moves the hand towards the target
+    over one control period ``dt`` (s)."""
+    return velocity_towards(joint_pos, target_pose(action, config), config.max_speed, dt)
 
 
-class HandTargetAction(gym.Wrapper):
-    """Make the action a hand target in [-1, 1]^4; each step commands the joints towards it.
+class HandTarget:
+    """`Controller` of hand targets: a decision in [-1, 1]^4 is held for ``repeat`` frames, and every frame
+    `hand_target_velocity` commands the joints towards it from ``obs["joint_pos"]`` (rad).
 
-    The wrapped env's observation must hold ``joint_pos`` (rad, as SelfDiscover-v0's).
+    Args:
+        dt: the env's control period (s), `controllers.control_period(env)`.
+        config: the target's ranges and speed.
+        repeat: frames each decision is held.
     """
 
-    def __init__(self, env: gym.Env, config: HandTargetConfig | None = None) -> None:
-        super().__init__(env)
-        obs_space = env.observation_space
-        if not isinstance(obs_space, spaces.Dict) or "joint_pos" not in obs_space.spaces:
-            raise ValueError("HandTargetAction: the observation must be a Dict with 'joint_pos' (rad)")
+    def __init__(self, dt: float, config: HandTargetConfig | None = None, repeat: int = 1) -> None:
+        if not dt > 0:
+            raise ValueError(f"HandTarget: dt must be > 0 s, got {dt}")
+        self.dt = float(dt)
         self.config = config or HandTargetConfig()
-        self.action_space = spaces.Box(-1.0, 1.0, (4,), np.float32)
-        self._q: np.ndarray | None = None
+        self.held = HeldAction(spaces.Box(-1.0, 1.0, (4,), np.float32), repeat)
 
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict]:
-        obs, info = self.env.reset(seed=seed, options=options)
-        self._q = np.asarray(obs["joint_pos"], dtype=np.float64).copy()
-        return obs, info
+    @property
+    def decision_space(self) -> spaces.Space:
+        return self.held.space
 
-    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict]:
-        if self._q is None:
-            raise ValueError("HandTargetAction: step() before reset()")
-        obs, reward, terminated, truncated, info = self.env.step(hand_target_velocity(self._q, action, self.config))
-        self._q = np.asarray(obs["joint_pos"], dtype=np.float64).copy()
-        return obs, reward, terminated, truncated, info
+    @property
+    def repeat(self) -> int:
+        return self.held.repeat
+
+    @property
+    def done(self) -> bool:
+        return self.held.done
+
+    def reset(self, seed: int | None = None) -> None:
+        self.held.reset(seed)
+
+    def start(self, decision: Any, obs: Mapping[str, Any]) -> np.ndarray:
+        return self.held.start(decision, obs)
+
+    def act(self, obs: Mapping[str, Any]) -> np.ndarray:
+        target = self.held.act(obs)
+        return hand_target_velocity(np.asarray(obs["joint_pos"]), target, self.config, self.dt)

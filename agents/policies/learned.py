@@ -1,23 +1,28 @@
 """A policy saved by `selfdisc train`, loaded for the evaluation: `load_policy` and `LearnedPolicy`.
 
-Loading a policy needs only this module and the controllers (``policies/``), never the training code.
+Loading a policy needs only the policies (the controllers of ``actions.py`` and the observation map of
+``observation.py``), never the training code. The model's own record (``model.selfdisc``, written by
+``training/train.py``) names its action space, how many frames each decision was held and the
+controller's config; the controller is rebuilt for the env it will act in (its control period, its
+camera model), so the evaluation replays what was trained.
 """
 
 from __future__ import annotations
 
 import json
 import zipfile
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from gymnasium import spaces
 
-from selfdisc_gym.agents.policies.hand import HandTargetConfig, hand_target_velocity
-from selfdisc_gym.agents.policies.observation import PolicyObservation
-from selfdisc_gym.agents.policies.reach import (PUSHED, PushMemory, ReachAction, ReachConfig, ReachOptions,
-                                                camera_unproject, perception_ids)
+from selfdisc_gym.agents.policies.actions import config_from, make_controller
+from selfdisc_gym.agents.policies.controllers import (PUSHED, Controller, DrivenPolicy, Driver, HeldAction,
+                                                      PushMemory, perception_ids)
+from selfdisc_gym.agents.policies.observation import ObservationMap
+
 
 def _algo_of(path: Path) -> Any:
     """PPO or SAC, from the policy class recorded in a saved SB3 model."""
@@ -29,65 +34,38 @@ def _algo_of(path: Path) -> Any:
     return SAC if module.startswith("stable_baselines3.sac") else PPO
 
 
-class LearnedPolicy:
+class LearnedPolicy(DrivenPolicy):
     """A trained SB3 model as a callable on the `SelfPerception` observation (deterministic actions).
 
-    Each decision is held for ``action_repeat`` calls, as in training (`ActionRepeat`); `reset` starts a
-    fresh hold, so call it at the start of every episode. With ``hand`` (a policy trained on hand
-    targets) the held target goes through `hand_target_velocity` on every call; with ``reach`` (a
-    policy trained on reach options) each decision starts an option that `ReachOptions` plays frame by
-    frame until it ends, as `ReachAction` did in training. Either way the output is the env's joint
-    velocity action; ``observation=None`` and neither controller give the raw model output.
+    Whenever its controller is done the model decides (on ``observation(obs)``, the policy's input, and
+    with ``memory`` the pushes so far); the controller turns the decision into the env's joint velocities
+    every call: a `HeldAction` or `HandTarget` holds it for ``repeat`` calls, `ReachOptions` plays the
+    option until it ends. `reset` starts a fresh decision, so call it at the start of every episode.
+
+    Args:
+        model: an SB3 model (``predict``, ``action_space``).
+        observation: maps the perception's observation to the model's input; None: the observation is
+            already the model's input (the training-time evaluation, whose env holds `PolicyObservation`).
+        controller: default: the model's raw action held for one call.
+        memory, ids: a `PushMemory` and the perception's protoobject ids getter, for a policy that observes
+            its pushes (``pushed``).
     """
 
-    def __init__(self, model: Any, observation: PolicyObservation | None, action_repeat: int = 1,
-                 hand: HandTargetConfig | None = None, reach: ReachOptions | None = None,
-                 memory: tuple[PushMemory, Callable[[], np.ndarray]] | None = None) -> None:
-        if action_repeat < 1:
-            raise ValueError(f"LearnedPolicy: action_repeat must be >= 1, got {action_repeat}")
-        if hand is not None and reach is not None:
-            raise ValueError("LearnedPolicy: a policy acts through hand targets or reach options, not both")
+    def __init__(self, model: Any, observation: ObservationMap | None = None, controller: Controller | None = None,
+                 memory: PushMemory | None = None, ids: Any = None) -> None:
+        if controller is None:
+            controller = HeldAction(model.action_space, 1)
+        super().__init__(Driver(controller, memory, ids))
         self.model = model
         self.observation = observation
-        self.action_repeat = int(action_repeat)
-        self.hand = hand
-        self.reach = reach
-        self.memory = memory  # (PushMemory, ids getter) for a policy that observes its pushes, as ReachAction
-        self._held: np.ndarray | None = None
-        self._left = 0
 
-    def _decide(self, obs: dict[str, Any]) -> np.ndarray:
-        if self.memory is not None:
-            obs = {**obs, PUSHED: self.memory[0].features(self.memory[1]())}
+    def decide(self, obs: dict[str, Any]) -> np.ndarray:
         policy_obs = obs if self.observation is None else self.observation.observation(obs)
         action, _ = self.model.predict(policy_obs, deterministic=True)
         return np.asarray(action).reshape(self.model.action_space.shape)
 
-    def __call__(self, obs: dict[str, Any]) -> np.ndarray:
-        if self.reach is not None:
-            if self.reach.done:
-                option = self.reach.start(self._decide(obs), obs)
-                if self.memory is not None:
-                    self.memory[0].record(option, self.memory[1]())
-            return self.reach.act(obs["joint_pos"])
-        if self._left == 0 or self._held is None:
-            self._held = self._decide(obs).astype(np.float32)
-            self._left = self.action_repeat
-        self._left -= 1
-        if self.hand is not None:
-            return hand_target_velocity(np.asarray(obs["joint_pos"]), self._held, self.hand)
-        return self._held.copy()
 
-    def reset(self, seed: int | None = None) -> None:
-        """Start a new episode: the next call decides afresh (the policy has no other memory)."""
-        self._held, self._left = None, 0
-        if self.reach is not None:
-            self.reach.reset(seed)
-        if self.memory is not None:
-            self.memory[0].reset()
-
-
-def load_policy(path: str | Path, env: gym.Env) -> Callable[[dict[str, Any]], np.ndarray]:
+def load_policy(path: str | Path, env: gym.Env) -> LearnedPolicy:
     """Load a model saved by `selfdisc train` as ``callable(wrapped_obs) -> action``.
 
     Args:
@@ -108,25 +86,27 @@ def load_policy(path: str | Path, env: gym.Env) -> Callable[[dict[str, Any]], np
     model = algo.load(path, device="cpu")
     keys = tuple(model.observation_space.spaces)
     meta = getattr(model, "selfdisc", None) or {}
-    # a reach policy that observes its pushes sees the observation of ReachAction (which adds them)
+    action = meta.get("action") or "joint"
+    # a reach policy that observes its pushes sees them beside the perception's keys (Driver.observe)
     remembers = PUSHED in keys
-    if remembers and meta.get("action") != "reach":
+    if remembers and action != "reach":
         raise ValueError(f"load_policy: {path} observes {PUSHED!r} but was not trained on reach options")
-    observation = PolicyObservation(ReachAction(env) if remembers else env, keys=keys)
+    if action == "reach" and "objects" not in keys:
+        raise ValueError(f"load_policy: {path} acts through reach options but does not observe 'objects'")
+    space = env.observation_space
+    if not isinstance(space, spaces.Dict):
+        raise ValueError(f"load_policy: the env's observation must be a Dict, got {type(space).__name__}")
+    if remembers:
+        if "objects" not in space.spaces:
+            raise ValueError("load_policy: a policy that observes its pushes needs SelfPerception's 'objects'")
+        k = space.spaces["objects"].shape[0]
+        space = spaces.Dict({**space.spaces, PUSHED: spaces.Box(0.0, 1.0, (k,), np.float32)})
+    observation = ObservationMap(space, keys=keys)
     for key in keys:
         want, got = model.observation_space.spaces[key].shape, observation.observation_space.spaces[key].shape
         if want != got:
             raise ValueError(f"load_policy: observation key {key!r} has shape {got}, the policy expects {want}")
-    hand, reach = None, None
-    if meta.get("action") == "hand":
-        fields = {k: tuple(v) if isinstance(v, list) else v for k, v in (meta.get("hand") or {}).items()}
-        hand = HandTargetConfig(**fields)
-    elif meta.get("action") == "reach":
-        fields = {k: tuple(v) if isinstance(v, list) else v for k, v in (meta.get("reach") or {}).items()}
-        if "objects" not in keys:
-            raise ValueError(f"load_policy: {path} acts through reach options but does not observe 'objects'")
-        k = observation.observation_space.spaces["objects"].shape[0]
-        reach = ReachOptions(camera_unproject(env), k, ReachConfig(**fields))
-    memory = (PushMemory(), perception_ids(env)) if remembers else None
-    return LearnedPolicy(model, observation, int(meta.get("action_repeat", 1)), hand, reach, memory)
-
+    controller = make_controller(action, env, int(meta.get("action_repeat", 1)), config_from(action, meta.get(action)),
+                                 decision_space=model.action_space)
+    memory, ids = (PushMemory(), perception_ids(env)) if remembers else (None, None)
+    return LearnedPolicy(model, observation, controller, memory, ids)

@@ -40,7 +40,6 @@ _R_RANGE, _TH_RANGE = _area_polar()
 class NaiveConfig:
     """Parameters of the naive motion."""
 
-    dt: float = 1.0 / 30.0  # s, the env's control period
     radius: tuple[float, float] = _R_RANGE  # m, hand distance from the shoulder axis during sweeps (the objects' area)
     pan: tuple[float, float] = _TH_RANGE  # rad, pan angles a sweep swings between (the objects' area)
     sweep_height: tuple[float, float] = (0.012, 0.03)  # m, hand tip above the table: below every object's top
@@ -60,9 +59,16 @@ def _min_jerk(tau: float) -> float:
 
 
 class NaiveMotion:
-    """Seeded callable ``obs -> action``: smooth random sweeps over the table with still phases."""
+    """Seeded callable ``obs -> action``: smooth random sweeps over the table with still phases.
 
-    def __init__(self, seed: int | None = None, config: NaiveConfig | None = None) -> None:
+    ``dt`` is the env's control period (s), `controllers.control_period(env)`: the motion's speeds and
+    durations are in seconds, so a faster control rate takes more, smaller steps.
+    """
+
+    def __init__(self, seed: int | None = None, config: NaiveConfig | None = None, *, dt: float) -> None:
+        if not dt > 0:
+            raise ValueError(f"NaiveMotion: dt must be > 0 s, got {dt}")
+        self.dt = float(dt)
         self.config = config or NaiveConfig()
         self.rng = np.random.default_rng(seed)
         self._segment: tuple[np.ndarray, np.ndarray, int] | None = None  # start pose, goal pose, steps
@@ -114,7 +120,7 @@ class NaiveMotion:
             up[2] = TABLE_TOP + rng.uniform(*c.lift_height)
             self._queue.append(("move", up))
         if rng.random() < c.p_still:
-            self._queue.append(("still", int(rng.uniform(*c.still_time) / c.dt)))
+            self._queue.append(("still", int(rng.uniform(*c.still_time) / self.dt)))
 
     def _duration(self, kind: str, a: np.ndarray, b: np.ndarray) -> int:
         c = self.config
@@ -123,9 +129,9 @@ class NaiveMotion:
             db = np.arctan2(b[1] - SHOULDER[1], b[0] - SHOULDER[0])
             if abs(da - db) > 1e-6:
                 seconds = abs(da - db) / self.rng.uniform(*c.pan_speed)
-                return max(int(seconds / c.dt), 5)
+                return max(int(seconds / self.dt), 5)
         seconds = np.linalg.norm(a[:3] - b[:3]) / c.hand_speed + 0.2 * np.linalg.norm(a[3:] - b[3:])
-        return max(int(seconds / c.dt), 5)
+        return max(int(seconds / self.dt), 5)
 
     def _target(self, pose: np.ndarray) -> np.ndarray:
         q = hand_down_ik(pose[0], pose[1], pose[2], roll=pose[3])
@@ -143,7 +149,6 @@ class NaiveMotion:
 
     def __call__(self, obs: dict[str, Any]) -> np.ndarray:
         q = np.asarray(obs["joint_pos"], dtype=np.float64)
-        c = self.config
         if self._pose is None:
             tip = hand_tip_fk(q)
             self._pose = np.r_[tip, q[5], q[4]]
@@ -172,7 +177,7 @@ class NaiveMotion:
             self._pose = goal.copy()
             self._segment = None
         # the velocity that reaches the next target in one control step (feed-forward plus the error)
-        action = (q_next - q) / c.dt / VELOCITY_LIMITS
+        action = (q_next - q) / self.dt / VELOCITY_LIMITS
         return np.clip(action, -1.0, 1.0).astype(np.float32)
 
 

@@ -38,26 +38,18 @@ _EE_RANGE = (-1.0, 2.0)
 MAP_POOL = 2
 
 
-class PolicyObservation(gym.ObservationWrapper):
-    """Reduce the `SelfPerception` observation to the policy's input (a Dict of float32 Boxes).
+class ObservationMap:
+    """The policy's input from one `SelfPerception` observation: the keys kept, pooled and rescaled.
 
-    Args:
-        env: an env whose observation is the `SelfPerception` Dict (it must hold every key of ``keys``).
-        keys: the observation keys to keep (default: ``POLICY_KEYS``); ``"image"`` is accepted for a pixel
-            policy, and ``"pushed"`` (`reach_action.ReachAction`) for `SlotPolicy`, but neither is a default.
-        map_pool: the self map's pooling factor (1: none); the map's sides must be divisible by it.
-
-    Raises:
-        ValueError: the observation space is not a Dict, a key is missing or not a Box, or ``map_pool``
-            does not divide the self map.
+    Built from an observation space alone (no env), so that a loaded policy maps observations without
+    a wrapper; `PolicyObservation` is the same map as a gymnasium wrapper (see it for the arguments).
     """
 
-    def __init__(self, env: gym.Env, keys: tuple[str, ...] | list[str] = POLICY_KEYS, map_pool: int = MAP_POOL) -> None:
-        super().__init__(env)
+    def __init__(self, space: spaces.Space, keys: tuple[str, ...] | list[str] = POLICY_KEYS,
+                 map_pool: int = MAP_POOL) -> None:
         if not isinstance(map_pool, int) or map_pool < 1:
             raise ValueError(f"PolicyObservation: map_pool must be a positive integer, got {map_pool!r}")
         self.map_pool = map_pool
-        space = env.observation_space
         if not isinstance(space, spaces.Dict):
             raise ValueError(f"PolicyObservation: observation_space must be a Dict, got {type(space).__name__}")
         keys = tuple(keys)
@@ -125,3 +117,29 @@ class PolicyObservation(gym.ObservationWrapper):
             box = self.observation_space.spaces[key]
             out[key] = np.clip(value, box.low, box.high).astype(np.float32)
         return out
+
+
+class PolicyObservation(gym.ObservationWrapper):
+    """Reduce the `SelfPerception` observation to the policy's input (a Dict of float32 Boxes).
+
+    Args:
+        env: an env whose observation is the `SelfPerception` Dict (it must hold every key of ``keys``).
+        keys: the observation keys to keep (default: ``POLICY_KEYS``); ``"image"`` is accepted for a pixel
+            policy, and ``"pushed"`` (added by a driver with a push memory, ``controllers.py``) for
+            `SlotPolicy`, but neither is a default.
+        map_pool: the self map's pooling factor (1: none); the map's sides must be divisible by it.
+
+    Raises:
+        ValueError: the observation space is not a Dict, a key is missing or not a Box, or ``map_pool``
+            does not divide the self map.
+    """
+
+    def __init__(self, env: gym.Env, keys: tuple[str, ...] | list[str] = POLICY_KEYS, map_pool: int = MAP_POOL) -> None:
+        super().__init__(env)
+        self.map = ObservationMap(env.observation_space, keys, map_pool)
+        self.keys, self.map_pool = self.map.keys, self.map.map_pool
+        self.observation_space = self.map.observation_space
+
+    def observation(self, observation: dict[str, Any]) -> dict[str, np.ndarray]:
+        """The policy's input for one observation of the wrapped env (fresh arrays, float32)."""
+        return self.map.observation(observation)

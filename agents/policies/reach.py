@@ -20,34 +20,34 @@ K + 1 options:
   area at a random depth (the option's own generator), as the naive motion's sweeps, then the same
   withdrawal; it finds objects that are not in the working memory yet.
 
-Every frame the current waypoint becomes joint velocities through `hand_action.velocity_towards` (the
+Every frame the current waypoint becomes joint velocities through `hand.velocity_towards` (the
 same hand-down inverse kinematics as the naive motion's). The controller knows the robot (kinematics,
 its camera) and the table's extent, never the objects: the target comes from the perception's
 protoobject, which may be the arm itself or a printed sticker, and the policy has to learn to pick.
 
-`ReachOptions` is the controller, used frame by frame; `ReachAction` is the training-side wrapper that
-runs one whole option per `step` (summing rewards as `ActionRepeat` does);
-`selfdisc_gym.agents.training.train.LearnedPolicy` drives the same `ReachOptions` at evaluation time, so
-`selfdisc eval` still sends the env's six joint velocities every frame.
+`ReachOptions` is the `Controller` (``policies/controllers.py``), used frame by frame: the controller
+wrapper of ``training/envs.py`` runs one whole option per training `step`, and `RandomReach` and
+`LearnedPolicy` (``policies/learned.py``) drive the same options at evaluation time, so `selfdisc eval`
+still sends the env's six joint velocities every frame. Its speeds are in m/s: the frames per move
+follow the env's control period ``dt``.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any, SupportsFloat
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from selfdisc_gym.agents.policies.controllers import RewardParts
+from selfdisc_gym.agents.policies.controllers import PUSHED, Driver, DrivenPolicy, PushMemory, camera_model
 from selfdisc_gym.agents.policies.hand import velocity_towards
 from selfdisc_gym.robot import N_JOINTS, hand_tip_fk
-from selfdisc_gym.scenes import OBJECT_AREA, TABLE_CENTER, TABLE_TOP, table_to_world
+from selfdisc_gym.scenes import TABLE_CENTER, TABLE_TOP, object_area_world
 
-#: The observation key `ReachAction` adds: each slot's protoobject's pushes so far (`PushMemory`).
-PUSHED = "pushed"
+__all__ = ["PUSHED", "PushMemory", "RandomReach", "ReachConfig", "ReachOptions", "camera_unproject"]
 #: Pixel (u, v) and a height (m) to world (x, y): the robot's model of its head camera.
 Unproject = Callable[[np.ndarray, float], np.ndarray]
 
@@ -74,11 +74,10 @@ class ReachConfig:
     hop: float = 0.18  # m, a stalled push lifts and lowers this far on: an 8 cm block plus the 8 cm hand; chosen
     rest: tuple[float, float, float] = (0.30, 0.45, 0.90)  # m, world: the hand out of the camera's view (0 arm pixels); measured
     roll: float = 0.0  # rad, wrist 3 during the options; chosen (the roll made little difference to trial pushes)
-    dt: float = 1.0 / 30.0  # s, the env's control period
 
     def __post_init__(self) -> None:
-        if min(self.approach, self.through, self.travel_speed, self.push_speed, self.tolerance, self.dt) <= 0:
-            raise ValueError("ReachConfig: approach, through, speeds, tolerance and dt must be positive")
+        if min(self.approach, self.through, self.travel_speed, self.push_speed, self.tolerance) <= 0:
+            raise ValueError("ReachConfig: approach, through, speeds and tolerance must be positive")
         if not 0 < self.push_height < self.travel_height:
             raise ValueError("ReachConfig: 0 < push_height < travel_height is required")
         if self.wait_frames < 1 or self.slack_frames < 0 or self.max_frames < 1 or self.stall_frames < 1:
@@ -88,27 +87,27 @@ class ReachConfig:
             raise ValueError("ReachConfig: hop > 0 and stall_distance >= 0 are required")
 
 
-def _area() -> tuple[tuple[float, float], tuple[float, float]]:
-    """World (x, y) ranges of the objects' area (table frame ``OBJECT_AREA`` moved by the table's centre)."""
-    (x0, x1), (y0, y1) = OBJECT_AREA
-    (wx0, wy0), (wx1, wy1) = table_to_world((x0, y0)), table_to_world((x1, y1))
-    return (wx0, wx1), (wy0, wy1)
-
-
 class ReachOptions:
     """Frame-by-frame controller of the K + 1 options (see the module docstring).
+
+    A `Controller` (``policies/controllers.py``): a decision is an option's index.
 
     Args:
         unproject: pixel (u, v) and height (m) -> world (x, y); `Camera.unproject` of the env's camera.
         n_slots: K, the working memory's size (rows of ``objects``).
         config: the options' geometry.
         seed: seeds the sweep's depth (`reset` reseeds).
+        dt: the env's control period (s), `controllers.control_period(env)`: the frame budgets of the
+            moves and the speed per frame follow it.
     """
 
     def __init__(self, unproject: Unproject, n_slots: int, config: ReachConfig | None = None,
-                 seed: int | None = None) -> None:
+                 seed: int | None = None, *, dt: float) -> None:
         if n_slots < 1:
             raise ValueError(f"ReachOptions: n_slots must be >= 1, got {n_slots}")
+        if not dt > 0:
+            raise ValueError(f"ReachOptions: dt must be > 0 s, got {dt}")
+        self.dt = float(dt)
         self.unproject = unproject
         self.n_slots = int(n_slots)
         self.config = config or ReachConfig()
@@ -124,6 +123,10 @@ class ReachOptions:
         return self.n_slots + 1
 
     @property
+    def decision_space(self) -> spaces.Space:
+        return spaces.Discrete(self.n_options)
+
+    @property
     def done(self) -> bool:
         """The current option has finished (or none was begun): the policy decides again."""
         return (not self._plan and self._wait == 0) or self._elapsed >= self.config.max_frames
@@ -134,7 +137,7 @@ class ReachOptions:
             self.rng = np.random.default_rng(seed)
         self._plan, self._wait, self._frames, self._elapsed, self._tips = [], 0, 0, 0, []
 
-    def start(self, option: Any, obs: dict[str, Any]) -> int:
+    def start(self, option: Any, obs: Mapping[str, Any]) -> int:
         """`begin` from `SelfPerception`'s observation (its ``objects``, ``image`` and ``joint_pos``)."""
         return self.begin(option, obs["objects"], np.shape(obs["image"])[:2], obs["joint_pos"])
 
@@ -151,7 +154,7 @@ class ReachOptions:
         c = self.config
         tip = hand_tip_fk(np.asarray(joint_pos, dtype=np.float64))
         self._plan, self._wait, self._frames, self._elapsed, self._tips = [], 0, 0, 0, []
-        (ax0, ax1), (ay0, ay1) = _area()
+        (ax0, ax1), (ay0, ay1) = object_area_world()
         mid_y = TABLE_CENTER[1]
         if k == self.n_slots:  # sweep across the area at a random depth, from the side the hand is nearer
             x = float(self.rng.uniform(ax0, ax1))
@@ -185,7 +188,7 @@ class ReachOptions:
     def _waypoint(self, a: np.ndarray, b: np.ndarray, speed: float) -> tuple[np.ndarray, float, int]:
         """A move from ``a`` to ``b`` (x, y, z): its goal with the roll, its speed and its frame budget."""
         c = self.config
-        budget = int(np.ceil(np.linalg.norm(b - a) / speed / c.dt)) + c.slack_frames
+        budget = int(np.ceil(np.linalg.norm(b - a) / speed / self.dt)) + c.slack_frames
         return np.r_[b, c.roll], speed, budget
 
     def _next(self) -> None:
@@ -193,13 +196,14 @@ class ReachOptions:
         self._plan.pop(0)
         self._frames, self._tips = 0, []
 
-    def act(self, joint_pos: np.ndarray) -> np.ndarray:
-        """The env's joint velocity action for this frame (zeros when the option is done)."""
+    def act(self, obs: Mapping[str, Any]) -> np.ndarray:
+        """The env's joint velocity action for this frame from ``obs["joint_pos"]`` (zeros when the option
+        is done)."""
         self._elapsed += 1
         if self._wait > 0:
             self._wait -= 1
             return np.zeros(N_JOINTS, dtype=np.float32)
-        q = np.asarray(joint_pos, dtype=np.float64)
+        q = np.asarray(obs["joint_pos"], dtype=np.float64)
         c = self.config
         tip = hand_tip_fk(q)
         while self._plan:
@@ -214,7 +218,7 @@ class ReachOptions:
                 continue
             self._frames += 1
             self._tips.append(tip)
-            return velocity_towards(q, goal, speed, c.dt)
+            return velocity_towards(q, goal, speed, self.dt)
         return np.zeros(N_JOINTS, dtype=np.float32)
 
     def _stalled(self, tip: np.ndarray, goal: np.ndarray) -> bool:
@@ -253,124 +257,26 @@ def _option_index(option: Any, n: int) -> int:
     return k
 
 
-class RandomReach:
+class RandomReach(DrivenPolicy):
     """Seeded callable ``obs -> action``: reach options chosen uniformly at random (the learned policy's
     control: the same options without the learned choice). ``obs`` is `SelfPerception`'s observation."""
 
     def __init__(self, unproject: Unproject, n_slots: int, seed: int | None = None,
-                 config: ReachConfig | None = None) -> None:
-        self.options = ReachOptions(unproject, n_slots, config, seed)
+                 config: ReachConfig | None = None, *, dt: float) -> None:
+        super().__init__(Driver(ReachOptions(unproject, n_slots, config, seed, dt=dt)))
+        self.options = self.driver.controller
         self.rng = np.random.default_rng(seed)
 
     def reset(self, seed: int | None = None) -> None:
         """A new episode: drop the current option; reseed both generators when ``seed`` is given."""
-        self.options.reset(seed)
+        super().reset(seed)
         if seed is not None:
             self.rng = np.random.default_rng(seed)
 
-    def __call__(self, obs: dict[str, Any]) -> np.ndarray:
-        if self.options.done:
-            self.options.start(int(self.rng.integers(0, self.options.n_options)), obs)
-        return self.options.act(obs["joint_pos"])
-
-
-class PushMemory:
-    """Which protoobjects this episode's options have pushed, by the perception's own protoobject ids.
-
-    The beliefs alone do not tell an agent what it has tried: Eq. 5's touch cue is global, so every
-    still protoobject loses P(usable) while the hand pushes another one, and an object never touched
-    looks like one that was pushed and did not move. The memory gives each slot the number of pushes
-    its protoobject has had, as ``min(n, cap) / cap`` in [0, 1] (``features``); ids come from
-    `SelfPerception.protoobject_ids` (kept through occlusions by re-identification).
-    """
-
-    def __init__(self, cap: int = 3) -> None:
-        if cap < 1:
-            raise ValueError(f"PushMemory: cap must be >= 1, got {cap}")
-        self.cap = int(cap)
-        self.counts: dict[int, int] = {}
-
-    def reset(self) -> None:
-        self.counts = {}
-
-    def record(self, option: int, ids: np.ndarray) -> None:
-        """Option ``option`` is about to be played: count a push of its slot's protoobject (if any)."""
-        if 0 <= option < len(ids) and ids[option] >= 0:
-            key = int(ids[option])
-            self.counts[key] = self.counts.get(key, 0) + 1
-
-    def features(self, ids: np.ndarray) -> np.ndarray:
-        """(K,) float32 in [0, 1]: each slot's protoobject's pushes so far (0 for an empty slot)."""
-        return np.array([min(self.counts.get(int(i), 0), self.cap) / self.cap if i >= 0 else 0.0 for i in ids],
-                        dtype=np.float32)
-
-
-def perception_ids(env: gym.Env) -> Callable[[], np.ndarray]:
-    """A function returning the working memory's protoobject ids of the `SelfPerception` inside ``env``."""
-    try:
-        env.get_wrapper_attr("protoobject_ids")
-    except AttributeError as error:
-        raise ValueError("reach options remember their pushes by protoobject id: the env must be wrapped in "
-                         "SelfPerception (its protoobject_ids)") from error
-    return lambda: np.asarray(env.get_wrapper_attr("protoobject_ids"))
+    def decide(self, obs: dict[str, Any]) -> int:
+        return int(self.rng.integers(0, self.options.n_options))
 
 
 def camera_unproject(env: gym.Env) -> Unproject:
-    """The env's own camera model as a pixel-to-table function (SelfDiscover-v0's ``camera``)."""
-    camera = getattr(env.unwrapped, "camera", None)
-    if camera is None or not hasattr(camera, "unproject"):
-        raise ValueError("reach options need the robot's camera model: env.unwrapped.camera.unproject "
-                         f"(SelfDiscover-v0); {type(env.unwrapped).__name__} has none")
-    return camera.unproject
-
-
-class ReachAction(gym.Wrapper):
-    """Make the action one of K + 1 reach-and-push / sweep options; each `step` runs a whole option.
-
-    The wrapped env must be `SelfPerception`-wrapped SelfDiscover (observation keys ``objects``,
-    ``joint_pos`` and ``image``). The returned reward and the reward parts in ``info`` are summed over the
-    option's frames; ``info["option_frames"]`` says how many frames it took. An episode end inside the
-    option stops it. The observation gains ``pushed`` (K,): each slot's protoobject's pushes so far
-    (`PushMemory`).
-    """
-
-    def __init__(self, env: gym.Env, config: ReachConfig | None = None) -> None:
-        super().__init__(env)
-        space = env.observation_space
-        if not isinstance(space, spaces.Dict) or not {"objects", "joint_pos", "image"} <= set(space.spaces):
-            raise ValueError("ReachAction: the observation must be SelfPerception's Dict with 'objects', "
-                             "'joint_pos' and 'image'")
-        k = space.spaces["objects"].shape[0]
-        self.options = ReachOptions(camera_unproject(env), k, config)
-        self.memory = PushMemory()
-        self._ids = perception_ids(env)
-        self.action_space = spaces.Discrete(self.options.n_options)
-        self.observation_space = spaces.Dict({**space.spaces, PUSHED: spaces.Box(0.0, 1.0, (k,), np.float32)})
-        self._obs: dict[str, Any] | None = None
-
-    def _observe(self, obs: dict[str, Any]) -> dict[str, Any]:
-        return {**obs, PUSHED: self.memory.features(self._ids())}
-
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict]:
-        obs, info = self.env.reset(seed=seed, options=options)
-        self.options.reset(seed)
-        self.memory.reset()
-        self._obs = obs
-        return self._observe(obs), info
-
-    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict]:
-        if self._obs is None:
-            raise ValueError("ReachAction: step() before reset()")
-        obs = self._obs
-        self.memory.record(self.options.start(action, obs), self._ids())
-        parts, frames = RewardParts(), 0
-        while True:
-            obs, reward, terminated, truncated, info = self.env.step(self.options.act(obs["joint_pos"]))
-            frames += 1
-            parts.add(reward, info)
-            if terminated or truncated or self.options.done:
-                break
-        self._obs = obs
-        info = parts.info(info)
-        info["option_frames"] = frames
-        return self._observe(obs), parts.total, terminated, truncated, info
+    """The env's own camera model as a pixel-to-table function (SelfDiscover-v0's ``camera_model``)."""
+    return camera_model(env).unproject

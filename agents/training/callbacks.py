@@ -22,6 +22,7 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
+from selfdisc_gym.agents.policies.controllers import HeldAction
 from selfdisc_gym.agents.policies.learned import LearnedPolicy
 
 #: Info key under which the perception wrapper may report its intrinsic reward terms (a dict name -> value).
@@ -184,7 +185,7 @@ class DiscoveryEvalCallback(BaseCallback):
             self.env = self.make_env()
 
         # the evaluation env already gives the policy's observation; hold actions as in training
-        policy = LearnedPolicy(self.model, None, self.action_repeat)
+        policy = LearnedPolicy(self.model, None, HeldAction(self.model.action_space, self.action_repeat))
         runs = run_discovery_episodes(policy, self.env, self.episodes, self.max_steps)
         summary = summarize(runs)
         summary["timesteps"] = int(self.num_timesteps)

@@ -5,8 +5,8 @@ Pipeline, inside each `SubprocVecEnv` worker (the env is built in the worker, ne
     gym.make("selfdisc_gym:SelfDiscover-v0", max_episode_steps=episode_steps)
       -> SceneSampler (a training scene per episode) -> SelfPerception (config with the reward terms)
       -> DiscoveryLog (ground-truth discovery into info, for logs only)
-      -> ReachAction (default: the policy picks a protoobject to push or a sweep; policies/reach.py)
-         | HandTargetAction + ActionRepeat (``--action hand``) | ActionRepeat (``--action joint``)
+      -> ControllerAction (one whole decision per step: a reach option (default), or a joint or hand
+         action held for action_repeat frames; policies/actions.py)
       -> PolicyObservation -> Monitor
 """
 
@@ -15,17 +15,109 @@ from __future__ import annotations
 import functools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, SupportsFloat
 
 import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
 
-from selfdisc_gym.agents.policies.controllers import ActionRepeat
-from selfdisc_gym.agents.policies.hand import HandTargetAction, HandTargetConfig
+from selfdisc_gym.agents.policies.actions import make_controller
+from selfdisc_gym.agents.policies.controllers import PUSHED, Controller, Driver, PushMemory, perception_ids
 from selfdisc_gym.agents.policies.observation import POLICY_KEYS, PolicyObservation
-from selfdisc_gym.agents.policies.reach import ReachAction, ReachConfig
 from selfdisc_gym.agents.training.discovery import DiscoveryLog
 from selfdisc_gym.agents.training.scenes import SceneSampler
-from selfdisc_gym.agents.training.settings import ACTIONS
+
+#: Info keys whose per-frame values are summed over a decision's frames (the reward's parts).
+SUMMED_INFO_KEYS = ("intrinsic_reward",)
+#: Info keys holding a dict of per-frame reward terms, summed term by term.
+SUMMED_TERM_KEYS = ("intrinsic_terms", "reward_terms")
+
+
+class RewardParts:
+    """Sums the reward and its parts in ``info`` over a decision's frames."""
+
+    def __init__(self) -> None:
+        self.total = 0.0
+        self.sums: dict[str, float] = {}
+        self.terms: dict[str, dict[str, float]] = {}
+
+    def add(self, reward: SupportsFloat, info: dict) -> None:
+        self.total += float(reward)
+        for key in SUMMED_INFO_KEYS:
+            if key in info:
+                self.sums[key] = self.sums.get(key, 0.0) + float(info[key])
+        for key in SUMMED_TERM_KEYS:
+            if isinstance(info.get(key), dict):
+                acc = self.terms.setdefault(key, {})
+                for name, value in info[key].items():
+                    acc[name] = acc.get(name, 0.0) + float(value)
+
+    def info(self, last: dict) -> dict:
+        """The last frame's info with the summed parts in place of its own."""
+        info = dict(last)
+        info.update(self.sums)
+        info.update(self.terms)
+        return info
+
+
+class ControllerAction(gym.Wrapper):
+    """Make the action a decision of ``controller``; each `step` runs the whole decision, frame by frame.
+
+    The returned reward and the reward parts in ``info`` (``intrinsic_reward`` and the dicts of terms)
+    are summed over the decision's frames, so that logged parts still add up to the returned reward;
+    ``info["option_frames"]`` says how many frames it took. An episode end inside the decision stops it.
+    With ``remember_pushes`` (reach options) the observation gains ``pushed`` (K,): each slot's
+    protoobject's pushes so far (`PushMemory`, by `SelfPerception.protoobject_ids`).
+    """
+
+    def __init__(self, env: gym.Env, controller: Controller, remember_pushes: bool = False) -> None:
+        super().__init__(env)
+        space = env.observation_space
+        memory, ids = None, None
+        if remember_pushes:
+            if not isinstance(space, spaces.Dict) or "objects" not in space.spaces:
+                raise ValueError("ControllerAction: remembering pushes needs SelfPerception's 'objects'")
+            memory, ids = PushMemory(), perception_ids(env)
+            k = space.spaces["objects"].shape[0]
+            self.observation_space = spaces.Dict({**space.spaces, PUSHED: spaces.Box(0.0, 1.0, (k,), np.float32)})
+        self.driver = Driver(controller, memory, ids)
+        self.action_space = controller.decision_space
+        self._obs: dict[str, Any] | None = None
+
+    @property
+    def controller(self) -> Controller:
+        return self.driver.controller
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict]:
+        obs, info = self.env.reset(seed=seed, options=options)
+        self.driver.reset(seed)
+        self._obs = obs
+        return self.driver.observe(obs), info
+
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict]:
+        if self._obs is None:
+            raise ValueError("ControllerAction: step() before reset()")
+        obs = self._obs
+        self.driver.begin(action, obs)
+        parts, frames = RewardParts(), 0
+        while True:
+            obs, reward, terminated, truncated, info = self.env.step(self.driver.act(obs))
+            frames += 1
+            parts.add(reward, info)
+            if terminated or truncated or self.driver.done:
+                break
+        self._obs = obs
+        info = parts.info(info)
+        info["option_frames"] = frames
+        return self.driver.observe(obs), parts.total, terminated, truncated, info
+
+
+def controlled(env: gym.Env, action: str = "reach", action_repeat: int = 1) -> gym.Env:
+    """``env`` with `ControllerAction` for ``action`` (default controller config); reach options remember
+    their pushes. A plain function of the env and keywords, so that rl-zoo3's ``env_wrapper`` list can
+    name it (``hyperparams/ppo.yml``)."""
+    return ControllerAction(env, make_controller(action, env, action_repeat), remember_pushes=action == "reach")
+
 
 @dataclass(frozen=True)
 class SelfDiscoverFactory:
@@ -50,30 +142,22 @@ class SelfDiscoverFactory:
         return SelfPerception(env, config=self.perception, intrinsic_weight=self.intrinsic_weight)
 
 
-def policy_env(base: gym.Env, action: str = "joint", keys: Sequence[str] = POLICY_KEYS) -> gym.Env:
+def policy_env(base: gym.Env, action: str = "joint", keys: Sequence[str] = POLICY_KEYS,
+               action_repeat: int = 1) -> gym.Env:
     """Stack the logging, the action space and the policy's observation on a perception-wrapped env."""
-    if action not in ACTIONS:
-        raise ValueError(f"action must be one of {list(ACTIONS)}, got {action!r}")
-    env: gym.Env = DiscoveryLog(base)
-    if action == "hand":
-        env = HandTargetAction(env, HandTargetConfig())
-    elif action == "reach":
-        env = ReachAction(env, ReachConfig())
-    return PolicyObservation(env, keys=tuple(keys))
+    return PolicyObservation(controlled(DiscoveryLog(base), action, action_repeat), keys=tuple(keys))
 
 
 def _worker_env(factory: Callable[[], gym.Env], action_repeat: int = 1, action: str = "joint",
                 monitor: bool = True, keys: Sequence[str] = POLICY_KEYS) -> gym.Env:
-    """Worker entry point: limit native threads, build the env, hold actions, add SB3's Monitor."""
+    """Worker entry point: limit native threads, build the env, add SB3's Monitor."""
     try:
         import cv2
 
         cv2.setNumThreads(1)
     except ImportError:  # pragma: no cover - opencv is a dependency
         pass
-    env = policy_env(factory(), action, keys)
-    if action_repeat > 1:
-        env = ActionRepeat(env, action_repeat)
+    env = policy_env(factory(), action, keys, action_repeat)
     if monitor:
         from stable_baselines3.common.monitor import Monitor
 
@@ -93,6 +177,6 @@ def make_vec_env(factory: Callable[[], gym.Env], n_envs: int, action_repeat: int
 
 
 def policy_env_from(factory: Callable[[], gym.Env], action: str = "joint", keys: Sequence[str] = POLICY_KEYS) -> gym.Env:
-    """The evaluation env: ``factory()`` with `DiscoveryLog`, the action space and `PolicyObservation`."""
+    """The training-time evaluation env: ``factory()`` with `DiscoveryLog`, the action space (one frame per
+    joint or hand decision: the evaluated policy holds its decisions itself) and `PolicyObservation`."""
     return policy_env(factory(), action, keys)
-

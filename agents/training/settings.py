@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from selfdisc_gym.agents.policies.actions import ACTIONS
 from selfdisc_gym.agents.policies.observation import POLICY_KEYS
 from selfdisc_gym.agents.policies.reach import PUSHED
 
@@ -95,9 +96,6 @@ def perception_config(settings: TrainSettings) -> Any:
     return apply_reward_overrides(PerceptionConfig(), settings.reward_terms, dict(settings.reward_weights))
 
 
-#: The action spaces a policy can be trained in: joint velocities, hand targets (hand_action.py), or
-#: reach-and-push options on the working memory's protoobjects (reach_action.py).
-ACTIONS = ("joint", "hand", "reach")
 
 #: The policy networks: ``mlp`` (SB3's MultiInputPolicy over the flattened observation) or ``slot`` (one
 #: scorer shared by the working memory's slots, which also observes its pushes; slot_policy.py).

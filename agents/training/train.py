@@ -31,8 +31,7 @@ from typing import Any
 
 import gymnasium as gym
 
-from selfdisc_gym.agents.policies.hand import HandTargetConfig
-from selfdisc_gym.agents.policies.reach import ReachConfig
+from selfdisc_gym.agents.policies.actions import controller_config
 from selfdisc_gym.agents.training.envs import SelfDiscoverFactory, make_vec_env, policy_env_from
 from selfdisc_gym.agents.training.settings import (TrainSettings, jsonable, command_for, frames_per_action,
                                                    hyperparams_for, perception_config, policy_class, policy_keys)
@@ -91,8 +90,8 @@ def train(
         model.selfdisc = {
             "action_repeat": repeat,
             "action": settings.action,
-            "hand": jsonable(dataclasses.asdict(HandTargetConfig())) if settings.action == "hand" else None,
-            "reach": jsonable(dataclasses.asdict(ReachConfig())) if settings.action == "reach" else None,
+            "hand": controller_config("hand") if settings.action == "hand" else None,
+            "reach": controller_config("reach") if settings.action == "reach" else None,
             "command": command_for(settings),
         }
         reward_log = RewardPartsCallback(settings.intrinsic_weight)

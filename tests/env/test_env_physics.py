@@ -248,7 +248,7 @@ def test_ee_uv_lands_on_the_robot_and_the_arm_enters_from_the_bottom_left(clean:
     from selfdisc_gym.agents.policies.naive import NaiveMotion
 
     obs, _ = clean.reset(seed=1, options={"scene": "paper-1"})
-    policy = NaiveMotion(seed=1)
+    policy = NaiveMotion(seed=1, dt=clean.dt)
     h, w = obs["image"].shape[:2]
     in_view = on_robot = corner = 0
     for _ in range(150):
@@ -294,7 +294,7 @@ def test_arm_uv_is_the_arm_chain_through_the_camera_and_ends_at_ee_uv(clean: Sel
     from selfdisc_gym.agents.policies.naive import NaiveMotion
 
     obs, _ = clean.reset(seed=2, options={"scene": "paper-4"})
-    policy = NaiveMotion(seed=2)
+    policy = NaiveMotion(seed=2, dt=clean.dt)
     h, w = obs["image"].shape[:2]
     near, checked = 0, 0
     for _ in range(120):

@@ -21,7 +21,7 @@ def run() -> list[dict]:
     from selfdisc_gym.agents.policies.naive import NaiveMotion
 
     env = SelfPerception(gym.make("SelfDiscover-v0"))
-    policy = NaiveMotion(seed=0)
+    policy = NaiveMotion(seed=0, dt=env.get_wrapper_attr("dt"))
     obs, info = env.reset(seed=0, options={"scene": "paper-1"})
     assert env.observation_space.contains(obs)
     out = []

@@ -5,6 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+#: the registered env's control period (30 Hz)
+DT = 1.0 / 30.0
+
 
 def test_hand_target_action_maps_corners_to_the_widened_object_area() -> None:
     from selfdisc_gym.agents.policies.hand import HandTargetConfig, target_pose
@@ -32,8 +35,8 @@ def test_hand_target_velocity_moves_the_tip_towards_the_target_at_the_speed_limi
     goal = target_pose(action, c)[:3]
     before = np.linalg.norm(hand_tip_fk(q) - goal)
     for _ in range(5):
-        v = hand_target_velocity(q, action, c)
+        v = hand_target_velocity(q, action, c, DT)
         assert v.shape == (6,) and v.dtype == np.float32 and np.all(np.abs(v) <= 1)
-        q = q + v * VELOCITY_LIMITS * c.dt  # what the env's velocity control does, ideally
+        q = q + v * VELOCITY_LIMITS * DT  # what the env's velocity control does, ideally
     moved = before - np.linalg.norm(hand_tip_fk(q) - goal)
-    assert 0.6 * 5 * c.max_speed * c.dt < moved <= 1.01 * 5 * c.max_speed * c.dt
+    assert 0.6 * 5 * c.max_speed * DT < moved <= 1.01 * 5 * c.max_speed * DT

@@ -25,7 +25,7 @@ def _kinematic_run(policy: NaiveMotion | RandomMotion, steps: int) -> tuple[np.n
 
 
 def test_actions_are_float32_in_the_unit_box_and_read_only_joint_pos() -> None:
-    policy = NaiveMotion(seed=0)
+    policy = NaiveMotion(seed=0, dt=DT)
     _, actions = _kinematic_run(policy, 300)  # the observations hold nothing but joint_pos
     assert actions.dtype == np.float32 and actions.shape == (300, 6)
     assert actions.min() >= -1.0 and actions.max() <= 1.0
@@ -33,11 +33,11 @@ def test_actions_are_float32_in_the_unit_box_and_read_only_joint_pos() -> None:
 
 
 def test_same_seed_same_motion_other_seed_other_motion_and_reset_restarts() -> None:
-    qa, aa = _kinematic_run(NaiveMotion(seed=5), 200)
-    qb, ab = _kinematic_run(NaiveMotion(seed=5), 200)
-    _, ac = _kinematic_run(NaiveMotion(seed=6), 200)
+    qa, aa = _kinematic_run(NaiveMotion(seed=5, dt=DT), 200)
+    qb, ab = _kinematic_run(NaiveMotion(seed=5, dt=DT), 200)
+    _, ac = _kinematic_run(NaiveMotion(seed=6, dt=DT), 200)
     assert np.array_equal(aa, ab) and not np.array_equal(aa, ac)
-    policy = NaiveMotion(seed=5)
+    policy = NaiveMotion(seed=5, dt=DT)
     _kinematic_run(policy, 50)
     policy.reset(seed=5)
     _, again = _kinematic_run(policy, 200)
@@ -47,7 +47,7 @@ def test_same_seed_same_motion_other_seed_other_motion_and_reset_restarts() -> N
 def test_motion_is_smooth_and_has_still_phases() -> None:
     fractions = []
     for seed in range(4):
-        _, actions = _kinematic_run(NaiveMotion(seed=seed), 900)
+        _, actions = _kinematic_run(NaiveMotion(seed=seed, dt=DT), 900)
         still = np.all(actions == 0.0, axis=1)
         fractions.append(still.mean())
         # still phases last: runs of at least 0.8 s
@@ -63,7 +63,7 @@ def test_motion_is_smooth_and_has_still_phases() -> None:
 
 
 def test_sweeps_pass_low_over_the_whole_objects_area() -> None:
-    qs, _ = _kinematic_run(NaiveMotion(seed=2), 900)
+    qs, _ = _kinematic_run(NaiveMotion(seed=2, dt=DT), 900)
     tips = np.array([hand_tip_fk(q) for q in qs])
     low = tips[:, 2] < TABLE_TOP + 0.035  # below the top of every paper object (>= 6 cm tall)
     assert low.mean() > 0.4
@@ -76,7 +76,7 @@ def test_sweeps_pass_low_over_the_whole_objects_area() -> None:
 
 
 def test_a_sweep_keeps_its_distance_from_the_shoulder() -> None:
-    qs, actions = _kinematic_run(NaiveMotion(seed=3), 600)
+    qs, actions = _kinematic_run(NaiveMotion(seed=3, dt=DT), 600)
     tips = np.array([hand_tip_fk(q) for q in qs])
     r = np.hypot(tips[:, 0] - SHOULDER[0], tips[:, 1] - SHOULDER[1])
     pan_only = (np.abs(actions[:, 0]) > 0.05) & np.all(np.abs(actions[:, 1:4]) < 0.01, axis=1)
@@ -103,7 +103,7 @@ def test_naive_motion_touches_and_pushes_the_object_of_paper_2() -> None:
     env = SelfDiscoverEnv(scene="paper-2")
     try:
         obs, info = env.reset(seed=1)
-        policy = NaiveMotion(seed=1)
+        policy = NaiveMotion(seed=1, dt=env.dt)
         touched = still = 0
         for _ in range(450):
             obs, _, _, _, info = env.step(policy(obs))

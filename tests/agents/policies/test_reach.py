@@ -9,12 +9,16 @@ import numpy as np
 import pytest
 
 import selfdisc_gym  # noqa: F401  (registers SelfDiscover-v0)
-from selfdisc_gym.agents.policies.reach import PushMemory, ReachAction, ReachConfig, ReachOptions, camera_unproject
+from selfdisc_gym.agents.policies.controllers import Controller, PushMemory
 from selfdisc_gym.agents.policies.learned import LearnedPolicy
+from selfdisc_gym.agents.policies.reach import ReachConfig, ReachOptions, camera_unproject
+from selfdisc_gym.agents.training.envs import controlled
 from selfdisc_gym.robot import hand_tip_fk
 from selfdisc_gym.scenes import TABLE_CENTER, TABLE_TOP
 
 K = 6
+#: the registered env's control period (30 Hz), for the controllers driven without an env
+DT = 1.0 / 30.0
 
 
 @pytest.fixture(scope="module")
@@ -40,7 +44,7 @@ def test_unproject_inverts_the_projection_on_a_horizontal_plane(env: Any) -> Non
 
 
 def test_options_reject_bad_choices_and_object_tables() -> None:
-    opts = ReachOptions(lambda uv, z: np.zeros(2), K)
+    opts = ReachOptions(lambda uv, z: np.zeros(2), K, dt=DT)
     q = np.zeros(6)
     for bad in (-1, K + 1, 1.5, "a", [0, 1]):
         with pytest.raises(ValueError, match="reach option"):
@@ -48,19 +52,19 @@ def test_options_reject_bad_choices_and_object_tables() -> None:
     with pytest.raises(ValueError, match="objects must be"):
         opts.begin(0, np.zeros((K - 1, 8)), (120, 160), q)
     with pytest.raises(ValueError, match="n_slots"):
-        ReachOptions(lambda uv, z: np.zeros(2), 0)
+        ReachOptions(lambda uv, z: np.zeros(2), 0, dt=DT)
     with pytest.raises(ValueError, match="push_height"):
         ReachConfig(push_height=0.2)
 
 
 def test_an_empty_slot_holds_the_arm_still_for_wait_frames() -> None:
     cfg = ReachConfig(wait_frames=4)
-    opts = ReachOptions(lambda uv, z: np.zeros(2), K, cfg)
+    opts = ReachOptions(lambda uv, z: np.zeros(2), K, cfg, dt=DT)
     assert opts.done  # nothing begun
     opts.begin(3, _row(80, 60), (120, 160), np.zeros(6))  # slot 3 is empty
     actions = []
     while not opts.done:
-        actions.append(opts.act(np.zeros(6)))
+        actions.append(opts.act({"joint_pos": np.zeros(6)}))
     assert len(actions) == 4 and not np.any(actions)
 
 
@@ -73,7 +77,7 @@ def test_push_plan_goes_through_the_target_away_from_the_shoulder_then_out_of_vi
         return target
 
     cfg = ReachConfig()
-    opts = ReachOptions(unproject, K, cfg)
+    opts = ReachOptions(unproject, K, cfg, dt=DT)
     opts.begin(0, _row(80, 60), (120, 160), np.zeros(6))
     np.testing.assert_allclose(seen[0][0], [80.0, 60.0])  # the slot's centroid fraction back in pixels
     assert seen[0][1] == pytest.approx(TABLE_TOP + cfg.object_height)
@@ -87,7 +91,7 @@ def test_push_plan_goes_through_the_target_away_from_the_shoulder_then_out_of_vi
 
 
 def test_targets_are_clipped_to_the_reachable_area() -> None:
-    opts = ReachOptions(lambda uv, z: np.array([5.0, -5.0]), K)  # a pixel far off the table
+    opts = ReachOptions(lambda uv, z: np.array([5.0, -5.0]), K, dt=DT)  # a pixel far off the table
     opts.begin(0, _row(80, 60), (120, 160), np.zeros(6))
     cfg = ReachConfig()
     xy = np.array([g[:2] for g, _, _ in opts._plan[1:-1]])
@@ -103,11 +107,11 @@ def test_pushing_the_objects_pixel_moves_it_and_leaves_the_arm_out_of_view(env: 
     client = env.unwrapped.world.client
     before = np.array(client.getBasePositionAndOrientation(body)[0])
     ys, xs = np.nonzero(info["seg"] == 2)  # label 2: the purple tower
-    opts = ReachOptions(camera_unproject(env), K)
+    opts = ReachOptions(camera_unproject(env), K, dt=env.unwrapped.dt)
     opts.begin(0, _row(xs.mean(), ys.mean()), (120, 160), obs["joint_pos"])
     touched, frames = 0, 0
     while not opts.done:
-        obs, _, _, _, info = env.step(opts.act(obs["joint_pos"]))
+        obs, _, _, _, info = env.step(opts.act(obs))
         touched += 2 in info["touching"]
         frames += 1
     moved = np.array(client.getBasePositionAndOrientation(body)[0]) - before
@@ -117,10 +121,10 @@ def test_pushing_the_objects_pixel_moves_it_and_leaves_the_arm_out_of_view(env: 
     np.testing.assert_allclose(hand_tip_fk(obs["joint_pos"]), ReachConfig().rest, atol=0.02)
 
 
-def test_reach_action_runs_one_whole_option_per_step_and_sums_the_reward() -> None:
+def test_the_reach_controller_wrapper_runs_one_whole_option_per_step_and_sums_the_reward() -> None:
     from selfdisc_gym.wrappers import SelfPerception
 
-    env = ReachAction(SelfPerception(gym.make("SelfDiscover-v0", max_episode_steps=400)))
+    env = controlled(SelfPerception(gym.make("SelfDiscover-v0", max_episode_steps=400)), "reach")
     assert env.action_space == gym.spaces.Discrete(K + 1)
     obs, _ = env.reset(seed=0, options={"scene": "paper-6"})
     obs, reward, terminated, truncated, info = env.step(K)  # a sweep
@@ -128,7 +132,7 @@ def test_reach_action_runs_one_whole_option_per_step_and_sums_the_reward() -> No
     assert np.isfinite(reward) and reward == pytest.approx(info["intrinsic_reward"])  # env reward is 0
     env.close()
     with pytest.raises(ValueError, match="objects"):
-        ReachAction(gym.make("SelfDiscover-v0"))  # not perception-wrapped
+        controlled(gym.make("SelfDiscover-v0"), "reach")  # not perception-wrapped
 
 
 def test_push_memory_counts_pushes_per_protoobject_id_and_follows_it_to_another_slot() -> None:
@@ -146,10 +150,10 @@ def test_push_memory_counts_pushes_per_protoobject_id_and_follows_it_to_another_
     assert not memory.features(moved).any()
 
 
-def test_reach_action_observes_which_protoobjects_it_pushed() -> None:
+def test_the_reach_controller_wrapper_observes_which_protoobjects_it_pushed() -> None:
     from selfdisc_gym.wrappers import SelfPerception
 
-    env = ReachAction(SelfPerception(gym.make("SelfDiscover-v0", max_episode_steps=400)))
+    env = controlled(SelfPerception(gym.make("SelfDiscover-v0", max_episode_steps=400)), "reach")
     try:
         assert env.observation_space["pushed"].shape == (K,)
         obs, _ = env.reset(seed=0, options={"scene": "paper-6"})
@@ -185,7 +189,9 @@ def test_learned_policy_decides_once_per_option_and_outputs_joint_velocities(env
 
     wrapped = SelfPerception(gym.make("SelfDiscover-v0"))
     model = _CountingModel()
-    policy = LearnedPolicy(model, None, reach=ReachOptions(camera_unproject(wrapped), K, seed=0))
+    options = ReachOptions(camera_unproject(wrapped), K, seed=0, dt=wrapped.get_wrapper_attr("dt"))
+    assert isinstance(options, Controller)
+    policy = LearnedPolicy(model, None, options)
     obs, _ = wrapped.reset(seed=0, options={"scene": "paper-6"})
     policy.reset(seed=0)
     for _ in range(60):
@@ -218,9 +224,10 @@ def test_selfdisc_train_on_reach_options_saves_a_policy_that_replays_them(tmp_pa
     env = SelfPerception(gym.make("SelfDiscover-v0", max_episode_steps=40))
     try:
         policy = make_policy(str(out / "model.zip"), env, seed=0)
-        assert policy.reach is not None and policy.hand is None and policy.action_repeat == 1
+        assert isinstance(policy.controller, ReachOptions)
         # the slot scorer observed its pushes in training, so it does here too; the MLP does not
-        assert (policy.memory is not None) == (net == "slot") == ("pushed" in policy.model.observation_space.spaces)
+        remembers = policy.driver.memory is not None
+        assert remembers == (net == "slot") == ("pushed" in policy.model.observation_space.spaces)
         obs, _ = env.reset(seed=0, options={"scene": "paper-6"})
         policy.reset(seed=0)
         for _ in range(40):
@@ -238,11 +245,11 @@ def test_a_push_stalled_against_a_fixed_object_hops_over_it_and_goes_on(env: Any
     block = np.array(client.getBasePositionAndOrientation(body)[0])
     cfg = ReachConfig(through=0.25)  # a long push, as a sweep's
     # a push aimed just beside the block: it starts clear of it and runs into its side
-    opts = ReachOptions(lambda uv, z: block[:2] + [0.0, 0.02], K, cfg)
+    opts = ReachOptions(lambda uv, z: block[:2] + [0.0, 0.02], K, cfg, dt=DT)
     opts.begin(0, _row(80, 60), (120, 160), obs["joint_pos"])
     beyond, pressed, frames, hopped = np.inf, 0, 0, False
     while not opts.done:
-        obs, _, _, _, info = env.step(opts.act(obs["joint_pos"]))
+        obs, _, _, _, info = env.step(opts.act(obs))
         frames += 1
         tip = hand_tip_fk(obs["joint_pos"])
         pressed += 3 in info["touching"]

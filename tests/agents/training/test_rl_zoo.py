@@ -42,7 +42,7 @@ def test_rl_zoo_hyperparameters_match_selfdisc_train_defaults() -> None:
     assert int(scalars["n_envs"]) == d.n_envs
     for line in ("selfdisc_gym.agents.training.rewards.perception_with_reward",
                  f"terms: {list(d.reward_terms)!r}".replace("'", '"'),
-                 "selfdisc_gym.agents.policies.reach.ReachAction",
+                 "selfdisc_gym.agents.training.envs.controlled",
                  "selfdisc_gym.agents.policies.observation.PolicyObservation",
                  f"max_episode_steps: {d.episode_steps}",
                  "scenes: " + repr(list(d.scenes)).replace("'", '"')):

@@ -19,7 +19,9 @@ from gymnasium import spaces
 from selfdisc_gym.agents.training.discovery import DiscoveryLog
 from selfdisc_gym.agents.policies.observation import POLICY_KEYS, PolicyObservation
 from selfdisc_gym.agents.training.scenes import SceneSampler
+from selfdisc_gym.agents.policies.controllers import HeldAction
 from selfdisc_gym.agents.policies.learned import load_policy
+from selfdisc_gym.agents.training.envs import ControllerAction
 from selfdisc_gym.agents.training.settings import TrainSettings, command_for
 from selfdisc_gym.agents.training.train import train
 
@@ -150,7 +152,7 @@ def test_load_policy_acts_on_the_perception_observation(synthetic_run: tuple[Pat
     out, _ = synthetic_run
     env = SyntheticPerceptionEnv()
     policy = load_policy(out / "model.zip", env)
-    assert policy.action_repeat == 2  # read back from the saved model
+    assert isinstance(policy.controller, HeldAction) and policy.controller.repeat == 2  # read back from the model
     obs, _ = env.reset(seed=3)
     action = policy(obs)
     assert action.shape == (6,) and action.dtype == np.float32 and np.all(np.isfinite(action))
@@ -225,17 +227,16 @@ def test_command_for_lists_only_changed_options() -> None:
     assert command_for(settings) == "selfdisc train --timesteps 5000 --scenes random --reward-terms wrapper --hp n_steps=64"
 
 
-def test_action_repeat_holds_the_action_and_sums_the_reward_parts() -> None:
-    from selfdisc_gym.agents.policies.controllers import ActionRepeat
-
-    env = ActionRepeat(SyntheticPerceptionEnv(), 3)
+def test_a_held_action_is_applied_for_repeat_frames_and_the_reward_parts_summed() -> None:
+    env = ControllerAction(SyntheticPerceptionEnv(), HeldAction(spaces.Box(-1, 1, (6,), np.float32), 3))
     env.reset(seed=0)
     obs, reward, _, _, info = env.step(np.array([1, -0.6, 0, 0, 0, 0], np.float32))
     assert np.allclose(obs["ee_uv"], [60 + 24, 85 - 3 * 4.8])  # three frames of 8 px, 4.8 px
     assert np.isclose(reward, 0.15) and np.isclose(info["intrinsic_reward"], 0.15)  # three touches of +0.05
     assert np.isclose(info["intrinsic_terms"]["usability_gain"], 0.15)
+    assert info["option_frames"] == 3
     with pytest.raises(ValueError, match="repeat"):
-        ActionRepeat(SyntheticPerceptionEnv(), 0)
+        HeldAction(spaces.Box(-1, 1, (6,), np.float32), 0)
 
 
 def test_learned_policy_holds_each_decision_for_action_repeat_calls() -> None:
@@ -249,7 +250,7 @@ def test_learned_policy_holds_each_decision_for_action_repeat_calls() -> None:
             self.calls += 1
             return np.full(6, self.calls / 10, np.float32), None
 
-    policy = LearnedPolicy(Counter(), None, action_repeat=3)
+    policy = LearnedPolicy(Counter(), None, HeldAction(Counter.action_space, 3))
     actions = [policy({})[0] for _ in range(7)]
     assert np.allclose(actions, [0.1, 0.1, 0.1, 0.2, 0.2, 0.2, 0.3])
     policy.reset()
@@ -323,12 +324,13 @@ def test_trained_model_plugs_into_the_evaluation_as_a_policy(real_run: Path) -> 
 
     from selfdisc_gym.agents.evaluation.episode import run_episode
     from selfdisc_gym.agents.policies import make_policy
+    from selfdisc_gym.agents.policies.hand import HandTarget
     from selfdisc_gym.wrappers import SelfPerception
 
     env = SelfPerception(gym.make("selfdisc_gym:SelfDiscover-v0", max_episode_steps=30))
     try:
         policy = make_policy(str(real_run / "model.zip"), env, seed=0)
-        assert policy.action_repeat == 2 and policy.hand is not None  # trained on hand targets (--action hand)
+        assert isinstance(policy.controller, HandTarget) and policy.controller.repeat == 2  # --action hand
         record = run_episode(env, policy, "paper-7", 5, 30)
     finally:
         env.close()
