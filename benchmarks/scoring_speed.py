@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from selfdisc_gym.agents.evaluation.episode import EpisodeScorer
+from selfdisc_gym.agents.evaluation.episode import EpisodeScorer, steps_per_second
 from selfdisc_gym.agents.evaluation.evaluate import make_env
 from selfdisc_gym.agents.policies import make_policy
 
@@ -31,7 +31,7 @@ def main(steps: int = 300) -> None:
         infos.append(info)
         if term or trunc:
             break
-    scorer = EpisodeScorer(infos[0]["objects"])
+    scorer = EpisodeScorer(infos[0]["objects"], sample_every=steps_per_second(env))
     score_times = []
     for k, inf in enumerate(infos, start=1):
         t0 = time.perf_counter()

@@ -14,6 +14,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
+from selfdisc_gym.agents.policies.controllers import control_period
 from selfdisc_gym.agents.evaluation.metrics import (
     DEFAULT,
     LEVELS,
@@ -30,8 +31,12 @@ from selfdisc_gym.agents.evaluation.metrics import (
 FILLED = "protoobject_filled"
 SCORED = (*LEVELS, FILLED)
 
-#: 30 Hz control: one frame per second is every 30th step (section V-D samples one image a second)
-STEPS_PER_SECOND = 30
+
+
+def steps_per_second(env: Any) -> int:
+    """Control steps per second of ``env`` (1 / its ``dt``): one frame a second is every this many steps
+    (section V-D samples one image a second; 30 for the registered env)."""
+    return max(1, round(1.0 / control_period(env)))
 
 
 def _round(x: float, nd: int = 4) -> float | None:
@@ -45,7 +50,8 @@ class EpisodeScorer:
         self,
         objects: Sequence[Mapping[str, Any]],
         config: MetricsConfig = DEFAULT,
-        sample_every: int = STEPS_PER_SECOND,
+        *,
+        sample_every: int,
     ) -> None:
         if sample_every < 1:
             raise ValueError(f"sample_every: expected a positive number of steps, got {sample_every}")
@@ -143,7 +149,7 @@ class EpisodeScorer:
 class Snapshots:
     """Raw arrays of selected frames (every ``every``-th step and event steps) for the pictures."""
 
-    def __init__(self, every: int = STEPS_PER_SECOND) -> None:
+    def __init__(self, every: int) -> None:
         self.every = every
         self.frames: list[dict[str, Any]] = []
 
@@ -242,7 +248,7 @@ def run_episode(
     obs, info = env.reset(seed=seed, options={"scene": scene})
     if hasattr(policy, "reset"):
         policy.reset(seed=seed)
-    scorer = EpisodeScorer(info["objects"], config)
+    scorer = EpisodeScorer(info["objects"], config, sample_every=steps_per_second(env))
     t_reset = time.perf_counter() - t0
     t_policy = 0.0
     t_env = 0.0

@@ -16,8 +16,8 @@ Example::
 
 from __future__ import annotations
 
-import argparse
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 import hashlib
 import json
 import os
@@ -25,10 +25,30 @@ import re
 import time
 from typing import Any
 
-from selfdisc_gym.agents.evaluation.episode import Snapshots, load_snapshots, run_episode
+from selfdisc_gym.agents.fields import option
+from selfdisc_gym.agents.evaluation.episode import Snapshots, load_snapshots, run_episode, steps_per_second
 from selfdisc_gym.agents.policies import make_policy, model_path, policy_name
+from selfdisc_gym.scenes import PAPER_SCENE_NAMES
 
 ILLUSION = "illusion"
+#: The paper scenes as a range (``parse_scenes``): "paper-1..paper-10".
+DEFAULT_SCENES = f"{PAPER_SCENE_NAMES[0]}..{PAPER_SCENE_NAMES[-1]}"
+
+
+@dataclass(frozen=True)
+class EvalSettings:
+    """One `selfdisc eval`; each field is an option (its help below), parsed and checked by `evaluate`."""
+
+    out: str = option("results", "output directory")
+    scenes: str = option(DEFAULT_SCENES, "comma-separated scenes or ranges")
+    seeds: str = option("3", "a count N (seeds 0..N-1) or a comma-separated list")
+    steps: int = option(900, "steps per run (900 = 30 s at the registered 30 Hz, its time limit)")
+    policy: str = option("naive", "comma-separated: naive, random, random-reach, ppo-reach (the shipped model) or "
+                                  "a saved SB3 model path; the first makes the Fig. 7 table")
+    resume: bool = option(False, "skip runs already saved in OUT/runs/")
+    no_illusion: bool = option(False, "skip the illusion scene")
+    report_name: str = option("results.md", "name of the Markdown report in OUT")
+    notes: str | None = option(None, "a Markdown file appended to the report as hand-written notes", parse=str)
 
 
 def parse_scenes(text: str) -> list[str]:
@@ -81,7 +101,7 @@ def parse_policies(text: str) -> list[tuple[str, str]]:
     return out
 
 
-def _command(args: argparse.Namespace) -> str:
+def _command(args: EvalSettings) -> str:
     parts = ["selfdisc eval", f"--out {args.out}", f"--scenes {args.scenes}", f"--seeds {args.seeds}",
              f"--steps {args.steps}", f"--policy {args.policy}"]
     if args.no_illusion:
@@ -134,8 +154,8 @@ def _load_done(path: str, spec: str, steps: int, need_frames: bool, digest: str 
 Draw = Callable[[str, Sequence[dict[str, Any]], dict[str, Any], Sequence[dict[str, Any]], dict[str, Any]], list[str]]
 
 
-def evaluate(args: argparse.Namespace, draw: Draw | None = None) -> int:
-    """Run the plan of ``args`` (see ``agents/cli/eval.py``), write the runs, results.json and the report.
+def evaluate(args: EvalSettings, draw: Draw | None = None) -> int:
+    """Run the plan of ``args``, write the runs, results.json and the report.
 
     ``draw`` makes the figures (the command line passes `selfdisc_gym.agents.pictures.plots.make_all`);
     None draws none. The evaluation itself imports neither the pictures nor the training.
@@ -189,7 +209,7 @@ def evaluate(args: argparse.Namespace, draw: Draw | None = None) -> int:
         for key, path, scene, seed, name, spec, frames in todo:
             bar.set_postfix_str(f"{scene} seed {seed} {name}")
             policy = make_policy(spec, env, seed)
-            snaps = Snapshots() if frames else None
+            snaps = Snapshots(steps_per_second(env)) if frames else None
             done_steps = [0]
 
             def tick(step: int, _obs: Any, _info: Any, _events: list, done_steps: list = done_steps) -> None:
@@ -230,7 +250,7 @@ def evaluate(args: argparse.Namespace, draw: Draw | None = None) -> int:
     results = report.aggregate(paper_runs, illusion_runs, by_policy, settings)
     report.write_json(os.path.join(args.out, "results.json"), results)
     with open(os.path.join(args.out, args.report_name), "w") as f:
-        f.write(report.markdown(results, settings["command"], written, notes))
+        f.write(report.markdown(results, settings["command"], written, notes, rate=int(paper_runs[0]["sample_every"])))
     short = [k for k, t in results["targets"].items() if not t["met"]]
     print(f"wrote {os.path.join(args.out, 'results.json')}, {os.path.join(args.out, args.report_name)} and "
           f"{len(written)} figures in {fig_dir} ({settings['eval_wall_s']:.0f} s)")

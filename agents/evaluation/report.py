@@ -256,15 +256,17 @@ def _paper_row(p: Mapping[str, Any], row: str) -> str:
     return " / ".join(f"{p[row][c]:.2f}" for c in cols)
 
 
-def markdown(results: Mapping[str, Any], command: str, figures: Sequence[str], notes: str = "") -> str:
-    """results.md: the Fig. 7 table, ours beside the paper's, the 1 Hz figure, shortfalls in words."""
+def markdown(results: Mapping[str, Any], command: str, figures: Sequence[str], notes: str = "", *,
+             rate: int) -> str:
+    """results.md: the Fig. 7 table, ours beside the paper's, the 1 Hz figure, shortfalls in words.
+    ``rate``: the runs' control steps per second (their records' ``sample_every``)."""
     s = results["settings"]
     L = results["layers"]
     lines = [
         "# Results: the paper's experiments in simulation",
         "",
         f"Made by `{command}` ({s['n_runs_paper']} runs of the paper scenes: scenes {', '.join(s['scenes'])}; "
-        f"seeds {', '.join(map(str, s['seeds']))}; {s['steps']} steps = {s['steps'] / 30:.0f} s at 30 Hz per "
+        f"seeds {', '.join(map(str, s['seeds']))}; {s['steps']} steps = {s['steps'] / rate:.0f} s at {rate} Hz per "
         f"run; policy `{s['policies'][0]}`; the environment's default noise).",
         "",
         "Scoring (declared in `agents/metrics.py` and `agents/report.py`): ground truth is the renderer's "

@@ -20,12 +20,12 @@ from typing import Any
 
 import numpy as np
 
-from selfdisc_gym.agents.evaluation.episode import STEPS_PER_SECOND, run_episode
+from selfdisc_gym.agents.evaluation.episode import run_episode, steps_per_second
 from selfdisc_gym.agents.pictures.video import VideoWriter, resolve_format
 
 
-def _seconds(step: int) -> str:
-    return f"{step / STEPS_PER_SECOND:5.1f} s"
+def _seconds(step: int, rate: int) -> str:
+    return f"{step / rate:5.1f} s"
 
 
 def run_demo(args: argparse.Namespace) -> int:
@@ -44,30 +44,31 @@ def run_demo(args: argparse.Namespace) -> int:
     stride = 3 if gif else 1  # a GIF at 10 frames a second stays a few MB
     scale = 1 if gif else 2
     video_path = os.path.join(args.out, f"demo.{ext}")
-    writer = VideoWriter(video_path, backend, fps=STEPS_PER_SECOND / stride)
     env = evaluate.make_env(args.steps)
+    rate = steps_per_second(env)  # control steps per second
+    writer = VideoWriter(video_path, backend, fps=rate / stride)
     policy = make_policy(args.policy, env, args.seed)
     state: dict[str, Any] = {"first_discovery": None, "last": None, "objects": None}
     print(f"selfdisc demo: scene {args.scene}, seed {args.seed}, {args.steps} steps "
-          f"({args.steps / STEPS_PER_SECOND:.0f} s), policy {args.policy}")
+          f"({args.steps / rate:.0f} s), policy {args.policy}")
 
     def on_step(step: int, obs: Any, info: Any, events: list) -> None:
         per = info["perception"]
         if state["objects"] is None:
             state["objects"] = {int(o["label"]): o for o in info["objects"]}
-        caption = (f"{args.scene}  t={step / STEPS_PER_SECOND:5.1f}s  P(B_M)={per['p_body_moving']:.2f}  "
+        caption = (f"{args.scene}  t={step / rate:5.1f}s  P(B_M)={per['p_body_moving']:.2f}  "
                    f"P(T)={per['p_touch']:.2f}  arm {'moving' if info['arm_moving'] else 'still'}")
         for kind, lbl, pid in events:
             o = state["objects"].get(lbl)
             what = f"{o['name']} ({o['kind']})" if o else ("the robot" if lbl == 1 else "the background")
             word = "discovered" if kind == "discovered" else "FALSE discovery:"
-            print(f"  {_seconds(step)} (step {step:4d}): {word} {what}, protoobject #{pid} passed P(usable) > 0.5")
+            print(f"  {_seconds(step, rate)} (step {step:4d}): {word} {what}, protoobject #{pid} passed P(usable) > 0.5")
         found = [e for e in events if e[0] == "discovered"]
         if step % stride == 0:
             writer.write(overlay.frame_panel(obs["image"], per, caption, scale=scale))
         if found and state["first_discovery"] is None:
             o = state["objects"].get(found[0][1], {"name": "?"})
-            state["first_discovery"] = (f"first discovery: {o['name']} at {step / STEPS_PER_SECOND:.1f} s",
+            state["first_discovery"] = (f"first discovery: {o['name']} at {step / rate:.1f} s",
                                         overlay.frame_panel(obs["image"], per, caption, scale=2))
         state["last"] = (step, obs, info)
 
@@ -93,7 +94,8 @@ def _summary(rec: dict, first: tuple[str, np.ndarray] | None, last_frame: np.nda
     import matplotlib.pyplot as plt
 
     tr = rec["traces"]
-    t = np.asarray(tr["step"], float) / STEPS_PER_SECOND
+    rate = int(rec["sample_every"])  # control steps per second
+    t = np.asarray(tr["step"], float) / rate
     frame = first[1] if first is not None else last_frame
     fig = plt.figure(figsize=(12, 6.5))
     ax0 = fig.add_axes((0.02, 0.42, 0.96, 0.55))
@@ -108,7 +110,7 @@ def _summary(rec: dict, first: tuple[str, np.ndarray] | None, last_frame: np.nda
         pu = [np.nan if v is None else v for v in tr["objects"][str(o["label"])]["p_usable"]]
         ax1.plot(t, pu, lw=1.5, ls="-" if o["usable"] else "--", label=f"P(usable) {o['name']}")
         if o["discovered_step"] is not None:
-            ax1.axvline(o["discovered_step"] / STEPS_PER_SECOND, color="k", ls=":", lw=0.8)
+            ax1.axvline(o["discovered_step"] / rate, color="k", ls=":", lw=0.8)
     ax1.axhline(0.5, color="0.5", lw=0.5)
     ax1.set_ylim(-0.02, 1.02)
     ax1.set_xlabel("time (s)")
@@ -125,7 +127,7 @@ def _account(rec: dict, wall: float, video: str, summary: str, backend: str, n_f
         pu = [v for v in rec["traces"]["objects"][str(o["label"])]["p_usable"] if v is not None]
         best = f"max P(usable) {max(pu):.2f}" if pu else "never attended"
         if o["usable"]:
-            state = (f"discovered at {_seconds(o['discovered_step']).strip()} (step {o['discovered_step']})"
+            state = (f"discovered at {_seconds(o['discovered_step'], int(rec['sample_every'])).strip()} (step {o['discovered_step']})"
                      if o["discovered_step"] is not None else f"not discovered ({best})")
         else:
             state = "wrongly taken as usable" if o["falsely_usable"] else f"rightly not usable ({best})"

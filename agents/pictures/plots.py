@@ -19,7 +19,6 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from selfdisc_gym.agents.evaluation.episode import STEPS_PER_SECOND  # noqa: E402
 from selfdisc_gym.agents.pictures.overlay import (  # noqa: E402
     MAGENTA,
     field_overlay,
@@ -28,8 +27,13 @@ from selfdisc_gym.agents.pictures.overlay import (  # noqa: E402
 )
 
 
-def _t(steps: Sequence[int]) -> np.ndarray:
-    return np.asarray(steps, np.float64) / STEPS_PER_SECOND
+def _rate(record: Mapping[str, Any]) -> int:
+    """Control steps per second of a run (its record's one-frame-a-second ``sample_every``)."""
+    return int(record["sample_every"])
+
+
+def _t(steps: Sequence[int], rate: int) -> np.ndarray:
+    return np.asarray(steps, np.float64) / rate
 
 
 def _arr(v: Sequence[float | None]) -> np.ndarray:
@@ -38,7 +42,7 @@ def _arr(v: Sequence[float | None]) -> np.ndarray:
 
 def fig2_arm_moving(record: Mapping[str, Any], path: str) -> None:
     tr = record["traces"]
-    t = _t(tr["step"])
+    t = _t(tr["step"], _rate(record))
     fig, ax = plt.subplots(figsize=(8, 2.6))
     ax.fill_between(t, 0, np.asarray(record["arm_moving"], float), step="mid", color="0.85", label="arm moving (truth)")
     ax.plot(t, _arr(tr["p_body_moving"]), color="tab:blue", lw=1.2, label="P(B_M)")
@@ -63,7 +67,7 @@ def pick_discovered(records: Sequence[Mapping[str, Any]]) -> tuple[Mapping[str, 
 
 def fig3_self_usable(record: Mapping[str, Any], obj: Mapping[str, Any] | None, path: str) -> None:
     tr = record["traces"]
-    t = _t(tr["step"])
+    t = _t(tr["step"], _rate(record))
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 4.4), sharex=True)
     a1.plot(t, _arr(tr["p_body_moving"]), color="tab:blue", lw=1, label="P(B_M)")
     a1.plot(t, _arr(tr["p_touch"]), color="tab:red", lw=1, label="P(T)")
@@ -77,7 +81,7 @@ def fig3_self_usable(record: Mapping[str, Any], obj: Mapping[str, Any] | None, p
         a2.plot(t, _arr(ot["p_usable"]), color="tab:green", lw=1.5, label="P(usable)")
         if obj["discovered_step"] is not None:
             for a in (a1, a2):
-                a.axvline(obj["discovered_step"] / STEPS_PER_SECOND, color="k", ls=":", lw=1)
+                a.axvline(obj["discovered_step"] / _rate(record), color="k", ls=":", lw=1)
         title = f"{obj['name']} in {record['scene']}, seed {record['seed']}"
     else:
         title = f"no object discovered in {record['scene']}, seed {record['seed']}"
@@ -117,14 +121,14 @@ def _show(ax: Any, img: np.ndarray, title: str) -> None:
 
 def fig4_discovery(record: Mapping[str, Any], frames: Sequence[Mapping[str, Any]], path: str) -> None:
     events = [e for e in record["events"] if e["event"] == "discovered"]
-    moments = [("7 s after the start", _nearest(frames, 7 * STEPS_PER_SECOND))]
+    moments = [("7 s after the start", _nearest(frames, 7 * _rate(record)))]
     if events:
         moments.append((f"step {events[0]['step']}: {events[0]['what']} usable", _nearest(frames, events[0]["step"])))
     tr = record["traces"]
     fig, axes = plt.subplots(len(moments), 4, figsize=(12, 2.6 * len(moments)), squeeze=False)
     for row, (title, f) in zip(axes, moments):
         n = int(np.searchsorted(tr["step"], f["step"], side="right"))
-        t = _t(tr["step"][:n])
+        t = _t(tr["step"][:n], _rate(record))
         row[0].plot(t, _arr(tr["p_body_moving"][:n]), color="tab:blue", lw=1, label="P(B_M)")
         row[0].plot(t, _arr(tr["p_touch"][:n]), color="tab:red", lw=1, label="P(T)")
         row[0].set_ylim(-0.02, 1.02)
@@ -151,7 +155,7 @@ def fig5_self_detection(record: Mapping[str, Any], frames: Sequence[Mapping[str,
     _show(axes[2], probability_image(f["pixel_self_visual"]), "(c) P(self), visual field")
     _show(axes[3], field_overlay(f["image"], f["pixel_self_visual"]), "(d) self / out / unknown")
     _show(axes[4], field_overlay(f["image"], f["pixel_self"]), "(e) with top-down")
-    fig.suptitle(f"Self-detection at step {f['step']} ({f['step'] / STEPS_PER_SECOND:.1f} s), {record['scene']}, "
+    fig.suptitle(f"Self-detection at step {f['step']} ({f['step'] / _rate(record):.1f} s), {record['scene']}, "
                  f"seed {record['seed']}", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -195,7 +199,7 @@ def fig_policies(by_policy: Mapping[str, Sequence[Mapping[str, Any]]], path: str
         steps = max(int(r["n_steps"]) for r in runs)
         curve = discovery_curve(runs, steps)
         false = sum(len(r["false"]) for r in runs)
-        ax.plot(_t(range(1, steps + 1)), 100 * curve, label=f"{name} ({false} false)")
+        ax.plot(_t(range(1, steps + 1), _rate(runs[0])), 100 * curve, label=f"{name} ({false} false)")
     ax.set_xlabel("time (s)")
     ax.set_ylabel("usable objects discovered (%)")
     ax.set_ylim(0, 100)
@@ -233,7 +237,7 @@ def make_all(
         best = None
         for r in with_frames:
             steps = sorted(o["discovered_step"] for o in r["objects"] if o["discovered_step"] is not None)
-            close = any(b - a <= 2 * STEPS_PER_SECOND for a, b in zip(steps, steps[1:]))
+            close = any(b - a <= 2 * _rate(r) for a, b in zip(steps, steps[1:]))
             score = (close, len(steps) > 0)
             if best is None or score > best[0]:
                 best = (score, r)

@@ -6,22 +6,21 @@ command-line options of ``selfdisc train`` are generated from its fields (``agen
 
 from __future__ import annotations
 
-import dataclasses
 import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from selfdisc_gym.agents.fields import command_line, float_pairs, integers, literal_pair, names, option
 from selfdisc_gym.agents.policies.actions import ACTIONS
 from selfdisc_gym.agents.policies.observation import POLICY_KEYS
-from selfdisc_gym.agents.policies.reach import PUSHED
+from selfdisc_gym.agents.policies.controllers import PUSHED
+from selfdisc_gym.scenes import PAPER_SCENE_NAMES
 
-#: Scenes of the paper (ten discovery experiments, one layout) and the project's extra scenes.
-PAPER_SCENES = tuple(f"paper-{i}" for i in range(1, 11))
 #: Default split: train on sampled layouts and half the paper scenes ...
-TRAIN_SCENES = ("random",) + PAPER_SCENES[:5]
+TRAIN_SCENES = ("random",) + PAPER_SCENE_NAMES[:5]
 #: ... and measure discovery during training on the other half, with seeds never used in training.
-EVAL_SCENES = PAPER_SCENES[5:]
+EVAL_SCENES = PAPER_SCENE_NAMES[5:]
 EVAL_SEEDS = (1000,)
 
 #: Hyperparameters per algorithm (SB3 keyword arguments); ``--hp key=value`` overrides them.
@@ -58,32 +57,64 @@ ACTION_HYPERPARAMS: dict[str, dict[str, Any]] = {
 }
 
 
+#: The policy networks: ``mlp`` (SB3's MultiInputPolicy over the flattened observation) or ``slot`` (one
+#: scorer shared by the working memory's slots, which also observes its pushes; policies/slot.py).
+POLICY_NETS = ("mlp", "slot")
+
+
+def _reward_terms(text: str) -> tuple[str, ...] | None:
+    return None if text.strip() == "wrapper" else names(text)
+
+
+def _show_terms(value: tuple[str, ...] | None) -> str:
+    return "wrapper" if value is None else ",".join(value)
+
+
+def _show_hyperparam(item: tuple[str, Any]) -> str:
+    return f"{item[0]}={item[1]!r}".replace(" ", "")
+
+
 @dataclass(frozen=True)
 class TrainSettings:
-    """Everything one training run depends on (written to ``train.json``)."""
+    """Everything one training run depends on (written to ``train.json``); each field is an option of
+    ``selfdisc train`` (its help below)."""
 
-    algo: str = "ppo"  # "ppo" (default) or "sac"
-    timesteps: int = 2_000  # policy decisions (SB3 timesteps) over all workers (a reach option is ~60-150 frames)
-    seed: int = 0  # seeds the algorithm and the workers (worker i gets seed + i)
-    out: Path = Path("runs/train")  # output directory
-    scenes: tuple[str, ...] = TRAIN_SCENES  # training scenes, one drawn per episode
-    n_envs: int = 2  # SubprocVecEnv workers (1: DummyVecEnv in-process)
-    episode_steps: int = 450  # training episode length in frames (TimeLimit); the evaluation uses 900
-    action_repeat: int = 5  # joint/hand actions: frames each is held (ActionRepeat; LearnedPolicy replays it): 6 Hz
-    action: str = "reach"  # "reach": options (reach_action.py); "hand": hand targets (hand_action.py); "joint": joint velocities
-    policy_net: str = "mlp"  # "mlp": SB3's MultiInputPolicy; "slot": SlotPolicy (slot_policy.py, reach options with PPO); docs/TRAINING.md
-    eval_scenes: tuple[str, ...] = EVAL_SCENES  # held-out scenes of the training-time evaluation
-    eval_seeds: tuple[int, ...] = EVAL_SEEDS  # held-out seeds of the training-time evaluation
-    eval_steps: int = 300  # frames per held-out evaluation episode (stops early once all are discovered)
-    eval_freq: int = 1_000  # decisions between held-out evaluations (0: only at the end)
-    checkpoint_freq: int = 1_000  # decisions between checkpoints
-    intrinsic_weight: float = 1.0  # SelfPerception's intrinsic_weight
-    reward_terms: tuple[str, ...] | None = ("usable_info", "certain_bonus")  # terms on (None: the wrapper's default); docs/TRAINING.md ablation
-    reward_weights: tuple[tuple[str, float], ...] = ()  # (term, weight) overrides of the reward config
-    hyperparams: tuple[tuple[str, Any], ...] = ()  # (name, value) overrides of HYPERPARAMS[algo]
-    torch_threads: int = 1  # torch threads in the learner (the workers take the other cores)
-    progress_bar: bool = True  # SB3's progress bar (tqdm + rich)
-    verbose: int = 0
+    algo: str = option("ppo", "RL algorithm", choices=sorted(HYPERPARAMS))
+    timesteps: int = option(2_000, "policy decisions over all workers (SB3 timesteps; a reach option is ~60-150 "
+                                   "frames, a joint or hand decision action-repeat frames)")
+    seed: int = option(0, "seed of the learner and the workers (worker i gets seed + i)")
+    out: Path = option(Path("runs/train"), "output directory")
+    scenes: tuple[str, ...] = option(TRAIN_SCENES, "training scenes, comma-separated; one is drawn per episode",
+                                     parse=names)
+    n_envs: int = option(2, "SubprocVecEnv workers (1: an in-process DummyVecEnv)")
+    episode_steps: int = option(450, "training episode length in frames (the evaluation uses 900)")
+    action_repeat: int = option(5, "frames each joint or hand decision is held (6 Hz at 5); reach options are "
+                                   "already extended in time")
+    action: str = option("reach", "reach options on the working memory's protoobjects (policies/reach.py), hand "
+                                  "targets (policies/hand.py) or joint velocities", choices=ACTIONS)
+    policy_net: str = option("mlp", "policy network: SB3's MLP (mlp), or one scorer shared by the working memory's "
+                                    "slots that also observes its pushes (slot, policies/slot.py; reach options "
+                                    "with PPO); docs/TRAINING.md", choices=POLICY_NETS)
+    eval_scenes: tuple[str, ...] = option(EVAL_SCENES, "held-out scenes of the training-time evaluation",
+                                          parse=names)
+    eval_seeds: tuple[int, ...] = option(EVAL_SEEDS, "held-out seeds of the training-time evaluation",
+                                         parse=integers)
+    eval_steps: int = option(300, "steps per held-out evaluation episode (stops once all are discovered)")
+    eval_freq: int = option(1_000, "decisions between held-out evaluations, 0 = only at the end")
+    checkpoint_freq: int = option(1_000, "decisions between checkpoints")
+    intrinsic_weight: float = option(1.0, "weight of the intrinsic reward (SelfPerception's intrinsic_weight)")
+    reward_terms: tuple[str, ...] | None = option(
+        ("usable_info", "certain_bonus"), "intrinsic terms to switch on, the others off, or 'wrapper' for the "
+        "wrapper's own switches; docs/TRAINING.md ablation", parse=_reward_terms, show=_show_terms)
+    reward_weights: tuple[tuple[str, float], ...] = option((), "term=weight overrides, comma-separated",
+                                                           parse=float_pairs, show=lambda v: ",".join(
+                                                               f"{k}={w}" for k, w in v))
+    hyperparams: tuple[tuple[str, Any], ...] = option(
+        (), "hyperparameter override name=value (a Python literal) of HYPERPARAMS[algo]; repeat for several",
+        parse=literal_pair, name="--hp", repeat=True, show=_show_hyperparam)
+    torch_threads: int = option(1, "torch threads of the learner (the workers take the other cores)")
+    progress_bar: bool = option(True, "no progress bar", flag="--no-progress")
+    verbose: int = option(0, "SB3 verbosity")
 
 
 def perception_config(settings: TrainSettings) -> Any:
@@ -97,9 +128,6 @@ def perception_config(settings: TrainSettings) -> Any:
 
 
 
-#: The policy networks: ``mlp`` (SB3's MultiInputPolicy over the flattened observation) or ``slot`` (one
-#: scorer shared by the working memory's slots, which also observes its pushes; slot_policy.py).
-POLICY_NETS = ("mlp", "slot")
 
 
 def policy_net(settings: TrainSettings) -> str:
@@ -140,27 +168,7 @@ def hyperparams_for(settings: TrainSettings) -> dict[str, Any]:
 
 def command_for(settings: TrainSettings) -> str:
     """The `selfdisc train` command line that reproduces ``settings`` (options that differ from defaults)."""
-    default = TrainSettings()
-    words = ["selfdisc", "train"]
-    for f in dataclasses.fields(TrainSettings):
-        value = getattr(settings, f.name)
-        if value == getattr(default, f.name):
-            continue
-        option = "--" + f.name.replace("_", "-")
-        if f.name == "progress_bar":
-            words.append("--no-progress")
-        elif f.name == "reward_terms" and value is None:
-            words += [option, "wrapper"]
-        elif f.name == "reward_weights":
-            words += [option, ",".join(f"{k}={v}" for k, v in value)]
-        elif f.name == "hyperparams":
-            for k, v in value:
-                words += ["--hp", f"{k}={v!r}".replace(" ", "")]
-        elif isinstance(value, tuple):
-            words += [option, ",".join(map(str, value))]
-        else:
-            words += [option, str(value)]
-    return " ".join(words)
+    return command_line(["selfdisc", "train"], settings)
 
 
 def jsonable(value: Any) -> Any:
