@@ -1,4 +1,4 @@
-# Two commands: `make demo` (the main job) and `make test` (the suite).
+# Two commands: `make demo` (the main job) and `make test` (lint, format and type checks, then the suite).
 # Each creates and fills the virtual environment when it is missing.
 PYTHON ?= python3
 VENV   ?= .venv
@@ -17,7 +17,13 @@ $(VENV)/.installed: pyproject.toml
 demo: $(VENV)/.installed
 	$(VENV)/bin/selfdisc demo
 
+# what `make test` lints, format-checks and type-checks (settings in pyproject.toml)
+CHECKED ?= agents tests/agents tests/conftest.py examples benchmarks
+
 test: $(VENV)/.installed
+	$(VENV)/bin/ruff check $(CHECKED)
+	$(VENV)/bin/ruff format --check $(CHECKED)
+	$(VENV)/bin/mypy $(CHECKED)
 	$(PY) -m pytest -q
 
 eval: $(VENV)/.installed

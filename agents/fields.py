@@ -16,9 +16,17 @@ from collections.abc import Callable
 from typing import Any
 
 
-def option(default: Any, help: str, *, parse: Callable[[str], Any] | None = None, choices: Any = None,
-           flag: str | None = None, name: str | None = None, repeat: bool = False,
-           show: Callable[[Any], str] | None = None) -> Any:
+def option(
+    default: Any,
+    help: str,
+    *,
+    parse: Callable[[str], Any] | None = None,
+    choices: Any = None,
+    flag: str | None = None,
+    name: str | None = None,
+    repeat: bool = False,
+    show: Callable[[Any], str] | None = None,
+) -> Any:
     """A dataclass field with its command-line option in the metadata.
 
     Args:
@@ -31,8 +39,15 @@ def option(default: Any, help: str, *, parse: Callable[[str], Any] | None = None
         repeat: the option may be given several times; each value (``parse``) is one item of the tuple.
         show: value (an item, for ``repeat``) -> text in `command_line` (default: `show_value`).
     """
-    meta = {"help": help, "parse": parse, "choices": choices, "flag": flag, "name": name, "repeat": repeat,
-            "show": show}
+    meta = {
+        "help": help,
+        "parse": parse,
+        "choices": choices,
+        "flag": flag,
+        "name": name,
+        "repeat": repeat,
+        "show": show,
+    }
     return dataclasses.field(default=default, metadata=meta)
 
 

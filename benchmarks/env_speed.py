@@ -25,8 +25,8 @@ import time
 from typing import Any
 
 import numpy as np
-
 from selfdisc_gym.agents.policies.naive import NaiveMotion
+
 from selfdisc_gym.env import SelfDiscoverEnv
 from selfdisc_gym.objects import FLOOR_RGBA, TABLE_RGBA
 
@@ -52,9 +52,10 @@ def _record(width: int, height: int, steps: int, seed: int) -> tuple[list[np.nda
 def _pose(viewer: SelfDiscoverEnv, q: Any, poses: list) -> None:
     """Put the viewer env's robot and objects into a recorded state (untimed)."""
     c, robot = viewer.world.client, viewer.robot
-    for j, qi in zip(robot.joints, q):
+    assert robot is not None
+    for j, qi in zip(robot.joints, q, strict=False):
         c.resetJointState(robot.uid, j, float(qi))
-    for u, (p, o) in zip(viewer.object_uids, poses):
+    for u, (p, o) in zip(viewer.object_uids, poses, strict=False):
         c.resetBasePositionAndOrientation(u, p, o)
 
 
@@ -140,22 +141,30 @@ def main() -> None:
         s, f = env_rate(args.width, args.height, args.steps, r)
         step_rates += s
         render_rates += f
-        ratios += [a / b for a, b in zip(s, f)]
+        ratios += [a / b for a, b in zip(s, f, strict=False)]
         per_repeat.append(float(np.median(s)))
     steps_s, render_s = float(np.median(step_rates)), float(np.median(render_rates))
     ratio = float(np.median(ratios))
-    print(f"SelfDiscover-v0 {args.width}x{args.height}: {steps_s:.0f} steps/s (median over {len(step_rates)} chunks of 25"
-          f" steps, {args.repeats} episodes of {args.steps}; per-episode medians {', '.join(f'{x:.0f}' for x in per_repeat)})")
+    print(
+        f"SelfDiscover-v0 {args.width}x{args.height}: {steps_s:.0f} steps/s (median over {len(step_rates)} chunks of 25"
+        f" steps, {args.repeats} episodes of {args.steps}; per-episode medians {', '.join(f'{x:.0f}' for x in per_repeat)})"
+    )
     print(f"render only, same scene and states: {render_s:.0f} frames/s")
     print(f"ratio env step / render only: {ratio:.2f} (median of the per-chunk ratios; target >= 0.75)")
-    print(f"target >= 200 steps/s: {'met' if steps_s >= 200 else 'NOT met'}; ratio >= 0.75: {'met' if ratio >= 0.75 else 'NOT met'}")
-    print(f"for reference, render only with table and floor drawn every frame: "
-          f"{uncached_render_rate(args.width, args.height, args.steps, 0):.0f} frames/s")
+    print(
+        f"target >= 200 steps/s: {'met' if steps_s >= 200 else 'NOT met'}; ratio >= 0.75: {'met' if ratio >= 0.75 else 'NOT met'}"
+    )
+    print(
+        f"for reference, render only with table and floor drawn every frame: "
+        f"{uncached_render_rate(args.width, args.height, args.steps, 0):.0f} frames/s"
+    )
     panda = panda_rate(args.width, args.height, args.steps)
     if panda is None:
         print("PandaPush-v3: skipped (panda-gym is not installed)")
     else:
-        print(f"PandaPush-v3 rgb_array {args.width}x{args.height}: {panda:.1f} steps/s; SelfDiscover-v0 is {steps_s / panda:.1f}x")
+        print(
+            f"PandaPush-v3 rgb_array {args.width}x{args.height}: {panda:.1f} steps/s; SelfDiscover-v0 is {steps_s / panda:.1f}x"
+        )
 
 
 if __name__ == "__main__":

@@ -15,8 +15,8 @@ import argparse
 import time
 
 import numpy as np
-
 from selfdisc_gym.agents.policies.naive import NaiveMotion
+
 from selfdisc_gym.env import SelfDiscoverEnv
 
 
@@ -26,7 +26,7 @@ def run_seed(env: SelfDiscoverEnv, seed: int, steps: int, verbose: bool) -> tupl
     stills = []
     for k in range(1, 11):
         obs, info = env.reset(seed=seed, options={"scene": f"paper-{k}"})
-        policy = NaiveMotion(seed=seed, dt=env.unwrapped.dt)
+        policy = NaiveMotion(seed=seed, dt=env.dt)
         touched: set[int] = set()
         still = 0
         for _ in range(steps):
@@ -41,8 +41,10 @@ def run_seed(env: SelfDiscoverEnv, seed: int, steps: int, verbose: bool) -> tupl
         stills.append(still / steps)
         if verbose:
             names = ", ".join(f"{o['name']}{' (touched)' if o['label'] in touched else ''}" for o in moved)
-            print(f"  seed {seed} paper-{k}: moved {len(moved)}/{len(movable)} [{names}] still {still / steps:.2f}"
-                  + (f" FIXED MOVED {fixed_moved}" if fixed_moved else ""))
+            print(
+                f"  seed {seed} paper-{k}: moved {len(moved)}/{len(movable)} [{names}] still {still / steps:.2f}"
+                + (f" FIXED MOVED {fixed_moved}" if fixed_moved else "")
+            )
     return moved_total, total, float(np.mean(stills))
 
 
@@ -60,8 +62,10 @@ def main() -> None:
         rates.append(moved / total)
         print(f"seed {seed}: {moved}/{total} movable objects pushed (> 1 cm), still {still:.2f}")
     env.close()
-    print(f"mean fraction pushed over seeds {args.seeds}: {np.mean(rates):.3f} (min {min(rates):.3f});"
-          f" {time.perf_counter() - t0:.0f} s")
+    print(
+        f"mean fraction pushed over seeds {args.seeds}: {np.mean(rates):.3f} (min {min(rates):.3f});"
+        f" {time.perf_counter() - t0:.0f} s"
+    )
 
 
 if __name__ == "__main__":

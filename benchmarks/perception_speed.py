@@ -21,16 +21,16 @@ from dataclasses import replace
 
 import gymnasium as gym
 import numpy as np
-
-import selfdisc_gym  # noqa: F401  (registers SelfDiscover-v0)
 from selfdisc_gym.agents.policies.naive import NaiveMotion
 from selfdisc_gym.wrappers import PerceptionConfig, PerceptionStack
 from selfdisc_gym.wrappers.perception import LAYERS
 
+import selfdisc_gym  # noqa: F401  (registers SelfDiscover-v0)
+
 
 def measure(width: int, height: int, steps: int, seed: int, repeats: int) -> dict[str, float]:
     env = gym.make("SelfDiscover-v0", image_size=(width, height))
-    policy = NaiveMotion(seed=seed, dt=env.unwrapped.dt)
+    policy = NaiveMotion(seed=seed, dt=env.get_wrapper_attr("dt"))
     obs, _ = env.reset(seed=seed, options={"scene": "paper-1"})
     frames, env_times = [obs], []
     for _ in range(steps):
@@ -43,7 +43,8 @@ def measure(width: int, height: int, steps: int, seed: int, repeats: int) -> dic
     # the defaults, and re-identification off as a reference, passes interleaved so both see the same load
     default = PerceptionConfig()
     no_recall = replace(default, attention=replace(default.attention, recall_frames=0))
-    totals, layers = [], {name: [] for name in LAYERS}
+    totals: list[float] = []
+    layers: dict[str, list[float]] = {name: [] for name in LAYERS}
     reference: list[float] = []
     for _ in range(repeats):  # fresh beliefs each pass; the first frame (no history) is left out
         for config, sink in ((default, totals), (no_recall, reference)):
@@ -56,8 +57,11 @@ def measure(width: int, height: int, steps: int, seed: int, repeats: int) -> dic
                     if sink is totals:
                         for name in LAYERS:
                             layers[name].append(p.timings[name])
-    out = {"env_step": float(np.median(env_times)) * 1e3, "perception": float(np.median(totals)) * 1e3,
-           "no_recall": float(np.median(reference)) * 1e3}
+    out = {
+        "env_step": float(np.median(env_times)) * 1e3,
+        "perception": float(np.median(totals)) * 1e3,
+        "no_recall": float(np.median(reference)) * 1e3,
+    }
     out.update({name: float(np.median(v)) * 1e3 for name, v in layers.items()})
     return out
 
@@ -72,10 +76,12 @@ def main() -> None:
     for size in args.sizes.split(","):
         w, h = (int(x) for x in size.lower().split("x"))
         r = measure(w, h, args.steps, args.seed, args.repeats)
-        print(f"{w}x{h}: perception {r['perception']:.3f} ms/frame (median of {args.repeats} x {args.steps}), "
-              f"env step {r['env_step']:.3f} ms, perception/env = {r['perception'] / r['env_step']:.2f}, "
-              f"wrapped env ~{1e3 / (r['perception'] + r['env_step']):.0f} steps/s; re-identification off "
-              f"{r['no_recall']:.3f} ms (defaults / off = {r['perception'] / r['no_recall']:.2f})")
+        print(
+            f"{w}x{h}: perception {r['perception']:.3f} ms/frame (median of {args.repeats} x {args.steps}), "
+            f"env step {r['env_step']:.3f} ms, perception/env = {r['perception'] / r['env_step']:.2f}, "
+            f"wrapped env ~{1e3 / (r['perception'] + r['env_step']):.0f} steps/s; re-identification off "
+            f"{r['no_recall']:.3f} ms (defaults / off = {r['perception'] / r['no_recall']:.2f})"
+        )
         for name in LAYERS:
             print(f"    {name:13s} {r[name]:.3f} ms")
 

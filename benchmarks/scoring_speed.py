@@ -13,7 +13,6 @@ import sys
 import time
 
 import numpy as np
-
 from selfdisc_gym.agents.evaluation.episode import EpisodeScorer, steps_per_second
 from selfdisc_gym.agents.evaluation.evaluate import make_env
 from selfdisc_gym.agents.policies import make_policy

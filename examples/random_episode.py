@@ -15,9 +15,9 @@ from pathlib import Path
 import gymnasium as gym
 import imageio.v3 as iio
 import numpy as np
+from selfdisc_gym.agents.policies.naive import NaiveMotion, RandomMotion
 
 import selfdisc_gym  # noqa: F401
-from selfdisc_gym.agents.policies.naive import NaiveMotion, RandomMotion
 
 
 def main() -> None:
@@ -31,7 +31,7 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
 
     env = gym.make("SelfDiscover-v0", scene=args.scene)
-    policy = RandomMotion(args.seed) if args.random else NaiveMotion(args.seed, dt=env.unwrapped.dt)
+    policy = RandomMotion(args.seed) if args.random else NaiveMotion(args.seed, dt=env.get_wrapper_attr("dt"))
     obs, info = env.reset(seed=args.seed)
     tiles, accel, force, prox, moving, touching = [], [], [], [], [], []
     for t in range(args.steps):
@@ -64,7 +64,7 @@ def main() -> None:
 
     time = np.arange(len(accel)) / 30.0
     fig, axes = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
-    for ax, data, label in zip(axes, (accel, force, prox), ("|accel| (m/s^2)", "force (N)", "proximity")):
+    for ax, data, label in zip(axes, (accel, force, prox), ("|accel| (m/s^2)", "force (N)", "proximity"), strict=False):
         ax.plot(time, np.array(data), lw=0.6)
         ax.set_ylabel(label)
         ax.fill_between(time, 0, 1, where=np.array(moving), transform=ax.get_xaxis_transform(), color="0.9")

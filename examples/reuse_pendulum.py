@@ -20,7 +20,6 @@ import cv2
 import gymnasium as gym
 import numpy as np
 from gymnasium.wrappers import AddRenderObservation
-
 from selfdisc_gym.wrappers import SelfPerception
 
 
@@ -28,7 +27,7 @@ class OpenCVRender(gym.Wrapper):
     """``render()`` for Pendulum-v1 drawn with OpenCV (RGB, 120x160), no pygame needed."""
 
     def render(self) -> np.ndarray:
-        theta = float(self.env.unwrapped.state[0])
+        theta = float(self.env.unwrapped.state[0])  # type: ignore[attr-defined]  # Pendulum-v1's state
         img = np.full((120, 160, 3), (200, 190, 170), np.uint8)
         cv2.rectangle(img, (120, 80), (145, 105), (40, 120, 200), -1)  # a still box: not the body
         tip = (int(80 + 45 * np.sin(theta)), int(60 - 45 * np.cos(theta)))
@@ -63,10 +62,12 @@ def main() -> None:
             frame = small_frame(obs)
             rod = (frame[..., 0] > 180) & (frame[..., 1] < 100)  # the red rod
             on_rod = float(p["pixel_self_visual"][rod].mean()) if rod.any() else float("nan")
-            print(f"step {step:4d}  P(B_M)={p['p_body_moving']:.2f}  mean P(self) on the rod={on_rod:.2f} "
-                  f"elsewhere={float(p['pixel_self_visual'][~rod].mean()):.2f}  protoobjects="
-                  f"{[(po['id'], round(po['p_self'], 2)) for po in p['protoobjects']]}  "
-                  f"intrinsic={info['intrinsic_reward']:.4f}")
+            print(
+                f"step {step:4d}  P(B_M)={p['p_body_moving']:.2f}  mean P(self) on the rod={on_rod:.2f} "
+                f"elsewhere={float(p['pixel_self_visual'][~rod].mean()):.2f}  protoobjects="
+                f"{[(po['id'], round(po['p_self'], 2)) for po in p['protoobjects']]}  "
+                f"intrinsic={info['intrinsic_reward']:.4f}"
+            )
         if terminated or truncated:
             obs, info = env.reset()
     env.close()

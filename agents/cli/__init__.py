@@ -12,7 +12,10 @@ import sys
 
 #: subcommand -> (module, one-line help)
 COMMANDS = {
-    "demo": ("selfdisc_gym.agents.cli.demo", "one scene with naive motion and perception: video, summary picture, account"),
+    "demo": (
+        "selfdisc_gym.agents.cli.demo",
+        "one scene with naive motion and perception: video, summary picture, account",
+    ),
     "eval": ("selfdisc_gym.agents.cli.eval", "the paper's experiments in simulation: results.json, results.md, plots"),
     "train": ("selfdisc_gym.agents.cli.train", "curiosity-driven training with Stable-Baselines3"),
 }

@@ -16,8 +16,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--steps", type=int, default=900, help="steps at 30 Hz (default: 900 = 30 s)")
     parser.add_argument("--out", default=os.path.join("out", "demo"), help="output directory (default: out/demo)")
     parser.add_argument("--policy", default="naive", help="naive, random or a saved SB3 model (default: naive)")
-    parser.add_argument("--video-format", default="auto", choices=FORMATS,
-                        help="auto: MP4 if imageio's FFMPEG backend is installed, else GIF (default: auto)")
+    parser.add_argument(
+        "--video-format",
+        default="auto",
+        choices=FORMATS,
+        help="auto: MP4 if imageio's FFMPEG backend is installed, else GIF (default: auto)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:

@@ -29,9 +29,13 @@ def run(args: argparse.Namespace) -> int:
 
     summary = train(settings_from_args(args))
     result = summary["eval"]
-    print(f"trained {summary['timesteps']} steps in {summary['wall_seconds']:.0f} s "
-          f"({summary['steps_per_second']:.0f} steps/s); model: {Path(args.out) / 'model.zip'}")
+    print(
+        f"trained {summary['timesteps']} steps in {summary['wall_seconds']:.0f} s "
+        f"({summary['steps_per_second']:.0f} steps/s); model: {Path(args.out) / 'model.zip'}"
+    )
     if result is not None:
-        print(f"held-out discovery: {result['discovered']}/{result['total']} usable, {result['false']} false, "
-              f"median steps to all: {result['median_steps_to_all']}")
+        print(
+            f"held-out discovery: {result['discovered']}/{result['total']} usable, {result['false']} false, "
+            f"median steps to all: {result['median_steps_to_all']}"
+        )
     return 0

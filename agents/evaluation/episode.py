@@ -10,11 +10,10 @@ second and the discovery moments) of the runs that make the pictures; nothing is
 from __future__ import annotations
 
 import time
-from typing import Any, Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
-
-from selfdisc_gym.agents.policies.controllers import control_period
 from selfdisc_gym.agents.evaluation.metrics import (
     DEFAULT,
     LEVELS,
@@ -26,11 +25,11 @@ from selfdisc_gym.agents.evaluation.metrics import (
     object_traces_step,
     protoobject_prediction,
 )
+from selfdisc_gym.agents.policies.controllers import control_period
 
 #: an extension level: the protoobject level with unattended pixels filled from the top-down map
 FILLED = "protoobject_filled"
 SCORED = (*LEVELS, FILLED)
-
 
 
 def steps_per_second(env: Any) -> int:
@@ -39,7 +38,7 @@ def steps_per_second(env: Any) -> int:
     return max(1, round(1.0 / control_period(env)))
 
 
-def _round(x: float, nd: int = 4) -> float | None:
+def _round(x: float | None, nd: int = 4) -> float | None:
     return None if x is None or not np.isfinite(x) else round(float(x), nd)
 
 
@@ -102,8 +101,9 @@ class EpisodeScorer:
             self.object_traces[lbl].append(row)
         events = self.discovery.update(step, perception["protoobjects"], seg)
         for kind, lbl, pid in events:
-            self.events.append({"step": step, "event": kind, "label": lbl, "what": self.discovery.describe(lbl),
-                                "protoobject_id": pid})
+            self.events.append(
+                {"step": step, "event": kind, "label": lbl, "what": self.discovery.describe(lbl), "protoobject_id": pid}
+            )
         return events
 
     def result(self) -> dict[str, Any]:
@@ -113,15 +113,21 @@ class EpisodeScorer:
         for o in self.objects:
             lbl = int(o["label"])
             found = d.discovered.get(lbl)
-            objects.append({**{k: o[k] for k in ("label", "name", "kind", "usable")},
-                            "discovered_step": None if found is None else found[0],
-                            "falsely_usable": lbl in d.false})
+            objects.append(
+                {
+                    **{k: o[k] for k in ("label", "name", "kind", "usable")},
+                    "discovered_step": None if found is None else found[0],
+                    "falsely_usable": lbl in d.false,
+                }
+            )
         sampled = [i for i, s in enumerate(self.steps) if s % self.sample_every == 0]
         return {
             "n_steps": len(self.steps),
             "sample_every": self.sample_every,
-            "levels": {lvl: {"counts": self.counts[lvl].tolist(), "counts_1hz": self.counts_1hz[lvl].tolist()}
-                       for lvl in SCORED},
+            "levels": {
+                lvl: {"counts": self.counts[lvl].tolist(), "counts_1hz": self.counts_1hz[lvl].tolist()}
+                for lvl in SCORED
+            },
             "true_pixels": {"self": int(self.true_totals[0]), "out": int(self.true_totals[1])},
             "E": {lvl: [_round(x) for x in v] for lvl, v in self.e.items()},
             "sampled_index": sampled,
@@ -129,8 +135,10 @@ class EpisodeScorer:
             "objects": objects,
             "usable_total": len(d.usable),
             "discovered": len(d.discovered),
-            "false": [{"label": lbl, "what": d.describe(lbl), "step": s, "protoobject_id": pid}
-                      for lbl, (s, pid) in sorted(d.false.items())],
+            "false": [
+                {"label": lbl, "what": d.describe(lbl), "step": s, "protoobject_id": pid}
+                for lbl, (s, pid) in sorted(d.false.items())
+            ],
             "false_protoobjects": len(d.false_ids),
             "steps_to_all": d.steps_to_all,
             "events": self.events,
@@ -139,9 +147,12 @@ class EpisodeScorer:
                 "p_body_moving": [_round(x) for x in self.p_body_moving],
                 "p_touch": [_round(x) for x in self.p_touch],
                 "touching": self.touching,
-                "objects": {str(lbl): {k: [_round(r[i]) for r in rows] for i, k in
-                                       enumerate(("p_self", "p_usable", "p_moving"))}
-                            for lbl, rows in self.object_traces.items()},
+                "objects": {
+                    str(lbl): {
+                        k: [_round(r[i]) for r in rows] for i, k in enumerate(("p_self", "p_usable", "p_moving"))
+                    }
+                    for lbl, rows in self.object_traces.items()
+                },
             },
         }
 
@@ -157,22 +168,32 @@ class Snapshots:
         if step % self.every != 0 and not event:
             return
         per = info["perception"]
-        self.frames.append({
-            "step": step,
-            "image": np.array(obs["image"], np.uint8),
-            "pixel_self": np.asarray(per["pixel_self"], np.float16),
-            "pixel_self_visual": np.asarray(per["pixel_self_visual"], np.float16),
-            "saliency": np.asarray(per.get("saliency", np.zeros_like(per["pixel_self"])), np.float16),
-            "protoobjects": [{"slot": int(p["slot"]), "id": int(p["id"]), "mask": np.array(p["mask"], bool),
-                              "p_self": float(p["p_self"]), "p_usable": float(p["p_usable"]),
-                              "p_moving": float(p["p_moving"]), "bbox": tuple(float(v) for v in p["bbox"])}
-                             for p in per["protoobjects"]],
-            "p_body_moving": float(per["p_body_moving"]),
-            "p_touch": float(per["p_touch"]),
-            "arm_moving": bool(info["arm_moving"]),
-            "touching": [int(t) for t in info.get("touching", [])],
-            "event": bool(event),
-        })
+        self.frames.append(
+            {
+                "step": step,
+                "image": np.array(obs["image"], np.uint8),
+                "pixel_self": np.asarray(per["pixel_self"], np.float16),
+                "pixel_self_visual": np.asarray(per["pixel_self_visual"], np.float16),
+                "saliency": np.asarray(per.get("saliency", np.zeros_like(per["pixel_self"])), np.float16),
+                "protoobjects": [
+                    {
+                        "slot": int(p["slot"]),
+                        "id": int(p["id"]),
+                        "mask": np.array(p["mask"], bool),
+                        "p_self": float(p["p_self"]),
+                        "p_usable": float(p["p_usable"]),
+                        "p_moving": float(p["p_moving"]),
+                        "bbox": tuple(float(v) for v in p["bbox"]),
+                    }
+                    for p in per["protoobjects"]
+                ],
+                "p_body_moving": float(per["p_body_moving"]),
+                "p_touch": float(per["p_touch"]),
+                "arm_moving": bool(info["arm_moving"]),
+                "touching": [int(t) for t in info.get("touching", [])],
+                "event": bool(event),
+            }
+        )
 
     def save(self, path: str) -> None:
         """One compressed .npz; masks packed per frame, padded to the largest memory."""
@@ -198,8 +219,9 @@ class Snapshots:
             masks=np.packbits(masks, axis=-1),
             width=np.array(w),
             table=table,
-            scalars=np.array([[f["p_body_moving"], f["p_touch"], f["arm_moving"], f["event"]] for f in self.frames],
-                             np.float32),
+            scalars=np.array(
+                [[f["p_body_moving"], f["p_touch"], f["arm_moving"], f["event"]] for f in self.frames], np.float32
+            ),
         )
 
 
@@ -215,16 +237,32 @@ def load_snapshots(path: str) -> list[dict[str, Any]]:
                 row = z["table"][i, j]
                 if not row[9] == 1.0:
                     continue
-                pos.append({"slot": int(row[0]), "id": int(row[1]), "p_self": float(row[2]),
-                            "p_usable": float(row[3]), "p_moving": float(row[4]),
-                            "bbox": tuple(float(v) for v in row[5:9]), "mask": masks[i, j]})
+                pos.append(
+                    {
+                        "slot": int(row[0]),
+                        "id": int(row[1]),
+                        "p_self": float(row[2]),
+                        "p_usable": float(row[3]),
+                        "p_moving": float(row[4]),
+                        "bbox": tuple(float(v) for v in row[5:9]),
+                        "mask": masks[i, j],
+                    }
+                )
             pb, pt, moving, event = z["scalars"][i]
-            frames.append({"step": int(step), "image": z["image"][i],
-                           "pixel_self": z["pixel_self"][i].astype(np.float32),
-                           "pixel_self_visual": z["pixel_self_visual"][i].astype(np.float32),
-                           "saliency": z["saliency"][i].astype(np.float32), "protoobjects": pos,
-                           "p_body_moving": float(pb), "p_touch": float(pt), "arm_moving": bool(moving),
-                           "event": bool(event)})
+            frames.append(
+                {
+                    "step": int(step),
+                    "image": z["image"][i],
+                    "pixel_self": z["pixel_self"][i].astype(np.float32),
+                    "pixel_self_visual": z["pixel_self_visual"][i].astype(np.float32),
+                    "saliency": z["saliency"][i].astype(np.float32),
+                    "protoobjects": pos,
+                    "p_body_moving": float(pb),
+                    "p_touch": float(pt),
+                    "arm_moving": bool(moving),
+                    "event": bool(event),
+                }
+            )
     return frames
 
 
@@ -272,7 +310,12 @@ def run_episode(
             break
     record = scorer.result()
     wall = time.perf_counter() - t0
-    record["timing"] = {"wall_s": round(wall, 3), "reset_s": round(t_reset, 3), "policy_s": round(t_policy, 3),
-                        "env_and_perception_s": round(t_env, 3), "scoring_s": round(t_score, 3),
-                        "steps_per_s": round(record["n_steps"] / max(wall - t_reset, 1e-9), 2)}
+    record["timing"] = {
+        "wall_s": round(wall, 3),
+        "reset_s": round(t_reset, 3),
+        "policy_s": round(t_policy, 3),
+        "env_and_perception_s": round(t_env, 3),
+        "scoring_s": round(t_score, 3),
+        "steps_per_s": round(record["n_steps"] / max(wall - t_reset, 1e-9), 2),
+    }
     return record

@@ -16,18 +16,19 @@ Example::
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 import hashlib
 import json
 import os
 import re
 import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import Any
 
-from selfdisc_gym.agents.fields import option
 from selfdisc_gym.agents.evaluation.episode import Snapshots, load_snapshots, run_episode, steps_per_second
+from selfdisc_gym.agents.fields import option
 from selfdisc_gym.agents.policies import make_policy, model_path, policy_name
+
 from selfdisc_gym.scenes import PAPER_SCENE_NAMES
 
 ILLUSION = "illusion"
@@ -43,8 +44,11 @@ class EvalSettings:
     scenes: str = option(DEFAULT_SCENES, "comma-separated scenes or ranges")
     seeds: str = option("3", "a count N (seeds 0..N-1) or a comma-separated list")
     steps: int = option(900, "steps per run (900 = 30 s at the registered 30 Hz, its time limit)")
-    policy: str = option("naive", "comma-separated: naive, random, random-reach, ppo-reach (the shipped model) or "
-                                  "a saved SB3 model path; the first makes the Fig. 7 table")
+    policy: str = option(
+        "naive",
+        "comma-separated: naive, random, random-reach, ppo-reach (the shipped model) or "
+        "a saved SB3 model path; the first makes the Fig. 7 table",
+    )
     resume: bool = option(False, "skip runs already saved in OUT/runs/")
     no_illusion: bool = option(False, "skip the illusion scene")
     report_name: str = option("results.md", "name of the Markdown report in OUT")
@@ -52,7 +56,7 @@ class EvalSettings:
 
 
 def parse_scenes(text: str) -> list[str]:
-    """"paper-1..paper-10" ranges and comma-separated names -> list of scene names."""
+    """ "paper-1..paper-10" ranges and comma-separated names -> list of scene names."""
     scenes: list[str] = []
     for item in (s.strip() for s in text.split(",")):
         if not item:
@@ -70,7 +74,7 @@ def parse_scenes(text: str) -> list[str]:
 
 
 def parse_seeds(text: str) -> list[int]:
-    """"3" -> seeds 0, 1, 2; "4,7" (or "7,") -> exactly those seeds."""
+    """ "3" -> seeds 0, 1, 2; "4,7" (or "7,") -> exactly those seeds."""
     try:
         if "," not in text:
             n = int(text)
@@ -79,7 +83,9 @@ def parse_seeds(text: str) -> list[int]:
             return list(range(n))
         seeds = [int(s) for s in text.split(",") if s.strip()]
     except ValueError:
-        raise ValueError(f"--seeds: expected a count N >= 1 or a comma-separated list of seeds >= 0, got {text!r}")
+        raise ValueError(
+            f"--seeds: expected a count N >= 1 or a comma-separated list of seeds >= 0, got {text!r}"
+        ) from None
     if not seeds or min(seeds) < 0:
         raise ValueError(f"--seeds: expected seeds >= 0, got {text!r}")
     return list(dict.fromkeys(seeds))
@@ -94,16 +100,24 @@ def parse_policies(text: str) -> list[tuple[str, str]]:
     for spec in dict.fromkeys(specs):
         name = policy_name(spec)
         if name == "learned" and model_path(spec) is None:
-            raise ValueError(f"--policy: {spec!r} is neither 'naive' nor 'random' nor an existing model file "
-                             "(expected the path of a .zip saved by `selfdisc train`)")
+            raise ValueError(
+                f"--policy: {spec!r} is neither 'naive' nor 'random' nor an existing model file "
+                "(expected the path of a .zip saved by `selfdisc train`)"
+            )
         n = sum(1 for nm, _ in out if nm.split("_")[0] == name)
         out.append((name if n == 0 else f"{name}_{n + 1}", spec))
     return out
 
 
 def _command(args: EvalSettings) -> str:
-    parts = ["selfdisc eval", f"--out {args.out}", f"--scenes {args.scenes}", f"--seeds {args.seeds}",
-             f"--steps {args.steps}", f"--policy {args.policy}"]
+    parts = [
+        "selfdisc eval",
+        f"--out {args.out}",
+        f"--scenes {args.scenes}",
+        f"--seeds {args.seeds}",
+        f"--steps {args.steps}",
+        f"--policy {args.policy}",
+    ]
     if args.no_illusion:
         parts.append("--no-illusion")
     if args.report_name != "results.md":
@@ -116,9 +130,9 @@ def _command(args: EvalSettings) -> str:
 def make_env(steps: int) -> Any:
     """The registered env (default noise) inside the perception wrapper."""
     import gymnasium as gym
+    from selfdisc_gym.wrappers import SelfPerception
 
     import selfdisc_gym  # noqa: F401  (registration)
-    from selfdisc_gym.wrappers import SelfPerception
 
     return SelfPerception(gym.make("SelfDiscover-v0", max_episode_steps=steps))
 
@@ -145,8 +159,7 @@ def _load_done(path: str, spec: str, steps: int, need_frames: bool, digest: str 
             rec = json.load(f)
     except (OSError, json.JSONDecodeError):
         return None
-    same = (rec.get("policy_spec") == spec and rec.get("steps_requested") == steps
-            and rec.get("policy_digest") == digest)
+    same = rec.get("policy_spec") == spec and rec.get("steps_requested") == steps and rec.get("policy_digest") == digest
     return rec if same else None
 
 
@@ -160,9 +173,8 @@ def evaluate(args: EvalSettings, draw: Draw | None = None) -> int:
     ``draw`` makes the figures (the command line passes `selfdisc_gym.agents.pictures.plots.make_all`);
     None draws none. The evaluation itself imports neither the pictures nor the training.
     """
-    from tqdm import tqdm
-
     from selfdisc_gym.agents.evaluation import report
+    from tqdm import tqdm
 
     t_start = time.perf_counter()
     notes = ""
@@ -219,8 +231,17 @@ def evaluate(args: EvalSettings, draw: Draw | None = None) -> int:
 
             rec = run_episode(env, policy, scene, seed, args.steps, on_step=tick, snapshots=snaps)
             bar.update(args.steps - done_steps[0])
-            rec.update({"key": key, "scene": scene, "seed": seed, "policy": name, "policy_spec": spec,
-                        "policy_digest": digests[spec], "steps_requested": args.steps})
+            rec.update(
+                {
+                    "key": key,
+                    "scene": scene,
+                    "seed": seed,
+                    "policy": name,
+                    "policy_spec": spec,
+                    "policy_digest": digests[spec],
+                    "steps_requested": args.steps,
+                }
+            )
             if snaps is not None:
                 snaps.save(path[:-5] + ".frames.npz")
             tmp = path + ".tmp"
@@ -244,17 +265,28 @@ def evaluate(args: EvalSettings, draw: Draw | None = None) -> int:
         if frames and os.path.exists(npz):
             snapshots[key] = load_snapshots(npz)
     written = draw(fig_dir, paper_runs, snapshots, illusion_runs, by_policy) if draw is not None else []
-    settings = {"command": _command(args), "scenes": scenes, "seeds": seeds, "steps": args.steps,
-                "policies": [spec for _, spec in policies], "n_runs_paper": len(paper_runs),
-                "resumed_runs": len(plan) - len(todo), "eval_wall_s": round(time.perf_counter() - t_start, 1)}
+    settings = {
+        "command": _command(args),
+        "scenes": scenes,
+        "seeds": seeds,
+        "steps": args.steps,
+        "policies": [spec for _, spec in policies],
+        "n_runs_paper": len(paper_runs),
+        "resumed_runs": len(plan) - len(todo),
+        "eval_wall_s": round(time.perf_counter() - t_start, 1),
+    }
     results = report.aggregate(paper_runs, illusion_runs, by_policy, settings)
     report.write_json(os.path.join(args.out, "results.json"), results)
     with open(os.path.join(args.out, args.report_name), "w") as f:
         f.write(report.markdown(results, settings["command"], written, notes, rate=int(paper_runs[0]["sample_every"])))
     short = [k for k, t in results["targets"].items() if not t["met"]]
-    print(f"wrote {os.path.join(args.out, 'results.json')}, {os.path.join(args.out, args.report_name)} and "
-          f"{len(written)} figures in {fig_dir} ({settings['eval_wall_s']:.0f} s)")
+    print(
+        f"wrote {os.path.join(args.out, 'results.json')}, {os.path.join(args.out, args.report_name)} and "
+        f"{len(written)} figures in {fig_dir} ({settings['eval_wall_s']:.0f} s)"
+    )
     d = results["discovery"]
-    print(f"discovery: {d['discovered']} of {d['total']}, false {d['false']}; "
-          f"short of the paper on: {', '.join(short) if short else 'nothing'}")
+    print(
+        f"discovery: {d['discovered']} of {d['total']}, false {d['false']}; "
+        f"short of the paper on: {', '.join(short) if short else 'nothing'}"
+    )
     return 0

@@ -23,8 +23,9 @@ never in the perception path. Declared choices (``METHOD.md``, "Evaluation proto
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 

@@ -12,22 +12,34 @@ illusion scene's runs (truck usable in every run, sticker usable in any).
 from __future__ import annotations
 
 import json
-from typing import Any, Iterable, Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
-
 from selfdisc_gym.agents.evaluation.metrics import LEVELS, confusion_rows
 
 #: the paper's Fig. 7 (naive motion, 10 experiments); METHOD.md "Evaluation protocol"
-PAPER = {
-    "visual_field": {"self": {"self": 60.59, "out": 12.96, "unknown": 26.45},
-                     "out": {"out": 94.26, "self": 1.10, "unknown": 4.64},
-                     "E_moving": 0.595, "E_moving_sd": 0.107, "E_still": 0.483, "E_still_sd": 0.083},
-    "top_down": {"self": {"self": 74.87, "out": 2.11, "unknown": 23.02},
-                 "out": {"out": 92.0, "self": 2.12, "unknown": 5.88},
-                 "E_moving": 0.615, "E_moving_sd": 0.096, "E_still": 0.513, "E_still_sd": 0.116},
-    "protoobject": {"self": {"self": 81.9, "out": 11.9, "unknown": 6.1},
-                    "out": {"out": 74.3, "self": 20.8, "unknown": 4.8}},
+PAPER: dict[str, Any] = {
+    "visual_field": {
+        "self": {"self": 60.59, "out": 12.96, "unknown": 26.45},
+        "out": {"out": 94.26, "self": 1.10, "unknown": 4.64},
+        "E_moving": 0.595,
+        "E_moving_sd": 0.107,
+        "E_still": 0.483,
+        "E_still_sd": 0.083,
+    },
+    "top_down": {
+        "self": {"self": 74.87, "out": 2.11, "unknown": 23.02},
+        "out": {"out": 92.0, "self": 2.12, "unknown": 5.88},
+        "E_moving": 0.615,
+        "E_moving_sd": 0.096,
+        "E_still": 0.513,
+        "E_still_sd": 0.116,
+    },
+    "protoobject": {
+        "self": {"self": 81.9, "out": 11.9, "unknown": 6.1},
+        "out": {"out": 74.3, "self": 20.8, "unknown": 4.8},
+    },
     "discovery": {"discovered": 12, "total": 13, "rate": 12 / 13, "false": 0},
 }
 LEVEL_TITLES = {"visual_field": "visual field", "top_down": "with top-down", "protoobject": "protoobject"}
@@ -55,7 +67,7 @@ def _level_figures(records: Sequence[Mapping[str, Any]], lvl: str, sampled: bool
     spread: dict[str, Any] = {}
     for row in ("self", "out"):
         out[row], spread[row] = {}, {}
-        for col in (("self", "out", "unknown") if row == "self" else ("out", "self", "unknown")):
+        for col in ("self", "out", "unknown") if row == "self" else ("out", "self", "unknown"):
             m, sd, _ = _mean_sd(pr[row][col] for pr in per_run)
             out[row][col], spread[row][col] = m, sd
     if lvl in records[0]["E"]:
@@ -100,15 +112,24 @@ def aggregate(
     total = sum(r["usable_total"] for r in records)
     per_run_rate = [r["discovered"] / r["usable_total"] for r in records if r["usable_total"]]
     discovery = {
-        "discovered": int(discovered), "total": int(total),
+        "discovered": int(discovered),
+        "total": int(total),
         "rate": float(discovered / total) if total else None,
         "false": int(sum(len(r["false"]) for r in records)),
         "false_protoobjects": int(sum(r["false_protoobjects"] for r in records)),
         "rate_spread": _mean_sd(per_run_rate)[1],
         "diagnosis": discovery_diagnosis(records),
-        "per_run": [{"scene": r["scene"], "seed": r["seed"], "discovered": r["discovered"],
-                     "total": r["usable_total"], "false": [f["what"] for f in r["false"]],
-                     "steps_to_all": r["steps_to_all"]} for r in records],
+        "per_run": [
+            {
+                "scene": r["scene"],
+                "seed": r["seed"],
+                "discovered": r["discovered"],
+                "total": r["usable_total"],
+                "false": [f["what"] for f in r["false"]],
+                "steps_to_all": r["steps_to_all"],
+            }
+            for r in records
+        ],
     }
     results: dict[str, Any] = {"layers": layers, "discovery": discovery, "illusion": illusion_flags(illusion)}
     results["per_scene"] = per_scene(records)
@@ -117,11 +138,15 @@ def aggregate(
     results["paper"] = PAPER
     results["targets"] = targets(results)
     wall = [r["timing"]["wall_s"] for rs in by_policy.values() for r in rs] + [r["timing"]["wall_s"] for r in illusion]
-    sps = [r["timing"]["steps_per_s"] for rs in by_policy.values() for r in rs] + \
-          [r["timing"]["steps_per_s"] for r in illusion]
-    results["timings"] = {"runs": len(wall), "run_wall_s_total": round(float(np.sum(wall)), 1),
-                          "run_wall_s_median": round(float(np.median(wall)), 2),
-                          "steps_per_s_median": round(float(np.median(sps)), 1)}
+    sps = [r["timing"]["steps_per_s"] for rs in by_policy.values() for r in rs] + [
+        r["timing"]["steps_per_s"] for r in illusion
+    ]
+    results["timings"] = {
+        "runs": len(wall),
+        "run_wall_s_total": round(float(np.sum(wall)), 1),
+        "run_wall_s_median": round(float(np.median(wall)), 2),
+        "steps_per_s_median": round(float(np.median(sps)), 1),
+    }
     results["settings"] = dict(settings)
     return results
 
@@ -145,8 +170,12 @@ def discovery_diagnosis(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
             lbl = int(f["label"])
             key = kinds.get(lbl, "robot" if lbl == 1 else "background")
             by_what[key] = by_what.get(key, 0) + 1
-    return {"usable_touched": touched, "discovered_of_touched": found_touched,
-            "discovered_untouched": found_untouched, "false_by_what": by_what}
+    return {
+        "usable_touched": touched,
+        "discovered_of_touched": found_touched,
+        "discovered_untouched": found_untouched,
+        "false_by_what": by_what,
+    }
 
 
 def per_scene(records: Sequence[Mapping[str, Any]], key: str = "scene") -> dict[str, Any]:
@@ -160,8 +189,10 @@ def per_scene(records: Sequence[Mapping[str, Any]], key: str = "scene") -> dict[
         row: dict[str, Any] = {}
         for lvl in LEVELS:
             rows = [confusion_rows(np.array(r["levels"][lvl]["counts"])) for r in recs]
-            row[lvl] = {"self_correct": _mean_sd(x["self"]["self"] for x in rows)[0],
-                        "out_correct": _mean_sd(x["out"]["out"] for x in rows)[0]}
+            row[lvl] = {
+                "self_correct": _mean_sd(x["self"]["self"] for x in rows)[0],
+                "out_correct": _mean_sd(x["out"]["out"] for x in rows)[0],
+            }
         for moving, name in ((True, "E_moving"), (False, "E_still")):
             row["top_down"][name] = _mean_sd(_e_of_run(r, "top_down", moving, False)[0] for r in recs)[0]
         row["discovered"] = int(sum(r["discovered"] for r in recs))
@@ -184,9 +215,15 @@ def illusion_flags(runs: Sequence[Mapping[str, Any]]) -> dict[str, Any] | None:
         s_bad = any(o["falsely_usable"] for o in s)
         truck.append(t_ok)
         sticker.append(s_bad)
-        per.append({"seed": r["seed"], "truck_usable": t_ok, "sticker_usable": s_bad,
-                    "truck_step": next((o["discovered_step"] for o in t), None),
-                    "false": [f["what"] for f in r["false"]]})
+        per.append(
+            {
+                "seed": r["seed"],
+                "truck_usable": t_ok,
+                "sticker_usable": s_bad,
+                "truck_step": next((o["discovered_step"] for o in t), None),
+                "false": [f["what"] for f in r["false"]],
+            }
+        )
     return {"truck_usable": all(truck), "sticker_usable": any(sticker), "runs": per}
 
 
@@ -202,10 +239,15 @@ def policy_figures(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
         perception[lvl] = {"self_correct": fig["self"]["self"], "out_correct": fig["out"]["out"]}
         if "E_moving" in fig:
             perception[lvl].update(E_moving=fig["E_moving"], E_still=fig["E_still"])
-    return {"discovery_rate": float(found / total) if total else None,
-            "median_steps_to_all": None if not np.isfinite(med) else med,
-            "false": int(sum(len(r["false"]) for r in records)),
-            "runs": len(records), "discovered": int(found), "total": int(total), "perception": perception}
+    return {
+        "discovery_rate": float(found / total) if total else None,
+        "median_steps_to_all": None if not np.isfinite(med) else med,
+        "false": int(sum(len(r["false"]) for r in records)),
+        "runs": len(records),
+        "discovered": int(found),
+        "total": int(total),
+        "perception": perception,
+    }
 
 
 def targets(results: Mapping[str, Any]) -> dict[str, Any]:
@@ -223,8 +265,11 @@ def targets(results: Mapping[str, Any]) -> dict[str, Any]:
     ill = results["illusion"]
     if ill is not None:
         t["illusion.truck_usable"] = {"ours": ill["truck_usable"], "paper": True, "met": ill["truck_usable"]}
-        t["illusion.sticker_not_usable"] = {"ours": not ill["sticker_usable"], "paper": True,
-                                            "met": not ill["sticker_usable"]}
+        t["illusion.sticker_not_usable"] = {
+            "ours": not ill["sticker_usable"],
+            "paper": True,
+            "met": not ill["sticker_usable"],
+        }
     return t
 
 
@@ -256,8 +301,7 @@ def _paper_row(p: Mapping[str, Any], row: str) -> str:
     return " / ".join(f"{p[row][c]:.2f}" for c in cols)
 
 
-def markdown(results: Mapping[str, Any], command: str, figures: Sequence[str], notes: str = "", *,
-             rate: int) -> str:
+def markdown(results: Mapping[str, Any], command: str, figures: Sequence[str], notes: str = "", *, rate: int) -> str:
     """results.md: the Fig. 7 table, ours beside the paper's, the 1 Hz figure, shortfalls in words.
     ``rate``: the runs' control steps per second (their records' ``sample_every``)."""
     s = results["settings"]
@@ -283,62 +327,98 @@ def markdown(results: Mapping[str, Any], command: str, figures: Sequence[str], n
     lines += _table(L)
     lines += ["", "## Fig. 7, one frame per second (every 30th step, the paper's sampling)", ""]
     lines += _table({lvl: L[lvl]["per_second"] for lvl in LEVELS})
-    lines += ["", "## Per scene (means over the scene's runs; correct shares %, self row / out row)", "",
-              "| scene | visual field | with top-down | protoobject | E top-down mov / still | discovered | false |",
-              "|---|---|---|---|---|---|---|"]
+    lines += [
+        "",
+        "## Per scene (means over the scene's runs; correct shares %, self row / out row)",
+        "",
+        "| scene | visual field | with top-down | protoobject | E top-down mov / still | discovered | false |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for scene, row in results["per_scene"].items():
         lines.append(_diag_row(scene, row))
-    lines += ["", "## Per seed (means over the seed's runs; a tuning on one seed is checked on the others)", "",
-              "| seed | visual field | with top-down | protoobject | E top-down mov / still | discovered | false |",
-              "|---|---|---|---|---|---|---|"]
+    lines += [
+        "",
+        "## Per seed (means over the seed's runs; a tuning on one seed is checked on the others)",
+        "",
+        "| seed | visual field | with top-down | protoobject | E top-down mov / still | discovered | false |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for seed, row in results["per_seed"].items():
         lines.append(_diag_row(seed, row))
     cov = L["protoobject"]["coverage"]
-    lines += ["", f"Protoobject-level coverage: {_f(cov['self'])} % of true self pixels and {_f(cov['out'])} % of "
-                  "true out pixels lie under a working-memory mask; the rest is not scored at that level. "
-                  "Filling the unattended pixels from the top-down map instead gives self row "
-                  f"{_row(L['protoobject']['filled_from_top_down'], 'self')}, out row "
-                  f"{_row(L['protoobject']['filled_from_top_down'], 'out')} (every frame).", ""]
+    lines += [
+        "",
+        f"Protoobject-level coverage: {_f(cov['self'])} % of true self pixels and {_f(cov['out'])} % of "
+        "true out pixels lie under a working-memory mask; the rest is not scored at that level. "
+        "Filling the unattended pixels from the top-down map instead gives self row "
+        f"{_row(L['protoobject']['filled_from_top_down'], 'self')}, out row "
+        f"{_row(L['protoobject']['filled_from_top_down'], 'out')} (every frame).",
+        "",
+    ]
     d = results["discovery"]
     pd = PAPER["discovery"]
-    lines += ["## Object discovery", "",
-              f"Discovered {d['discovered']} of {d['total']} usable objects ({_f(100 * d['rate'] if d['rate'] is not None else None)} %; "
-              f"paper: {pd['discovered']} of {pd['total']}, {100 * pd['rate']:.2f} %), false discoveries: {d['false']} "
-              f"(distinct wrong labels per run; {d['false_protoobjects']} protoobjects in all; paper: 0). A usable "
-              "object is discovered when a protoobject matched to it (plurality of its mask pixels in the "
-              "segmentation) passes P(usable) > 0.5; a protoobject matched to a fixed object, a sticker, the "
-              "background or the robot passing 0.5 is a false discovery.", "",
-              "| scene | seed | discovered | false | steps to all |", "|---|---|---|---|---|"]
+    lines += [
+        "## Object discovery",
+        "",
+        f"Discovered {d['discovered']} of {d['total']} usable objects ({_f(100 * d['rate'] if d['rate'] is not None else None)} %; "
+        f"paper: {pd['discovered']} of {pd['total']}, {100 * pd['rate']:.2f} %), false discoveries: {d['false']} "
+        f"(distinct wrong labels per run; {d['false_protoobjects']} protoobjects in all; paper: 0). A usable "
+        "object is discovered when a protoobject matched to it (plurality of its mask pixels in the "
+        "segmentation) passes P(usable) > 0.5; a protoobject matched to a fixed object, a sticker, the "
+        "background or the robot passing 0.5 is a false discovery.",
+        "",
+        "| scene | seed | discovered | false | steps to all |",
+        "|---|---|---|---|---|",
+    ]
     for r in d["per_run"]:
-        lines.append(f"| {r['scene']} | {r['seed']} | {r['discovered']} of {r['total']} | "
-                     f"{', '.join(r['false']) or '-'} | {r['steps_to_all'] if r['steps_to_all'] is not None else 'never'} |")
+        lines.append(
+            f"| {r['scene']} | {r['seed']} | {r['discovered']} of {r['total']} | "
+            f"{', '.join(r['false']) or '-'} | {r['steps_to_all'] if r['steps_to_all'] is not None else 'never'} |"
+        )
     g = d["diagnosis"]
-    fb = ", ".join(f"{n} on {'the ' if w in ('robot', 'background') else 'a '}{w}{'' if w in ('robot', 'background') else ' object'}"
-                   for w, n in g["false_by_what"].items() if n)
-    lines += ["", f"Diagnosis: the arm touched {g['usable_touched']} of the {d['total']} usable objects at least once "
-                  f"(ground-truth contacts); {g['discovered_of_touched']} of those were discovered, and "
-                  f"{g['discovered_untouched']} discovered without the arm touching them (moved by another object). "
-                  f"False discoveries by what the protoobject was matched to: {fb or 'none'}."]
+    fb = ", ".join(
+        f"{n} on {'the ' if w in ('robot', 'background') else 'a '}{w}{'' if w in ('robot', 'background') else ' object'}"
+        for w, n in g["false_by_what"].items()
+        if n
+    )
+    lines += [
+        "",
+        f"Diagnosis: the arm touched {g['usable_touched']} of the {d['total']} usable objects at least once "
+        f"(ground-truth contacts); {g['discovered_of_touched']} of those were discovered, and "
+        f"{g['discovered_untouched']} discovered without the arm touching them (moved by another object). "
+        f"False discoveries by what the protoobject was matched to: {fb or 'none'}.",
+    ]
     ill = results["illusion"]
     lines += ["", "## Illusion scene", ""]
     if ill is None:
         lines.append("Not run (`--no-illusion`).")
     else:
-        lines.append(f"Truck usable: {'yes' if ill['truck_usable'] else 'no'} (paper: yes); sticker usable: "
-                     f"{'yes' if ill['sticker_usable'] else 'no'} (paper: no).")
+        lines.append(
+            f"Truck usable: {'yes' if ill['truck_usable'] else 'no'} (paper: yes); sticker usable: "
+            f"{'yes' if ill['sticker_usable'] else 'no'} (paper: no)."
+        )
         for r in ill["runs"]:
-            lines.append(f"- seed {r['seed']}: truck {'discovered at step ' + str(r['truck_step']) if r['truck_usable'] else 'not discovered'}; "
-                         f"sticker {'passed 0.5 (false)' if r['sticker_usable'] else 'stayed below 0.5'}; "
-                         f"false discoveries: {', '.join(r['false']) or 'none'}")
-    lines += ["", "## Policies (same scenes and seeds)", "",
-              "| policy | discovery rate | median steps to all | false | self / out correct % (top-down) | "
-              "E top-down mov / still | runs |", "|---|---|---|---|---|---|---|"]
+            lines.append(
+                f"- seed {r['seed']}: truck {'discovered at step ' + str(r['truck_step']) if r['truck_usable'] else 'not discovered'}; "
+                f"sticker {'passed 0.5 (false)' if r['sticker_usable'] else 'stayed below 0.5'}; "
+                f"false discoveries: {', '.join(r['false']) or 'none'}"
+            )
+    lines += [
+        "",
+        "## Policies (same scenes and seeds)",
+        "",
+        "| policy | discovery rate | median steps to all | false | self / out correct % (top-down) | "
+        "E top-down mov / still | runs |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for name, p in results["policies"].items():
         med = "never (over half the runs)" if p["median_steps_to_all"] is None else f"{p['median_steps_to_all']:.0f}"
         td = p["perception"]["top_down"]
-        lines.append(f"| {name} | {_f(100 * p['discovery_rate'] if p['discovery_rate'] is not None else None)} % "
-                     f"({p['discovered']} of {p['total']}) | {med} | {p['false']} | {_f(td['self_correct'])} / "
-                     f"{_f(td['out_correct'])} | {_f(td['E_moving'], 3)} / {_f(td['E_still'], 3)} | {p['runs']} |")
+        lines.append(
+            f"| {name} | {_f(100 * p['discovery_rate'] if p['discovery_rate'] is not None else None)} % "
+            f"({p['discovered']} of {p['total']}) | {med} | {p['false']} | {_f(td['self_correct'])} / "
+            f"{_f(td['out_correct'])} | {_f(td['E_moving'], 3)} / {_f(td['E_still'], 3)} | {p['runs']} |"
+        )
     lines += ["", "## Against the paper's figures", ""]
     short = []
     for key, t in results["targets"].items():
@@ -348,20 +428,27 @@ def markdown(results: Mapping[str, Any], command: str, figures: Sequence[str], n
             short.append(key)
     lines.append("")
     if short:
-        lines.append(f"Falls short of the paper on {len(short)} figure(s): {', '.join(short)}. These are measured "
-                     "with the default noise and are not tuned to pass.")
+        lines.append(
+            f"Falls short of the paper on {len(short)} figure(s): {', '.join(short)}. These are measured "
+            "with the default noise and are not tuned to pass."
+        )
     else:
         lines.append("Every figure reaches the paper's.")
     tm = results["timings"]
-    lines += ["", "## Timings", "",
-              f"{tm['runs']} runs, {tm['run_wall_s_total']} s of run time in all, median {tm['run_wall_s_median']} s "
-              f"per run, median {tm['steps_per_s_median']} wrapped steps per second (environment + perception + "
-              "policy + scoring)."]
+    lines += [
+        "",
+        "## Timings",
+        "",
+        f"{tm['runs']} runs, {tm['run_wall_s_total']} s of run time in all, median {tm['run_wall_s_median']} s "
+        f"per run, median {tm['steps_per_s_median']} wrapped steps per second (environment + perception + "
+        "policy + scoring).",
+    ]
     if "eval_wall_s" in s:
         resumed = s.get("resumed_runs", 0)
-        lines.append(f"Wall time of this invocation: {s['eval_wall_s']:.0f} s"
-                     + (f" ({resumed} of {tm['runs']} runs loaded from OUT/runs by `--resume`, not re-run)."
-                        if resumed else "."))
+        lines.append(
+            f"Wall time of this invocation: {s['eval_wall_s']:.0f} s"
+            + (f" ({resumed} of {tm['runs']} runs loaded from OUT/runs by `--resume`, not re-run)." if resumed else ".")
+        )
     if figures:
         lines += ["", "## Figures", ""]
         lines += [f"![{f}](figures/{f})" for f in figures]
@@ -372,8 +459,10 @@ def markdown(results: Mapping[str, Any], command: str, figures: Sequence[str], n
 
 def _diag_row(name: str, row: Mapping[str, Any]) -> str:
     cells = [f"{_f(row[lvl]['self_correct'])} / {_f(row[lvl]['out_correct'])}" for lvl in LEVELS]
-    return (f"| {name} | {' | '.join(cells)} | {_f(row['top_down']['E_moving'], 3)} / "
-            f"{_f(row['top_down']['E_still'], 3)} | {row['discovered']} of {row['total']} | {row['false']} |")
+    return (
+        f"| {name} | {' | '.join(cells)} | {_f(row['top_down']['E_moving'], 3)} / "
+        f"{_f(row['top_down']['E_still'], 3)} | {row['discovered']} of {row['total']} | {row['false']} |"
+    )
 
 
 def _fmt(x: Any) -> str:
@@ -385,8 +474,10 @@ def _fmt(x: Any) -> str:
 
 
 def _table(L: Mapping[str, Any]) -> list[str]:
-    lines = ["| level | row | ours: correct / wrong / unknown % | paper | E moving (ours) | E still (ours) | E paper mov / still |",
-             "|---|---|---|---|---|---|---|"]
+    lines = [
+        "| level | row | ours: correct / wrong / unknown % | paper | E moving (ours) | E still (ours) | E paper mov / still |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for lvl in LEVELS:
         fig, p = L[lvl], PAPER[lvl]
         if "E_moving" in fig:
@@ -395,7 +486,9 @@ def _table(L: Mapping[str, Any]) -> list[str]:
             ep = f"{p['E_moving']:.3f} ± {p['E_moving_sd']:.3f} / {p['E_still']:.3f} ± {p['E_still_sd']:.3f}"
         else:
             em = es = ep = "-"
-        lines.append(f"| {LEVEL_TITLES[lvl]} | self (self / out / unknown) | {_row(fig, 'self')} | "
-                     f"{_paper_row(p, 'self')} | {em} | {es} | {ep} |")
+        lines.append(
+            f"| {LEVEL_TITLES[lvl]} | self (self / out / unknown) | {_row(fig, 'self')} | "
+            f"{_paper_row(p, 'self')} | {em} | {es} | {ep} |"
+        )
         lines.append(f"| | out (out / self / unknown) | {_row(fig, 'out')} | {_paper_row(p, 'out')} | | | |")
     return lines

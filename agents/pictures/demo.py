@@ -19,7 +19,6 @@ import time
 from typing import Any
 
 import numpy as np
-
 from selfdisc_gym.agents.evaluation.episode import run_episode, steps_per_second
 from selfdisc_gym.agents.pictures.video import VideoWriter, resolve_format
 
@@ -49,27 +48,35 @@ def run_demo(args: argparse.Namespace) -> int:
     writer = VideoWriter(video_path, backend, fps=rate / stride)
     policy = make_policy(args.policy, env, args.seed)
     state: dict[str, Any] = {"first_discovery": None, "last": None, "objects": None}
-    print(f"selfdisc demo: scene {args.scene}, seed {args.seed}, {args.steps} steps "
-          f"({args.steps / rate:.0f} s), policy {args.policy}")
+    print(
+        f"selfdisc demo: scene {args.scene}, seed {args.seed}, {args.steps} steps "
+        f"({args.steps / rate:.0f} s), policy {args.policy}"
+    )
 
     def on_step(step: int, obs: Any, info: Any, events: list) -> None:
         per = info["perception"]
         if state["objects"] is None:
             state["objects"] = {int(o["label"]): o for o in info["objects"]}
-        caption = (f"{args.scene}  t={step / rate:5.1f}s  P(B_M)={per['p_body_moving']:.2f}  "
-                   f"P(T)={per['p_touch']:.2f}  arm {'moving' if info['arm_moving'] else 'still'}")
+        caption = (
+            f"{args.scene}  t={step / rate:5.1f}s  P(B_M)={per['p_body_moving']:.2f}  "
+            f"P(T)={per['p_touch']:.2f}  arm {'moving' if info['arm_moving'] else 'still'}"
+        )
         for kind, lbl, pid in events:
             o = state["objects"].get(lbl)
             what = f"{o['name']} ({o['kind']})" if o else ("the robot" if lbl == 1 else "the background")
             word = "discovered" if kind == "discovered" else "FALSE discovery:"
-            print(f"  {_seconds(step, rate)} (step {step:4d}): {word} {what}, protoobject #{pid} passed P(usable) > 0.5")
+            print(
+                f"  {_seconds(step, rate)} (step {step:4d}): {word} {what}, protoobject #{pid} passed P(usable) > 0.5"
+            )
         found = [e for e in events if e[0] == "discovered"]
         if step % stride == 0:
             writer.write(overlay.frame_panel(obs["image"], per, caption, scale=scale))
         if found and state["first_discovery"] is None:
             o = state["objects"].get(found[0][1], {"name": "?"})
-            state["first_discovery"] = (f"first discovery: {o['name']} at {step / rate:.1f} s",
-                                        overlay.frame_panel(obs["image"], per, caption, scale=2))
+            state["first_discovery"] = (
+                f"first discovery: {o['name']} at {step / rate:.1f} s",
+                overlay.frame_panel(obs["image"], per, caption, scale=2),
+            )
         state["last"] = (step, obs, info)
 
     t0 = time.perf_counter()
@@ -127,17 +134,24 @@ def _account(rec: dict, wall: float, video: str, summary: str, backend: str, n_f
         pu = [v for v in rec["traces"]["objects"][str(o["label"])]["p_usable"] if v is not None]
         best = f"max P(usable) {max(pu):.2f}" if pu else "never attended"
         if o["usable"]:
-            state = (f"discovered at {_seconds(o['discovered_step'], int(rec['sample_every'])).strip()} (step {o['discovered_step']})"
-                     if o["discovered_step"] is not None else f"not discovered ({best})")
+            state = (
+                f"discovered at {_seconds(o['discovered_step'], int(rec['sample_every'])).strip()} (step {o['discovered_step']})"
+                if o["discovered_step"] is not None
+                else f"not discovered ({best})"
+            )
         else:
             state = "wrongly taken as usable" if o["falsely_usable"] else f"rightly not usable ({best})"
         print(f"  - {o['name']} ({o['kind']}): {state}")
-    print(f"  {rec['discovered']} of {rec['usable_total']} usable objects discovered; "
-          f"false discoveries: {', '.join(f['what'] for f in rec['false']) or 'none'}")
+    print(
+        f"  {rec['discovered']} of {rec['usable_total']} usable objects discovered; "
+        f"false discoveries: {', '.join(f['what'] for f in rec['false']) or 'none'}"
+    )
     rows = confusion_rows(np.array(rec["levels"]["top_down"]["counts"]))
     es = [e for e in rec["E"]["top_down"] if e is not None]
-    print(f"  self-detection with top-down: {rows['self']['self']:.1f} % of the robot's pixels found, "
-          f"{rows['out']['out']:.1f} % of the rest rightly out, mean E {np.mean(es) if es else float('nan'):.3f}")
+    print(
+        f"  self-detection with top-down: {rows['self']['self']:.1f} % of the robot's pixels found, "
+        f"{rows['out']['out']:.1f} % of the rest rightly out, mean E {np.mean(es) if es else float('nan'):.3f}"
+    )
     tm = rec["timing"]
     print(f"\n{rec['n_steps']} steps in {wall:.1f} s ({tm['steps_per_s']:.0f} steps/s)")
     print(f"video: {video} ({n_frames} frames, {backend}); summary: {summary}")

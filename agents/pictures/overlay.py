@@ -8,11 +8,11 @@ its P(self). Only the frames that are saved are drawn; nothing here runs per ste
 
 from __future__ import annotations
 
-from typing import Any, Mapping, Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import cv2
 import numpy as np
-
 from selfdisc_gym.agents.evaluation.metrics import DEFAULT, OUT, SELF, UNKNOWN, MetricsConfig, classify
 
 #: RGB colours of the paper's figures
@@ -80,8 +80,16 @@ def protoobject_overlay(
         x, y, w, h = (int(round(v * scale)) for v in po["bbox"])
         colour = protoobject_colour(po, config)
         cv2.rectangle(img, (x, y), (x + max(w - 1, 0), y + max(h - 1, 0)), colour, 1)
-        cv2.putText(img, str(int(po["slot"])), (x + 2, y + 10 * max(scale // 2, 1)), cv2.FONT_HERSHEY_PLAIN,
-                    0.6 * max(scale // 2, 1), WHITE, 1, cv2.LINE_AA)
+        cv2.putText(
+            img,
+            str(int(po["slot"])),
+            (x + 2, y + 10 * max(scale // 2, 1)),
+            cv2.FONT_HERSHEY_PLAIN,
+            0.6 * max(scale // 2, 1),
+            WHITE,
+            1,
+            cv2.LINE_AA,
+        )
     return img
 
 

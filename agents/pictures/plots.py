@@ -11,14 +11,14 @@ objects discovered by each step, one curve per policy (when more than one policy
 from __future__ import annotations
 
 import os
-from typing import Any, Mapping, Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-
 from selfdisc_gym.agents.pictures.overlay import (  # noqa: E402
     MAGENTA,
     field_overlay,
@@ -126,7 +126,7 @@ def fig4_discovery(record: Mapping[str, Any], frames: Sequence[Mapping[str, Any]
         moments.append((f"step {events[0]['step']}: {events[0]['what']} usable", _nearest(frames, events[0]["step"])))
     tr = record["traces"]
     fig, axes = plt.subplots(len(moments), 4, figsize=(12, 2.6 * len(moments)), squeeze=False)
-    for row, (title, f) in zip(axes, moments):
+    for row, (title, f) in zip(axes, moments, strict=False):
         n = int(np.searchsorted(tr["step"], f["step"], side="right"))
         t = _t(tr["step"][:n], _rate(record))
         row[0].plot(t, _arr(tr["p_body_moving"][:n]), color="tab:blue", lw=1, label="P(B_M)")
@@ -138,8 +138,10 @@ def fig4_discovery(record: Mapping[str, Any], frames: Sequence[Mapping[str, Any]
         _show(row[1], field_overlay(f["image"], f["pixel_self_visual"]), "visual field (no top-down)")
         _show(row[2], protoobject_overlay(f["image"], f["protoobjects"], scale=2), "working memory")
         _bars(row[3], f)
-    fig.suptitle(f"Object discovery: {record['scene']}, seed {record['seed']} "
-                 "(magenta self, yellow outbody, green usable)", fontsize=9)
+    fig.suptitle(
+        f"Object discovery: {record['scene']}, seed {record['seed']} (magenta self, yellow outbody, green usable)",
+        fontsize=9,
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -155,8 +157,11 @@ def fig5_self_detection(record: Mapping[str, Any], frames: Sequence[Mapping[str,
     _show(axes[2], probability_image(f["pixel_self_visual"]), "(c) P(self), visual field")
     _show(axes[3], field_overlay(f["image"], f["pixel_self_visual"]), "(d) self / out / unknown")
     _show(axes[4], field_overlay(f["image"], f["pixel_self"]), "(e) with top-down")
-    fig.suptitle(f"Self-detection at step {f['step']} ({f['step'] / _rate(record):.1f} s), {record['scene']}, "
-                 f"seed {record['seed']}", fontsize=9)
+    fig.suptitle(
+        f"Self-detection at step {f['step']} ({f['step'] / _rate(record):.1f} s), {record['scene']}, "
+        f"seed {record['seed']}",
+        fontsize=9,
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -175,8 +180,11 @@ def fig6_illusion(record: Mapping[str, Any], frames: Sequence[Mapping[str, Any]]
     for j, (title, f) in enumerate(picks):
         _show(axes[0, j], field_overlay(f["image"], f["pixel_self"]), title)
         _show(axes[1, j], protoobject_overlay(f["image"], f["protoobjects"], scale=2), "working memory")
-    fig.suptitle(f"Illusion scene, seed {record['seed']}: a printed sticker and a toy truck "
-                 "(magenta self, yellow outbody, green usable)", fontsize=9)
+    fig.suptitle(
+        f"Illusion scene, seed {record['seed']}: a printed sticker and a toy truck "
+        "(magenta self, yellow outbody, green usable)",
+        fontsize=9,
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -237,15 +245,16 @@ def make_all(
         best = None
         for r in with_frames:
             steps = sorted(o["discovered_step"] for o in r["objects"] if o["discovered_step"] is not None)
-            close = any(b - a <= 2 * _rate(r) for a, b in zip(steps, steps[1:]))
+            close = any(b - a <= 2 * _rate(r) for a, b in zip(steps, steps[1:], strict=False))
             score = (close, len(steps) > 0)
             if best is None or score > best[0]:
                 best = (score, r)
         if best is not None:
             r = best[1]
             fig4_discovery(r, snapshots[r["key"]], os.path.join(out_dir, "fig4_discovery.png"))
-            fig5_self_detection(with_frames[0], snapshots[with_frames[0]["key"]],
-                                os.path.join(out_dir, "fig5_self_detection.png"))
+            fig5_self_detection(
+                with_frames[0], snapshots[with_frames[0]["key"]], os.path.join(out_dir, "fig5_self_detection.png")
+            )
             written += ["fig4_discovery.png", "fig5_self_detection.png"]
     ill = [r for r in illusion if r["key"] in snapshots]
     if ill:

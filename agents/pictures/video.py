@@ -55,7 +55,8 @@ class VideoWriter:
 
             if self._writer is None:
                 h, w = frame.shape[:2]
-                self._writer = cv2.VideoWriter(self.path, cv2.VideoWriter_fourcc(*"mp4v"), self.fps, (w, h))
+                fourcc = cv2.VideoWriter_fourcc(*"mp4v")  # type: ignore[attr-defined]  # missing from the stubs
+                self._writer = cv2.VideoWriter(self.path, fourcc, self.fps, (w, h))
                 if not self._writer.isOpened():
                     raise ValueError(f"video: OpenCV cannot write MP4 here ({self.path}); use --video-format gif")
             self._writer.write(frame[:, :, ::-1])

@@ -44,8 +44,11 @@ def model_path(spec: str) -> str | None:
         return spec
     legacy = LEGACY_PATHS.get(os.path.normpath(spec).replace(os.sep, "/"))
     if legacy is not None:
-        warnings.warn(f"policy {spec!r}: the shipped model moved to agents/models/; name it {legacy!r}",
-                      DeprecationWarning, stacklevel=2)
+        warnings.warn(
+            f"policy {spec!r}: the shipped model moved to agents/models/; name it {legacy!r}",
+            DeprecationWarning,
+            stacklevel=2,
+        )
         return shipped_model(legacy)
     return None
 

@@ -18,8 +18,7 @@ from typing import Any
 
 import gymnasium as gym
 from gymnasium import spaces
-
-from selfdisc_gym.agents.policies.controllers import Controller, HeldAction, control_period
+from selfdisc_gym.agents.policies.controllers import Controller, HeldAction, control_period, object_slots
 from selfdisc_gym.agents.policies.hand import HandTarget, HandTargetConfig
 from selfdisc_gym.agents.policies.reach import ReachConfig, ReachOptions, camera_unproject
 
@@ -51,8 +50,9 @@ def config_from(action: str, fields: Mapping[str, Any] | None) -> Any:
     return cls(**kept)
 
 
-def make_controller(action: str, env: gym.Env, repeat: int = 1, config: Any = None,
-                    decision_space: spaces.Space | None = None) -> Controller:
+def make_controller(
+    action: str, env: gym.Env, repeat: int = 1, config: Any = None, decision_space: spaces.Space | None = None
+) -> Controller:
     """The controller of ``action`` for ``env`` (perception-wrapped SelfDiscover for ``"reach"``).
 
     Args:
@@ -74,10 +74,10 @@ def make_controller(action: str, env: gym.Env, repeat: int = 1, config: Any = No
         return HandTarget(dt, config, repeat)
     obs_space = env.observation_space
     if not isinstance(obs_space, spaces.Dict) or not {"objects", "joint_pos", "image"} <= set(obs_space.spaces):
-        raise ValueError("reach options: the observation must be SelfPerception's Dict with 'objects', "
-                         "'joint_pos' and 'image'")
-    n_slots = obs_space.spaces["objects"].shape[0]
-    return ReachOptions(camera_unproject(env), n_slots, config, dt=dt)
+        raise ValueError(
+            "reach options: the observation must be SelfPerception's Dict with 'objects', 'joint_pos' and 'image'"
+        )
+    return ReachOptions(camera_unproject(env), object_slots(obs_space), config, dt=dt)
 
 
 def _check(action: str) -> None:

@@ -60,8 +60,10 @@ def control_period(env: gym.Env) -> float:
     try:
         dt = float(env.get_wrapper_attr("dt"))
     except AttributeError as error:
-        raise ValueError(f"controllers need the env's control period: {type(env.unwrapped).__name__} has no "
-                         "'dt' (SelfDiscover-v0's control period in seconds)") from error
+        raise ValueError(
+            f"controllers need the env's control period: {type(env.unwrapped).__name__} has no "
+            "'dt' (SelfDiscover-v0's control period in seconds)"
+        ) from error
     if not dt > 0:
         raise ValueError(f"the env's control period dt must be > 0 s, got {dt}")
     return dt
@@ -72,8 +74,10 @@ def camera_model(env: gym.Env) -> Any:
     try:
         camera = env.get_wrapper_attr("camera_model")
     except AttributeError as error:
-        raise ValueError("reach options need the robot's camera model: env.camera_model (SelfDiscover-v0); "
-                         f"{type(env.unwrapped).__name__} has none") from error
+        raise ValueError(
+            "reach options need the robot's camera model: env.camera_model (SelfDiscover-v0); "
+            f"{type(env.unwrapped).__name__} has none"
+        ) from error
     if not hasattr(camera, "unproject"):
         raise ValueError(f"the env's camera_model must have unproject(uv, z), got {type(camera).__name__}")
     return camera
@@ -84,9 +88,20 @@ def perception_ids(env: gym.Env) -> Callable[[], np.ndarray]:
     try:
         env.get_wrapper_attr("protoobject_ids")
     except AttributeError as error:
-        raise ValueError("reach options remember their pushes by protoobject id: the env must be wrapped in "
-                         "SelfPerception (its protoobject_ids)") from error
+        raise ValueError(
+            "reach options remember their pushes by protoobject id: the env must be wrapped in "
+            "SelfPerception (its protoobject_ids)"
+        ) from error
     return lambda: np.asarray(env.get_wrapper_attr("protoobject_ids"))
+
+
+def object_slots(space: spaces.Space) -> int:
+    """K, the rows of `SelfPerception`'s object table ``objects`` (K, 8) in an observation space."""
+    objects = space.spaces.get("objects") if isinstance(space, spaces.Dict) else None
+    shape = None if objects is None else objects.shape
+    if not shape:
+        raise ValueError("the observation must be SelfPerception's Dict with an 'objects' table (K, 8)")
+    return int(shape[0])
 
 
 class HeldAction:
@@ -164,8 +179,9 @@ class PushMemory:
 
     def features(self, ids: np.ndarray) -> np.ndarray:
         """(K,) float32 in [0, 1]: each slot's protoobject's pushes so far (0 for an empty slot)."""
-        return np.array([min(self.counts.get(int(i), 0), self.cap) / self.cap if i >= 0 else 0.0 for i in ids],
-                        dtype=np.float32)
+        return np.array(
+            [min(self.counts.get(int(i), 0), self.cap) / self.cap if i >= 0 else 0.0 for i in ids], dtype=np.float32
+        )
 
 
 class Driver:
@@ -175,8 +191,9 @@ class Driver:
     of its slot's protoobject, and `observe` adds ``pushed`` (`PushMemory.features`) to the observation.
     """
 
-    def __init__(self, controller: Controller, memory: PushMemory | None = None,
-                 ids: Callable[[], np.ndarray] | None = None) -> None:
+    def __init__(
+        self, controller: Controller, memory: PushMemory | None = None, ids: Callable[[], np.ndarray] | None = None
+    ) -> None:
         if memory is not None and ids is None:
             raise ValueError("Driver: a push memory needs the perception's protoobject ids (ids=...)")
         self.controller = controller

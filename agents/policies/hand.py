@@ -25,7 +25,6 @@ from typing import Any
 
 import numpy as np
 from gymnasium import spaces
-
 from selfdisc_gym.agents.policies.controllers import HeldAction
 
 from selfdisc_gym.robot import JOINT_LOWER, JOINT_UPPER, N_JOINTS, VELOCITY_LIMITS, hand_down_ik, hand_tip_fk
@@ -37,7 +36,10 @@ class HandTargetConfig:
     """Ranges of the hand-target action and the controller's speed."""
 
     margin: float = 0.06  # m, the target area extends the objects' area (scenes.OBJECT_AREA) by this; chosen
-    height: tuple[float, float] = (0.012, 0.15)  # m, hand tip above the table: the naive sweep's lowest to lifted; naive.py
+    height: tuple[float, float] = (
+        0.012,
+        0.15,
+    )  # m, hand tip above the table: the naive sweep's lowest to lifted; naive.py
     roll: tuple[float, float] = (-1.2, 1.2)  # rad, wrist 3 (the paddle's orientation), as the naive motion's; naive.py
     max_speed: float = 0.4  # m/s, hand tip speed limit (the naive sweeps reach about 0.37 m/s); chosen
 
@@ -77,8 +79,7 @@ def velocity_towards(joint_pos: np.ndarray, goal: np.ndarray, max_speed: float, 
     return np.clip((q_next - q) / dt / VELOCITY_LIMITS, -1.0, 1.0).astype(np.float32)
 
 
-def hand_target_velocity(joint_pos: np.ndarray, action: np.ndarray, config: HandTargetConfig,
-                         dt: float) -> np.ndarray:
+def hand_target_velocity(joint_pos: np.ndarray, action: np.ndarray, config: HandTargetConfig, dt: float) -> np.ndarray:
     """The env's joint velocity action (float32 (6,), in [-1, 1]) that moves the hand towards the target
     over one control period ``dt`` (s)."""
     return velocity_towards(joint_pos, target_pose(action, config), config.max_speed, dt)

@@ -17,10 +17,17 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
-
 from selfdisc_gym.agents.policies.actions import config_from, make_controller
-from selfdisc_gym.agents.policies.controllers import (PUSHED, Controller, DrivenPolicy, Driver, HeldAction,
-                                                      PushMemory, perception_ids)
+from selfdisc_gym.agents.policies.controllers import (
+    PUSHED,
+    Controller,
+    DrivenPolicy,
+    Driver,
+    HeldAction,
+    PushMemory,
+    object_slots,
+    perception_ids,
+)
 from selfdisc_gym.agents.policies.observation import ObservationMap
 
 
@@ -51,8 +58,14 @@ class LearnedPolicy(DrivenPolicy):
             its pushes (``pushed``).
     """
 
-    def __init__(self, model: Any, observation: ObservationMap | None = None, controller: Controller | None = None,
-                 memory: PushMemory | None = None, ids: Any = None) -> None:
+    def __init__(
+        self,
+        model: Any,
+        observation: ObservationMap | None = None,
+        controller: Controller | None = None,
+        memory: PushMemory | None = None,
+        ids: Any = None,
+    ) -> None:
         if controller is None:
             controller = HeldAction(model.action_space, 1)
         super().__init__(Driver(controller, memory, ids))
@@ -99,14 +112,19 @@ def load_policy(path: str | Path, env: gym.Env) -> LearnedPolicy:
     if remembers:
         if "objects" not in space.spaces:
             raise ValueError("load_policy: a policy that observes its pushes needs SelfPerception's 'objects'")
-        k = space.spaces["objects"].shape[0]
+        k = object_slots(space)
         space = spaces.Dict({**space.spaces, PUSHED: spaces.Box(0.0, 1.0, (k,), np.float32)})
     observation = ObservationMap(space, keys=keys)
     for key in keys:
         want, got = model.observation_space.spaces[key].shape, observation.observation_space.spaces[key].shape
         if want != got:
             raise ValueError(f"load_policy: observation key {key!r} has shape {got}, the policy expects {want}")
-    controller = make_controller(action, env, int(meta.get("action_repeat", 1)), config_from(action, meta.get(action)),
-                                 decision_space=model.action_space)
+    controller = make_controller(
+        action,
+        env,
+        int(meta.get("action_repeat", 1)),
+        config_from(action, meta.get(action)),
+        decision_space=model.action_space,
+    )
     memory, ids = (PushMemory(), perception_ids(env)) if remembers else (None, None)
     return LearnedPolicy(model, observation, controller, memory, ids)

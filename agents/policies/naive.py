@@ -157,7 +157,7 @@ class NaiveMotion:
                 self._plan()
             kind, goal = self._queue.pop(0)
             if kind == "still":
-                self._still = int(goal)  # type: ignore[arg-type]
+                self._still = int(goal)
             else:
                 goal = np.asarray(goal)
                 self._segment = (self._pose.copy(), goal, self._duration(kind, self._pose, goal))

@@ -28,7 +28,13 @@ from gymnasium import spaces
 
 #: Keys the policy observes by default, in this order.
 POLICY_KEYS: tuple[str, ...] = (
-    "self_map", "objects", "body_moving", "touching", "joint_pos", "joint_vel", "ee_uv",
+    "self_map",
+    "objects",
+    "body_moving",
+    "touching",
+    "joint_pos",
+    "joint_vel",
+    "ee_uv",
 )
 #: Keys rescaled from their finite Box bounds to [-1, 1].
 _BOUNDED_KEYS = ("joint_pos", "joint_vel")
@@ -45,8 +51,9 @@ class ObservationMap:
     a wrapper; `PolicyObservation` is the same map as a gymnasium wrapper (see it for the arguments).
     """
 
-    def __init__(self, space: spaces.Space, keys: tuple[str, ...] | list[str] = POLICY_KEYS,
-                 map_pool: int = MAP_POOL) -> None:
+    def __init__(
+        self, space: spaces.Space, keys: tuple[str, ...] | list[str] = POLICY_KEYS, map_pool: int = MAP_POOL
+    ) -> None:
         if not isinstance(map_pool, int) or map_pool < 1:
             raise ValueError(f"PolicyObservation: map_pool must be a positive integer, got {map_pool!r}")
         self.map_pool = map_pool
@@ -73,7 +80,9 @@ class ObservationMap:
             elif key == "self_map" and map_pool > 1:
                 c, gh, gw = sub.shape
                 if gh % map_pool or gw % map_pool:
-                    raise ValueError(f"PolicyObservation: map_pool={map_pool} must divide the self map's {gh}x{gw} nodes")
+                    raise ValueError(
+                        f"PolicyObservation: map_pool={map_pool} must divide the self map's {gh}x{gw} nodes"
+                    )
                 out[key] = spaces.Box(0.0, 1.0, (c, gh // map_pool, gw // map_pool), np.float32)
             elif key == "ee_uv":
                 height, width = self._image_size(space)
@@ -94,9 +103,10 @@ class ObservationMap:
     def _image_size(space: spaces.Dict) -> tuple[int, int]:
         """(height, width) of the camera image, from the ``image`` key (the unit of ``ee_uv``)."""
         image = space.spaces.get("image")
-        if image is None or len(image.shape) != 3:
+        shape = None if image is None else image.shape
+        if shape is None or len(shape) != 3:
             raise ValueError("PolicyObservation: 'ee_uv' needs an 'image' key of shape (H, W, 3) to scale it")
-        return int(image.shape[0]), int(image.shape[1])
+        return int(shape[0]), int(shape[1])
 
     def observation(self, observation: dict[str, Any]) -> dict[str, np.ndarray]:
         """The policy's input for one observation of the wrapped env (fresh arrays, float32)."""
@@ -115,6 +125,7 @@ class ObservationMap:
                 offset, scale = self._scale[key]
                 value = (value - offset) / scale
             box = self.observation_space.spaces[key]
+            assert isinstance(box, spaces.Box)
             out[key] = np.clip(value, box.low, box.high).astype(np.float32)
         return out
 

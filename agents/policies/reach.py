@@ -41,9 +41,9 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
-
-from selfdisc_gym.agents.policies.controllers import PUSHED, Driver, DrivenPolicy, PushMemory, camera_model
+from selfdisc_gym.agents.policies.controllers import PUSHED, DrivenPolicy, Driver, PushMemory, camera_model
 from selfdisc_gym.agents.policies.hand import velocity_towards
+
 from selfdisc_gym.robot import N_JOINTS, hand_tip_fk
 from selfdisc_gym.scenes import TABLE_CENTER, TABLE_TOP, object_area_world
 
@@ -60,19 +60,27 @@ class ReachConfig:
     approach: float = 0.08  # m, the push starts this far before the object's centre; chosen (hand 8 cm wide)
     through: float = 0.06  # m, the push ends this far past the centre; chosen (pushes 6-12 cm)
     push_height: float = 0.015  # m, hand tip above the table while pushing: below every object's top; naive.py
-    travel_height: float = 0.16  # m, hand tip above the table while travelling: clears every object (the tallest, 12 cm); scenes.py
+    travel_height: float = (
+        0.16  # m, hand tip above the table while travelling: clears every object (the tallest, 12 cm); scenes.py
+    )
     travel_speed: float = 0.4  # m/s, lifted moves (the naive sweeps reach about 0.37 m/s); chosen
     push_speed: float = 0.25  # m/s, the push itself (the naive motion's hand speed); naive.py
     tolerance: float = 0.01  # m, a waypoint within this distance of the tip is reached; chosen
     slack_frames: int = 10  # frames a waypoint may take beyond its distance / speed before it is skipped; chosen
-    back_y: float = -0.24  # m, table frame: an object beyond this y is pushed back towards +y (stays in view to -0.35); measured
+    back_y: float = (
+        -0.24
+    )  # m, table frame: an object beyond this y is pushed back towards +y (stays in view to -0.35); measured
     margin: float = 0.06  # m, targets are clipped to the objects' area widened by this (reachable); hand_action.py
     wait_frames: int = 10  # frames an empty slot's option holds the arm still; chosen
     max_frames: int = 180  # frames an option may last at most (6 s), then the policy decides again; chosen
     stall_frames: int = 6  # frames over which a pushing hand must advance ... ; chosen
     stall_distance: float = 0.005  # m ... or it is stalled against something fixed and hops over it; chosen
     hop: float = 0.18  # m, a stalled push lifts and lowers this far on: an 8 cm block plus the 8 cm hand; chosen
-    rest: tuple[float, float, float] = (0.30, 0.45, 0.90)  # m, world: the hand out of the camera's view (0 arm pixels); measured
+    rest: tuple[float, float, float] = (
+        0.30,
+        0.45,
+        0.90,
+    )  # m, world: the hand out of the camera's view (0 arm pixels); measured
     roll: float = 0.0  # rad, wrist 3 during the options; chosen (the roll made little difference to trial pushes)
 
     def __post_init__(self) -> None:
@@ -81,8 +89,9 @@ class ReachConfig:
         if not 0 < self.push_height < self.travel_height:
             raise ValueError("ReachConfig: 0 < push_height < travel_height is required")
         if self.wait_frames < 1 or self.slack_frames < 0 or self.max_frames < 1 or self.stall_frames < 1:
-            raise ValueError("ReachConfig: wait_frames, max_frames and stall_frames >= 1 and slack_frames >= 0 "
-                             "are required")
+            raise ValueError(
+                "ReachConfig: wait_frames, max_frames and stall_frames >= 1 and slack_frames >= 0 are required"
+            )
         if self.hop <= 0 or self.stall_distance < 0:
             raise ValueError("ReachConfig: hop > 0 and stall_distance >= 0 are required")
 
@@ -101,8 +110,15 @@ class ReachOptions:
             moves and the speed per frame follow it.
     """
 
-    def __init__(self, unproject: Unproject, n_slots: int, config: ReachConfig | None = None,
-                 seed: int | None = None, *, dt: float) -> None:
+    def __init__(
+        self,
+        unproject: Unproject,
+        n_slots: int,
+        config: ReachConfig | None = None,
+        seed: int | None = None,
+        *,
+        dt: float,
+    ) -> None:
         if n_slots < 1:
             raise ValueError(f"ReachOptions: n_slots must be >= 1, got {n_slots}")
         if not dt > 0:
@@ -147,8 +163,9 @@ class ReachOptions:
         k = _option_index(option, self.n_options)
         rows = np.asarray(objects, dtype=np.float64)
         if rows.ndim != 2 or rows.shape[0] != self.n_slots or rows.shape[1] < 3:
-            raise ValueError(f"ReachOptions: objects must be ({self.n_slots}, 8) rows [valid, cx, cy, ...], "
-                             f"got shape {rows.shape}")
+            raise ValueError(
+                f"ReachOptions: objects must be ({self.n_slots}, 8) rows [valid, cx, cy, ...], got shape {rows.shape}"
+            )
         if not np.isfinite(rows[:, :3]).all():
             raise ValueError("ReachOptions: objects must be finite (valid, cx, cy are NaN or inf)")
         c = self.config
@@ -238,18 +255,24 @@ class ReachOptions:
         dist = float(np.linalg.norm(ahead))
         over = goal[:2] if dist <= c.hop else tip[:2] + ahead * (c.hop / dist)
         up = TABLE_TOP + c.travel_height
-        points = [(np.r_[tip[:2], up], c.travel_speed), (np.r_[over, up], c.travel_speed),
-                  (np.r_[over, goal[2]], c.travel_speed)]
+        points = [
+            (np.r_[tip[:2], up], c.travel_speed),
+            (np.r_[over, up], c.travel_speed),
+            (np.r_[over, goal[2]], c.travel_speed),
+        ]
         if dist > c.hop:
             points.append((goal[:3], speed))
         starts = [tip] + [p for p, _ in points[:-1]]
-        self._plan[:0] = [self._waypoint(a, b, v) for a, (b, v) in zip(starts, points)]
+        self._plan[:0] = [self._waypoint(a, b, v) for a, (b, v) in zip(starts, points, strict=True)]
 
 
 def _option_index(option: Any, n: int) -> int:
     a = np.asarray(option)
-    if a.size != 1 or not np.issubdtype(a.dtype, np.integer) and not (
-            np.issubdtype(a.dtype, np.floating) and float(a.reshape(-1)[0]).is_integer()):
+    if (
+        a.size != 1
+        or not np.issubdtype(a.dtype, np.integer)
+        and not (np.issubdtype(a.dtype, np.floating) and float(a.reshape(-1)[0]).is_integer())
+    ):
         raise ValueError(f"reach option must be one integer in [0, {n - 1}], got {option!r}")
     k = int(a.reshape(-1)[0])
     if not 0 <= k < n:
@@ -261,8 +284,15 @@ class RandomReach(DrivenPolicy):
     """Seeded callable ``obs -> action``: reach options chosen uniformly at random (the learned policy's
     control: the same options without the learned choice). ``obs`` is `SelfPerception`'s observation."""
 
-    def __init__(self, unproject: Unproject, n_slots: int, seed: int | None = None,
-                 config: ReachConfig | None = None, *, dt: float) -> None:
+    def __init__(
+        self,
+        unproject: Unproject,
+        n_slots: int,
+        seed: int | None = None,
+        config: ReachConfig | None = None,
+        *,
+        dt: float,
+    ) -> None:
         super().__init__(Driver(ReachOptions(unproject, n_slots, config, seed, dt=dt)))
         self.options = self.driver.controller
         self.rng = np.random.default_rng(seed)

@@ -45,14 +45,17 @@ SLOT_COLUMNS = ("pushed",)
 def _check_space(observation_space: gym.Space, action_space: gym.Space | None = None) -> tuple[int, int]:
     """(K, row length) of the object table; raises ValueError when the spaces do not fit the policy."""
     if not isinstance(observation_space, spaces.Dict) or OBJECTS not in observation_space.spaces:
-        raise ValueError(f"SlotPolicy: the observation must be a Dict with an {OBJECTS!r} table (K, F); "
-                         f"got {observation_space}")
+        raise ValueError(
+            f"SlotPolicy: the observation must be a Dict with an {OBJECTS!r} table (K, F); got {observation_space}"
+        )
     shape = observation_space.spaces[OBJECTS].shape
     if shape is None or len(shape) != 2:
         raise ValueError(f"SlotPolicy: {OBJECTS!r} must have shape (K, F), got {shape}")
     k, f = int(shape[0]), int(shape[1])
     if action_space is not None and not (isinstance(action_space, spaces.Discrete) and int(action_space.n) == k + 1):
-        raise ValueError(f"SlotPolicy: the action must be Discrete({k + 1}) (K slots and the sweep), got {action_space}")
+        raise ValueError(
+            f"SlotPolicy: the action must be Discrete({k + 1}) (K slots and the sweep), got {action_space}"
+        )
     return k, f
 
 
@@ -66,9 +69,11 @@ class SlotExtractor(BaseFeaturesExtractor):
         self.columns = tuple(key for key in SLOT_COLUMNS if key in sub)
         for key in self.columns:
             if sub[key].shape != (k,):
-                raise ValueError(f"SlotPolicy: {key!r} must have shape ({k},), one entry per slot, got {sub[key].shape}")
+                raise ValueError(
+                    f"SlotPolicy: {key!r} must have shape ({k},), one entry per slot, got {sub[key].shape}"
+                )
         self.rest_keys = tuple(sorted(key for key in sub if key != OBJECTS and key not in self.columns))
-        rest = sum(int(np.prod(sub[key].shape)) for key in self.rest_keys)
+        rest = sum(int(np.prod(sub[key].shape or ())) for key in self.rest_keys)
         row = f + len(self.columns)
         super().__init__(observation_space, features_dim=k * row + rest)
         self.n_slots, self.slot_dim, self.context_dim = k, row, rest
@@ -82,13 +87,16 @@ class SlotExtractor(BaseFeaturesExtractor):
 class SlotScorer(nn.Module):
     """SB3's ``mlp_extractor`` for `SlotPolicy`: ``forward_actor`` gives the K + 1 option logits."""
 
-    def __init__(self, n_slots: int, slot_dim: int, context_dim: int, hidden: int = 64,
-                 value_arch: tuple[int, ...] = (128, 128)) -> None:
+    def __init__(
+        self, n_slots: int, slot_dim: int, context_dim: int, hidden: int = 64, value_arch: tuple[int, ...] = (128, 128)
+    ) -> None:
         super().__init__()
         self.n_slots, self.slot_dim = n_slots, slot_dim
         self.context = nn.Sequential(nn.Linear(context_dim, hidden), nn.Tanh()) if context_dim else None
         c = hidden if context_dim else 0
-        self.slot_hidden = nn.Sequential(nn.Linear(slot_dim + c, hidden), nn.Tanh(), nn.Linear(hidden, hidden), nn.Tanh())
+        self.slot_hidden = nn.Sequential(
+            nn.Linear(slot_dim + c, hidden), nn.Tanh(), nn.Linear(hidden, hidden), nn.Tanh()
+        )
         self.slot_score = nn.Linear(hidden, 1)
         self.sweep_score = nn.Sequential(nn.Linear(c + hidden, hidden), nn.Tanh(), nn.Linear(hidden, 1))
         layers: list[nn.Module] = []
@@ -106,7 +114,7 @@ class SlotScorer(nn.Module):
     def forward_actor(self, features: torch.Tensor) -> torch.Tensor:
         k, f = self.n_slots, self.slot_dim
         slots = features[:, : k * f].reshape(-1, k, f)
-        rest = features[:, k * f:]
+        rest = features[:, k * f :]
         if self.context is not None:
             ctx = self.context(rest)
             inputs = torch.cat([slots, ctx.unsqueeze(1).expand(-1, k, -1)], dim=2)
@@ -128,29 +136,48 @@ class SlotPolicy(MultiInputActorCriticPolicy):
     value MLP (its ``pi`` entry is not used: the actor is the scorer).
     """
 
-    def __init__(self, observation_space: spaces.Dict, action_space: spaces.Discrete, lr_schedule: Any,
-                 hidden: int = 64, **kwargs: Any) -> None:
+    def __init__(
+        self,
+        observation_space: spaces.Dict,
+        action_space: spaces.Discrete,
+        lr_schedule: Any,
+        hidden: int = 64,
+        **kwargs: Any,
+    ) -> None:
         _check_space(observation_space, action_space)
         self.hidden = int(hidden)
         kwargs.setdefault("features_extractor_class", SlotExtractor)
         super().__init__(observation_space, action_space, lr_schedule, **kwargs)
 
     def _build_mlp_extractor(self) -> None:
-        arch = self.net_arch.get("vf", [128, 128]) if isinstance(self.net_arch, dict) else list(self.net_arch or [128, 128])
+        arch = (
+            self.net_arch.get("vf", [128, 128])
+            if isinstance(self.net_arch, dict)
+            else list(self.net_arch or [128, 128])
+        )
         ext = self.features_extractor
         if not isinstance(ext, SlotExtractor):
             raise ValueError(f"SlotPolicy needs SlotExtractor features, got {type(ext).__name__}")
-        self.mlp_extractor = SlotScorer(ext.n_slots, ext.slot_dim, ext.context_dim, self.hidden, tuple(arch))
+        # SB3 types mlp_extractor as its MlpExtractor; SlotScorer has the same interface
+        self.mlp_extractor = SlotScorer(  # type: ignore[assignment]
+            ext.n_slots, ext.slot_dim, ext.context_dim, self.hidden, tuple(arch)
+        )
 
     def _build(self, lr_schedule: Any) -> None:
         super()._build(lr_schedule)
         # the scorer's logits are the action's logits: no extra linear layer on top
         self.action_net = nn.Identity()
         if self.ortho_init:  # small initial logits (a near-uniform first policy), as SB3 does for its action_net
-            for layer in (self.mlp_extractor.slot_score, self.mlp_extractor.sweep_score[-1]):
+            scorer = self.mlp_extractor
+            assert isinstance(scorer, SlotScorer)
+            last = scorer.sweep_score[-1]
+            assert isinstance(last, nn.Linear)
+            for layer in (scorer.slot_score, last):
                 nn.init.orthogonal_(layer.weight, gain=0.01)
                 nn.init.zeros_(layer.bias)
-        self.optimizer = self.optimizer_class(self.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs)
+        self.optimizer = self.optimizer_class(  # type: ignore[call-arg]  # SB3 passes lr to its optimizer class
+            self.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs
+        )
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()

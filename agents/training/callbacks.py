@@ -16,14 +16,13 @@ import json
 import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import gymnasium as gym
 import numpy as np
-from stable_baselines3.common.callbacks import BaseCallback
-
 from selfdisc_gym.agents.policies.controllers import HeldAction
 from selfdisc_gym.agents.policies.learned import LearnedPolicy
+from stable_baselines3.common.callbacks import BaseCallback
 
 #: Info key under which the perception wrapper may report its intrinsic reward terms (a dict name -> value).
 REWARD_TERMS_KEYS = ("intrinsic_terms", "reward_terms")
@@ -34,7 +33,7 @@ def _reward_terms(info: dict) -> dict[str, float]:
     for key in REWARD_TERMS_KEYS:
         terms = info.get(key)
         if isinstance(terms, dict):
-            return {str(k): float(v) for k, v in terms.items() if np.isscalar(v)}
+            return {str(k): float(cast(Any, v)) for k, v in terms.items() if np.isscalar(v)}
     return {}
 
 
@@ -167,7 +166,9 @@ class DiscoveryEvalCallback(BaseCallback):
         if not episodes:
             raise ValueError("DiscoveryEvalCallback: episodes must hold at least one (scene, seed) pair")
         if max_steps < 1 or eval_freq < 1:
-            raise ValueError(f"DiscoveryEvalCallback: max_steps and eval_freq must be >= 1, got {max_steps}, {eval_freq}")
+            raise ValueError(
+                f"DiscoveryEvalCallback: max_steps and eval_freq must be >= 1, got {max_steps}, {eval_freq}"
+            )
         self.make_env = make_env
         self.episodes = [(str(s), int(k)) for s, k in episodes]
         self.max_steps = int(max_steps)

@@ -20,7 +20,6 @@ from typing import Any, SupportsFloat
 
 import gymnasium as gym
 import numpy as np
-
 from selfdisc_gym.agents.evaluation.metrics import DiscoveryTracker
 
 #: Info keys too large to send through a worker's pipe every step.
@@ -57,7 +56,9 @@ class DiscoveryLog(gym.Wrapper):
         self._steps += 1
         for key in ("seg", "perception"):
             if key not in info:
-                raise ValueError(f"DiscoveryLog: info lacks {key!r}; expected SelfDiscover ground truth under SelfPerception")
+                raise ValueError(
+                    f"DiscoveryLog: info lacks {key!r}; expected SelfDiscover ground truth under SelfPerception"
+                )
         self.tracker.update(self._steps, info["perception"].get("protoobjects", []), np.asarray(info["seg"]))
         return obs, reward, terminated, truncated, self._finish(info)
 

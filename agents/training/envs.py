@@ -20,9 +20,15 @@ from typing import Any, SupportsFloat
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
-
 from selfdisc_gym.agents.policies.actions import make_controller
-from selfdisc_gym.agents.policies.controllers import PUSHED, Controller, Driver, PushMemory, perception_ids
+from selfdisc_gym.agents.policies.controllers import (
+    PUSHED,
+    Controller,
+    Driver,
+    PushMemory,
+    object_slots,
+    perception_ids,
+)
 from selfdisc_gym.agents.policies.observation import POLICY_KEYS, PolicyObservation
 from selfdisc_gym.agents.training.discovery import DiscoveryLog
 from selfdisc_gym.agents.training.scenes import SceneSampler
@@ -78,7 +84,7 @@ class ControllerAction(gym.Wrapper):
             if not isinstance(space, spaces.Dict) or "objects" not in space.spaces:
                 raise ValueError("ControllerAction: remembering pushes needs SelfPerception's 'objects'")
             memory, ids = PushMemory(), perception_ids(env)
-            k = space.spaces["objects"].shape[0]
+            k = object_slots(space)
             self.observation_space = spaces.Dict({**space.spaces, PUSHED: spaces.Box(0.0, 1.0, (k,), np.float32)})
         self.driver = Driver(controller, memory, ids)
         self.action_space = controller.decision_space
@@ -142,14 +148,20 @@ class SelfDiscoverFactory:
         return SelfPerception(env, config=self.perception, intrinsic_weight=self.intrinsic_weight)
 
 
-def policy_env(base: gym.Env, action: str = "joint", keys: Sequence[str] = POLICY_KEYS,
-               action_repeat: int = 1) -> gym.Env:
+def policy_env(
+    base: gym.Env, action: str = "joint", keys: Sequence[str] = POLICY_KEYS, action_repeat: int = 1
+) -> gym.Env:
     """Stack the logging, the action space and the policy's observation on a perception-wrapped env."""
     return PolicyObservation(controlled(DiscoveryLog(base), action, action_repeat), keys=tuple(keys))
 
 
-def _worker_env(factory: Callable[[], gym.Env], action_repeat: int = 1, action: str = "joint",
-                monitor: bool = True, keys: Sequence[str] = POLICY_KEYS) -> gym.Env:
+def _worker_env(
+    factory: Callable[[], gym.Env],
+    action_repeat: int = 1,
+    action: str = "joint",
+    monitor: bool = True,
+    keys: Sequence[str] = POLICY_KEYS,
+) -> gym.Env:
     """Worker entry point: limit native threads, build the env, add SB3's Monitor."""
     try:
         import cv2
@@ -165,18 +177,27 @@ def _worker_env(factory: Callable[[], gym.Env], action_repeat: int = 1, action: 
     return env
 
 
-def make_vec_env(factory: Callable[[], gym.Env], n_envs: int, action_repeat: int = 1, action: str = "joint",
-                 keys: Sequence[str] = POLICY_KEYS) -> Any:
+def make_vec_env(
+    factory: Callable[[], gym.Env],
+    n_envs: int,
+    action_repeat: int = 1,
+    action: str = "joint",
+    keys: Sequence[str] = POLICY_KEYS,
+) -> Any:
     """`SubprocVecEnv` of ``n_envs`` workers (forkserver), or an in-process `DummyVecEnv` for one."""
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
     if n_envs < 1:
         raise ValueError(f"n_envs must be >= 1, got {n_envs}")
-    fns = [functools.partial(_worker_env, factory, action_repeat, action, keys=tuple(keys)) for _ in range(n_envs)]
+    fns: list[Callable[[], gym.Env]] = [
+        functools.partial(_worker_env, factory, action_repeat, action, keys=tuple(keys)) for _ in range(n_envs)
+    ]
     return DummyVecEnv(fns) if n_envs == 1 else SubprocVecEnv(fns)
 
 
-def policy_env_from(factory: Callable[[], gym.Env], action: str = "joint", keys: Sequence[str] = POLICY_KEYS) -> gym.Env:
+def policy_env_from(
+    factory: Callable[[], gym.Env], action: str = "joint", keys: Sequence[str] = POLICY_KEYS
+) -> gym.Env:
     """The training-time evaluation env: ``factory()`` with `DiscoveryLog`, the action space (one frame per
     joint or hand decision: the evaluated policy holds its decisions itself) and `PolicyObservation`."""
     return policy_env(factory(), action, keys)

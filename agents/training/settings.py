@@ -13,8 +13,9 @@ from typing import Any
 
 from selfdisc_gym.agents.fields import command_line, float_pairs, integers, literal_pair, names, option
 from selfdisc_gym.agents.policies.actions import ACTIONS
-from selfdisc_gym.agents.policies.observation import POLICY_KEYS
 from selfdisc_gym.agents.policies.controllers import PUSHED
+from selfdisc_gym.agents.policies.observation import POLICY_KEYS
+
 from selfdisc_gym.scenes import PAPER_SCENE_NAMES
 
 #: Default split: train on sampled layouts and half the paper scenes ...
@@ -52,8 +53,13 @@ HYPERPARAMS: dict[str, dict[str, Any]] = {
 #: Overrides of HYPERPARAMS for the reach options: a decision is a whole push (about 2-4 s), so an
 #: update needs fewer decisions, the horizon is a few decisions, and the 7-way choice keeps some entropy.
 ACTION_HYPERPARAMS: dict[str, dict[str, Any]] = {
-    "reach": {"n_steps": 64, "batch_size": 64, "gamma": 0.9, "ent_coef": 0.01,
-              "policy_kwargs": {"net_arch": {"pi": [128, 128], "vf": [128, 128]}}},
+    "reach": {
+        "n_steps": 64,
+        "batch_size": 64,
+        "gamma": 0.9,
+        "ent_coef": 0.01,
+        "policy_kwargs": {"net_arch": {"pi": [128, 128], "vf": [128, 128]}},
+    },
 }
 
 
@@ -80,38 +86,61 @@ class TrainSettings:
     ``selfdisc train`` (its help below)."""
 
     algo: str = option("ppo", "RL algorithm", choices=sorted(HYPERPARAMS))
-    timesteps: int = option(2_000, "policy decisions over all workers (SB3 timesteps; a reach option is ~60-150 "
-                                   "frames, a joint or hand decision action-repeat frames)")
+    timesteps: int = option(
+        2_000,
+        "policy decisions over all workers (SB3 timesteps; a reach option is ~60-150 "
+        "frames, a joint or hand decision action-repeat frames)",
+    )
     seed: int = option(0, "seed of the learner and the workers (worker i gets seed + i)")
     out: Path = option(Path("runs/train"), "output directory")
-    scenes: tuple[str, ...] = option(TRAIN_SCENES, "training scenes, comma-separated; one is drawn per episode",
-                                     parse=names)
+    scenes: tuple[str, ...] = option(
+        TRAIN_SCENES, "training scenes, comma-separated; one is drawn per episode", parse=names
+    )
     n_envs: int = option(2, "SubprocVecEnv workers (1: an in-process DummyVecEnv)")
     episode_steps: int = option(450, "training episode length in frames (the evaluation uses 900)")
-    action_repeat: int = option(5, "frames each joint or hand decision is held (6 Hz at 5); reach options are "
-                                   "already extended in time")
-    action: str = option("reach", "reach options on the working memory's protoobjects (policies/reach.py), hand "
-                                  "targets (policies/hand.py) or joint velocities", choices=ACTIONS)
-    policy_net: str = option("mlp", "policy network: SB3's MLP (mlp), or one scorer shared by the working memory's "
-                                    "slots that also observes its pushes (slot, policies/slot.py; reach options "
-                                    "with PPO); docs/TRAINING.md", choices=POLICY_NETS)
-    eval_scenes: tuple[str, ...] = option(EVAL_SCENES, "held-out scenes of the training-time evaluation",
-                                          parse=names)
-    eval_seeds: tuple[int, ...] = option(EVAL_SEEDS, "held-out seeds of the training-time evaluation",
-                                         parse=integers)
+    action_repeat: int = option(
+        5, "frames each joint or hand decision is held (6 Hz at 5); reach options are already extended in time"
+    )
+    action: str = option(
+        "reach",
+        "reach options on the working memory's protoobjects (policies/reach.py), hand "
+        "targets (policies/hand.py) or joint velocities",
+        choices=ACTIONS,
+    )
+    policy_net: str = option(
+        "mlp",
+        "policy network: SB3's MLP (mlp), or one scorer shared by the working memory's "
+        "slots that also observes its pushes (slot, policies/slot.py; reach options "
+        "with PPO); docs/TRAINING.md",
+        choices=POLICY_NETS,
+    )
+    eval_scenes: tuple[str, ...] = option(EVAL_SCENES, "held-out scenes of the training-time evaluation", parse=names)
+    eval_seeds: tuple[int, ...] = option(EVAL_SEEDS, "held-out seeds of the training-time evaluation", parse=integers)
     eval_steps: int = option(300, "steps per held-out evaluation episode (stops once all are discovered)")
     eval_freq: int = option(1_000, "decisions between held-out evaluations, 0 = only at the end")
     checkpoint_freq: int = option(1_000, "decisions between checkpoints")
     intrinsic_weight: float = option(1.0, "weight of the intrinsic reward (SelfPerception's intrinsic_weight)")
     reward_terms: tuple[str, ...] | None = option(
-        ("usable_info", "certain_bonus"), "intrinsic terms to switch on, the others off, or 'wrapper' for the "
-        "wrapper's own switches; docs/TRAINING.md ablation", parse=_reward_terms, show=_show_terms)
-    reward_weights: tuple[tuple[str, float], ...] = option((), "term=weight overrides, comma-separated",
-                                                           parse=float_pairs, show=lambda v: ",".join(
-                                                               f"{k}={w}" for k, w in v))
+        ("usable_info", "certain_bonus"),
+        "intrinsic terms to switch on, the others off, or 'wrapper' for the "
+        "wrapper's own switches; docs/TRAINING.md ablation",
+        parse=_reward_terms,
+        show=_show_terms,
+    )
+    reward_weights: tuple[tuple[str, float], ...] = option(
+        (),
+        "term=weight overrides, comma-separated",
+        parse=float_pairs,
+        show=lambda v: ",".join(f"{k}={w}" for k, w in v),
+    )
     hyperparams: tuple[tuple[str, Any], ...] = option(
-        (), "hyperparameter override name=value (a Python literal) of HYPERPARAMS[algo]; repeat for several",
-        parse=literal_pair, name="--hp", repeat=True, show=_show_hyperparam)
+        (),
+        "hyperparameter override name=value (a Python literal) of HYPERPARAMS[algo]; repeat for several",
+        parse=literal_pair,
+        name="--hp",
+        repeat=True,
+        show=_show_hyperparam,
+    )
     torch_threads: int = option(1, "torch threads of the learner (the workers take the other cores)")
     progress_bar: bool = option(True, "no progress bar", flag="--no-progress")
     verbose: int = option(0, "SB3 verbosity")
@@ -127,17 +156,16 @@ def perception_config(settings: TrainSettings) -> Any:
     return apply_reward_overrides(PerceptionConfig(), settings.reward_terms, dict(settings.reward_weights))
 
 
-
-
-
 def policy_net(settings: TrainSettings) -> str:
     """The policy network ``settings`` resolves to: "slot" or "mlp"."""
     if settings.policy_net not in POLICY_NETS:
         raise ValueError(f"policy_net must be one of {list(POLICY_NETS)}, got {settings.policy_net!r}")
     net = settings.policy_net
     if net == "slot" and (settings.action != "reach" or settings.algo != "ppo"):
-        raise ValueError("policy_net 'slot' scores reach options with PPO: it needs --action reach and --algo ppo, "
-                         f"got --action {settings.action} --algo {settings.algo}")
+        raise ValueError(
+            "policy_net 'slot' scores reach options with PPO: it needs --action reach and --algo ppo, "
+            f"got --action {settings.action} --algo {settings.algo}"
+        )
     return net
 
 

@@ -30,11 +30,18 @@ from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
-
 from selfdisc_gym.agents.policies.actions import controller_config
 from selfdisc_gym.agents.training.envs import SelfDiscoverFactory, make_vec_env, policy_env_from
-from selfdisc_gym.agents.training.settings import (TrainSettings, jsonable, command_for, frames_per_action,
-                                                   hyperparams_for, perception_config, policy_class, policy_keys)
+from selfdisc_gym.agents.training.settings import (
+    TrainSettings,
+    command_for,
+    frames_per_action,
+    hyperparams_for,
+    jsonable,
+    perception_config,
+    policy_class,
+    policy_keys,
+)
 
 
 def train(
@@ -51,15 +58,16 @@ def train(
         eval_factory: builds the held-out evaluation env (default: the same with ``eval_steps``).
     """
     import torch
+    from selfdisc_gym.agents.training.callbacks import DiscoveryEvalCallback, RewardPartsCallback
     from stable_baselines3 import PPO, SAC
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
-
-    from selfdisc_gym.agents.training.callbacks import DiscoveryEvalCallback, RewardPartsCallback
 
     if settings.timesteps < 1:
         raise ValueError(f"timesteps must be >= 1, got {settings.timesteps}")
     if settings.episode_steps < 1 or settings.eval_steps < 1:
-        raise ValueError(f"episode_steps and eval_steps must be >= 1, got {settings.episode_steps}, {settings.eval_steps}")
+        raise ValueError(
+            f"episode_steps and eval_steps must be >= 1, got {settings.episode_steps}, {settings.eval_steps}"
+        )
     params = hyperparams_for(settings)
     torch.set_num_threads(max(1, settings.torch_threads))
     out = Path(settings.out)
@@ -68,7 +76,9 @@ def train(
     if factory is None:
         factory = SelfDiscoverFactory(settings.scenes, settings.episode_steps, perception, settings.intrinsic_weight)
     if eval_factory is None:
-        eval_factory = SelfDiscoverFactory(settings.eval_scenes, settings.eval_steps, perception, settings.intrinsic_weight)
+        eval_factory = SelfDiscoverFactory(
+            settings.eval_scenes, settings.eval_steps, perception, settings.intrinsic_weight
+        )
 
     algo_class = {"ppo": PPO, "sac": SAC}[settings.algo]
     policy = policy_class(settings)
@@ -134,4 +144,3 @@ def train(
     }
     (out / "train.json").write_text(json.dumps(summary, indent=1))
     return summary
-

@@ -8,7 +8,6 @@ import shlex
 from pathlib import Path
 
 import pytest
-
 from selfdisc_gym.agents.cli import build_parser
 from selfdisc_gym.agents.cli.options import settings_from
 from selfdisc_gym.agents.evaluation.evaluate import EvalSettings
@@ -24,15 +23,22 @@ def _parse(argv: list[str]) -> argparse.Namespace:
 def test_every_settings_field_is_an_option_with_its_default(command: str, cls: type) -> None:
     args = _parse([command])
     assert settings_from(cls, args) == cls()
-    parser_help = build_parser()._subparsers._group_actions[0].choices[command].format_help()  # type: ignore[union-attr]
+    parser_help = build_parser()._subparsers._group_actions[0].choices[command].format_help()
     for f in dataclasses.fields(cls):
         assert (f.metadata.get("flag") or option_name(f)) in parser_help, f.name
 
 
 def test_train_options_parse_into_the_settings_and_command_for_reproduces_them() -> None:
-    settings = TrainSettings(timesteps=64, out=Path("x/y"), scenes=("random", "paper-2"), eval_seeds=(3, 4),
-                             reward_terms=None, reward_weights=(("usable_info", 0.5),),
-                             hyperparams=(("n_steps", 64), ("policy_kwargs", {"net_arch": [8]})), progress_bar=False)
+    settings = TrainSettings(
+        timesteps=64,
+        out=Path("x/y"),
+        scenes=("random", "paper-2"),
+        eval_seeds=(3, 4),
+        reward_terms=None,
+        reward_weights=(("usable_info", 0.5),),
+        hyperparams=(("n_steps", 64), ("policy_kwargs", {"net_arch": [8]})),
+        progress_bar=False,
+    )
     line = command_for(settings)
     assert line.startswith("selfdisc train ") and "--no-progress" in line and line.count("--hp") == 2
     assert settings_from(TrainSettings, _parse(shlex.split(line)[1:])) == settings

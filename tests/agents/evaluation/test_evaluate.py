@@ -11,7 +11,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from selfdisc_gym.agents import cli
 from selfdisc_gym.agents.evaluation.episode import EpisodeScorer
 from selfdisc_gym.agents.evaluation.evaluate import parse_policies, parse_scenes, parse_seeds
@@ -19,8 +18,13 @@ from selfdisc_gym.agents.evaluation.metrics import confusion_rows
 from selfdisc_gym.agents.evaluation.report import aggregate
 
 STEPS = 60
-FIGURES = ["fig2_arm_moving.png", "fig3_self_usable.png", "fig4_discovery.png", "fig5_self_detection.png",
-           "fig6_illusion.png"]
+FIGURES = [
+    "fig2_arm_moving.png",
+    "fig3_self_usable.png",
+    "fig4_discovery.png",
+    "fig5_self_detection.png",
+    "fig6_illusion.png",
+]
 
 
 def _eval(out: Path, *extra: str) -> int:
@@ -38,6 +42,7 @@ def _results(out: Path) -> dict:
     return json.loads((out / "results.json").read_text())
 
 
+@pytest.mark.slow
 def test_eval_writes_results_runs_and_figures(eval_out: Path) -> None:
     assert (eval_out / "results.md").read_text().startswith("# Results")
     for key in ("paper-1__s0__naive", "illusion__s0__naive"):
@@ -50,6 +55,7 @@ def test_eval_writes_results_runs_and_figures(eval_out: Path) -> None:
     assert "60.59" in md and "one frame per second" in md  # the paper's figure beside ours, and the 1 Hz table
 
 
+@pytest.mark.slow
 def test_results_json_has_the_architecture_schema(eval_out: Path) -> None:
     r = _results(eval_out)
     for lvl in ("visual_field", "top_down", "protoobject"):
@@ -77,6 +83,7 @@ def test_results_json_has_the_architecture_schema(eval_out: Path) -> None:
         assert r["layers"][lvl]["out"]["out"] == pytest.approx(rows["out"]["out"])
 
 
+@pytest.mark.slow
 def test_resume_skips_saved_runs_and_reproduces_the_results(eval_out: Path) -> None:
     run_file = eval_out / "runs" / "paper-1__s0__naive.json"
     before = run_file.read_bytes(), os.stat(run_file).st_mtime_ns
@@ -88,6 +95,7 @@ def test_resume_skips_saved_runs_and_reproduces_the_results(eval_out: Path) -> N
     assert after["layers"] == first["layers"] and after["discovery"] == first["discovery"]
 
 
+@pytest.mark.slow
 def test_same_seed_gives_the_same_scores(eval_out: Path, tmp_path: Path) -> None:
     assert _eval(tmp_path, "--no-illusion") == 0
     a = json.loads((eval_out / "runs" / "paper-1__s0__naive.json").read_text())
@@ -110,14 +118,26 @@ def test_bad_arguments_raise_value_errors_naming_the_option(tmp_path: Path) -> N
     assert parse_seeds("3") == [0, 1, 2] and parse_seeds("7,") == [7]
     model = tmp_path / "a.zip"
     model.write_bytes(b"")
-    assert parse_policies(f"naive,random,{model}") == [("naive", "naive"), ("random", "random"),
-                                                       ("learned", str(model))]
+    assert parse_policies(f"naive,random,{model}") == [
+        ("naive", "naive"),
+        ("random", "random"),
+        ("learned", str(model)),
+    ]
 
 
 def _info(seg: np.ndarray, p: np.ndarray, moving: bool) -> dict:
-    return {"seg": seg, "arm_moving": moving, "touching": [],
-            "perception": {"pixel_self": p, "pixel_self_visual": p, "p_body_moving": 0.5, "p_touch": 0.0,
-                           "protoobjects": []}}
+    return {
+        "seg": seg,
+        "arm_moving": moving,
+        "touching": [],
+        "perception": {
+            "pixel_self": p,
+            "pixel_self_visual": p,
+            "p_body_moving": 0.5,
+            "p_touch": 0.0,
+            "protoobjects": [],
+        },
+    }
 
 
 def test_report_averages_rows_over_runs_and_samples_one_frame_per_second() -> None:
@@ -145,6 +165,7 @@ def test_report_averages_rows_over_runs_and_samples_one_frame_per_second() -> No
     assert res["discovery"]["total"] == 0 and res["discovery"]["rate"] is None
 
 
+@pytest.mark.slow
 def test_demo_writes_a_video_a_summary_and_an_account(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     assert cli.main(["demo", "--steps", "45", "--out", str(tmp_path)]) == 0
     videos = [p for p in tmp_path.iterdir() if p.name.startswith("demo.")]
@@ -158,8 +179,13 @@ def test_discovery_curve_pools_usable_objects_over_runs() -> None:
     from selfdisc_gym.agents.pictures.plots import discovery_curve
 
     runs = [
-        {"objects": [{"usable": True, "discovered_step": 3}, {"usable": True, "discovered_step": None},
-                     {"usable": False, "discovered_step": None}]},
+        {
+            "objects": [
+                {"usable": True, "discovered_step": 3},
+                {"usable": True, "discovered_step": None},
+                {"usable": False, "discovered_step": None},
+            ]
+        },
         {"objects": [{"usable": True, "discovered_step": 5}]},
     ]
     curve = discovery_curve(runs, 6)
@@ -174,8 +200,9 @@ def test_resume_keys_a_saved_run_to_the_model_file_that_made_it(tmp_path: Path) 
     model = tmp_path / "model.zip"
     model.write_bytes(b"first model")
     run = tmp_path / "run.json"
-    run.write_text(json.dumps({"policy_spec": str(model), "steps_requested": 30,
-                               "policy_digest": policy_digest(str(model))}))
+    run.write_text(
+        json.dumps({"policy_spec": str(model), "steps_requested": 30, "policy_digest": policy_digest(str(model))})
+    )
     assert _load_done(str(run), str(model), 30, False, policy_digest(str(model))) is not None
     model.write_bytes(b"another model, same path")
     assert _load_done(str(run), str(model), 30, False, policy_digest(str(model))) is None  # re-run, not resumed

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from selfdisc_gym.agents.evaluation.metrics import (
     OUT,
     SELF,
@@ -23,8 +22,15 @@ from selfdisc_gym.agents.evaluation.metrics import (
 
 
 def _po(slot: int, mask: np.ndarray, p_self: float, p_usable: float = 0.1, pid: int | None = None) -> dict:
-    return {"slot": slot, "id": slot if pid is None else pid, "mask": mask, "p_self": p_self,
-            "p_usable": p_usable, "p_moving": 0.0, "bbox": (0, 0, 1, 1)}
+    return {
+        "slot": slot,
+        "id": slot if pid is None else pid,
+        "mask": mask,
+        "p_self": p_self,
+        "p_usable": p_usable,
+        "p_moving": 0.0,
+        "bbox": (0, 0, 1, 1),
+    }
 
 
 def test_classify_uses_strict_thresholds_point6_and_point4() -> None:

@@ -6,13 +6,13 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
-
-import selfdisc_gym  # noqa: F401  (registers SelfDiscover-v0)
 from selfdisc_gym.agents.policies import make_policy
 from selfdisc_gym.agents.policies.controllers import control_period
 from selfdisc_gym.agents.policies.hand import HandTarget
 from selfdisc_gym.agents.policies.naive import NaiveConfig, NaiveMotion
 from selfdisc_gym.agents.policies.reach import ReachConfig, ReachOptions
+
+import selfdisc_gym  # noqa: F401  (registers SelfDiscover-v0)
 from selfdisc_gym.robot import HOME, JOINT_LOWER, JOINT_UPPER, VELOCITY_LIMITS, hand_tip_fk
 from selfdisc_gym.scenes import TABLE_CENTER
 
@@ -75,7 +75,7 @@ def _push(dt: float) -> tuple[float, float]:
         q = _track(q, options.act({"joint_pos": q}), dt)
         speeds.append(np.linalg.norm(hand_tip_fk(q) - tip) / dt)
         frames += 1
-    return frames * dt, max(speeds)
+    return frames * dt, float(max(speeds))
 
 
 def test_a_reach_option_keeps_its_speed_and_length_in_seconds_at_60_hz() -> None:

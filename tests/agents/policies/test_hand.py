@@ -11,6 +11,7 @@ DT = 1.0 / 30.0
 
 def test_hand_target_action_maps_corners_to_the_widened_object_area() -> None:
     from selfdisc_gym.agents.policies.hand import HandTargetConfig, target_pose
+
     from selfdisc_gym.scenes import OBJECT_AREA, TABLE_TOP, table_to_world
 
     c = HandTargetConfig()
@@ -27,6 +28,7 @@ def test_hand_target_action_maps_corners_to_the_widened_object_area() -> None:
 
 def test_hand_target_velocity_moves_the_tip_towards_the_target_at_the_speed_limit() -> None:
     from selfdisc_gym.agents.policies.hand import HandTargetConfig, hand_target_velocity, target_pose
+
     from selfdisc_gym.robot import HOME, VELOCITY_LIMITS, hand_tip_fk
 
     c = HandTargetConfig()

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from selfdisc_gym.agents.policies.naive import NaiveMotion, RandomMotion
+
 from selfdisc_gym.robot import HOME, JOINT_LOWER, JOINT_UPPER, SHOULDER, VELOCITY_LIMITS, hand_tip_fk
 from selfdisc_gym.scenes import OBJECT_AREA, TABLE_TOP, table_to_world
 

@@ -7,12 +7,12 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import pytest
-
-import selfdisc_gym  # noqa: F401  (registers SelfDiscover-v0)
 from selfdisc_gym.agents.policies.controllers import Controller, PushMemory
 from selfdisc_gym.agents.policies.learned import LearnedPolicy
 from selfdisc_gym.agents.policies.reach import ReachConfig, ReachOptions, camera_unproject
 from selfdisc_gym.agents.training.envs import controlled
+
+import selfdisc_gym  # noqa: F401  (registers SelfDiscover-v0)
 from selfdisc_gym.robot import hand_tip_fk
 from selfdisc_gym.scenes import TABLE_CENTER, TABLE_TOP
 
@@ -39,7 +39,7 @@ def test_unproject_inverts_the_projection_on_a_horizontal_plane(env: Any) -> Non
     camera = env.unwrapped.camera
     rng = np.random.default_rng(0)
     pts = np.c_[rng.uniform(0.35, 0.75, 20), rng.uniform(-0.2, 0.35, 20), rng.uniform(0.70, 0.80, 20)]
-    for p, uv in zip(pts, camera.project(pts)):
+    for p, uv in zip(pts, camera.project(pts), strict=False):
         np.testing.assert_allclose(camera.unproject(uv, p[2]), p[:2], atol=1e-9)
 
 
@@ -202,6 +202,7 @@ def test_learned_policy_decides_once_per_option_and_outputs_joint_velocities(env
     wrapped.close()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("net", ["mlp", "slot"])
 def test_selfdisc_train_on_reach_options_saves_a_policy_that_replays_them(tmp_path: Any, net: str) -> None:
     from selfdisc_gym.agents.cli import main
@@ -209,10 +210,38 @@ def test_selfdisc_train_on_reach_options_saves_a_policy_that_replays_them(tmp_pa
     from selfdisc_gym.wrappers import SelfPerception
 
     out = tmp_path / "reach"
-    code = main(["train", "--action", "reach", "--policy-net", net, "--timesteps", "16", "--out", str(out), "--n-envs", "1",
-                 "--episode-steps", "120", "--eval-scenes", "paper-6", "--eval-steps", "120", "--eval-freq", "16",
-                 "--checkpoint-freq", "16", "--no-progress", "--hp", "n_steps=8", "--hp", "batch_size=8",
-                 "--hp", "n_epochs=1"])
+    code = main(
+        [
+            "train",
+            "--action",
+            "reach",
+            "--policy-net",
+            net,
+            "--timesteps",
+            "16",
+            "--out",
+            str(out),
+            "--n-envs",
+            "1",
+            "--episode-steps",
+            "120",
+            "--eval-scenes",
+            "paper-6",
+            "--eval-steps",
+            "120",
+            "--eval-freq",
+            "16",
+            "--checkpoint-freq",
+            "16",
+            "--no-progress",
+            "--hp",
+            "n_steps=8",
+            "--hp",
+            "batch_size=8",
+            "--hp",
+            "n_epochs=1",
+        ]
+    )
     assert code == 0
     assert (out / "checkpoints" / "ppo_16_steps.zip").is_file()
     import json
@@ -270,13 +299,15 @@ def test_object_height_is_where_a_centroid_pixel_hits_the_objects_centres(env: A
     errors: dict[float, list[float]] = {0.0: [], ReachConfig().object_height: []}
     for seed in range(6):
         _, info = env.reset(seed=seed, options={"scene": "random"})
-        for obj, body in zip(info["objects"], env.unwrapped.object_uids):
+        for obj, body in zip(info["objects"], env.unwrapped.object_uids, strict=False):
             ys, xs = np.nonzero(info["seg"] == obj["label"])
             if len(xs) < 20:  # hidden
                 continue
             centre = np.array(client.getBasePositionAndOrientation(body)[0][:2])
             for z in errors:
-                errors[z].append(float(np.linalg.norm(camera.unproject((xs.mean(), ys.mean()), TABLE_TOP + z) - centre)))
+                errors[z].append(
+                    float(np.linalg.norm(camera.unproject((xs.mean(), ys.mean()), TABLE_TOP + z) - centre))
+                )
     rms = {z: float(np.sqrt(np.mean(np.square(e)))) for z, e in errors.items()}
     assert len(errors[0.0]) >= 15
     assert rms[ReachConfig().object_height] < 0.02 < 0.03 < rms[0.0]

@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 import torch
 from gymnasium import spaces
-
 from selfdisc_gym.agents.policies.slot import SlotPolicy
 from selfdisc_gym.agents.training.settings import TrainSettings, policy_class, policy_net
 
@@ -20,9 +19,13 @@ K = 6
 class _Slots(gym.Env):
     """Random object tables (about a third of the slots empty); the reward pays for option 2."""
 
-    observation_space = spaces.Dict({"objects": spaces.Box(0, 1, (K, 8), np.float32),
-                                     "pushed": spaces.Box(0, 1, (K,), np.float32),
-                                     "touching": spaces.Box(0, 1, (1,), np.float32)})
+    observation_space = spaces.Dict(
+        {
+            "objects": spaces.Box(0, 1, (K, 8), np.float32),
+            "pushed": spaces.Box(0, 1, (K,), np.float32),
+            "touching": spaces.Box(0, 1, (1,), np.float32),
+        }
+    )
     action_space = spaces.Discrete(K + 1)
 
     def reset(self, *, seed: int | None = None, options: Any = None) -> tuple[dict, dict]:
@@ -94,7 +97,7 @@ def test_a_saved_slot_policy_loads_with_the_same_weights(model: Any, tmp_path: P
     model.save(tmp_path / "slot.zip")
     loaded = PPO.load(tmp_path / "slot.zip", device="cpu")
     assert isinstance(loaded.policy, SlotPolicy) and loaded.policy.hidden == model.policy.hidden
-    for a, b in zip(model.policy.state_dict().values(), loaded.policy.state_dict().values()):
+    for a, b in zip(model.policy.state_dict().values(), loaded.policy.state_dict().values(), strict=False):
         assert torch.equal(a, b)
 
 

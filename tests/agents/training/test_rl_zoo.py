@@ -40,19 +40,20 @@ def test_rl_zoo_hyperparameters_match_selfdisc_train_defaults() -> None:
     assert d.action == "reach"  # the chain below is the reach pipeline
     assert float(scalars["n_timesteps"].replace("!!float ", "")) == d.timesteps
     assert int(scalars["n_envs"]) == d.n_envs
-    for line in ("selfdisc_gym.agents.training.rewards.perception_with_reward",
-                 f"terms: {list(d.reward_terms)!r}".replace("'", '"'),
-                 "selfdisc_gym.agents.training.envs.controlled",
-                 "selfdisc_gym.agents.policies.observation.PolicyObservation",
-                 f"max_episode_steps: {d.episode_steps}",
-                 "scenes: " + repr(list(d.scenes)).replace("'", '"')):
+    for line in (
+        "selfdisc_gym.agents.training.rewards.perception_with_reward",
+        f"terms: {list(d.reward_terms)!r}".replace("'", '"'),
+        "selfdisc_gym.agents.training.envs.controlled",
+        "selfdisc_gym.agents.policies.observation.PolicyObservation",
+        f"max_episode_steps: {d.episode_steps}",
+        "scenes: " + repr(list(d.scenes)).replace("'", '"'),
+    ):
         assert line in text, line
 
 
 def test_rl_zoo_hyperparameter_file_loads_in_rl_zoo3() -> None:
     pytest.importorskip("rl_zoo3", reason="rl_zoo3 is optional; not installed")
     import yaml
-
     from rl_zoo3.utils import get_wrapper_class
 
     conf = yaml.safe_load((ROOT / "hyperparams" / "ppo.yml").read_text())["SelfDiscover-v0"]
@@ -91,6 +92,6 @@ def test_rl_zoo_wrapper_chain_builds_and_steps_the_real_env() -> None:
         obs, _ = env.reset(seed=0)
         assert env.observation_space.contains(obs)
         obs, reward, _, _, info = env.step(6)
-        assert np.isfinite(reward) and info["discovery"]["steps"] == info["option_frames"] > 20  # one sweep
+        assert np.isfinite(float(reward)) and info["discovery"]["steps"] == info["option_frames"] > 20  # one sweep
     finally:
         env.close()

@@ -15,13 +15,12 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium import spaces
-
-from selfdisc_gym.agents.training.discovery import DiscoveryLog
-from selfdisc_gym.agents.policies.observation import POLICY_KEYS, PolicyObservation
-from selfdisc_gym.agents.training.scenes import SceneSampler
 from selfdisc_gym.agents.policies.controllers import HeldAction
 from selfdisc_gym.agents.policies.learned import load_policy
+from selfdisc_gym.agents.policies.observation import POLICY_KEYS, PolicyObservation
+from selfdisc_gym.agents.training.discovery import DiscoveryLog
 from selfdisc_gym.agents.training.envs import ControllerAction
+from selfdisc_gym.agents.training.scenes import SceneSampler
 from selfdisc_gym.agents.training.settings import TrainSettings, command_for
 from selfdisc_gym.agents.training.train import train
 
@@ -32,16 +31,18 @@ class SyntheticPerceptionEnv(gym.Env):
     """A point end effector in a 160x120 image; one movable object (label 2) and one sticker (label 3)."""
 
     def __init__(self, max_steps: int = 60) -> None:
-        self.observation_space = spaces.Dict({
-            "image": spaces.Box(0, 255, (H, W, 3), np.uint8),
-            "self_map": spaces.Box(0, 1, (1, H // 5, W // 5), np.float32),
-            "objects": spaces.Box(0, 1, (K, 8), np.float32),
-            "body_moving": spaces.Box(0, 1, (1,), np.float32),
-            "touching": spaces.Box(0, 1, (1,), np.float32),
-            "joint_pos": spaces.Box(-np.pi, np.pi, (6,), np.float32),
-            "joint_vel": spaces.Box(-2.0, 2.0, (6,), np.float32),
-            "ee_uv": spaces.Box(-np.inf, np.inf, (2,), np.float32),
-        })
+        self.observation_space = spaces.Dict(
+            {
+                "image": spaces.Box(0, 255, (H, W, 3), np.uint8),
+                "self_map": spaces.Box(0, 1, (1, H // 5, W // 5), np.float32),
+                "objects": spaces.Box(0, 1, (K, 8), np.float32),
+                "body_moving": spaces.Box(0, 1, (1,), np.float32),
+                "touching": spaces.Box(0, 1, (1,), np.float32),
+                "joint_pos": spaces.Box(-np.pi, np.pi, (6,), np.float32),
+                "joint_vel": spaces.Box(-2.0, 2.0, (6,), np.float32),
+                "ee_uv": spaces.Box(-np.inf, np.inf, (2,), np.float32),
+            }
+        )
         self.action_space = spaces.Box(-1, 1, (6,), np.float32)
         self.max_steps = max_steps
         self.scenes_seen: list[Any] = []
@@ -108,14 +109,25 @@ def synthetic_factory() -> gym.Env:
 def synthetic_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
     out = tmp_path_factory.mktemp("train_synthetic")
     settings = TrainSettings(
-        timesteps=256, out=out, n_envs=1, action="joint", action_repeat=2, eval_freq=128, checkpoint_freq=128, eval_steps=40,
-        eval_scenes=("held-out",), eval_seeds=(7, 8), progress_bar=False,
+        timesteps=256,
+        out=out,
+        n_envs=1,
+        action="joint",
+        action_repeat=2,
+        eval_freq=128,
+        checkpoint_freq=128,
+        eval_steps=40,
+        eval_scenes=("held-out",),
+        eval_seeds=(7, 8),
+        progress_bar=False,
         hyperparams=(("n_steps", 64), ("batch_size", 32), ("n_epochs", 2)),
     )
     return out, train(settings, factory=synthetic_factory, eval_factory=synthetic_factory)
 
 
-def test_synthetic_training_writes_model_checkpoints_tensorboard_and_evaluations(synthetic_run: tuple[Path, dict]) -> None:
+def test_synthetic_training_writes_model_checkpoints_tensorboard_and_evaluations(
+    synthetic_run: tuple[Path, dict],
+) -> None:
     out, summary = synthetic_run
     assert (out / "model.zip").is_file()
     assert sorted(p.name for p in (out / "checkpoints").glob("*.zip")) == ["ppo_128_steps.zip", "ppo_256_steps.zip"]
@@ -136,8 +148,14 @@ def test_tensorboard_logs_intrinsic_extrinsic_and_discovery_separately(synthetic
     acc = EventAccumulator(str(event_dir))
     acc.Reload()
     tags = set(acc.Tags()["scalars"])
-    for tag in ("reward/intrinsic_step", "reward/extrinsic_step", "reward/intrinsic_episode",
-                "discovery/rate", "eval/discovery_rate", "reward_terms/usability_gain"):
+    for tag in (
+        "reward/intrinsic_step",
+        "reward/extrinsic_step",
+        "reward/intrinsic_episode",
+        "discovery/rate",
+        "eval/discovery_rate",
+        "reward_terms/usability_gain",
+    ):
         assert tag in tags, f"{tag} missing from {sorted(tags)}"
     # the synthetic env's extrinsic part is exactly zero: reward == intrinsic
     assert all(e.value == 0.0 for e in acc.Scalars("reward/extrinsic_step"))
@@ -205,8 +223,14 @@ def test_discovery_log_counts_the_touched_object_once_and_the_step_it_happened()
     infos = [env.step(np.array([1, -0.6, 0, 0, 0, 0], np.float32))[-1] for _ in range(12)]
     first = next(i for i, info in enumerate(infos) if info["discovery"]["discovered"] == 1)
     assert infos[first - 1]["discovery"]["steps_to_all"] is None
-    assert infos[-1]["discovery"] == {"discovered": 1, "total": 1, "rate": 1.0, "false": 0,
-                                      "steps_to_all": first + 1, "steps": 12}
+    assert infos[-1]["discovery"] == {
+        "discovered": 1,
+        "total": 1,
+        "rate": 1.0,
+        "false": 0,
+        "steps_to_all": first + 1,
+        "steps": 12,
+    }
     assert "perception" not in infos[-1] and "seg" not in infos[-1]
 
 
@@ -224,7 +248,10 @@ def test_scene_sampler_draws_the_same_scenes_for_the_same_seed() -> None:
 
 def test_command_for_lists_only_changed_options() -> None:
     settings = TrainSettings(timesteps=5000, scenes=("random",), reward_terms=None, hyperparams=(("n_steps", 64),))
-    assert command_for(settings) == "selfdisc train --timesteps 5000 --scenes random --reward-terms wrapper --hp n_steps=64"
+    assert (
+        command_for(settings)
+        == "selfdisc train --timesteps 5000 --scenes random --reward-terms wrapper --hp n_steps=64"
+    )
 
 
 def test_a_held_action_is_applied_for_repeat_frames_and_the_reward_parts_summed() -> None:
@@ -282,16 +309,45 @@ def real_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     from selfdisc_gym.agents.cli import main
 
     out = tmp_path_factory.mktemp("train_real")
-    code = main([
-        "train", "--action", "hand", "--timesteps", "256", "--out", str(out), "--n-envs", "2", "--episode-steps", "64",
-        "--action-repeat", "2", "--eval-scenes", "paper-6", "--eval-seeds", "1000", "--eval-steps", "60",
-        "--eval-freq", "128", "--checkpoint-freq", "128", "--no-progress",
-        "--hp", "n_steps=64", "--hp", "batch_size=64", "--hp", "n_epochs=2",
-    ])
+    code = main(
+        [
+            "train",
+            "--action",
+            "hand",
+            "--timesteps",
+            "256",
+            "--out",
+            str(out),
+            "--n-envs",
+            "2",
+            "--episode-steps",
+            "64",
+            "--action-repeat",
+            "2",
+            "--eval-scenes",
+            "paper-6",
+            "--eval-seeds",
+            "1000",
+            "--eval-steps",
+            "60",
+            "--eval-freq",
+            "128",
+            "--checkpoint-freq",
+            "128",
+            "--no-progress",
+            "--hp",
+            "n_steps=64",
+            "--hp",
+            "batch_size=64",
+            "--hp",
+            "n_epochs=2",
+        ]
+    )
     assert code == 0
     return out
 
 
+@pytest.mark.slow
 def test_real_training_writes_logs_checkpoints_and_held_out_evaluation(real_run: Path) -> None:
     out = real_run
     assert (out / "model.zip").is_file()
@@ -304,6 +360,7 @@ def test_real_training_writes_logs_checkpoints_and_held_out_evaluation(real_run:
     assert 0 < run["steps"] <= 60
 
 
+@pytest.mark.slow
 def test_real_training_intrinsic_reward_is_nonzero_and_finite_and_extrinsic_zero(real_run: Path) -> None:
     summary = json.loads((real_run / "train.json").read_text())
     assert summary["timesteps"] == 256
@@ -319,9 +376,9 @@ def test_real_training_intrinsic_reward_is_nonzero_and_finite_and_extrinsic_zero
     assert "discovery/rate" in acc.Tags()["scalars"]
 
 
+@pytest.mark.slow
 def test_trained_model_plugs_into_the_evaluation_as_a_policy(real_run: Path) -> None:
     import gymnasium as gym
-
     from selfdisc_gym.agents.evaluation.episode import run_episode
     from selfdisc_gym.agents.policies import make_policy
     from selfdisc_gym.agents.policies.hand import HandTarget
