@@ -5,7 +5,7 @@ the illusion scene with the first policy, with the environment's default noise. 
 (scene, seed, policy) is saved as ``OUT/runs/<scene>__s<seed>__<policy>.json`` as soon as it ends
 (``--resume`` skips the ones already there); the runs of the first seed with the first policy also
 keep a few raw frames (``.frames.npz``) for the pictures. At the end: ``OUT/results.json`` (the schema
-of ARCHITECTURE.md plus spread, one-frame-per-second figures, per-policy comparison, timings),
+of docs/ARCHITECTURE.md plus spread, one-frame-per-second figures, per-policy comparison, timings),
 ``OUT/results.md`` (the Fig. 7 table beside the paper's) and ``OUT/figures/fig*.png``.
 
 Example::
@@ -174,6 +174,7 @@ def evaluate(args: EvalSettings, draw: Draw | None = None) -> int:
     None draws none. The evaluation itself imports neither the pictures nor the training.
     """
     from selfdisc_gym.agents.evaluation import report
+    from selfdisc_gym.agents.evaluation.markdown import markdown
     from tqdm import tqdm
 
     t_start = time.perf_counter()
@@ -277,8 +278,8 @@ def evaluate(args: EvalSettings, draw: Draw | None = None) -> int:
     }
     results = report.aggregate(paper_runs, illusion_runs, by_policy, settings)
     report.write_json(os.path.join(args.out, "results.json"), results)
-    with open(os.path.join(args.out, args.report_name), "w") as f:
-        f.write(report.markdown(results, settings["command"], written, notes, rate=int(paper_runs[0]["sample_every"])))
+    text = markdown(results, settings["command"], written, notes, rate=int(paper_runs[0]["sample_every"]))
+    report.write_text(os.path.join(args.out, args.report_name), text)
     short = [k for k, t in results["targets"].items() if not t["met"]]
     print(
         f"wrote {os.path.join(args.out, 'results.json')}, {os.path.join(args.out, args.report_name)} and "

@@ -1,7 +1,7 @@
 """Scoring perception against the simulator's ground truth (the paper's section V-D, Fig. 7).
 
 These functions read ``info["seg"]`` and the other ground-truth keys, so they live in ``agents/`` and
-never in the perception path. Declared choices (``METHOD.md``, "Evaluation protocol"):
+never in the perception path. Declared choices (summarised in ``docs/ARCHITECTURE.md``, "Evaluation"):
 
 - A pixel is *self* where P(S) > 0.6, *out* where P(S) < 0.4, *unknown* otherwise.
 - Ground truth: seg label 1 (the robot) is self, every other pixel (background, objects) is out.
@@ -41,11 +41,11 @@ LEVELS = ("visual_field", "top_down", "protoobject")
 class MetricsConfig:
     """Thresholds and labels of the scoring protocol."""
 
-    self_threshold: float = 0.6  # P(S) above -> self; METHOD.md "Evaluation protocol" (declared choice)
-    out_threshold: float = 0.4  # P(S) below -> out; METHOD.md "Evaluation protocol" (declared choice)
-    usable_threshold: float = 0.5  # P(usable) above -> discovered; METHOD.md "Evaluation protocol"
-    background_label: int = 0  # seg label of the background; ARCHITECTURE.md info["seg"]
-    robot_label: int = 1  # seg label of the robot (the true self); ARCHITECTURE.md info["seg"]
+    self_threshold: float = 0.6  # P(S) above -> self; declared choice (module docstring)
+    out_threshold: float = 0.4  # P(S) below -> out; declared choice (module docstring)
+    usable_threshold: float = 0.5  # P(usable) above -> discovered (module docstring)
+    background_label: int = 0  # seg label of the background; docs/ARCHITECTURE.md info["seg"]
+    robot_label: int = 1  # seg label of the robot (the true self); docs/ARCHITECTURE.md info["seg"]
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.out_threshold <= self.self_threshold <= 1.0:

@@ -1,7 +1,7 @@
 """What a learned policy sees: the perception outputs and proprioception, never raw pixels.
 
 `PolicyObservation` is the one place that decides the policy's input. It keeps, from the observation of
-`SelfPerception` (see ``ARCHITECTURE.md``, "Contract: the wrapper"):
+`SelfPerception` (see ``docs/ARCHITECTURE.md``, "Contract: the wrapper"):
 
 - ``self_map`` (1, Gh, Gw): P(self) per grid node with top-down (the paper's Eqs. 6-8 plus section IV-C),
 - ``objects`` (K, 8): the working memory's rows ``[valid, cx, cy, w, h, p_self, p_usable, p_moving]``

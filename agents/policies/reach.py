@@ -70,7 +70,7 @@ class ReachConfig:
     back_y: float = (
         -0.24
     )  # m, table frame: an object beyond this y is pushed back towards +y (stays in view to -0.35); measured
-    margin: float = 0.06  # m, targets are clipped to the objects' area widened by this (reachable); hand_action.py
+    margin: float = 0.06  # m, targets are clipped to the objects' area widened by this (reachable); policies/hand.py
     wait_frames: int = 10  # frames an empty slot's option holds the arm still; chosen
     max_frames: int = 180  # frames an option may last at most (6 s), then the policy decides again; chosen
     stall_frames: int = 6  # frames over which a pushing hand must advance ... ; chosen

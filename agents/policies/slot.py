@@ -1,6 +1,6 @@
 """A slot-symmetric actor for the reach options: one scorer shared by the working memory's slots.
 
-The reach options (`reach_action.py`) are "push the protoobject in slot i" for the K slots of the
+The reach options (`policies/reach.py`) are "push the protoobject in slot i" for the K slots of the
 attention's working memory, and one sweep. Which slot holds which protoobject is an accident of
 attention order, so a good choice must not depend on the slot's index but on what the slot holds:
 its place in the image, its size, and the perception's beliefs P(self), P(usable), P(moving). A flat
@@ -38,7 +38,7 @@ from torch import nn
 EMPTY_PENALTY = 20.0
 #: The observation key of the object table (rows ``[valid, cx, cy, w, h, p_self, p_usable, p_moving]``).
 OBJECTS = "objects"
-#: Observation keys of shape (K,) read as one more column of the slots' rows when present (reach_action.py).
+#: Observation keys of shape (K,) read as one more column of the slots' rows when present (the ``pushed`` of policies/controllers.py).
 SLOT_COLUMNS = ("pushed",)
 
 

@@ -2,11 +2,11 @@
 
 `DiscoveryLog` sits on top of `SelfPerception` and scores, at every step, which usable objects the
 perception has discovered so far, against the environment's ground truth in ``info``. It never touches
-the observation or the reward: the intrinsic reward comes from the wrapper's beliefs only (issue 5), and
+the observation or the reward: the intrinsic reward comes from the wrapper's beliefs only, and
 this file exists so that the discovery rate can be *logged* beside it.
 
 Discovery is scored exactly as the evaluation scores it, by `selfdisc_gym.agents.evaluation.metrics.DiscoveryTracker`
-(``METHOD.md``, evaluation protocol: a usable object is discovered when a protoobject matched to it
+(``evaluation/metrics.py``: a usable object is discovered when a protoobject matched to it
 has P(usable) (Eq. 5) above 0.5; anything else passing 0.5 is a false discovery, once per label).
 
 It also slims ``info`` down to small scalars (dropping the per-pixel ``perception`` state and ``seg``,

@@ -1,7 +1,7 @@
 """Draw a training scene for every episode from a fixed list, with the wrapper's own generator.
 
 `SceneSampler` passes ``options={"scene": name}`` to the wrapped env's ``reset`` (the environment's
-contract, ``ARCHITECTURE.md``). The generator is seeded from the first seeded ``reset`` so that a worker
+contract, ``docs/ARCHITECTURE.md``). The generator is seeded from the first seeded ``reset`` so that a worker
 seeded with the same number draws the same sequence of scenes; ``random`` layouts themselves come from
 the environment's own generator.
 """

@@ -1,4 +1,4 @@
-"""SlotPolicy (agents/slot_policy.py): one scorer shared by the working memory's slots."""
+"""SlotPolicy (agents/policies/slot.py): one scorer shared by the working memory's slots."""
 
 from __future__ import annotations
 
