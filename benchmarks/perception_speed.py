@@ -6,7 +6,7 @@ adapter) and prints, per image size, the median time per frame of the whole stac
 beside the env's own median step time measured in the same run, and their ratio; and, as a reference
 measured in the same run on the same frames, the stack with re-identification off
 (``AttentionConfig(recall_frames=0)``, the default before it was switched on).
-Target (issue 3): at most 2 ms per frame at 160x120.
+Target: at most 2 ms per frame at 160x120.
 
     python benchmarks/perception_speed.py [--steps 300] [--repeats 5] [--sizes 160x120,320x240]
 
