@@ -24,6 +24,7 @@ MODULES = (
     "visual_field",
     "top_down",
     "protoobject",
+    "interaction",
     "usability",
     "perception",
     "reward",

@@ -17,10 +17,12 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field, fields
 
+import cv2
 import numpy as np
 
 from .attention import Attention, AttentionConfig, AttentionOutput, visual_motion
 from .cusum import ArmMotionFilter, MotionConfig
+from .interaction import InteractionCheck, InteractionConfig
 from .protoobject import ProtoobjectConfig, ProtoobjectSelf, mean_under_labels
 from .reward import RewardConfig
 from .top_down import TopDown, TopDownConfig
@@ -45,6 +47,7 @@ class PerceptionConfig:
     top_down: TopDownConfig = field(default_factory=TopDownConfig)  # section IV-C, top_down.py
     protoobject: ProtoobjectConfig = field(default_factory=ProtoobjectConfig)  # Eq. 3, protoobject.py
     usability: UsabilityConfig = field(default_factory=UsabilityConfig)  # Eq. 5, usability.py
+    interaction: InteractionConfig = field(default_factory=InteractionConfig)  # Eq. 5's O_M, interaction.py
     reward: RewardConfig = field(default_factory=RewardConfig)  # intrinsic reward, reward.py
 
     def __post_init__(self) -> None:
@@ -141,6 +144,7 @@ class PerceptionStack:
         po = cfg.protoobject
         self.usability = Usability(k, cfg.usability, (po.p_move_self_body_still, po.p_move_self_body_moving))
         self.beliefs = BeliefStore()
+        self.interaction: InteractionCheck | None = None  # at the working size, built on the first frame
         self.reset()
 
     def reset(self) -> None:
@@ -154,6 +158,8 @@ class PerceptionStack:
         self.p_body_moving = float(self.config.motion.prior) if self.motion is not None else 0.0
         self._touch_hist = np.zeros(self.config.touch.hold_frames)
         self.beliefs.clear()
+        if self.interaction is not None:
+            self.interaction.reset()
 
     @property
     def p_self(self) -> np.ndarray:
@@ -195,6 +201,44 @@ class PerceptionStack:
         self.protoobject.update(seen, att.valid, att.p_moving, self.p_body_moving, p_touch, p_vis)
         return back
 
+    def _arm(self, att: AttentionOutput, arm_uv: np.ndarray | None) -> tuple[np.ndarray | None, list[np.ndarray]]:
+        """The arm region from its chain at the working size (None without ``arm_uv``) and each slot's
+        mask there (interaction.py)."""
+        labels = att.labels_work
+        masks = [labels == att.segment[i] if att.seen[i] else np.zeros(0, dtype=bool) for i in range(len(att.ids))]
+        if arm_uv is None or not self.config.interaction.enabled:
+            return None, masks
+        hw, ww = labels.shape
+        scale = np.array([ww / self.w, hw / self.h])
+        return self._check((hw, ww)).arm_region(None, None, np.asarray(arm_uv, float) * scale), masks
+
+    def _check(self, shape: tuple[int, int]) -> InteractionCheck:
+        if self.interaction is None or self.interaction.shape != shape:
+            self.interaction = InteractionCheck(shape, self.config.interaction)
+        return self.interaction
+
+    def _readings(
+        self,
+        image: np.ndarray,
+        att: AttentionOutput,
+        masks: list,
+        arm: np.ndarray | None,
+        pix_td: np.ndarray,
+        ee_uv: np.ndarray | None,
+        p_touch: float,
+    ) -> np.ndarray:
+        """Each slot's before/after contact reading (interaction.py) at the working size."""
+        hw, ww = att.labels_work.shape
+        check = self._check((hw, ww))
+        small = cv2.resize(image, (ww, hw), interpolation=cv2.INTER_AREA)
+        lab = cv2.cvtColor(small.astype(np.float32) * np.float32(1.0 / 255.0), cv2.COLOR_RGB2Lab)
+        if arm is None:  # no chain: the arm is where the robot believes itself, and the line prior's core
+            p_self = cv2.resize(pix_td, (ww, hw), interpolation=cv2.INTER_AREA)
+            line = self.top_down.line(ee_uv)
+            arm = check.arm_region(p_self, self.grid.upsample(line, (hw, ww)) if ee_uv is not None else None)
+        ids = np.where(att.valid, att.ids, -1)
+        return check.update(lab, arm, p_touch > 0.5, ids, masks, att.p_moving, self.p_self)
+
     def step(
         self,
         image: np.ndarray,
@@ -202,8 +246,9 @@ class PerceptionStack:
         force: np.ndarray | None,
         proximity: np.ndarray | None,
         ee_uv: np.ndarray | None,
+        arm_uv: np.ndarray | None = None,
     ) -> Percept:
-        """One frame through every layer."""
+        """One frame through every layer (``arm_uv``: the arm's chain in pixels, optional)."""
         tm: dict[str, float] = {}
         t0 = time.perf_counter()
         if self.motion is not None and motion is not None:
@@ -224,18 +269,22 @@ class PerceptionStack:
         t4 = time.perf_counter()
         tm["visual_field"] = t4 - t3
 
+        arm, masks = self._arm(att, arm_uv)
         back = self._protoobjects(att, p_s, p_touch_held)
         t5 = time.perf_counter()
         tm["protoobject"] = t5 - t4
 
         self_seg = att.seen & (self.p_self > self.config.top_down.kappa)
         n_lab = int(att.labels_work.max()) + 1
-        p_e = self.top_down.prior(ee_uv, att.labels, att.segment[self_seg], n_lab)
+        p_e = self.top_down.prior(ee_uv, att.labels, att.segment[self_seg], n_lab, arm_uv)
         pix_td, self_map = self.top_down.combine(pix_vis, p_e)
         t6 = time.perf_counter()
         tm["top_down"] = t6 - t5
 
         recalled = [(int(i), *self.beliefs[int(att.ids[i])][2:]) for i in back]
+        readings = None
+        if self.config.interaction.enabled:
+            readings = self._readings(image, att, masks, arm, pix_td, ee_uv, p_touch_held)
         self.usability.update(
             att.seen,
             att.valid,
@@ -246,6 +295,7 @@ class PerceptionStack:
             self.p_body_moving,
             p_touch_held,
             recalled,
+            readings,
         )
         gate = self.usability.gate
         recallable = self.attention.memory.remembered_ids()

@@ -1,7 +1,7 @@
 """Beyond the paper: where each signal is in an observation, and its checks at construction and per step.
 
-``SensorReader`` maps the five signals of the stack (``image``, ``motion``, ``force``, ``proximity``,
-``ee_uv``) to observation keys or callables and reads them from each observation. What it does with a
+``SensorReader`` maps the six signals of the stack (``image``, ``motion``, ``force``, ``proximity``,
+``ee_uv``, ``arm_uv``) to observation keys or callables and reads them from each observation. What it does with a
 bad observation, per signal (the rule of ``SelfPerception``'s docstring):
 
 | signal | rejected with ``ValueError`` | tolerated |
@@ -11,6 +11,7 @@ bad observation, per signal (the rule of ``SelfPerception``'s docstring):
 | motion | a length other than the first one | a NaN / infinite sample: ignored on its channel (a dropped sample; warned once) |
 | force, proximity | a length other than the first one | a NaN / infinite cell: ignored (a dead cell, q = 1 in Eq. 2; warned once) |
 | ee_uv | not two numbers | NaN / infinity: no line prior this frame (the end effector's pixel is unknown) |
+| arm_uv | not n x 2 numbers (n >= 2) | NaN / infinity in a point: the segments through it are left out |
 
 "The first one" is the size of the observation space's entry, or of the first observation for a
 callable. Nothing is modified: tolerated values are passed on and the layers ignore them.
@@ -26,7 +27,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-__all__ = ["SensorReader", "Signals", "DEFAULT_SENSORS", "KNOWN"]
+__all__ = ["SensorReader", "Signals", "DEFAULT_SENSORS", "KNOWN", "OPTIONAL_DEFAULTS"]
 
 Sensor = str | Callable[[dict[str, Any]], np.ndarray]
 
@@ -37,8 +38,11 @@ DEFAULT_SENSORS: dict[str, Any] = {
     "force": "force",
     "proximity": "proximity",
     "ee_uv": "ee_uv",
+    "arm_uv": "arm_uv",
 }
-KNOWN = ("image", "motion", "force", "proximity", "ee_uv")
+KNOWN = ("image", "motion", "force", "proximity", "ee_uv", "arm_uv")
+#: Signals a default sensor may miss from the observation (then left out, as if not given).
+OPTIONAL_DEFAULTS = ("arm_uv",)
 
 
 @dataclass
@@ -50,6 +54,7 @@ class Signals:
     force: np.ndarray | None
     proximity: np.ndarray | None
     ee_uv: np.ndarray | None  # (2,) float64
+    arm_uv: np.ndarray | None = None  # (n, 2) float64, the arm's chain from the robot's kinematics
 
 
 def _many(name: str, src: Any) -> bool:
@@ -160,7 +165,9 @@ class SensorReader:
             raise ValueError("sensor 'motion' returned no channels")
         self._sized("motion", motion)
         self._warn_non_finite("motion", motion, "those samples are ignored on their channels")
-        return Signals(img, motion, self._cells(obs, "force"), self._cells(obs, "proximity"), self._ee_uv(obs))
+        return Signals(
+            img, motion, self._cells(obs, "force"), self._cells(obs, "proximity"), self._ee_uv(obs), self._arm_uv(obs)
+        )
 
     def _cells(self, obs: dict[str, Any], name: str) -> np.ndarray | None:
         src = self.sensors.get(name)
@@ -184,6 +191,19 @@ class SensorReader:
         if ee.shape != (2,):
             raise ValueError(f"sensor 'ee_uv' must give 2 numbers (u, v), got shape {ee.shape}")
         return ee
+
+
+    def _arm_uv(self, obs: dict[str, Any]) -> np.ndarray | None:
+        src = self.sensors.get("arm_uv")
+        if src is None:
+            return None
+        val = self._get(obs, "arm_uv", src)
+        if val is None:
+            return None
+        arm = np.asarray(self._numbers("arm_uv", val), dtype=np.float64)
+        if arm.ndim != 2 or arm.shape[1] != 2 or arm.shape[0] < 2:
+            raise ValueError(f"sensor 'arm_uv' must give n x 2 numbers (n >= 2 points u, v), got shape {arm.shape}")
+        return arm
 
 
 def check_image(img: np.ndarray) -> np.ndarray:

@@ -16,12 +16,13 @@ effector pixel (missing or non-finite) the line term is 0 and P(E) is ``floor`` 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
 
-from .validation import OPEN_PROBABILITY, POSITIVE, PROBABILITY, Custom, Rule, is_real, validate
+from .validation import FLAG, OPEN_PROBABILITY, POSITIVE, PROBABILITY, Custom, Rule, is_real, validate
 from .visual_field import NodeGrid
 
 __all__ = ["TopDownConfig", "TopDown", "LinePrior", "combine_top_down"]
@@ -42,6 +43,8 @@ class TopDownConfig:
     line_peak: float = 0.9  # P(E) on the line; chosen, idem
     mask_peak: float = 1.0  # P(E) on a self protoobject's mask; chosen, idem
     floor: float = 0.3  # P(E) far from any embodiment cue; chosen, idem
+    use_chain: bool = True  # with the arm's chain (arm_uv) the prior follows it, not the straight line; docs/METHOD.md
+    chain_sigma: float = 0.06  # Gaussian width around the chain, fraction of the image width; chosen
 
     RULES: ClassVar[dict[str, Rule]] = {
         "weight": OPEN_PROBABILITY,
@@ -51,6 +54,8 @@ class TopDownConfig:
         "line_peak": PROBABILITY,
         "mask_peak": PROBABILITY,
         "floor": PROBABILITY,
+        "use_chain": FLAG,
+        "chain_sigma": POSITIVE,
     }
 
     ORDER: ClassVar[tuple[tuple[str, str, bool], ...]] = (
@@ -86,6 +91,21 @@ class LinePrior:
         return np.exp(-d2 / (2.0 * self.sigma_px**2))
 
 
+def chain_distance(points: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Distance of the points (u, v) (arrays of one shape, pixels) to the polyline through ``points``
+    (n, 2) pixels; segments with a non-finite end are skipped (inf where none is left)."""
+    best = np.full(np.shape(u), np.inf)
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    for (u0, v0), (u1, v1) in zip(pts[:-1], pts[1:]):
+        if not (math.isfinite(u0) and math.isfinite(v0) and math.isfinite(u1) and math.isfinite(v1)):
+            continue
+        du, dv = u1 - u0, v1 - v0
+        seg2 = du * du + dv * dv
+        t = np.clip(((u - u0) * du + (v - v0) * dv) / seg2, 0.0, 1.0) if seg2 > 0 else 0.0
+        np.minimum(best, np.hypot(u - u0 - t * du, v - v0 - t * dv), out=best)
+    return best
+
+
 def combine_top_down(p_self: np.ndarray, p_e: np.ndarray, config: TopDownConfig) -> np.ndarray:
     """Section IV-C: w P(S) + (1 - w) P(E)."""
     return config.weight * p_self + (1.0 - config.weight) * p_e
@@ -99,12 +119,27 @@ class TopDown:
         self.grid = grid
         uu, vv = grid.centres()
         self.line = LinePrior(uu, vv, (td.line_start[0] * grid.w, td.line_start[1] * grid.h), td.sigma * grid.w)
+        self._uu, self._vv = uu, vv
 
-    def prior(self, ee_uv: np.ndarray | None, labels: np.ndarray, self_labels: np.ndarray, n_labels: int) -> np.ndarray:
+    def chain(self, arm_uv: np.ndarray) -> np.ndarray:
+        """The arm-chain prior on the nodes: exp(-d^2 / 2 sigma^2), d the distance to the chain."""
+        sigma = self.config.chain_sigma * self.grid.w
+        d = chain_distance(arm_uv, self._uu, self._vv)
+        return np.exp(-(d**2) / (2.0 * sigma**2))
+
+    def prior(
+        self,
+        ee_uv: np.ndarray | None,
+        labels: np.ndarray,
+        self_labels: np.ndarray,
+        n_labels: int,
+        arm_uv: np.ndarray | None = None,
+    ) -> np.ndarray:
         """P(E) (H, W) float32: the line prior to ``ee_uv``, raised to ``mask_peak`` on the pixels of
         ``labels`` (an (H, W) label image) whose label is in ``self_labels`` (labels < ``n_labels``)."""
         td = self.config
-        p_e = td.floor + (td.line_peak - td.floor) * self.line(ee_uv)
+        along = self.chain(arm_uv) if (arm_uv is not None and td.use_chain) else self.line(ee_uv)
+        p_e = td.floor + (td.line_peak - td.floor) * along
         p_e = self.grid.upsample(p_e, (self.grid.h, self.grid.w))
         if len(self_labels):
             lut = np.zeros(n_labels, dtype=np.float32)

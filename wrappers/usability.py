@@ -244,16 +244,26 @@ class Usability:
         p_body_moving: float,
         p_touch: float,
         recalled: list[tuple[int, int, float]],
+        readings: np.ndarray | None = None,
     ) -> np.ndarray:
-        """Eq. 5 through the gate on the slots seen this frame; empty slots return to the prior.
-        ``recalled`` = (slot, outbody frames, self-motion score) of re-identified protoobjects, whose
-        gate state comes back. Returns P(usable)."""
+        """Eq. 5 on the slots seen this frame; empty slots return to the prior. Returns P(usable).
+
+        Without ``readings`` (the paper's reading) the cues are this frame's B_M, T and O_M, through the
+        gate; ``recalled`` = (slot, outbody frames, self-motion score) of re-identified protoobjects,
+        whose gate state comes back. With ``readings`` (K,) from interaction.py (1 displaced, 0 stayed,
+        -1 none) a slot with a reading takes Eq. 5 with (B_M = 1, T = 1, O_M = reading): the contact's
+        outcome; the others keep their P(U)."""
         cfg = self.config
-        upd = usability_update(self.p, p_body_moving, p_touch, p_moving, p_self, self.tensor, cfg)
         self.gate.restart(new | ~valid)
         for i, out, sm in recalled:
             self.gate.outbody_frames[i], self.gate.self_motion[i] = out, sm
         self.gate.observe(seen, p_moving, p_body_moving, p_touch)
-        self.p = np.where(seen, self.gate(self.p, upd, age), self.p)
+        if readings is None:
+            upd = usability_update(self.p, p_body_moving, p_touch, p_moving, p_self, self.tensor, cfg)
+            self.p = np.where(seen, self.gate(self.p, upd, age), self.p)
+        else:
+            read = seen & (np.asarray(readings) >= 0)
+            upd = usability_update(self.p, 1.0, 1.0, np.where(read, readings, 0.0), p_self, self.tensor, cfg)
+            self.p = np.where(read, upd, self.p)
         self.p[~valid] = cfg.prior
         return self.p

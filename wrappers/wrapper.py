@@ -15,7 +15,7 @@ from gymnasium import spaces
 
 from .perception import Percept, PerceptionConfig, PerceptionStack
 from .reward import IntrinsicReward
-from .sensors import DEFAULT_SENSORS, SensorReader
+from .sensors import DEFAULT_SENSORS, OPTIONAL_DEFAULTS, SensorReader
 from .validation import is_real
 
 __all__ = ["SelfPerception", "DEFAULT_SENSORS"]
@@ -31,10 +31,12 @@ class SelfPerception(gym.Wrapper, gym.utils.RecordConstructorArgs):
 
     ## Arguments
     - ``env``: an env whose observation space is a ``spaces.Dict``.
-    - ``sensors``: where each signal is, ``{"image", "motion", "force", "proximity", "ee_uv"}`` ->
-      an observation key or a callable of the observation (``"motion"`` may be a list of keys whose
-      arrays are concatenated). ``None`` means the SelfDiscover-v0 keys. Missing ``force`` /
-      ``proximity`` means no touch (P(T) = 0); missing ``ee_uv`` means no line prior.
+    - ``sensors``: where each signal is, ``{"image", "motion", "force", "proximity", "ee_uv", "arm_uv"}``
+      -> an observation key or a callable of the observation (``"motion"`` may be a list of keys whose
+      arrays are concatenated). ``None`` means the SelfDiscover-v0 keys (``arm_uv`` only if the env has
+      it). Missing ``force`` / ``proximity`` means no touch (P(T) = 0); missing ``ee_uv`` means no line
+      prior; ``arm_uv`` (n x 2 pixels of the arm's chain from the robot's kinematics) makes the top-down
+      prior follow the arm and tells the interaction check (interaction.py) where the arm is.
     - ``config``: a ``PerceptionConfig`` (frozen); ``None`` means the defaults.
     - ``intrinsic_weight``: returned reward = env reward + intrinsic_weight * intrinsic.
     - ``timings``: add the wall-clock seconds per layer to ``info["perception"]``.
@@ -104,7 +106,9 @@ class SelfPerception(gym.Wrapper, gym.utils.RecordConstructorArgs):
                 f"SelfPerception needs a Dict observation space, got {type(space).__name__}; wrap the env "
                 "so that it returns a dict (e.g. gymnasium.wrappers.AddRenderObservation(render_only=False))"
             )
-        self.reader = SensorReader(dict(DEFAULT_SENSORS) if sensors is None else dict(sensors), space)
+        if sensors is None:  # the SelfDiscover keys; an optional one the env lacks is left out
+            sensors = {k: v for k, v in DEFAULT_SENSORS.items() if k not in OPTIONAL_DEFAULTS or v in space.spaces}
+        self.reader = SensorReader(dict(sensors), space)
         self.sensors = self.reader.sensors
         self._image_shape = self.reader.image_shape
         self._n_motion = self.reader.n_motion
@@ -132,7 +136,7 @@ class SelfPerception(gym.Wrapper, gym.utils.RecordConstructorArgs):
         sig = self.reader.read(obs)
         if self.stack is None:
             self.stack = PerceptionStack(self._image_shape, sig.motion.size, self.config)
-        return self.stack.step(sig.image, sig.motion, sig.force, sig.proximity, sig.ee_uv)
+        return self.stack.step(sig.image, sig.motion, sig.force, sig.proximity, sig.ee_uv, sig.arm_uv)
 
     def _augment(self, obs: dict[str, Any], p: Percept) -> dict[str, Any]:
         h, w = self._image_shape

@@ -1,5 +1,8 @@
 """Stack-level usability gating (usability.py docstring, ``usability_gate``) on synthetic frames.
 
+These tests read Eq. 5 the paper's way, with this frame's O_M (``InteractionConfig(enabled=False)``);
+the default before/after contact reading has its own tests (test_interaction.py).
+
 Two boxes on a uniform table seen by ``PerceptionStack``. P(B_M) is scripted (a stub in place of the
 CUSUM filter, which has its own tests) and touch comes from the force cells (Eq. 2). Script, 30 Hz:
 
@@ -20,11 +23,14 @@ from dataclasses import replace
 import numpy as np
 import pytest
 from selfdisc_gym.wrappers import BeliefStore, PerceptionConfig, PerceptionStack
+from selfdisc_gym.wrappers.interaction import InteractionConfig
 
 H, W = 120, 160
 TABLE = (146, 121, 95)
 RED, BLUE = (200, 35, 27), (30, 60, 200)
 N_CELLS = 8
+#: the paper's per-frame reading of Eq. 5's O_M, which these tests are about
+PER_FRAME = PerceptionConfig(interaction=InteractionConfig(enabled=False))
 
 
 class _ScriptedMotion:
@@ -78,7 +84,7 @@ def _run(config: PerceptionConfig, arm_moves_early: bool = True) -> dict[str, np
 
 @pytest.fixture(scope="module")
 def default_run() -> dict[str, np.ndarray]:
-    return _run(PerceptionConfig())
+    return _run(PER_FRAME)
 
 
 def test_both_boxes_are_tracked_throughout(default_run) -> None:
@@ -94,11 +100,11 @@ def test_pushed_box_that_stayed_still_while_the_arm_moved_is_discovered(default_
 def test_box_that_moved_with_the_untouched_arm_is_not_discovered(default_run) -> None:
     blue = default_run["blue"]
     assert np.nanmax(blue) < 0.5
-    assert np.nanmax(blue[80:]) <= PerceptionConfig().usability.prior + 1e-9  # the veto: no rise at all
+    assert np.nanmax(blue[80:]) <= PER_FRAME.usability.prior + 1e-9  # the veto: no rise at all
 
 
 def test_without_the_veto_the_same_box_would_be_discovered() -> None:
-    cfg = PerceptionConfig()
+    cfg = PER_FRAME
     cfg = replace(cfg, usability=replace(cfg.usability, self_motion_veto=float("inf")))
     run = _run(cfg)
     assert np.nanmax(run["blue_self"][70:80]) < 0.2  # outbody again before the push
@@ -106,16 +112,16 @@ def test_without_the_veto_the_same_box_would_be_discovered() -> None:
 
 
 def test_push_within_the_first_second_of_tracking_gains_nothing() -> None:
-    cfg = PerceptionConfig()
+    cfg = PER_FRAME
     cfg = replace(cfg, usability=replace(cfg.usability, min_age=200))  # tracked < min_age at the push
     run = _run(cfg)
     assert np.nanmax(run["red"]) <= cfg.usability.prior + 1e-9
 
 
 def test_object_never_seen_still_while_the_arm_moved_gains_nothing() -> None:
-    run = _run(PerceptionConfig(), arm_moves_early=False)  # the arm starts moving with the push
+    run = _run(PER_FRAME, arm_moves_early=False)  # the arm starts moving with the push
     # the push runs 30 frames; the first min_outbody_frames frames of it have touch, so no quiet frame
-    assert np.nanmax(run["red"]) <= PerceptionConfig().usability.prior + 1e-9
+    assert np.nanmax(run["red"]) <= PER_FRAME.usability.prior + 1e-9
 
 
 @pytest.mark.slow

@@ -9,6 +9,10 @@ from dataclasses import replace
 
 import numpy as np
 from selfdisc_gym.wrappers import Attention, AttentionConfig, PerceptionConfig, PerceptionStack
+from selfdisc_gym.wrappers.interaction import InteractionConfig
+
+#: the tests of re-identification with the usability gate read Eq. 5 the paper's way (this frame's O_M)
+PER_FRAME = PerceptionConfig(interaction=InteractionConfig(enabled=False))
 
 H, W = 120, 160
 TABLE = (146, 121, 95)
@@ -107,7 +111,7 @@ def _push_after_hiding(config: PerceptionConfig) -> np.ndarray:
 
 
 def test_reidentified_protoobject_is_discovered_by_a_push_soon_after_it_reappears() -> None:
-    cfg = PerceptionConfig()
+    cfg = PER_FRAME
     with_recall = _push_after_hiding(cfg)  # default: on
     assert np.isfinite(with_recall[84])  # re-attended before the push
     assert np.nanmax(with_recall[:85]) < 0.5 and np.nanmax(with_recall[85:]) > 0.5
@@ -120,7 +124,7 @@ def test_reidentified_protoobject_is_discovered_by_a_push_soon_after_it_reappear
 def _usable_then_hidden(recall_beliefs: bool) -> tuple[float, float, int, int]:
     """Arm moves throughout; red box still 0-39, pushed (touch) 40-59, hidden 60-74 (forgotten), shown
     still again 75-79. P(U) of the box's protoobject before hiding and on reappearing, and its age then."""
-    cfg = PerceptionConfig()
+    cfg = PER_FRAME
     stack = PerceptionStack((H, W), 1, replace(cfg, attention=replace(cfg.attention, recall_beliefs=recall_beliefs)))
     stack.motion = _ScriptedMotion()
     x = 40.0
@@ -146,6 +150,6 @@ def test_reidentified_protoobject_keeps_its_history_and_its_beliefs_only_when_as
     assert before > 0.9  # discovered by the push
     assert age_after > age_before  # its tracking history is back ...
     # ... its P(usable) starts afresh: the prior (0.1) after one frame's update, not the 0.9+ it had
-    assert abs(after - PerceptionConfig().usability.prior) < 0.02
+    assert abs(after - PER_FRAME.usability.prior) < 0.02
     before, after, _, _ = _usable_then_hidden(recall_beliefs=True)
     assert after > 0.9 and abs(after - before) < 0.02  # the belief it had when forgotten (one frame on)

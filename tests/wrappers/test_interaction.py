@@ -1,0 +1,126 @@
+"""The before/after contact check (wrappers/interaction.py) on synthetic scenes with known outcomes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from selfdisc_gym.wrappers.interaction import DISPLACED, NO_READING, STAYED, InteractionCheck, InteractionConfig
+
+H, W = 30, 40
+TABLE = (60.0, 10.0, 20.0)  # Lab
+RED = (50.0, 70.0, 50.0)
+ARM = (80.0, 0.0, 0.0)
+
+
+def scene(blocks: list[tuple[int, int, tuple[float, float, float]]], arm: tuple[int, int, int, int] | None = None):
+    """Lab image with 6x6 blocks at (row, col) and an optional arm rectangle (r0, r1, c0, c1)."""
+    lab = np.empty((H, W, 3), np.float32)
+    lab[:] = TABLE
+    for r, c, colour in blocks:
+        lab[r : r + 6, c : c + 6] = colour
+    arm_mask = np.zeros((H, W), bool)
+    if arm is not None:
+        r0, r1, c0, c1 = arm
+        lab[r0:r1, c0:c1] = ARM
+        arm_mask[r0:r1, c0:c1] = True
+    return lab, arm_mask
+
+
+def block_mask(r: int, c: int) -> np.ndarray:
+    m = np.zeros((H, W), bool)
+    m[r : r + 6, c : c + 6] = True
+    return m
+
+
+def run(check: InteractionCheck, frames: list[tuple[np.ndarray, np.ndarray, bool, list[np.ndarray]]],
+        p_self: float = 0.05) -> list[np.ndarray]:
+    out = []
+    for lab, arm, touching, masks in frames:
+        ids = np.arange(len(masks))
+        out.append(check.update(lab, check.arm_region(arm.astype(float), None) if arm.any() else arm, touching,
+                                ids, masks, np.zeros(len(masks)), np.full(len(masks), p_self)))
+    return out
+
+
+def test_object_hidden_during_its_push_and_displaced_after_reads_displaced() -> None:
+    check = InteractionCheck((H, W))
+    before, no_arm = scene([(10, 10, RED)])
+    frames = [(before, no_arm, False, [block_mask(10, 10)])] * 3
+    covered, arm = scene([(10, 14, RED)], arm=(5, 20, 8, 22))  # the arm hides the object while it pushes
+    frames += [(covered, arm, True, [np.zeros((H, W), bool)])] * 10
+    after, _ = scene([(10, 18, RED)])  # the arm has left; the object stands 8 px further on
+    frames += [(after, no_arm, False, [block_mask(10, 18)])] * 8
+    readings = run(check, frames)
+    assert all(r[0] == NO_READING for r in readings[:13])
+    assert readings[-1][0] == DISPLACED
+
+
+def test_sticker_under_the_arm_reads_stayed_and_a_far_object_reads_nothing() -> None:
+    check = InteractionCheck((H, W))
+    lab, no_arm = scene([(10, 10, RED), (10, 30, RED)])
+    masks = [block_mask(10, 10), block_mask(10, 30)]
+    frames = [(lab, no_arm, False, masks)] * 3
+    covered, arm = scene([(10, 30, RED)], arm=(6, 20, 6, 20))  # the hand over the sticker; the far one untouched
+    frames += [(covered, arm, True, [np.zeros((H, W), bool), masks[1]])] * 10
+    frames += [(lab, no_arm, False, masks)] * 8
+    readings = run(check, frames)
+    assert readings[-1][0] == STAYED  # touched, came back unchanged
+    assert readings[-1][1] == NO_READING  # never near the arm: the global touch says nothing about it
+
+
+def test_no_reading_while_the_arm_is_next_to_the_object_or_before_it_rests() -> None:
+    check = InteractionCheck((H, W), InteractionConfig(rest_frames=5))
+    before, no_arm = scene([(10, 10, RED)])
+    frames = [(before, no_arm, False, [block_mask(10, 10)])] * 3
+    covered, arm = scene([], arm=(5, 20, 8, 22))
+    frames += [(covered, arm, True, [np.zeros((H, W), bool)])] * 4
+    beside, arm2 = scene([(10, 18, RED)], arm=(10, 16, 25, 32))  # the hand rests just beside it
+    frames += [(beside, arm2, False, [block_mask(10, 18)])] * 10
+    readings = run(check, frames)
+    assert all(r[0] == NO_READING for r in readings)
+
+
+def test_self_protoobjects_and_moving_ones_get_no_reading() -> None:
+    before, no_arm = scene([(10, 10, RED)])
+    covered, arm = scene([], arm=(5, 20, 8, 22))
+    after, _ = scene([(10, 18, RED)])
+    frames = ([(before, no_arm, False, [block_mask(10, 10)])] * 3 + [(covered, arm, True, [np.zeros((H, W), bool)])] * 4
+              + [(after, no_arm, False, [block_mask(10, 18)])] * 8)
+    assert all(r[0] == NO_READING for r in run(InteractionCheck((H, W)), frames, p_self=0.9))
+    check = InteractionCheck((H, W))
+    for lab, arm_m, touching, masks in frames:  # never at rest: its place is not read
+        assert check.update(lab, arm_m, touching, np.arange(1), masks, np.ones(1), np.full(1, 0.05))[0] == NO_READING
+
+
+def test_a_second_touch_within_the_window_is_judged_against_the_scene_before_the_first() -> None:
+    check = InteractionCheck((H, W), InteractionConfig(window=100))
+    start, no_arm = scene([(10, 10, RED)])
+    frames = [(start, no_arm, False, [block_mask(10, 10)])] * 3
+    covered, arm = scene([], arm=(5, 20, 8, 22))
+    frames += [(covered, arm, True, [np.zeros((H, W), bool)])] * 4
+    moved, _ = scene([(10, 18, RED)])
+    far_arm_lab, far_arm = scene([(10, 18, RED)], arm=(24, 30, 0, 6))  # the arm is on its way elsewhere
+    frames += [(far_arm_lab, far_arm, False, [np.zeros((H, W), bool)])] * 2
+    frames += [(far_arm_lab, far_arm, True, [np.zeros((H, W), bool)])] * 4  # touches something else
+    frames += [(moved, no_arm, False, [block_mask(10, 18)])] * 8
+    assert run(check, frames)[-1][0] == DISPLACED
+
+
+def test_reset_forgets_the_scene() -> None:
+    check = InteractionCheck((H, W))
+    lab, no_arm = scene([(10, 10, RED)])
+    check.update(lab, no_arm, False, np.arange(1), [block_mask(10, 10)], np.zeros(1), np.zeros(1))
+    assert np.isfinite(check.memory).any()
+    check.reset()
+    assert np.isnan(check.memory).all() and check.before is None and check.window_left == 0
+    assert not check.reached.any()
+
+
+@pytest.mark.parametrize(("field", "value"), [("change_threshold", float("nan")), ("moved_frac", 0.0),
+                                              ("still_frac", 0.5), ("arm_self", 1.5), ("window", -1),
+                                              ("rest_frames", 2.5), ("ring", True),
+                                              ("arm_radius", -0.1), ("enabled", 1)])
+def test_bad_config_names_the_field(field: str, value: object) -> None:
+    with pytest.raises(ValueError, match=field):
+        InteractionConfig(**{field: value})

@@ -1,0 +1,207 @@
+"""Eq. 5, its O_M: interactive perception, did a protoobject's own place change across a contact.
+
+Eq. 5 reads object use from three cues: the arm moves (B_M), the arm touches (T) and the protoobject
+moves (O_M). Read frame by frame *during* the contact, O_M is unreliable exactly when it matters: the
+hand covers the object it pushes (a hidden object is never seen to move), the arm passing over a
+printed sticker changes the sticker's visible outline (it looks displaced), and at contact onset the
+arm and an object of similar colour merge into one segment whose box jumps. What the robot can check
+instead is the outcome of the interaction, as a person does after poking something: once the arm no
+longer covers a region, does the region look as it did before the contact?
+
+This module keeps, per pixel of the working resolution, the last colour seen there while the arm was
+not over it (``memory``). At touch onset the memory is frozen (``before``); after the touch, for
+``window`` frames, a pixel is *changed* when it is clear of the arm now, was seen before, and its colour
+differs from ``before`` by more than ``change_threshold`` (Lab). A touch that begins while the window of
+an earlier one is still open joins it (``before`` stays the scene before the first contact, the window
+restarts when the last contact ends), so a sequence of pushes is judged against the scene before it. A protoobject at rest (still for
+``rest_frames`` frames), outbody (P(self) < 0.5) and clear of the arm (its mask widened by
+``arm_margin`` does not reach an arm pixel) is then read as
+
+- **displaced** (O_M = 1) when the changed pixels of its mask widened by ``ring`` reach ``moved_frac``
+  of its mask's area: it stands where something else stood before, or where it stood is now changed;
+- **stayed** (O_M = 0) when they stay below ``still_frac`` and its mask lies in the area the arm
+  reached while it touched (widened by ``candidate_margin``): the arm reached it and it did not move (a
+  fixed object, a sticker under the hand);
+- otherwise nothing (no reading this frame).
+
+The *arm region* is what the robot itself says may be its arm: pixels whose top-down P(self) exceeds
+``arm_self`` and the kinematic line prior's core (``line_core``: the straight line from the image's
+bottom-left corner to the end effector's pixel of section IV-C), widened by ``arm_margin``. No ground
+truth is read. `PerceptionStack` feeds each reading to Eq. 5 as the frame's (B_M = 1, T = 1, O_M)
+evidence, so Table II's entries do the rest: displaced after the arm touched -> usable; stayed -> not.
+Objects pushed by a pushed object are displaced too (the paper's Fig. 4 chain), and a protoobject
+attended only after the push is read as well (its place changed although it was never tracked moving).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import cv2
+import numpy as np
+
+from .top_down import chain_distance
+from .validation import FLAG, FRAMES, POSITIVE, PROBABILITY, Int, Real, Rule, validate
+
+__all__ = ["InteractionConfig", "InteractionCheck", "DISPLACED", "STAYED", "NO_READING", "dilate"]
+
+DISPLACED, STAYED, NO_READING = 1, 0, -1
+
+
+@dataclass(frozen=True)
+class InteractionConfig:
+    """Parameters of the before/after contact check (module docstring; docs/METHOD.md "Layer 3")."""
+
+    enabled: bool = True  # O_M of Eq. 5 from this check; False: the paper's per-frame O_M (usability.py's gate)
+    change_threshold: float = 14.0  # Lab distance before/after read as changed; noise is ~1 at the working size
+    arm_self: float = 0.4  # top-down pixel P(self) above which a pixel may be the arm (without arm_uv); chosen
+    line_core: float = 0.5  # line-prior value above which a pixel may be the arm (without arm_uv); chosen
+    arm_radius: float = 0.12  # distance to the arm's chain (fraction of the image width) that may be arm; measured
+    arm_margin: int = 2  # working pixels the arm region is widened by; chosen (hand and blur)
+    ring: int = 1  # working pixels around a mask that also count towards its change; chosen
+    moved_frac: float = 0.3  # changed share of the widened mask read as displaced; chosen
+    still_frac: float = 0.1  # changed share below which a reached protoobject stayed; chosen
+    min_valid: float = 0.7  # share of the widened mask seen before the contact, needed for a reading; chosen
+    rest_frames: int = 5  # frames a protoobject must be still (P(O_M) < 0.5) before its place is read; chosen
+    window: int = 150  # frames after a contact during which readings are taken (5 s at 30 Hz); chosen
+    candidate_margin: int = 3  # working pixels the area the arm reached while touching is widened by; chosen
+
+    RULES: ClassVar[dict[str, Rule]] = {
+        "enabled": FLAG,
+        "change_threshold": POSITIVE,
+        "arm_self": PROBABILITY,
+        "line_core": PROBABILITY,
+        "arm_radius": Real(0.0, 1.0),
+        "arm_margin": Int(0, 50),
+        "ring": Int(0, 50),
+        "moved_frac": Real(0.0, 1.0, lo_open=True),
+        "still_frac": PROBABILITY,
+        "min_valid": Real(0.0, 1.0, lo_open=True),
+        "rest_frames": FRAMES,
+        "window": FRAMES,
+        "candidate_margin": Int(0, 50),
+    }
+
+    ORDER: ClassVar[tuple[tuple[str, str, bool], ...]] = (("still_frac", "moved_frac", True),)
+
+    def __post_init__(self) -> None:
+        validate(self, self.RULES, self.ORDER)
+
+
+def dilate(mask: np.ndarray, radius: int) -> np.ndarray:
+    """``mask`` (bool) widened by ``radius`` pixels (a square structuring element)."""
+    mask = np.ascontiguousarray(mask, dtype=bool)
+    if radius <= 0:
+        return mask
+    kernel = np.ones((2 * radius + 1, 2 * radius + 1), np.uint8)
+    return cv2.dilate(mask.view(np.uint8), kernel).view(bool)
+
+
+class InteractionCheck:
+    """Per-pixel memory of the scene without the arm, and the before/after reading per protoobject.
+
+    Args:
+        shape: (h, w) of the working resolution the masks and images come in.
+        config: the check's parameters.
+    """
+
+    def __init__(self, shape: tuple[int, int], config: InteractionConfig | None = None) -> None:
+        self.shape = (int(shape[0]), int(shape[1]))
+        self.config = config or InteractionConfig()
+        vv, uu = np.mgrid[0 : self.shape[0], 0 : self.shape[1]].astype(np.float64)
+        self._uu, self._vv = uu + 0.5, vv + 0.5  # pixel centres
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the scene (a new episode)."""
+        h, w = self.shape
+        self.memory = np.full((h, w, 3), np.nan, dtype=np.float32)
+        self.before: np.ndarray | None = None
+        self.touching = False
+        self.window_left = 0
+        self.reached = np.zeros((h, w), dtype=bool)  # where the arm was during the contact(s)
+        self._still: dict[int, int] = {}
+        self.last_frac = np.zeros(0)
+
+    def arm_region(
+        self, p_self: np.ndarray | None, line: np.ndarray | None, arm_uv: np.ndarray | None = None
+    ) -> np.ndarray:
+        """(h, w) bool at the working size: the pixels that may be the arm, widened by ``arm_margin``.
+
+        With ``arm_uv`` (the arm's chain in working pixels, from the robot's kinematics) the pixels within
+        ``arm_radius`` of it; without, those where ``p_self`` (the top-down pixel P(self)) exceeds
+        ``arm_self`` or the straight ``line`` prior exceeds ``line_core``."""
+        c = self.config
+        arm = np.zeros(self.shape, dtype=bool)
+        if arm_uv is not None and len(arm_uv) >= 2:
+            arm |= chain_distance(arm_uv, self._uu, self._vv) < c.arm_radius * self.shape[1]
+        else:
+            if p_self is not None:
+                arm |= p_self > c.arm_self
+            if line is not None:
+                arm |= line > c.line_core
+        return dilate(arm, c.arm_margin)
+
+    def update(self, lab: np.ndarray, arm: np.ndarray, touching: bool, ids: np.ndarray, masks: list[np.ndarray],
+               p_moving: np.ndarray, p_self: np.ndarray) -> np.ndarray:
+        """One frame; return the reading per slot (``DISPLACED``, ``STAYED`` or ``NO_READING``).
+
+        Args:
+            lab: (h, w, 3) float32 Lab image at the working size.
+            arm: (h, w) bool, the arm region (`arm_region`).
+            touching: the arm touches something this frame (held P(T) > 0.5).
+            ids: (K,) protoobject ids (-1: empty slot).
+            masks: K (h, w) bool masks at the working size (empty or all-False when not seen).
+            p_moving, p_self: (K,) P(O_M) and P(self) of each slot.
+        """
+        c = self.config
+        k = len(ids)
+        out = np.full(k, NO_READING, dtype=np.int64)
+        self.last_frac = np.full(k, np.nan)  # changed share of each slot's mask this frame (diagnostics)
+        seen = [i for i in range(k) if ids[i] >= 0 and masks[i].size and masks[i].any()]
+        for i in seen:  # consecutive still frames, by protoobject id
+            pid = int(ids[i])
+            self._still[pid] = self._still.get(pid, 0) + 1 if p_moving[i] < 0.5 else 0
+        if len(self._still) > 4 * max(k, 1):  # forget ids no longer in memory (bounded)
+            keep = {int(ids[i]) for i in seen}
+            self._still = {pid: n for pid, n in self._still.items() if pid in keep}
+        if touching:
+            if not self.touching and self.window_left <= 0:  # onset: freeze the scene as it was before
+                self.before = self.memory.copy()
+                self.reached[:] = False
+            self.touching = True
+            self.reached |= dilate(arm, c.candidate_margin)
+        else:
+            if self.touching:  # the contact ended: read its outcome for a while
+                self.touching = False
+                self.window_left = c.window
+            free = ~arm
+            self.memory[free] = lab[free]
+            if self.window_left > 0:
+                self.window_left -= 1
+        if self.before is None or not (touching or self.window_left > 0):
+            return out
+        before = self.before
+        valid = ~np.isnan(before[..., 0])
+        changed = None
+        for i in seen:
+            pid = int(ids[i])
+            region = dilate(masks[i], c.ring)
+            if (region & arm).any():  # the arm is (still) over or next to it: wait
+                continue
+            if touching or p_self[i] >= 0.5 or self._still.get(pid, 0) < c.rest_frames:
+                continue
+            n_region = int(region.sum())
+            if n_region == 0 or int((region & valid).sum()) < c.min_valid * n_region:
+                continue
+            if changed is None:
+                diff = np.sqrt(np.sum((lab - np.nan_to_num(before)) ** 2, axis=-1))
+                changed = (diff > c.change_threshold) & valid & ~arm
+            frac = float((changed & region).sum()) / n_region
+            self.last_frac[i] = frac
+            if frac >= c.moved_frac:
+                out[i] = DISPLACED
+            elif frac <= c.still_frac and (masks[i] & self.reached).any():
+                out[i] = STAYED
+        return out
