@@ -129,18 +129,15 @@ class InteractionCheck:
     ) -> np.ndarray:
         """(h, w) bool at the working size: the pixels that may be the arm, widened by ``arm_margin``.
 
-        With ``arm_uv`` (the arm's chain in working pixels, from the robot's kinematics) the pixels within
-        ``arm_radius`` of it; without, those where ``p_self`` (the top-down pixel P(self)) exceeds
-        ``arm_self`` or the straight ``line`` prior exceeds ``line_core``."""
+        The pixels where ``p_self`` (the top-down pixel P(self)) exceeds ``arm_self``, and with ``arm_uv``
+        (the arm's chain in working pixels, from the robot's kinematics) those within ``arm_radius`` of
+        it, or without it those where the straight ``line`` prior exceeds ``line_core``."""
         c = self.config
-        arm = np.zeros(self.shape, dtype=bool)
+        arm = np.zeros(self.shape, dtype=bool) if p_self is None else p_self > c.arm_self
         if arm_uv is not None and len(arm_uv) >= 2:
             arm |= chain_distance(arm_uv, self._uu, self._vv) < c.arm_radius * self.shape[1]
-        else:
-            if p_self is not None:
-                arm |= p_self > c.arm_self
-            if line is not None:
-                arm |= line > c.line_core
+        elif line is not None:
+            arm |= line > c.line_core
         return dilate(arm, c.arm_margin)
 
     def update(self, lab: np.ndarray, arm: np.ndarray, touching: bool, ids: np.ndarray, masks: list[np.ndarray],

@@ -232,10 +232,13 @@ class PerceptionStack:
         check = self._check((hw, ww))
         small = cv2.resize(image, (ww, hw), interpolation=cv2.INTER_AREA)
         lab = cv2.cvtColor(small.astype(np.float32) * np.float32(1.0 / 255.0), cv2.COLOR_RGB2Lab)
-        if arm is None:  # no chain: the arm is where the robot believes itself, and the line prior's core
-            p_self = cv2.resize(pix_td, (ww, hw), interpolation=cv2.INTER_AREA)
+        # the arm is where the robot believes itself, and near its chain (or the line prior's core without it)
+        p_self = cv2.resize(pix_td, (ww, hw), interpolation=cv2.INTER_AREA)
+        if arm is None:
             line = self.top_down.line(ee_uv)
             arm = check.arm_region(p_self, self.grid.upsample(line, (hw, ww)) if ee_uv is not None else None)
+        else:
+            arm = arm | check.arm_region(p_self, None)
         ids = np.where(att.valid, att.ids, -1)
         return check.update(lab, arm, p_touch > 0.5, ids, masks, att.p_moving, self.p_self)
 
