@@ -285,9 +285,11 @@ class PerceptionStack:
         tm["top_down"] = t6 - t5
 
         recalled = [(int(i), *self.beliefs[int(att.ids[i])][2:]) for i in back]
-        readings = None
+        readings = on_arm = None
         if self.config.interaction.enabled:
             readings = self._readings(image, att, masks, arm, pix_td, ee_uv, p_touch_held)
+            if arm is not None:
+                on_arm = np.array([(m & arm).sum() / max(int(m.sum()), 1) if m.size else 0.0 for m in masks])
         self.usability.update(
             att.seen,
             att.valid,
@@ -299,6 +301,7 @@ class PerceptionStack:
             p_touch_held,
             recalled,
             readings,
+            on_arm,
         )
         gate = self.usability.gate
         recallable = self.attention.memory.remembered_ids()
