@@ -1,36 +1,43 @@
 """Eq. 5, its O_M: interactive perception, did a protoobject's own place change across a contact.
 
 Eq. 5 reads object use from three cues: the arm moves (B_M), the arm touches (T) and the protoobject
-moves (O_M). Read frame by frame *during* the contact, O_M is unreliable exactly when it matters: the
-hand covers the object it pushes (a hidden object is never seen to move), the arm passing over a
-printed sticker changes the sticker's visible outline (it looks displaced), and at contact onset the
-arm and an object of similar colour merge into one segment whose box jumps. What the robot can check
-instead is the outcome of the interaction, as a person does after poking something: once the arm no
-longer covers a region, does the region look as it did before the contact?
+moves (O_M). Read frame by frame *during* the contact, O_M fails exactly when it matters: the hand covers
+the object it pushes (a hidden object is never seen to move), the arm passing over a printed sticker
+changes the sticker's visible outline (it looks displaced), and at contact onset the arm and an object of
+similar colour merge into one segment whose box jumps. What the robot can check instead is the outcome
+of the interaction, as a person does after poking something: once the arm no longer covers a region,
+does the region look as it did before the contact?
 
-This module keeps, per pixel of the working resolution, the last colour seen there while the arm was
-not over it (``memory``). At touch onset the memory is frozen (``before``); after the touch, for
-``window`` frames, a pixel is *changed* when it is clear of the arm now, was seen before, and its colour
-differs from ``before`` by more than ``change_threshold`` (Lab). A touch that begins while the window of
-an earlier one is still open joins it (``before`` stays the scene before the first contact, the window
-restarts when the last contact ends), so a sequence of pushes is judged against the scene before it. A protoobject at rest (still for
-``rest_frames`` frames), outbody (P(self) < 0.5) and clear of the arm (its mask widened by
-``arm_margin`` does not reach an arm pixel) is then read as
+*Memory.* Per pixel of the working resolution the module keeps the last colour (Lab) seen there while
+the arm was not over it (``memory``). At touch onset the memory is frozen (``before``); a touch that
+begins while the window of an earlier one is still open joins it (``before`` stays the scene before the
+first contact, the window restarts when the last contact ends), so a sequence of pushes is judged
+against the scene before it. The area the arm covered while touching, widened by
+``candidate_margin``, is the *reached* area.
 
-- **displaced** (O_M = 1) when the changed pixels of its mask widened by ``ring`` reach ``moved_frac``
-  of its mask's area: it stands where something else stood before, or where it stood is now changed;
-- **stayed** (O_M = 0) when they stay below ``still_frac`` and its mask lies in the area the arm
-  reached while it touched (widened by ``candidate_margin``): the arm reached it and it did not move (a
-  fixed object, a sticker under the hand);
-- otherwise nothing (no reading this frame).
+*Readings*, for ``window`` frames after a contact. A pixel is *changed* when it is clear of the arm
+now, was seen before, and its colour differs from ``before`` by more than ``change_threshold``. A
+protoobject that is outbody (P(self) < 0.5), at rest (P(O_M) < 0.5 for ``rest_frames`` frames), clear of
+the arm (its mask widened by ``ring`` reaches no arm pixel) and mostly seen before (``min_valid`` of its
+widened mask) is read as
 
-The *arm region* is what the robot itself says may be its arm: pixels whose top-down P(self) exceeds
-``arm_self`` and the kinematic line prior's core (``line_core``: the straight line from the image's
-bottom-left corner to the end effector's pixel of section IV-C), widened by ``arm_margin``. No ground
-truth is read. `PerceptionStack` feeds each reading to Eq. 5 as the frame's (B_M = 1, T = 1, O_M)
-evidence, so Table II's entries do the rest: displaced after the arm touched -> usable; stayed -> not.
+- **displaced** (O_M = 1) when the changed pixels reach ``moved_frac`` of its widened mask: it stands
+  where something else stood before, or where it stood is now changed;
+- **stayed** (O_M = 0) when they stay below ``still_frac`` and it lies in the reached area: the arm
+  reached it and it did not move (a fixed object, a sticker under the hand);
+- nothing otherwise.
+
+*The arm region* is where the robot itself says its arm may be, no ground truth: pixels whose top-down
+P(self) exceeds ``arm_self``, and those within ``arm_radius`` of the arm's chain (``arm_uv``: shoulder,
+elbow, wrist and hand tip through the robot's kinematics and camera model; without it, the straight
+line prior's core, ``line_core``), widened by ``arm_margin``.
+
+`PerceptionStack` feeds each reading to Eq. 5 as that frame's (B_M = 1, T = 1, O_M = reading) evidence,
+so Table II's entries do the rest: displaced after the arm touched -> usable; stayed -> not usable.
 Objects pushed by a pushed object are displaced too (the paper's Fig. 4 chain), and a protoobject
-attended only after the push is read as well (its place changed although it was never tracked moving).
+attended only after the push is read as well (its place changed though it was never tracked moving).
+The departure from the paper (which reads O_M per frame) and its measured effect are in
+docs/METHOD.md; ``InteractionConfig(enabled=False)`` restores the paper's per-frame reading.
 """
 
 from __future__ import annotations
@@ -140,8 +147,16 @@ class InteractionCheck:
             arm |= line > c.line_core
         return dilate(arm, c.arm_margin)
 
-    def update(self, lab: np.ndarray, arm: np.ndarray, touching: bool, ids: np.ndarray, masks: list[np.ndarray],
-               p_moving: np.ndarray, p_self: np.ndarray) -> np.ndarray:
+    def update(
+        self,
+        lab: np.ndarray,
+        arm: np.ndarray,
+        touching: bool,
+        ids: np.ndarray,
+        masks: list[np.ndarray],
+        p_moving: np.ndarray,
+        p_self: np.ndarray,
+    ) -> np.ndarray:
         """One frame; return the reading per slot (``DISPLACED``, ``STAYED`` or ``NO_READING``).
 
         Args:

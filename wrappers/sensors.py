@@ -192,7 +192,6 @@ class SensorReader:
             raise ValueError(f"sensor 'ee_uv' must give 2 numbers (u, v), got shape {ee.shape}")
         return ee
 
-
     def _arm_uv(self, obs: dict[str, Any]) -> np.ndarray | None:
         src = self.sensors.get("arm_uv")
         if src is None:

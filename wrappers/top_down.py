@@ -96,7 +96,7 @@ def chain_distance(points: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarr
     (n, 2) pixels; segments with a non-finite end are skipped (inf where none is left)."""
     best = np.full(np.shape(u), np.inf)
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-    for (u0, v0), (u1, v1) in zip(pts[:-1], pts[1:]):
+    for (u0, v0), (u1, v1) in zip(pts[:-1], pts[1:], strict=True):
         if not (math.isfinite(u0) and math.isfinite(v0) and math.isfinite(u1) and math.isfinite(v1)):
             continue
         du, dv = u1 - u0, v1 - v0

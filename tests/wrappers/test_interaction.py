@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from selfdisc_gym.wrappers.interaction import DISPLACED, NO_READING, STAYED, InteractionCheck, InteractionConfig
 
 H, W = 30, 40
@@ -33,13 +32,23 @@ def block_mask(r: int, c: int) -> np.ndarray:
     return m
 
 
-def run(check: InteractionCheck, frames: list[tuple[np.ndarray, np.ndarray, bool, list[np.ndarray]]],
-        p_self: float = 0.05) -> list[np.ndarray]:
+def run(
+    check: InteractionCheck, frames: list[tuple[np.ndarray, np.ndarray, bool, list[np.ndarray]]], p_self: float = 0.05
+) -> list[np.ndarray]:
     out = []
     for lab, arm, touching, masks in frames:
         ids = np.arange(len(masks))
-        out.append(check.update(lab, check.arm_region(arm.astype(float), None) if arm.any() else arm, touching,
-                                ids, masks, np.zeros(len(masks)), np.full(len(masks), p_self)))
+        out.append(
+            check.update(
+                lab,
+                check.arm_region(arm.astype(float), None) if arm.any() else arm,
+                touching,
+                ids,
+                masks,
+                np.zeros(len(masks)),
+                np.full(len(masks), p_self),
+            )
+        )
     return out
 
 
@@ -85,8 +94,11 @@ def test_self_protoobjects_and_moving_ones_get_no_reading() -> None:
     before, no_arm = scene([(10, 10, RED)])
     covered, arm = scene([], arm=(5, 20, 8, 22))
     after, _ = scene([(10, 18, RED)])
-    frames = ([(before, no_arm, False, [block_mask(10, 10)])] * 3 + [(covered, arm, True, [np.zeros((H, W), bool)])] * 4
-              + [(after, no_arm, False, [block_mask(10, 18)])] * 8)
+    frames = (
+        [(before, no_arm, False, [block_mask(10, 10)])] * 3
+        + [(covered, arm, True, [np.zeros((H, W), bool)])] * 4
+        + [(after, no_arm, False, [block_mask(10, 18)])] * 8
+    )
     assert all(r[0] == NO_READING for r in run(InteractionCheck((H, W)), frames, p_self=0.9))
     check = InteractionCheck((H, W))
     for lab, arm_m, touching, masks in frames:  # never at rest: its place is not read
@@ -117,10 +129,20 @@ def test_reset_forgets_the_scene() -> None:
     assert not check.reached.any()
 
 
-@pytest.mark.parametrize(("field", "value"), [("change_threshold", float("nan")), ("moved_frac", 0.0),
-                                              ("still_frac", 0.5), ("arm_self", 1.5), ("window", -1),
-                                              ("rest_frames", 2.5), ("ring", True),
-                                              ("arm_radius", -0.1), ("enabled", 1)])
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [
+        ("change_threshold", float("nan")),
+        ("moved_frac", 0.0),
+        ("still_frac", 0.5),
+        ("arm_self", 1.5),
+        ("window", -1),
+        ("rest_frames", 2.5),
+        ("ring", True),
+        ("arm_radius", -0.1),
+        ("enabled", 1),
+    ],
+)
 def test_bad_config_names_the_field(field: str, value: object) -> None:
     with pytest.raises(ValueError, match=field):
         InteractionConfig(**{field: value})

@@ -10,7 +10,6 @@ hidden by the hand during its push was never discovered, and printed stickers an
 from __future__ import annotations
 
 import numpy as np
-
 from selfdisc_gym.wrappers import PerceptionConfig, PerceptionStack
 from selfdisc_gym.wrappers.interaction import InteractionConfig
 
@@ -53,7 +52,7 @@ def _run(config: PerceptionConfig, script: list[tuple]) -> tuple[float, float]:
     """(largest P(usable), largest P(self)) of the protoobject nearest the box's centre over the frames
     after the arm left; ``script`` rows are (box, arm_to, touching, body_moving)."""
     stack = PerceptionStack((H, W), 1, config)
-    stack.motion = _ScriptedMotion()  # type: ignore[assignment]
+    stack.motion = _ScriptedMotion()
     best_u, best_s = 0.0, 0.0
     for box, arm_to, touching, moving in script:
         force = np.array([3.0 if touching else 0.0, 0.0])
@@ -98,7 +97,7 @@ def test_arm_fragment_stays_not_usable() -> None:
     """An orange piece of the hand moves with the arm, touches something, and rests with the arm in view."""
     cfg = PerceptionConfig()
     stack = PerceptionStack((H, W), 1, cfg)
-    stack.motion = _ScriptedMotion()  # type: ignore[assignment]
+    stack.motion = _ScriptedMotion()
     worst = 0.0
     for k in range(120):
         hand = (40 + min(k, 60), 50)  # moves for 60 frames, then rests in view
