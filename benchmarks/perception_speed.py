@@ -4,8 +4,8 @@ Runs SelfDiscover-v0 with the naive motion at 160x120 and 320x240, records the o
 feeds them through ``PerceptionStack`` (the math of ``SelfPerception`` without the Gymnasium
 adapter) and prints, per image size, the median time per frame of the whole stack and of each layer
 beside the env's own median step time measured in the same run, and their ratio; and, as a reference
-measured in the same run on the same frames, the stack with re-identification off
-(``AttentionConfig(recall_frames=0)``, the default before it was switched on).
+measured in the same run on the same frames, the stack with the paper's per-frame O_M
+(``InteractionConfig(enabled=False)``, the default before the contact check of wrappers/interaction.py).
 Target: at most 2 ms per frame at 160x120.
 
     python benchmarks/perception_speed.py [--steps 300] [--repeats 5] [--sizes 160x120,320x240]
@@ -40,18 +40,18 @@ def measure(width: int, height: int, steps: int, seed: int, repeats: int) -> dic
         env_times.append(time.perf_counter() - t0)
         frames.append(obs)
     env.close()
-    # the defaults, and re-identification off as a reference, passes interleaved so both see the same load
+    # the defaults, and the per-frame O_M as a reference, passes interleaved so both see the same load
     default = PerceptionConfig()
-    no_recall = replace(default, attention=replace(default.attention, recall_frames=0))
+    per_frame = replace(default, interaction=replace(default.interaction, enabled=False))
     totals: list[float] = []
     layers: dict[str, list[float]] = {name: [] for name in LAYERS}
     reference: list[float] = []
     for _ in range(repeats):  # fresh beliefs each pass; the first frame (no history) is left out
-        for config, sink in ((default, totals), (no_recall, reference)):
+        for config, sink in ((default, totals), (per_frame, reference)):
             stack = PerceptionStack((height, width), frames[0]["accel"].size, config)
             for n, o in enumerate(frames):
                 t0 = time.perf_counter()
-                p = stack.step(o["image"], o["accel"], o["force"], o["proximity"], o["ee_uv"])
+                p = stack.step(o["image"], o["accel"], o["force"], o["proximity"], o["ee_uv"], o["arm_uv"])
                 if n:
                     sink.append(time.perf_counter() - t0)
                     if sink is totals:
@@ -60,7 +60,7 @@ def measure(width: int, height: int, steps: int, seed: int, repeats: int) -> dic
     out = {
         "env_step": float(np.median(env_times)) * 1e3,
         "perception": float(np.median(totals)) * 1e3,
-        "no_recall": float(np.median(reference)) * 1e3,
+        "per_frame": float(np.median(reference)) * 1e3,
     }
     out.update({name: float(np.median(v)) * 1e3 for name, v in layers.items()})
     return out
@@ -79,8 +79,8 @@ def main() -> None:
         print(
             f"{w}x{h}: perception {r['perception']:.3f} ms/frame (median of {args.repeats} x {args.steps}), "
             f"env step {r['env_step']:.3f} ms, perception/env = {r['perception'] / r['env_step']:.2f}, "
-            f"wrapped env ~{1e3 / (r['perception'] + r['env_step']):.0f} steps/s; re-identification off "
-            f"{r['no_recall']:.3f} ms (defaults / off = {r['perception'] / r['no_recall']:.2f})"
+            f"wrapped env ~{1e3 / (r['perception'] + r['env_step']):.0f} steps/s; per-frame O_M "
+            f"{r['per_frame']:.3f} ms (defaults / per-frame = {r['perception'] / r['per_frame']:.2f})"
         )
         for name in LAYERS:
             print(f"    {name:13s} {r[name]:.3f} ms")

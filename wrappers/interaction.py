@@ -48,7 +48,7 @@ from typing import ClassVar
 import cv2
 import numpy as np
 
-from .top_down import chain_distance
+from .top_down import chain_mask
 from .validation import FLAG, FRAMES, POSITIVE, PROBABILITY, Int, Real, Rule, validate
 
 __all__ = ["InteractionConfig", "InteractionCheck", "DISPLACED", "STAYED", "NO_READING", "dilate"]
@@ -96,12 +96,17 @@ class InteractionConfig:
         validate(self, self.RULES, self.ORDER)
 
 
+_KERNELS: dict[int, np.ndarray] = {}
+
+
 def dilate(mask: np.ndarray, radius: int) -> np.ndarray:
     """``mask`` (bool) widened by ``radius`` pixels (a square structuring element)."""
     mask = np.ascontiguousarray(mask, dtype=bool)
     if radius <= 0:
         return mask
-    kernel = np.ones((2 * radius + 1, 2 * radius + 1), np.uint8)
+    kernel = _KERNELS.get(radius)
+    if kernel is None:
+        kernel = _KERNELS.setdefault(radius, np.ones((2 * radius + 1, 2 * radius + 1), np.uint8))
     return cv2.dilate(mask.view(np.uint8), kernel).view(bool)
 
 
@@ -142,7 +147,7 @@ class InteractionCheck:
         c = self.config
         arm = np.zeros(self.shape, dtype=bool) if p_self is None else p_self > c.arm_self
         if arm_uv is not None and len(arm_uv) >= 2:
-            arm |= chain_distance(arm_uv, self._uu, self._vv) < c.arm_radius * self.shape[1]
+            arm |= chain_mask(arm_uv, self.shape, c.arm_radius * self.shape[1])
         elif line is not None:
             arm |= line > c.line_core
         return dilate(arm, c.arm_margin)
@@ -178,32 +183,33 @@ class InteractionCheck:
         if len(self._still) > 4 * max(k, 1):  # forget ids no longer in memory (bounded)
             keep = {int(ids[i]) for i in seen}
             self._still = {pid: n for pid, n in self._still.items() if pid in keep}
-        if touching:
+        if touching:  # no readings while touching
             if not self.touching and self.window_left <= 0:  # onset: freeze the scene as it was before
                 self.before = self.memory.copy()
                 self.reached[:] = False
             self.touching = True
             self.reached |= dilate(arm, c.candidate_margin)
-        else:
-            if self.touching:  # the contact ended: read its outcome for a while
-                self.touching = False
-                self.window_left = c.window
-            free = ~arm
-            self.memory[free] = lab[free]
-            if self.window_left > 0:
-                self.window_left -= 1
-        if self.before is None or not (touching or self.window_left > 0):
             return out
+        if self.touching:  # the contact ended: read its outcome for a while
+            self.touching = False
+            self.window_left = c.window
+        np.copyto(self.memory, lab, where=~arm[..., None])
+        if self.window_left <= 0 or self.before is None:
+            return out
+        self.window_left -= 1
         before = self.before
-        valid = ~np.isnan(before[..., 0])
+        near_arm = dilate(arm, c.ring)  # a mask widened by ring reaches the arm iff it meets this
+        valid: np.ndarray | None = None
         changed = None
         for i in seen:
             pid = int(ids[i])
+            if p_self[i] >= 0.5 or self._still.get(pid, 0) < c.rest_frames:
+                continue
+            if (masks[i] & near_arm).any():  # the arm is (still) over or next to it: wait
+                continue
+            if valid is None:
+                valid = ~np.isnan(before[..., 0])
             region = dilate(masks[i], c.ring)
-            if (region & arm).any():  # the arm is (still) over or next to it: wait
-                continue
-            if touching or p_self[i] >= 0.5 or self._still.get(pid, 0) < c.rest_frames:
-                continue
             n_region = int(region.sum())
             if n_region == 0 or int((region & valid).sum()) < c.min_valid * n_region:
                 continue

@@ -201,17 +201,6 @@ class PerceptionStack:
         self.protoobject.update(seen, att.valid, att.p_moving, self.p_body_moving, p_touch, p_vis)
         return back
 
-    def _arm(self, att: AttentionOutput, arm_uv: np.ndarray | None) -> tuple[np.ndarray | None, list[np.ndarray]]:
-        """The arm region from its chain at the working size (None without ``arm_uv``) and each slot's
-        mask there (interaction.py)."""
-        labels = att.labels_work
-        masks = [labels == att.segment[i] if att.seen[i] else np.zeros(0, dtype=bool) for i in range(len(att.ids))]
-        if arm_uv is None or not self.config.interaction.enabled:
-            return None, masks
-        hw, ww = labels.shape
-        scale = np.array([ww / self.w, hw / self.h])
-        return self._check((hw, ww)).arm_region(None, None, np.asarray(arm_uv, float) * scale), masks
-
     def _check(self, shape: tuple[int, int]) -> InteractionCheck:
         if self.interaction is None or self.interaction.shape != shape:
             self.interaction = InteractionCheck(shape, self.config.interaction)
@@ -221,26 +210,29 @@ class PerceptionStack:
         self,
         image: np.ndarray,
         att: AttentionOutput,
-        masks: list,
-        arm: np.ndarray | None,
         pix_td: np.ndarray,
         ee_uv: np.ndarray | None,
+        arm_uv: np.ndarray | None,
         p_touch: float,
-    ) -> np.ndarray:
-        """Each slot's before/after contact reading (interaction.py) at the working size."""
-        hw, ww = att.labels_work.shape
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Each slot's before/after contact reading (interaction.py) and its mask's share in the arm
+        region, at the working size."""
+        labels = att.labels_work
+        hw, ww = labels.shape
         check = self._check((hw, ww))
         small = cv2.resize(image, (ww, hw), interpolation=cv2.INTER_AREA)
         lab = cv2.cvtColor(small.astype(np.float32) * np.float32(1.0 / 255.0), cv2.COLOR_RGB2Lab)
         # the arm is where the robot believes itself, and near its chain (or the line prior's core without it)
         p_self = cv2.resize(pix_td, (ww, hw), interpolation=cv2.INTER_AREA)
-        if arm is None:
-            line = self.top_down.line(ee_uv)
-            arm = check.arm_region(p_self, self.grid.upsample(line, (hw, ww)) if ee_uv is not None else None)
+        if arm_uv is not None:
+            arm = check.arm_region(p_self, None, np.asarray(arm_uv, float) * (ww / self.w, hw / self.h))
         else:
-            arm = arm | check.arm_region(p_self, None)
+            line = self.grid.upsample(self.top_down.line(ee_uv), (hw, ww)) if ee_uv is not None else None
+            arm = check.arm_region(p_self, line)
+        masks = [labels == att.segment[i] if att.seen[i] else np.zeros(0, dtype=bool) for i in range(len(att.ids))]
+        on_arm = np.array([np.count_nonzero(m & arm) / max(np.count_nonzero(m), 1) if m.size else 0.0 for m in masks])
         ids = np.where(att.valid, att.ids, -1)
-        return check.update(lab, arm, p_touch > 0.5, ids, masks, att.p_moving, self.p_self)
+        return check.update(lab, arm, p_touch > 0.5, ids, masks, att.p_moving, self.p_self), on_arm
 
     def step(
         self,
@@ -272,7 +264,6 @@ class PerceptionStack:
         t4 = time.perf_counter()
         tm["visual_field"] = t4 - t3
 
-        arm, masks = self._arm(att, arm_uv)
         back = self._protoobjects(att, p_s, p_touch_held)
         t5 = time.perf_counter()
         tm["protoobject"] = t5 - t4
@@ -287,9 +278,7 @@ class PerceptionStack:
         recalled = [(int(i), *self.beliefs[int(att.ids[i])][2:]) for i in back]
         readings = on_arm = None
         if self.config.interaction.enabled:
-            readings = self._readings(image, att, masks, arm, pix_td, ee_uv, p_touch_held)
-            if arm is not None:
-                on_arm = np.array([(m & arm).sum() / max(int(m.sum()), 1) if m.size else 0.0 for m in masks])
+            readings, on_arm = self._readings(image, att, pix_td, ee_uv, arm_uv, p_touch_held)
         self.usability.update(
             att.seen,
             att.valid,

@@ -16,10 +16,10 @@ effector pixel (missing or non-finite) the line term is 0 and P(E) is ``floor`` 
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import ClassVar
 
+import cv2
 import numpy as np
 
 from .validation import FLAG, OPEN_PROBABILITY, POSITIVE, PROBABILITY, Custom, Rule, is_real, validate
@@ -91,19 +91,35 @@ class LinePrior:
         return np.exp(-d2 / (2.0 * self.sigma_px**2))
 
 
+def _segments(points: np.ndarray) -> np.ndarray:
+    """(m, 4) float64 rows (u0, v0, u1, v1): the polyline's segments whose both ends are finite."""
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    seg = np.concatenate([pts[:-1], pts[1:]], axis=1)
+    return seg[np.isfinite(seg).all(axis=1)]
+
+
 def chain_distance(points: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Distance of the points (u, v) (arrays of one shape, pixels) to the polyline through ``points``
     (n, 2) pixels; segments with a non-finite end are skipped (inf where none is left)."""
-    best = np.full(np.shape(u), np.inf)
-    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-    for (u0, v0), (u1, v1) in zip(pts[:-1], pts[1:], strict=True):
-        if not (math.isfinite(u0) and math.isfinite(v0) and math.isfinite(u1) and math.isfinite(v1)):
-            continue
-        du, dv = u1 - u0, v1 - v0
-        seg2 = du * du + dv * dv
-        t = np.clip(((u - u0) * du + (v - v0) * dv) / seg2, 0.0, 1.0) if seg2 > 0 else 0.0
-        np.minimum(best, np.hypot(u - u0 - t * du, v - v0 - t * dv), out=best)
-    return best
+    seg = _segments(points)
+    if not len(seg):
+        return np.full(np.shape(u), np.inf)
+    shape = (-1,) + (1,) * np.ndim(u)
+    u0, v0, u1, v1 = (seg[:, j].reshape(shape) for j in range(4))
+    du, dv = u1 - u0, v1 - v0
+    seg2 = du * du + dv * dv
+    t = np.clip(((u - u0) * du + (v - v0) * dv) / np.where(seg2 > 0, seg2, 1.0), 0.0, 1.0)
+    return np.hypot(u - u0 - t * du, v - v0 - t * dv).min(axis=0)
+
+
+def chain_mask(points: np.ndarray, shape: tuple[int, int], radius: float) -> np.ndarray:
+    """(h, w) bool: the pixels within about ``radius`` pixels of the polyline through ``points`` (n, 2)
+    (u, v), drawn as thick segments with round ends; segments with a non-finite end are skipped."""
+    mask = np.zeros(shape, dtype=np.uint8)
+    thickness = 2 * int(round(radius)) + 1
+    for u0, v0, u1, v1 in np.clip(_segments(points), -100_000.0, 100_000.0).tolist():  # OpenCV draws in int
+        cv2.line(mask, (round(u0 - 0.5), round(v0 - 0.5)), (round(u1 - 0.5), round(v1 - 0.5)), 1, thickness)
+    return mask.view(bool)
 
 
 def combine_top_down(p_self: np.ndarray, p_e: np.ndarray, config: TopDownConfig) -> np.ndarray:
