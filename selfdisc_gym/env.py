@@ -30,8 +30,15 @@ _ACCEL_RANGE = 16 * 9.81
 _FORCE_RANGE = 200.0
 _JOINT_SPEED_RANGE = 20.0
 _UV_RANGE = 10.0
-#: Half-width of the uniform jitter of the initial joint angles around the home pose (rad).
-_HOME_JITTER = 0.05
+#: Upper bound of each noise argument and why.
+_NOISE_LIMITS = {
+    "accel_noise": (_ACCEL_RANGE, "std in m/s^2, at most the accelerometer's full scale"),
+    "force_noise": (_FORCE_RANGE, "std in N, at most the force sensor's full scale"),
+    "proximity_noise": (1.0, "std, at most the proximity reading's range"),
+    "image_noise": (255.0, "std in grey levels, at most the pixel range"),
+    "light_variation": (1.0, "at 1 the light strength varies by +-50%"),
+}
+_HOME_JITTER = 0.05  # half-width of the uniform jitter of the initial joint angles around the home pose (rad)
 
 
 class SelfDiscoverEnv(gym.Env, EzPickle):
@@ -50,11 +57,9 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
     on the floor under the torso. The table's top is at z = 0.70 m, centred at (0.53, 0.12); objects stand
     within +-0.13 m (x) and +-0.19 m (y) of its centre, inside the arm's reach. The head camera's eye is at
     (0.05, 0, 1.38) looking at (0.53, 0.10, 0.70), vertical field of view 38 degrees; the shoulder is
-    below, behind and left of the eye, so the left arm enters the image across its bottom-left corner,
-    as the paper's top-down prior assumes (a line from the bottom-left corner to the end effector, Sec.
-    IV-C). Rendering is pybullet's TinyRenderer in DIRECT mode (no display needed); the static stage
-    (table, floor) is drawn once per episode and composited under the robot and objects of each frame,
-    which the segmentation of the same render marks.
+    below, behind and left of the eye, so the left arm enters the image across its bottom-left corner
+    (as the paper's top-down prior assumes, Sec. IV-C). Rendering: pybullet's TinyRenderer, DIRECT mode;
+    the static stage is drawn once per episode, composited under each frame's robot and objects.
 
     ## Action Space
 
@@ -86,14 +91,12 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
     Ground truth for evaluation only: `seg` int32 (H, W) from the same render (0 background including
     table and floor, 1 the robot, k >= 2 the object labelled k); `objects`, a list of dicts with `label`,
     `name`, `kind` ("movable", "fixed", "sticker"), `usable` (True for movable), and also `shape`, `xyz`
-    (world position now, m) and `moved` (it has been more than 1 cm from its start this episode);
-    `arm_moving` (bool: some joint faster than 0.05 rad/s); `touching` (labels of the objects that
-    pressed on the robot, normal force > 0, during the step).
+    (world position now, m) and `moved` (more than 1 cm from its start this episode); `arm_moving` (some
+    joint faster than 0.05 rad/s); `touching` (labels of the objects pressing on the robot this step).
 
     ## Rewards
 
-    None: the reward is always 0.0. Curiosity-driven agents add an intrinsic reward through the
-    `SelfPerception` wrapper.
+    Always 0.0: curiosity-driven agents add an intrinsic reward through the `SelfPerception` wrapper.
 
     ## Starting State
 
@@ -104,7 +107,7 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
 
     ## Episode End
 
-    No termination. Registered with a time limit of 900 steps (30 s at 30 Hz).
+    No termination; registered with a time limit of 900 steps (30 s at 30 Hz).
 
     ## Arguments
 
@@ -115,9 +118,9 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
       a ValueError, and an instance's `metadata["render_modes"]` lists only the modes that can run here
       (headless: ["rgb_array"]; the class attribute lists both). An instance's `metadata["render_fps"]`
       is its `control_hz`, so recorded videos play in robot time.
-    - `scene`: the default scene: "paper-1" ... "paper-10", "illusion", "random", or a list of object
-      specs (see `selfdisc_gym.scenes`). `reset(options={"scene": X})` switches scene; the choice stays
-      for later resets; `options` must be None or a dict with only that key.
+    - `scene`: the default scene: a name (below) or a list of object specs (`selfdisc_gym.scenes`).
+      `reset(options={"scene": X})` switches scene for this and later resets (`options`: None or a
+      dict with only that key).
     - `image_size`: (width, height) of the camera image, two integers in [16, 1024].
     - `accel_noise` (0.05 m/s^2, at most 16 g), `force_noise` (0.02 N, at most 200), `proximity_noise`
       (0.01, at most 1): std of the skin's Gaussian noise; `image_noise` (2.0 grey levels, at most 255)
@@ -128,14 +131,15 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
     Every argument is checked before pybullet is touched (`selfdisc_gym.validation`): a wrong type
     raises TypeError, a value out of range ValueError, naming the argument and what it expects.
 
-    Read-only properties for agents (reach them through wrappers with `env.get_wrapper_attr(name)`):
-    `dt`, the control period in seconds (1 / `control_hz`); `camera_model`, the robot's own model of
-    its head camera (`selfdisc_gym.camera.Camera`: `project(points)` world to pixel, `unproject(uv, z)`
-    pixel to the world point at height z).
+    Read-only properties for agents (through wrappers: `env.get_wrapper_attr(name)`): `dt`, the control
+    period (1 / `control_hz` s); `camera_model`, the robot's own camera model (`camera.Camera`:
+    `project(points)` world to pixel, `unproject(uv, z)` pixel to the world point at height z).
 
-    Scenes: the ten `paper-N` experiments share one layout with 13 movable objects in all; `paper-8`
-    is the chain push of the paper's Fig. 4 (two boxes side by side); `paper-1`, `-3`, `-5`, `-9` add a
-    fixed distractor. `illusion` is a flat cube sticker beside a toy truck. `random` draws 1 to 5 objects.
+    Scenes: the ten `paper-N` experiments share one layout (13 movable objects; `paper-8` is the chain
+    push of the paper's Fig. 4; `paper-1`, `-3`, `-5`, `-9` add a fixed distractor); `illusion`, a flat
+    cube sticker beside a toy truck; `random`, 1 to 5 objects from the seed; the procedural suites
+    `proc-train-<i>`, `proc-val-<i>`, `proc-test-<i>` (`selfdisc_gym/procedural.py`: 2-5 objects over the
+    reach area, one fixed layout per name; proc-test is never tuned or trained on).
 
     ## Version History
 
@@ -169,16 +173,8 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
                 raise ValueError(unknown_scene_message(scene))
         else:
             validate_scene(scene)
-        noise = {
-            name: check.noise(name, value, limit, why)
-            for name, value, limit, why in (
-                ("accel_noise", accel_noise, _ACCEL_RANGE, "std in m/s^2, at most the accelerometer's full scale"),
-                ("force_noise", force_noise, _FORCE_RANGE, "std in N, at most the force sensor's full scale"),
-                ("proximity_noise", proximity_noise, 1.0, "std, at most the proximity reading's range"),
-                ("image_noise", image_noise, 255.0, "std in grey levels, at most the pixel range"),
-                ("light_variation", light_variation, 1.0, "at 1 the light strength varies by +-50%"),
-            )
-        }
+        given = locals()
+        noise = {name: check.noise(name, given[name], *limit) for name, limit in _NOISE_LIMITS.items()}
         hz = check.real("control_hz", control_hz, *check.CONTROL_HZ_RANGE, "Hz")
         n_sub = check.integer("substeps", substeps, *check.SUBSTEPS_RANGE, "physics steps per control step")
         check.physics_rate(hz, n_sub)
@@ -196,7 +192,7 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
         self.world = World(self.physics, gui=render_mode == "human")
         self.skin = Skin(self.skin_config, self.physics.gravity, self.world.dt_control)
         self.camera = Camera(self.world.client, self.camera_config)
-        n = self.skin.n_cells
+        n, n_arm = self.skin.n_cells, len(ARM_POINTS)
         self.n_cells = n
         self.action_space = spaces.Box(-1.0, 1.0, (N_JOINTS,), np.float32)
         uv_lo = np.array([-_UV_RANGE * width, -_UV_RANGE * height], dtype=np.float32)
@@ -211,8 +207,7 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
                 "joint_vel": spaces.Box(-_JOINT_SPEED_RANGE, _JOINT_SPEED_RANGE, (N_JOINTS,), np.float32),
                 "ee_uv": spaces.Box(self._uv_lo, self._uv_hi, (2,), np.float32),
                 "arm_uv": spaces.Box(
-                    np.tile(self._uv_lo, (len(ARM_POINTS), 1)), np.tile(self._uv_hi, (len(ARM_POINTS), 1)),
-                    (len(ARM_POINTS), 2), np.float32,
+                    np.tile(self._uv_lo, (n_arm, 1)), np.tile(self._uv_hi, (n_arm, 1)), dtype=np.float32
                 ),
             }
         )
