@@ -36,7 +36,7 @@ def _image_point(value: object) -> bool:
 class TopDownConfig:
     """Parameters of the top-down prior P(E) (section IV-C)."""
 
-    weight: float = 0.5  # w in w P(S) + (1 - w) P(E); chosen, see docs/METHOD.md "Left open"
+    weight: float = 0.2  # w in w P(S) + (1 - w) P(E); chosen on proc-val with the arm chain, docs/METHOD.md
     kappa: float = 0.8  # P(self) above which a protoobject's mask enters P(E); paper Table II
     line_start: tuple[float, float] = (0.0, 1.0)  # (u, v) as image fractions: bottom-left; paper IV-C
     sigma: float = 0.08  # Gaussian width along the line, fraction of the image width; chosen, idem

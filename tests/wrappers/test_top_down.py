@@ -58,7 +58,24 @@ def test_stack_prior_is_the_line_prior_on_the_nodes_and_the_self_masks() -> None
     assert p_e[100, 20] > 0.8 and p_e[5, 155] < cfg.floor + 0.01  # on the line, far from it
     pix, nodes = td.combine(np.full((120, 160), 0.2, np.float32), p_e)
     assert pix.dtype == np.float32 and nodes.shape == grid.shape
-    np.testing.assert_allclose(pix, 0.5 * 0.2 + 0.5 * p_e, rtol=1e-6)
+    w = cfg.weight
+    np.testing.assert_allclose(pix, w * 0.2 + (1 - w) * p_e, rtol=1e-6)
+
+
+def test_with_the_arm_chain_the_prior_follows_the_chain_not_the_line() -> None:
+    grid = NodeGrid((120, 160), 5)
+    cfg = TopDownConfig()
+    td = TopDown(grid, cfg)
+    chain = np.array([[-40.0, 150.0], [60.0, 110.0], [110.0, 40.0], [120.0, 60.0]])  # a bent arm
+    labels = np.zeros((120, 160), np.int32)
+    with_chain = td.prior(chain[-1], labels, np.zeros(0, int), 1, chain)
+    line_only = td.prior(chain[-1], labels, np.zeros(0, int), 1)
+    upper_arm = (112, 55)  # (row, column) on the upper arm, 20 px from the straight corner-to-hand line
+    assert with_chain[upper_arm] > 0.85 and line_only[upper_arm] < 0.6
+    far = (10, 10)  # nowhere near the arm
+    assert with_chain[far] < cfg.floor + 0.01
+    off = TopDown(grid, TopDownConfig(use_chain=False)).prior(chain[-1], labels, np.zeros(0, int), 1, chain)
+    np.testing.assert_array_equal(off, line_only)
 
 
 def test_bad_configuration_names_the_field() -> None:
