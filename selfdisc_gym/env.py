@@ -90,9 +90,9 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
 
     Ground truth for evaluation only: `seg` int32 (H, W) from the same render (0 background including
     table and floor, 1 the robot, k >= 2 the object labelled k); `objects`, a list of dicts with `label`,
-    `name`, `kind` ("movable", "fixed", "sticker"), `usable` (True for movable), and also `shape`, `xyz`
-    (world position now, m) and `moved` (more than 1 cm from its start this episode); `arm_moving` (some
-    joint faster than 0.05 rad/s); `touching` (labels of the objects pressing on the robot this step).
+    `name`, `kind` ("movable", "fixed", "sticker"), `usable` (True for movable), and also `shape`, `size`
+    (the spec's), `xyz` (world position now, m), `moved` (more than 1 cm from its start this episode);
+    `arm_moving` (some joint faster than 0.05 rad/s); `touching` (objects pressing on the robot this step).
 
     ## Rewards
 
@@ -240,7 +240,7 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
         self.specs = specs
         self.object_uids = [build_object(c, s, eye, WORLD_GROUP, -1, self._mesh_uploader) for s in specs]
         self._objects_info = [
-            {"label": 2 + i, "name": s.name, "kind": s.kind, "usable": s.kind == "movable", "shape": s.shape}
+            dict(label=2 + i, name=s.name, kind=s.kind, usable=s.kind == "movable", shape=s.shape, size=s.size)
             for i, s in enumerate(specs)
         ]
         if max([self.robot.uid, *self.object_uids]) > 254:

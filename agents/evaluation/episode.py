@@ -26,6 +26,7 @@ from selfdisc_gym.agents.evaluation.metrics import (
     protoobject_prediction,
 )
 from selfdisc_gym.agents.policies.controllers import control_period
+from selfdisc_gym.agents.policies.oracle import reads_ground_truth
 
 #: an extension level: the protoobject level with unattended pixels filled from the top-down map
 FILLED = "protoobject_filled"
@@ -278,7 +279,9 @@ def run_episode(
 ) -> dict[str, Any]:
     """Reset ``env`` (the wrapped env) on ``scene`` with ``seed``, act ``steps`` times, score each step.
 
-    Stops early if the env terminates or truncates (the registered limit is 900 steps).
+    Stops early if the env terminates or truncates (the registered limit is 900 steps). A policy that
+    declares `policies.oracle.ReadsGroundTruth` is handed the env's ``info`` after the reset and after every
+    step, before it acts (the one channel of ground truth to a policy; the perception never sees it).
     """
     if steps < 1:
         raise ValueError(f"steps: expected a positive number of steps, got {steps}")
@@ -286,6 +289,9 @@ def run_episode(
     obs, info = env.reset(seed=seed, options={"scene": scene})
     if hasattr(policy, "reset"):
         policy.reset(seed=seed)
+    truth = policy.observe_ground_truth if reads_ground_truth(policy) else None  # type: ignore[attr-defined]
+    if truth is not None:
+        truth(info)
     scorer = EpisodeScorer(info["objects"], config, sample_every=steps_per_second(env))
     t_reset = time.perf_counter() - t0
     t_policy = 0.0
@@ -297,6 +303,8 @@ def run_episode(
         a1 = time.perf_counter()
         obs, _reward, terminated, truncated, info = env.step(action)
         a2 = time.perf_counter()
+        if truth is not None:
+            truth(info)
         events = scorer.update(step, info)
         if snapshots is not None:
             snapshots.maybe_add(step, obs, info, bool(events))

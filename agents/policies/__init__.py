@@ -4,7 +4,8 @@
 *wrapped* observation (the perception wrapper keeps the environment's own keys, so the naive motion
 reads them unchanged). ``spec`` is ``"naive"`` (the paper's preprogrammed non-goal-directed motion,
 ``naive.py``), ``"random"`` (uniform random actions), ``"random-reach"`` (the reach-and-push options of
-``reach.py`` chosen at random: a learned reach policy's control), the name of a shipped model
+``reach.py`` chosen at random: a learned reach policy's control), ``"oracle"`` (every object pushed once,
+read from the ground truth the evaluation hands it: ``oracle.py``, the upper bound of exploration), the name of a shipped model
 (``"ppo-reach"``, the file ``agents/models/ppo_reach_seed1.zip``, read through package resources), or the
 path of a model saved by ``selfdisc train``, which ``learned.load_policy`` loads.
 """
@@ -22,7 +23,7 @@ import numpy as np
 Policy = Callable[[Any], np.ndarray]
 
 #: names accepted besides a model
-BUILTIN = ("naive", "random", "random-reach")
+BUILTIN = ("naive", "random", "random-reach", "oracle")
 #: shipped models by name -> file in the package's ``models/`` folder
 SHIPPED = {"ppo-reach": "ppo_reach_seed1.zip"}
 #: where the shipped model lived before 0.2.0 (still accepted, with a DeprecationWarning)
@@ -80,6 +81,11 @@ def make_policy(spec: str, env: Any, seed: int) -> Policy:
         if space is None or "objects" not in getattr(space, "spaces", {}):
             raise ValueError("policy 'random-reach' needs SelfPerception's observation (an 'objects' table)")
         return RandomReach(camera_unproject(env), space.spaces["objects"].shape[0], seed=seed, dt=control_period(env))
+    if spec == "oracle":
+        from selfdisc_gym.agents.policies.controllers import control_period
+        from selfdisc_gym.agents.policies.oracle import OracleExplorer
+
+        return OracleExplorer(dt=control_period(env))
     path = model_path(spec)
     if path is None:
         raise ValueError(
