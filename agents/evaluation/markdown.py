@@ -148,6 +148,7 @@ def markdown(results: Mapping[str, Any], command: str, figures: Sequence[str], n
             f"({p['discovered']} of {p['total']}) | {med} | {p['false']} | {_f(td['self_correct'])} / "
             f"{_f(td['out_correct'])} | {_f(td['E_moving'], 3)} / {_f(td['E_still'], 3)} | {p['runs']} |"
         )
+    lines += _suites(results.get("suites", {}), s.get("suites", {}))
     lines += ["", "## Against the paper's figures", ""]
     short = []
     for key, t in results["targets"].items():
@@ -184,6 +185,38 @@ def markdown(results: Mapping[str, Any], command: str, figures: Sequence[str], n
     if notes.strip():
         lines += ["", "## Notes (written by hand after the run, appended by `--notes`)", "", notes.strip()]
     return "\n".join(lines) + "\n"
+
+
+def _suites(suites: Mapping[str, Any], names: Mapping[str, Sequence[str]]) -> list[str]:
+    """One table per suite: per policy, discovered of usable, false by kind, median steps to all."""
+    if not suites:
+        return []
+    lines = [
+        "",
+        "## Suites",
+        "",
+        "Per suite and policy, pooled over its runs: usable objects discovered, false discoveries (distinct "
+        "wrong labels per run) by what they were matched to, and the median steps to discover every usable "
+        "object (a run that never did counts as infinitely long; 'never' when more than half never did).",
+    ]
+    for suite, per in suites.items():
+        scenes = names.get(suite, [])
+        shown = ", ".join(scenes[:3]) + (f", ... ({len(scenes)} scenes)" if len(scenes) > 3 else "")
+        lines += [
+            "",
+            f"### {suite}" + (f" ({shown})" if shown else ""),
+            "",
+            "| policy | discovered | rate | false | robot / background / fixed / sticker | median steps to all | runs |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        for name, f in per.items():
+            kinds = " / ".join(str(f["false_by_kind"].get(k, 0)) for k in ("robot", "background", "fixed", "sticker"))
+            med = "never" if f["median_steps_to_all"] is None else f"{f['median_steps_to_all']:.0f}"
+            rate = _f(100 * f["discovery_rate"] if f["discovery_rate"] is not None else None)
+            lines.append(
+                f"| {name} | {f['discovered']} of {f['usable']} | {rate} % | {f['false']} | {kinds} | {med} | {f['runs']} |"
+            )
+    return lines
 
 
 def _diag_row(name: str, row: Mapping[str, Any]) -> str:

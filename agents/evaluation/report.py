@@ -6,7 +6,10 @@ over the frames of a run with the arm moving (resp. still), then over runs. The 
 deviation over runs; the frame-level standard deviation of E (the paper's "±") is reported beside it.
 Every figure is given for all frames and for one frame per second (every ``sample_every``-th step: 30
 at 30 Hz), the paper's sampling. Discovery counts usable objects over the paper scenes' runs; illusion flags come from the
-illusion scene's runs (truck usable in every run, sticker usable in any).
+illusion scene's runs (truck usable in every run, sticker usable in any). The "suites" section
+(`suite_figures`) pools each suite's runs per policy: usable objects discovered, false discoveries by
+what they were matched to, and the median steps to discover all, a run that never found all counting as
+infinitely long (null when more than half never did).
 """
 
 from __future__ import annotations
@@ -91,8 +94,11 @@ def aggregate(
     illusion: Sequence[Mapping[str, Any]],
     by_policy: Mapping[str, Sequence[Mapping[str, Any]]],
     settings: Mapping[str, Any],
+    *,
+    suites: Mapping[str, Mapping[str, Sequence[Mapping[str, Any]]]] | None = None,
 ) -> dict[str, Any]:
-    """results.json: docs/ARCHITECTURE.md's keys (layers, discovery, illusion) plus the extensions."""
+    """results.json: docs/ARCHITECTURE.md's keys (layers, discovery, illusion, policies, suites) plus the
+    extensions. ``suites``: suite -> policy -> its runs (None: no "suites" figures, an empty section)."""
     if not records:
         raise ValueError("records: expected at least one scored run of the paper scenes")
     layers: dict[str, Any] = {}
@@ -136,6 +142,9 @@ def aggregate(
     results["per_scene"] = per_scene(records)
     results["per_seed"] = per_scene(records, key="seed")
     results["policies"] = {name: policy_figures(recs) for name, recs in by_policy.items()}
+    results["suites"] = {
+        suite: {name: suite_figures(recs) for name, recs in per.items()} for suite, per in (suites or {}).items()
+    }
     results["paper"] = PAPER
     results["targets"] = targets(results)
     wall = [r["timing"]["wall_s"] for rs in by_policy.values() for r in rs] + [r["timing"]["wall_s"] for r in illusion]
@@ -152,14 +161,54 @@ def aggregate(
     return results
 
 
+#: what a false discovery can be matched to (docs/ARCHITECTURE.md's "suites": false_by_kind)
+FALSE_KINDS = ("robot", "background", "fixed", "sticker")
+
+
+def false_kind(record: Mapping[str, Any], label: int) -> str:
+    """What the label of a false discovery in ``record`` is: an object's kind, else the robot (label 1) or
+    the background."""
+    kinds = {int(o["label"]): str(o["kind"]) for o in record["objects"]}
+    return kinds.get(int(label), "robot" if int(label) == 1 else "background")
+
+
+def median_steps_to_all(records: Sequence[Mapping[str, Any]]) -> float | None:
+    """Median over runs of the steps to discover every usable object, a run that never did counting as
+    infinitely long: None when more than half never did (or there are no runs)."""
+    steps = [np.inf if r["steps_to_all"] is None else r["steps_to_all"] for r in records]
+    med = float(np.median(steps)) if steps else np.inf
+    return None if not np.isfinite(med) else med
+
+
+def suite_figures(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """One policy's runs of one suite: discovered of usable, discovery_rate, false (distinct wrong labels
+    per run) and false_by_kind, median_steps_to_all (`median_steps_to_all`), runs."""
+    usable = sum(int(r["usable_total"]) for r in records)
+    found = sum(int(r["discovered"]) for r in records)
+    by_kind = dict.fromkeys(FALSE_KINDS, 0)
+    for r in records:
+        for f in r["false"]:
+            kind = false_kind(r, f["label"])
+            by_kind[kind] = by_kind.get(kind, 0) + 1
+    return {
+        "discovered": found,
+        "usable": usable,
+        "discovery_rate": float(found / usable) if usable else None,
+        "false": int(sum(len(r["false"]) for r in records)),
+        "false_by_kind": by_kind,
+        "median_steps_to_all": median_steps_to_all(records),
+        "runs": len(records),
+        "scenes": len({str(r["scene"]) for r in records}),
+    }
+
+
 def discovery_diagnosis(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     """Which usable objects the arm touched at all (ground-truth contacts) and which of those were
     discovered; false discoveries by what they were matched to."""
     touched = found_touched = found_untouched = 0
-    by_what = {"robot": 0, "background": 0, "fixed": 0, "sticker": 0}
+    by_what = dict.fromkeys(FALSE_KINDS, 0)
     for r in records:
         contacts = {int(t) for step in r["traces"]["touching"] for t in step}
-        kinds = {int(o["label"]): o["kind"] for o in r["objects"]}
         for o in r["objects"]:
             if not o["usable"]:
                 continue
@@ -168,8 +217,7 @@ def discovery_diagnosis(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
             found_touched += hit and found
             found_untouched += found and not hit
         for f in r["false"]:
-            lbl = int(f["label"])
-            key = kinds.get(lbl, "robot" if lbl == 1 else "background")
+            key = false_kind(r, f["label"])
             by_what[key] = by_what.get(key, 0) + 1
     return {
         "usable_touched": touched,
@@ -232,8 +280,6 @@ def policy_figures(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     """discovery_rate, median_steps_to_all (None if over half the runs never find all), false."""
     total = sum(r["usable_total"] for r in records)
     found = sum(r["discovered"] for r in records)
-    steps = [np.inf if r["steps_to_all"] is None else r["steps_to_all"] for r in records]
-    med = float(np.median(steps)) if steps else np.inf
     perception: dict[str, Any] = {}
     for lvl in LEVELS:
         fig = _level_figures(records, lvl, sampled=False)
@@ -242,7 +288,7 @@ def policy_figures(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
             perception[lvl].update(E_moving=fig["E_moving"], E_still=fig["E_still"])
     return {
         "discovery_rate": float(found / total) if total else None,
-        "median_steps_to_all": None if not np.isfinite(med) else med,
+        "median_steps_to_all": median_steps_to_all(records),
         "false": int(sum(len(r["false"]) for r in records)),
         "runs": len(records),
         "discovered": int(found),
