@@ -1,10 +1,14 @@
 """``selfdisc eval``: the paper's experiments (section V) in simulation, scored against ground truth.
 
 Runs each policy (default: the naive motion) with the perception wrapper on every scene and seed, and
-the illusion scene with the first policy, with the environment's default noise. Each finished run
+the illusion scene with the first policy when the paper scenes are run, with the environment's default
+noise. The scenes (``plan.py``): the paper scenes, named scenes and ranges, scene files (``--scenes
+my_scenes.json``) and whole suites (``--suite proc-test``, ``--suite proc-val --limit 20``), each
+reported under its suite in results.json's "suites" section. Each finished run
 (scene, seed, policy) is saved as ``OUT/runs/<scene>__s<seed>__<policy>.json`` as soon as it ends
-(``--resume`` skips the ones already there); the runs of the first seed with the first policy also
-keep a few raw frames (``.frames.npz``) for the pictures. At the end: ``OUT/results.json`` (the schema
+(``--resume`` skips the ones already there, made by the same policy, steps and scene specs); the runs of
+the first seed with the first policy on the main scenes (those of ``--scenes``, or of ``--suite`` alone)
+also keep a few raw frames (``.frames.npz``) for the pictures. At the end: ``OUT/results.json`` (the schema
 of docs/ARCHITECTURE.md plus spread, one-frame-per-second figures, per-policy comparison, timings),
 ``OUT/results.md`` (the Fig. 7 table beside the paper's) and ``OUT/figures/fig*.png``.
 
@@ -12,6 +16,8 @@ Example::
 
     selfdisc eval --out docs --seeds 3 --report-name RESULTS.md
     selfdisc eval --scenes paper-1,paper-4 --seeds 0,5 --policy naive,random --steps 300
+    selfdisc eval --suite proc-val --limit 20 --policy oracle,random-reach --out val
+    selfdisc eval --scenes my_scenes.json --seeds 2
 """
 
 from __future__ import annotations
@@ -19,21 +25,19 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import re
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 from selfdisc_gym.agents.evaluation.episode import Snapshots, load_snapshots, run_episode, steps_per_second
+from selfdisc_gym.agents.evaluation.plan import DEFAULT_SCENES, PAPER, expand_range, parse_seeds, plan_scenes
 from selfdisc_gym.agents.fields import option
 from selfdisc_gym.agents.policies import make_policy, model_path, policy_name
 
-from selfdisc_gym.scenes import PAPER_SCENE_NAMES
+__all__ = ["DEFAULT_SCENES", "EvalSettings", "evaluate", "parse_policies", "parse_scenes", "parse_seeds"]
 
 ILLUSION = "illusion"
-#: The paper scenes as a range (``parse_scenes``): "paper-1..paper-10".
-DEFAULT_SCENES = f"{PAPER_SCENE_NAMES[0]}..{PAPER_SCENE_NAMES[-1]}"
 
 
 @dataclass(frozen=True)
@@ -41,8 +45,21 @@ class EvalSettings:
     """One `selfdisc eval`; each field is an option (its help below), parsed and checked by `evaluate`."""
 
     out: str = option("results", "output directory")
-    scenes: str = option(DEFAULT_SCENES, "comma-separated scenes or ranges")
-    seeds: str = option("3", "a count N (seeds 0..N-1) or a comma-separated list")
+    scenes: str | None = option(
+        None,
+        f"comma-separated scenes, ranges (proc-val-0..proc-val-9) or scene files (.json); none: {DEFAULT_SCENES} "
+        "unless --suite is given",
+        parse=str,
+    )
+    suite: str | None = option(
+        None,
+        "comma-separated suites run whole: paper, proc-train, proc-val, proc-test, or a range (proc-val:0..19)",
+        parse=str,
+    )
+    limit: int | None = option(None, "run only the first N scenes of each --suite", parse=int)
+    seeds: str | None = option(
+        None, "a count N (seeds 0..N-1) or a comma-separated list; none: 3 per scene, 1 per procedural scene", parse=str
+    )
     steps: int = option(900, "steps per run (900 = 30 s at the registered 30 Hz, its time limit)")
     policy: str = option(
         "naive",
@@ -56,39 +73,15 @@ class EvalSettings:
 
 
 def parse_scenes(text: str) -> list[str]:
-    """ "paper-1..paper-10" ranges and comma-separated names -> list of scene names."""
+    """ "paper-1..paper-10" ranges and comma-separated names -> list of scene names (`plan.plan_scenes` also
+    reads scene files and suites and checks the names)."""
     scenes: list[str] = []
     for item in (s.strip() for s in text.split(",")):
-        if not item:
-            continue
-        m = re.fullmatch(r"(.*?)(\d+)\.\.(.*?)(\d+)", item)
-        if ".." in item:
-            if m is None or m.group(1) != m.group(3) or int(m.group(2)) > int(m.group(4)):
-                raise ValueError(f"--scenes: expected a range like 'paper-1..paper-10', got {item!r}")
-            scenes += [f"{m.group(1)}{i}" for i in range(int(m.group(2)), int(m.group(4)) + 1)]
-        else:
-            scenes.append(item)
+        if item:
+            scenes += expand_range(item, "--scenes")
     if not scenes:
         raise ValueError(f"--scenes: expected at least one scene name, got {text!r}")
     return list(dict.fromkeys(scenes))
-
-
-def parse_seeds(text: str) -> list[int]:
-    """ "3" -> seeds 0, 1, 2; "4,7" (or "7,") -> exactly those seeds."""
-    try:
-        if "," not in text:
-            n = int(text)
-            if n < 1:
-                raise ValueError
-            return list(range(n))
-        seeds = [int(s) for s in text.split(",") if s.strip()]
-    except ValueError:
-        raise ValueError(
-            f"--seeds: expected a count N >= 1 or a comma-separated list of seeds >= 0, got {text!r}"
-        ) from None
-    if not seeds or min(seeds) < 0:
-        raise ValueError(f"--seeds: expected seeds >= 0, got {text!r}")
-    return list(dict.fromkeys(seeds))
 
 
 def parse_policies(text: str) -> list[tuple[str, str]]:
@@ -110,14 +103,16 @@ def parse_policies(text: str) -> list[tuple[str, str]]:
 
 
 def _command(args: EvalSettings) -> str:
-    parts = [
-        "selfdisc eval",
-        f"--out {args.out}",
-        f"--scenes {args.scenes}",
-        f"--seeds {args.seeds}",
-        f"--steps {args.steps}",
-        f"--policy {args.policy}",
-    ]
+    parts = ["selfdisc eval", f"--out {args.out}"]
+    if args.scenes is not None or not args.suite:
+        parts.append(f"--scenes {args.scenes or DEFAULT_SCENES}")
+    if args.suite:
+        parts.append(f"--suite {args.suite}")
+    if args.limit is not None:
+        parts.append(f"--limit {args.limit}")
+    if args.seeds is not None or not args.suite:
+        parts.append(f"--seeds {args.seeds or 3}")
+    parts += [f"--steps {args.steps}", f"--policy {args.policy}"]
     if args.no_illusion:
         parts.append("--no-illusion")
     if args.report_name != "results.md":
@@ -150,8 +145,16 @@ def policy_digest(spec: str) -> str | None:
     return digest.hexdigest()
 
 
-def _load_done(path: str, spec: str, steps: int, need_frames: bool, digest: str | None = None) -> dict[str, Any] | None:
-    """The saved run at ``path`` if it was made by the same policy (spec and model ``digest``) and steps."""
+def _load_done(
+    path: str,
+    spec: str,
+    steps: int,
+    need_frames: bool,
+    digest: str | None = None,
+    scene_specs: list[dict[str, Any]] | None = None,
+) -> dict[str, Any] | None:
+    """The saved run at ``path`` if it was made by the same policy (spec and model ``digest``), steps and
+    scene specs (a file's scene; None for a named one)."""
     if not os.path.exists(path) or (need_frames and not os.path.exists(path[:-5] + ".frames.npz")):
         return None
     try:
@@ -160,7 +163,7 @@ def _load_done(path: str, spec: str, steps: int, need_frames: bool, digest: str 
     except (OSError, json.JSONDecodeError):
         return None
     same = rec.get("policy_spec") == spec and rec.get("steps_requested") == steps and rec.get("policy_digest") == digest
-    return rec if same else None
+    return rec if same and rec.get("scene_specs") == scene_specs else None
 
 
 #: Draws the figures: (figure directory, paper runs, snapshots, illusion runs, runs by policy) -> paths written.
@@ -186,21 +189,36 @@ def evaluate(args: EvalSettings, draw: Draw | None = None) -> int:
             notes = f.read()
     if args.steps < 1:
         raise ValueError(f"--steps: expected a positive number of steps, got {args.steps}")
-    scenes = parse_scenes(args.scenes)
-    seeds = parse_seeds(args.seeds)
+    planned = plan_scenes(args.scenes, args.suite, args.limit, args.seeds)  # every scene checked before a run
     policies = parse_policies(args.policy)
+    by_name = {p.name: p for p in planned}
+    # the main scenes make the paper's sections (layers, discovery, policies): those of --scenes, else all
+    named = None if args.scenes is None else {p.name for p in plan_scenes(args.scenes)}
+    main = planned if named is None else [p for p in planned if p.name in named]
+    scenes = [p.name for p in main]
+    seeds = list(dict.fromkeys(sd for p in main for sd in p.seeds))
     runs_dir = os.path.join(args.out, "runs")
     fig_dir = os.path.join(args.out, "figures")
     os.makedirs(runs_dir, exist_ok=True)
 
     plan: list[tuple[str, int, str, str, bool]] = []  # scene, seed, name, spec, keep frames
     for k, (name, spec) in enumerate(policies):
-        for scene in scenes:
-            for seed in seeds:
-                plan.append((scene, seed, name, spec, k == 0 and seed == seeds[0]))
-    if not args.no_illusion:
+        for p in planned:
+            for seed in p.seeds:
+                plan.append((p.name, seed, name, spec, k == 0 and seed == p.seeds[0] and p in main))
+    # the illusion scene (Sec. V-C) goes with the paper scenes, with the first policy and their seeds
+    ill_seeds = (
+        [] if args.no_illusion else list(dict.fromkeys(sd for p in planned if p.suite == PAPER for sd in p.seeds))
+    )
+    if ill_seeds:
         name, spec = policies[0]
-        plan += [(ILLUSION, seed, name, spec, seed == seeds[0]) for seed in seeds]
+        keys = {f"{sc}__s{sd}__{nm}" for sc, sd, nm, _, _ in plan}
+        plan += [
+            (ILLUSION, sd, name, spec, sd == ill_seeds[0])
+            for sd in ill_seeds
+            if f"{ILLUSION}__s{sd}__{name}" not in keys
+        ]
+        by_name.setdefault(ILLUSION, plan_scenes(ILLUSION)[0])
 
     records: dict[str, dict[str, Any]] = {}
     digests = {spec: policy_digest(spec) for _, spec in policies}  # once per model file
@@ -208,7 +226,8 @@ def evaluate(args: EvalSettings, draw: Draw | None = None) -> int:
     for scene, seed, name, spec, frames in plan:
         key = f"{scene}__s{seed}__{name}"
         path = os.path.join(runs_dir, key + ".json")
-        done = _load_done(path, spec, args.steps, frames, digests[spec]) if args.resume else None
+        specs = by_name[scene].specs
+        done = _load_done(path, spec, args.steps, frames, digests[spec], specs) if args.resume else None
         if done is not None:
             records[key] = done
         else:
@@ -230,7 +249,7 @@ def evaluate(args: EvalSettings, draw: Draw | None = None) -> int:
                     bar.update(step - done_steps[0])
                     done_steps[0] = step
 
-            rec = run_episode(env, policy, scene, seed, args.steps, on_step=tick, snapshots=snaps)
+            rec = run_episode(env, policy, by_name[scene].target, seed, args.steps, on_step=tick, snapshots=snaps)
             bar.update(args.steps - done_steps[0])
             rec.update(
                 {
@@ -243,6 +262,8 @@ def evaluate(args: EvalSettings, draw: Draw | None = None) -> int:
                     "steps_requested": args.steps,
                 }
             )
+            if by_name[scene].specs is not None:  # a file's scene: its specs make the run reproducible
+                rec.update(scene_file=by_name[scene].file, scene_specs=by_name[scene].specs)
             if snaps is not None:
                 snaps.save(path[:-5] + ".frames.npz")
             tmp = path + ".tmp"
@@ -256,9 +277,15 @@ def evaluate(args: EvalSettings, draw: Draw | None = None) -> int:
             env.close()
 
     first = policies[0][0]
-    paper_runs = [records[f"{sc}__s{sd}__{first}"] for sc in scenes for sd in seeds]
-    illusion_runs = [] if args.no_illusion else [records[f"{ILLUSION}__s{sd}__{first}"] for sd in seeds]
-    by_policy = {name: [records[f"{sc}__s{sd}__{name}"] for sc in scenes for sd in seeds] for name, _ in policies}
+    paper_runs = [records[f"{p.name}__s{sd}__{first}"] for p in main for sd in p.seeds]
+    illusion_runs = [records[f"{ILLUSION}__s{sd}__{first}"] for sd in ill_seeds]
+    by_policy = {name: [records[f"{p.name}__s{sd}__{name}"] for p in main for sd in p.seeds] for name, _ in policies}
+    suites: dict[str, dict[str, list[dict[str, Any]]]] = {}
+    for p in planned:
+        for name, _ in policies:
+            suites.setdefault(p.suite, {}).setdefault(name, []).extend(
+                records[f"{p.name}__s{sd}__{name}"] for sd in p.seeds
+            )
     snapshots = {}
     for scene, seed, name, _spec, frames in plan:
         key = f"{scene}__s{seed}__{name}"
@@ -272,11 +299,12 @@ def evaluate(args: EvalSettings, draw: Draw | None = None) -> int:
         "seeds": seeds,
         "steps": args.steps,
         "policies": [spec for _, spec in policies],
+        "suites": {sn: [p.name for p in planned if p.suite == sn] for sn in suites},
         "n_runs_paper": len(paper_runs),
         "resumed_runs": len(plan) - len(todo),
         "eval_wall_s": round(time.perf_counter() - t_start, 1),
     }
-    results = report.aggregate(paper_runs, illusion_runs, by_policy, settings)
+    results = report.aggregate(paper_runs, illusion_runs, by_policy, settings, suites=suites)
     report.write_json(os.path.join(args.out, "results.json"), results)
     text = markdown(results, settings["command"], written, notes, rate=int(paper_runs[0]["sample_every"]))
     report.write_text(os.path.join(args.out, args.report_name), text)
@@ -290,4 +318,7 @@ def evaluate(args: EvalSettings, draw: Draw | None = None) -> int:
         f"discovery: {d['discovered']} of {d['total']}, false {d['false']}; "
         f"short of the paper on: {', '.join(short) if short else 'nothing'}"
     )
+    for suite_name, per in results["suites"].items():
+        for name, f in per.items():
+            print(f"suite {suite_name}, {name}: {f['discovered']} of {f['usable']} discovered, {f['false']} false")
     return 0
