@@ -57,6 +57,9 @@ class EvalSettings:
         parse=str,
     )
     limit: int | None = option(None, "run only the first N scenes of each --suite", parse=int)
+    suite_policy: str | None = option(
+        None, "comma-separated policies of --policy run on the --suite scenes; none: all of them", parse=str
+    )
     seeds: str | None = option(
         None, "a count N (seeds 0..N-1) or a comma-separated list; none: 3 per scene, 1 per procedural scene", parse=str
     )
@@ -110,6 +113,8 @@ def _command(args: EvalSettings) -> str:
         parts.append(f"--suite {args.suite}")
     if args.limit is not None:
         parts.append(f"--limit {args.limit}")
+    if args.suite_policy:
+        parts.append(f"--suite-policy {args.suite_policy}")
     if args.seeds is not None or not args.suite:
         parts.append(f"--seeds {args.seeds or 3}")
     parts += [f"--steps {args.steps}", f"--policy {args.policy}"]
@@ -191,6 +196,7 @@ def evaluate(args: EvalSettings, draw: Draw | None = None) -> int:
         raise ValueError(f"--steps: expected a positive number of steps, got {args.steps}")
     planned = plan_scenes(args.scenes, args.suite, args.limit, args.seeds)  # every scene checked before a run
     policies = parse_policies(args.policy)
+    on_suites = _suite_policies(args, policies)
     by_name = {p.name: p for p in planned}
     # the main scenes make the paper's sections (layers, discovery, policies): those of --scenes, else all
     named = None if args.scenes is None else {p.name for p in plan_scenes(args.scenes)}
@@ -202,10 +208,16 @@ def evaluate(args: EvalSettings, draw: Draw | None = None) -> int:
     os.makedirs(runs_dir, exist_ok=True)
 
     plan: list[tuple[str, int, str, str, bool]] = []  # scene, seed, name, spec, keep frames
-    for k, (name, spec) in enumerate(policies):
+    runs_on = {
+        p.name: [n for n, _ in policies if n in on_suites or (named is not None and p.name in named)] for p in planned
+    }
+    for name, spec in policies:
         for p in planned:
-            for seed in p.seeds:
-                plan.append((p.name, seed, name, spec, k == 0 and seed == p.seeds[0] and p in main))
+            if name in runs_on[p.name]:
+                plan += [
+                    (p.name, sd, name, spec, name == runs_on[p.name][0] and sd == p.seeds[0] and p in main)
+                    for sd in p.seeds
+                ]
     # the illusion scene (Sec. V-C) goes with the paper scenes, with the first policy and their seeds
     ill_seeds = (
         [] if args.no_illusion else list(dict.fromkeys(sd for p in planned if p.suite == PAPER for sd in p.seeds))
@@ -276,13 +288,15 @@ def evaluate(args: EvalSettings, draw: Draw | None = None) -> int:
         if env is not None:
             env.close()
 
-    first = policies[0][0]
-    paper_runs = [records[f"{p.name}__s{sd}__{first}"] for p in main for sd in p.seeds]
-    illusion_runs = [records[f"{ILLUSION}__s{sd}__{first}"] for sd in ill_seeds]
-    by_policy = {name: [records[f"{p.name}__s{sd}__{name}"] for p in main for sd in p.seeds] for name, _ in policies}
+    on_main = [
+        n for n, _ in policies if all(n in runs_on[p.name] for p in main)
+    ]  # the policies run on every main scene
+    paper_runs = [records[f"{p.name}__s{sd}__{on_main[0]}"] for p in main for sd in p.seeds]
+    illusion_runs = [records[f"{ILLUSION}__s{sd}__{policies[0][0]}"] for sd in ill_seeds]
+    by_policy = {name: [records[f"{p.name}__s{sd}__{name}"] for p in main for sd in p.seeds] for name in on_main}
     suites: dict[str, dict[str, list[dict[str, Any]]]] = {}
     for p in planned:
-        for name, _ in policies:
+        for name in runs_on[p.name]:
             suites.setdefault(p.suite, {}).setdefault(name, []).extend(
                 records[f"{p.name}__s{sd}__{name}"] for sd in p.seeds
             )
@@ -322,3 +336,21 @@ def evaluate(args: EvalSettings, draw: Draw | None = None) -> int:
         for name, f in per.items():
             print(f"suite {suite_name}, {name}: {f['discovered']} of {f['usable']} discovered, {f['false']} false")
     return 0
+
+
+def _suite_policies(args: EvalSettings, policies: list[tuple[str, str]]) -> set[str]:
+    """The names of the policies run on the scenes of ``--suite`` (``--suite-policy``, a subset of ``--policy``)."""
+    names = {n for n, _ in policies}
+    if not args.suite_policy:
+        return names
+    if not args.suite:
+        raise ValueError("--suite-policy: applies to the scenes of --suite; give --suite")
+    chosen = set()
+    for item in (s.strip() for s in args.suite_policy.split(",")):
+        match = [n for n, spec in policies if item in (n, spec)]
+        if not match:
+            raise ValueError(
+                f"--suite-policy: {item!r} is not one of --policy ({', '.join(spec for _, spec in policies)})"
+            )
+        chosen.update(match)
+    return chosen

@@ -137,3 +137,22 @@ def test_a_file_scene_is_recorded_with_its_specs_and_resumed_only_for_the_same_s
     again = json.loads((out / "runs" / "box__s0__naive.json").read_text())
     assert json.loads((out / "results.json").read_text())["settings"]["resumed_runs"] == 0
     assert again["scene_specs"][0]["xy"] == [0.05, 0.0]
+
+
+def test_suite_policies_run_only_on_the_suite_scenes_they_are_given(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    settings = EvalSettings(
+        out=str(out), scenes="paper-1", suite="proc-val:0..0", policy="naive,oracle", suite_policy="oracle"
+    )
+    settings = EvalSettings(**{**settings.__dict__, "seeds": "1", "steps": 31, "no_illusion": True})
+    assert evaluate(settings) == 0
+    runs = sorted(p.name for p in (out / "runs").glob("*.json"))
+    assert runs == ["paper-1__s0__naive.json", "paper-1__s0__oracle.json", "proc-val-0__s0__oracle.json"]
+    results = json.loads((out / "results.json").read_text())
+    assert {k: list(v) for k, v in results["suites"].items()} == {"paper": ["naive", "oracle"], "proc-val": ["oracle"]}
+    assert list(results["policies"]) == ["naive", "oracle"] and results["settings"]["scenes"] == ["paper-1"]
+    assert "--suite-policy oracle" in results["settings"]["command"]
+    with pytest.raises(ValueError, match=r"--suite-policy: 'random' is not one of --policy \(naive, oracle\)"):
+        evaluate(EvalSettings(**{**settings.__dict__, "suite_policy": "random"}))
+    with pytest.raises(ValueError, match=r"--suite-policy: applies to the scenes of --suite"):
+        evaluate(EvalSettings(**{**settings.__dict__, "suite": None}))
