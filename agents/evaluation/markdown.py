@@ -38,7 +38,7 @@ def markdown(results: Mapping[str, Any], command: str, figures: Sequence[str], n
     lines = [
         "# Results: the paper's experiments in simulation",
         "",
-        f"Made by `{command}` ({s['n_runs_paper']} runs of the paper scenes: scenes {', '.join(s['scenes'])}; "
+        f"Made by `{command}` ({s['n_runs_paper']} runs of the {_which(s['scenes'])} scenes: scenes {', '.join(s['scenes'])}; "
         f"seeds {', '.join(map(str, s['seeds']))}; {s['steps']} steps = {s['steps'] / rate:.0f} s at {rate} Hz per "
         f"run; policy `{s['policies'][0]}`; the environment's default noise).",
         "",
@@ -185,6 +185,11 @@ def markdown(results: Mapping[str, Any], command: str, figures: Sequence[str], n
     if notes.strip():
         lines += ["", "## Notes (written by hand after the run, appended by `--notes`)", "", notes.strip()]
     return "\n".join(lines) + "\n"
+
+
+def _which(scenes: Sequence[str]) -> str:
+    """ "paper" when every main scene is a paper scene, else "main" (the sections below are over them)."""
+    return "paper" if all(str(sc).startswith("paper-") for sc in scenes) else "main"
 
 
 def _suites(suites: Mapping[str, Any], names: Mapping[str, Sequence[str]]) -> list[str]:
