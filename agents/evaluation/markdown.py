@@ -202,7 +202,7 @@ def _suites(suites: Mapping[str, Any], names: Mapping[str, Sequence[str]]) -> li
         "",
         "Per suite and policy, pooled over its runs: usable objects discovered, false discoveries (distinct "
         "wrong labels per run) by what they were matched to, and the median steps to discover every usable "
-        "object (a run that never did counts as infinitely long; 'never' when more than half never did).",
+        "object (a run that never did counts as infinitely long; 'never' when half the runs or more never did).",
     ]
     for suite, per in suites.items():
         scenes = names.get(suite, [])
