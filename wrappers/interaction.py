@@ -67,7 +67,7 @@ class InteractionConfig:
     arm_radius: float = 0.12  # distance to the arm's chain (fraction of the image width) that may be arm; measured
     arm_margin: int = 2  # working pixels the arm region is widened by; chosen (hand and blur)
     ring: int = 1  # working pixels around a mask that also count towards its change; chosen
-    moved_frac: float = 0.3  # changed share of the widened mask read as displaced; chosen
+    moved_frac: float = 0.5  # changed share of the widened mask read as displaced; chosen on proc-train-0..19
     still_frac: float = 0.1  # changed share below which a reached protoobject stayed; chosen
     min_valid: float = 0.7  # share of the widened mask seen before the contact, needed for a reading; chosen
     rest_frames: int = 5  # frames a protoobject must be still (P(O_M) < 0.5) before its place is read; chosen
