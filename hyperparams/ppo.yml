@@ -1,34 +1,36 @@
-# rl-zoo3 hyperparameters for SelfDiscover-v0 with the perception wrapper: the same pipeline and PPO
-# settings as `selfdisc train` (defaults: reach options), so that
+# rl-zoo3 hyperparameters for selfdisc-gym: the same pipeline and PPO settings as `selfdisc train`
+# (defaults: reach options), so that
 #
-#   python -m rl_zoo3.train --algo ppo --gym-packages selfdisc_gym --env SelfDiscover-v0 \
-#       --conf-file hyperparams/ppo.yml --vec-env subproc --seed 0
+#   python -m rl_zoo3.train --algo ppo --gym-packages selfdisc_gym.agents.training.zoo \
+#       --env SelfDiscoverReach-v0 --conf-file hyperparams/ppo.yml --vec-env subproc --seed 0
 #
-# trains the same agent (rl_zoo3 is optional, not a dependency of selfdisc-gym). Wrappers apply in
-# order, the first innermost:
-#   TimeLimit               450 frames per training episode (the evaluation uses the registered 900)
+# trains the same agent (rl_zoo3 is a test dependency of selfdisc-gym, not a runtime one), and
+#
+#   python -m rl_zoo3.enjoy --algo ppo --gym-packages selfdisc_gym.agents.training.zoo \
+#       --env SelfDiscoverReach-v0 -f logs --no-render -n 200
+#
+# replays it. SelfDiscoverReach-v0 (selfdisc_gym.agents.training.zoo) is the whole training stack as one
+# registered env, so that rl-zoo3's Monitor wraps it from outside and sees every episode end (an
+# env_wrapper list would be applied on top of Monitor). Inside, first innermost:
+#   SelfDiscover-v0         limited to episode_steps frames (450 per training episode; the evaluation
+#                           uses the registered 900)
 #   SceneSampler            a training scene per episode (held-out scenes: paper-6 ... paper-10)
-#   perception_with_reward  SelfPerception (default perception) with the chosen intrinsic terms
-#                           (selfdisc_gym.wrappers.SelfPerception configured; see docs/TRAINING.md)
+#   SelfPerception          the default perception with the chosen intrinsic reward terms
+#                           (reward_terms; see docs/TRAINING.md)
 #   DiscoveryLog            ground-truth discovery into info for logs only (never reward or observation)
-#   controlled (reach)      the policy picks a working-memory protoobject to push, or a sweep; a fixed
-#                           controller plays the whole option (one decision = one push, 60-150 frames)
+#   ControllerAction        reach options: the policy picks a working-memory protoobject to push, or a
+#                           sweep; a fixed controller plays the whole option (one decision = one push,
+#                           60-150 frames)
 #   PolicyObservation       the policy's input: self map, object table, proprioception
 # n_timesteps counts decisions (options). The network is SB3's MultiInputPolicy, as with
 # `selfdisc train` (its default, --policy-net mlp): rl-zoo3 names only SB3's own policies, so the slot
 # network of `--policy-net slot`, SlotPolicy (selfdisc_gym.agents.policies.slot), is not available here.
-SelfDiscover-v0:
-  env_wrapper:
-    - gymnasium.wrappers.TimeLimit:
-        max_episode_steps: 450
-    - selfdisc_gym.agents.training.scenes.SceneSampler:
-        scenes: ["random", "paper-1", "paper-2", "paper-3", "paper-4", "paper-5"]
-    - selfdisc_gym.agents.training.rewards.perception_with_reward:
-        terms: ["usable_info", "certain_bonus"]
-    - selfdisc_gym.agents.training.discovery.DiscoveryLog
-    - selfdisc_gym.agents.training.envs.controlled:
-        action: "reach"
-    - selfdisc_gym.agents.policies.observation.PolicyObservation
+SelfDiscoverReach-v0:
+  env_kwargs:
+    episode_steps: 450
+    scenes: ["random", "paper-1", "paper-2", "paper-3", "paper-4", "paper-5"]
+    reward_terms: ["usable_info", "certain_bonus"]
+    action: "reach"
   n_envs: 2
   n_timesteps: !!float 2e3
   policy: 'MultiInputPolicy'
