@@ -6,15 +6,25 @@ PY     := $(VENV)/bin/python
 
 .PHONY: demo test eval bench clean
 
-$(VENV)/.installed: pyproject.toml
+# the virtual environment with pip and the CPU build of torch, installed first so that
+# Stable-Baselines3 does not pull a CUDA build
+$(VENV)/.base:
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	# CPU build of torch first, so Stable-Baselines3 does not pull a CUDA build
 	$(PY) -m pip install --quiet torch==2.13.0
-	$(PY) -m pip install --quiet -e ".[test]"
 	touch $@
 
-demo: $(VENV)/.installed
+# what `make demo` needs: the package with the [train] (learned policies) and [video] (MP4) extras
+$(VENV)/.demo: pyproject.toml | $(VENV)/.base
+	$(PY) -m pip install --quiet -e ".[train,video]"
+	touch $@
+
+# what `make test` needs: every extra and the test tools
+$(VENV)/.installed: pyproject.toml | $(VENV)/.base
+	$(PY) -m pip install --quiet -e ".[all,test]"
+	touch $@ $(VENV)/.demo
+
+demo: $(VENV)/.demo
 	$(VENV)/bin/selfdisc demo
 
 # what `make test` lints, format-checks and type-checks (settings in pyproject.toml)

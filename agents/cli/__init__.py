@@ -10,6 +10,8 @@ import argparse
 import importlib
 import sys
 
+from selfdisc_gym.agents.extras import MissingExtra
+
 #: subcommand -> (module, one-line help)
 COMMANDS = {
     "demo": (
@@ -33,7 +35,11 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     module = importlib.import_module(COMMANDS[args.command][0])
-    result = module.run(args)
+    try:
+        result = module.run(args)
+    except MissingExtra as error:  # an optional dependency: say which extra installs it
+        print(f"selfdisc {args.command}: error: {error}", file=sys.stderr)
+        return 2
     return int(result or 0)
 
 

@@ -26,6 +26,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Entry point of `selfdisc demo`."""
+    from selfdisc_gym.agents.extras import require
+
+    require("video", "selfdisc demo", ("imageio", "matplotlib"))
     from selfdisc_gym.agents.pictures.demo import run_demo
 
     return run_demo(args)

@@ -18,6 +18,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Entry point of `selfdisc eval`: the evaluation, with the figures drawn by ``pictures/plots.py``."""
+    from selfdisc_gym.agents.extras import require
+
+    require("train", "selfdisc eval", ("tqdm", "matplotlib"))
     from selfdisc_gym.agents.evaluation.evaluate import evaluate
     from selfdisc_gym.agents.pictures.plots import make_all
 

@@ -25,6 +25,9 @@ def settings_from_args(args: argparse.Namespace) -> TrainSettings:
 
 def run(args: argparse.Namespace) -> int:
     """Entry point of `selfdisc train`: train, then print where everything went and the held-out result."""
+    from selfdisc_gym.agents.extras import require
+
+    require("train", "selfdisc train")
     from selfdisc_gym.agents.training.train import train
 
     summary = train(settings_from_args(args))

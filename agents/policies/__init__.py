@@ -92,6 +92,9 @@ def make_policy(spec: str, env: Any, seed: int) -> Policy:
             f"policy: {spec!r} is neither one of {list(BUILTIN) + list(SHIPPED)} nor an existing model file "
             "(expected a path to a saved Stable-Baselines3 .zip)"
         )
+    from selfdisc_gym.agents.extras import require
+
+    require("train", f"policy {spec!r} (a Stable-Baselines3 model)", ("torch", "stable_baselines3"))
     from selfdisc_gym.agents.policies.learned import load_policy
 
     return load_policy(path, env)

@@ -1,0 +1,106 @@
+"""The core install: ``pip install selfdisc-gym`` (no extra) runs the env and the wrapper without torch.
+
+Builds the wheel of this checkout (``pip wheel --no-build-isolation``, with the suite's own setuptools),
+installs it into a fresh virtual environment (pip resolves the four core dependencies, from its cache
+when it has them: about 25 s), then, in that environment: steps ``SelfPerception(gym.make(...))``, checks
+that torch, Stable-Baselines3 and matplotlib are absent, and that the commands needing an extra say
+which one. The wheel's metadata must list exactly the core dependencies and the extras of pyproject.toml.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import venv
+import zipfile
+from collections.abc import Iterator
+from email.parser import Parser
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+CORE = {"gymnasium", "pybullet", "numpy", "opencv-python-headless"}
+EXTRAS = {"train", "video", "ray", "all", "test"}
+
+PROBE = """
+import importlib.util, json, sys
+import gymnasium as gym
+import numpy as np
+import selfdisc_gym
+from selfdisc_gym.wrappers import SelfPerception
+env = SelfPerception(gym.make("SelfDiscover-v0"))
+obs, info = env.reset(seed=0)
+for _ in range(3):
+    obs, reward, terminated, truncated, info = env.step(np.zeros(6, np.float32))
+env.close()
+absent = [m for m in ("torch", "stable_baselines3", "matplotlib", "imageio", "ray") if importlib.util.find_spec(m) is None]
+print(json.dumps({"self_map": list(obs["self_map"].shape), "heavy": sorted(m for m in sys.modules if m.split(".")[0] in ("torch", "stable_baselines3")), "absent": absent}))
+"""
+
+
+def _run(args: list[str], **kwargs: object) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(args, capture_output=True, text=True, timeout=600, **kwargs)  # type: ignore[call-overload]
+
+
+@pytest.fixture(scope="module")
+def wheel(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    dist = tmp_path_factory.mktemp("dist")
+    done = _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-w", str(dist), str(ROOT)])
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "would be ignored" not in done.stderr and "BuildBackendWarning" not in done.stderr, done.stderr
+    (path,) = dist.glob("selfdisc_gym-*.whl")
+    return path
+
+
+@pytest.fixture(scope="module")
+def core_env(wheel: Path, tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
+    root = tmp_path_factory.mktemp("core-venv")
+    venv.create(root, with_pip=True)
+    python = root / "bin" / "python"
+    done = _run([str(python), "-m", "pip", "install", "--quiet", "--disable-pip-version-check", str(wheel)])
+    assert done.returncode == 0, done.stderr[-3000:]
+    yield python
+
+
+def test_wheel_metadata_has_the_core_and_the_extras(wheel: Path) -> None:
+    with zipfile.ZipFile(wheel) as z:
+        name = next(n for n in z.namelist() if n.endswith(".dist-info/METADATA"))
+        meta = Parser().parsestr(z.read(name).decode())
+        names = z.namelist()
+    requires = meta.get_all("Requires-Dist") or []
+    core = {
+        r.split(";")[0].split("[")[0].split(">")[0].split("<")[0].split("=")[0].strip()
+        for r in requires
+        if "extra ==" not in r
+    }
+    assert core == CORE
+    assert set(meta.get_all("Provides-Extra") or []) == EXTRAS
+    torch_extras = {r.split("extra ==")[1].strip(" '\"") for r in requires if r.startswith("torch")}
+    assert torch_extras == {"train"}  # torch comes only with [train] (and what includes it)
+    assert "selfdisc_gym/agents/models/ppo_reach_seed1.zip" in names
+    assert "selfdisc_gym/assets/humanoid_left_arm.urdf" in names
+    assert meta.get_all("Classifier")
+
+
+def test_core_install_runs_env_and_wrapper_without_torch(core_env: Path) -> None:
+    done = _run([str(core_env), "-c", PROBE], cwd=core_env.parent)
+    assert done.returncode == 0, done.stderr[-3000:]
+    out = json.loads(done.stdout.strip().splitlines()[-1])
+    assert out["self_map"] == [1, 24, 32] and out["heavy"] == []
+    assert out["absent"] == ["torch", "stable_baselines3", "matplotlib", "imageio", "ray"]
+
+
+def test_core_install_names_the_extra_a_command_needs(core_env: Path, tmp_path: Path) -> None:
+    selfdisc = str(core_env.parent / "selfdisc")
+    assert _run([selfdisc, "--help"]).returncode == 0
+    for args, extra in (
+        (["demo", "--out", str(tmp_path), "--steps", "2"], "[video]"),
+        (["eval", "--out", str(tmp_path), "--steps", "2"], "[train]"),
+        (["train", "--out", str(tmp_path), "--timesteps", "1"], "[train]"),
+    ):
+        done = _run([selfdisc, *args], cwd=tmp_path)
+        assert done.returncode == 2, (args, done.stderr[-2000:])
+        assert f"pip install 'selfdisc-gym{extra}'" in done.stderr and "Traceback" not in done.stderr, done.stderr
