@@ -17,10 +17,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", default=os.path.join("out", "demo"), help="output directory (default: out/demo)")
     parser.add_argument("--policy", default="naive", help="naive, random or a saved SB3 model (default: naive)")
     parser.add_argument(
+        "--format",
         "--video-format",
-        default="auto",
+        dest="format",
+        default="mp4",
         choices=FORMATS,
-        help="auto: MP4 if imageio's FFMPEG backend is installed, else GIF (default: auto)",
+        help="the video: an H.264 MP4 that browsers play, or an animated GIF (default: mp4)",
     )
 
 

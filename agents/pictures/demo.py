@@ -1,7 +1,9 @@
 """``selfdisc demo``: one scene, the naive motion, the perception stack; a video and an account.
 
-Writes ``OUT/demo.<gif|mp4>`` (camera | visual-field self-detection | with top-down | working memory,
-in the paper's colours: self magenta, outbody yellow, unknown grey, usable green), ``OUT/summary.png``
+Writes ``OUT/demo.mp4`` (H.264, plays in a browser; ``--format gif`` for ``OUT/demo.gif``): camera |
+visual-field self-detection | with top-down | working memory, each panel at twice the camera's
+resolution (the GIF: at its resolution, ten frames a second), in the paper's colours, which a legend
+under the panels names: self magenta, outbody yellow, unknown grey, usable green. ``OUT/summary.png``
 (the frame of the first discovery and the traces of P(B_M), P(T) and every object's P(usable)) and
 prints, as it happens, what was discovered and when, then a short account.
 
@@ -18,13 +20,41 @@ import os
 import time
 from typing import Any
 
+import cv2
 import numpy as np
 from selfdisc_gym.agents.evaluation.episode import run_episode, steps_per_second
+from selfdisc_gym.agents.evaluation.metrics import DEFAULT, MetricsConfig
+from selfdisc_gym.agents.pictures.overlay import GREEN, GREY, MAGENTA, WHITE, YELLOW
 from selfdisc_gym.agents.pictures.video import VideoWriter, resolve_format
 
 
 def _seconds(step: int, rate: int) -> str:
     return f"{step / rate:5.1f} s"
+
+
+def legend(width: int, scale: int = 2, config: MetricsConfig = DEFAULT) -> np.ndarray:
+    """A strip (H, ``width``, 3) naming the overlay's colours and the thresholds that pick them."""
+    entries = (
+        (MAGENTA, f"self: P(self) > {config.self_threshold:g}"),
+        (YELLOW, f"outbody: P(self) < {config.out_threshold:g}"),
+        (GREY, "unknown: between"),
+        (GREEN, f"usable: P(usable) > {config.usable_threshold:g}"),
+    )
+    height, box = 12 * scale, 7 * scale
+    strip = np.zeros((height, width, 3), np.uint8)
+    font, size = cv2.FONT_HERSHEY_SIMPLEX, 0.22 * scale
+    x = 4 * scale
+    for colour, text in entries:
+        top = (height - box) // 2
+        cv2.rectangle(strip, (x, top), (x + box - 1, top + box - 1), colour, -1)
+        cv2.putText(strip, text, (x + box + 3 * scale, top + box - 1), font, size, WHITE, 1, cv2.LINE_AA)
+        x += box + 6 * scale + cv2.getTextSize(text, font, size, 1)[0][0] + 8 * scale
+    return strip
+
+
+def with_legend(frame: np.ndarray, scale: int) -> np.ndarray:
+    """``frame`` with the colour legend below it."""
+    return np.concatenate([frame, legend(frame.shape[1], scale)], axis=0)
 
 
 def run_demo(args: argparse.Namespace) -> int:
@@ -38,10 +68,10 @@ def run_demo(args: argparse.Namespace) -> int:
     if args.seed < 0:
         raise ValueError(f"--seed: expected a seed >= 0, got {args.seed}")
     os.makedirs(args.out, exist_ok=True)
-    ext, backend = resolve_format(args.video_format)
+    ext, backend = resolve_format(args.format)
     gif = ext == "gif"
     stride = 3 if gif else 1  # a GIF at 10 frames a second stays a few MB
-    scale = 1 if gif else 2
+    scale = 1 if gif else 2  # the MP4's panels at twice the camera's resolution
     video_path = os.path.join(args.out, f"demo.{ext}")
     env = evaluate.make_env(args.steps)
     rate = steps_per_second(env)  # control steps per second
@@ -70,7 +100,7 @@ def run_demo(args: argparse.Namespace) -> int:
             )
         found = [e for e in events if e[0] == "discovered"]
         if step % stride == 0:
-            writer.write(overlay.frame_panel(obs["image"], per, caption, scale=scale))
+            writer.write(with_legend(overlay.frame_panel(obs["image"], per, caption, scale=scale), scale))
         if found and state["first_discovery"] is None:
             o = state["objects"].get(found[0][1], {"name": "?"})
             state["first_discovery"] = (
