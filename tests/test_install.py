@@ -104,3 +104,39 @@ def test_core_install_names_the_extra_a_command_needs(core_env: Path, tmp_path: 
         done = _run([selfdisc, *args], cwd=tmp_path)
         assert done.returncode == 2, (args, done.stderr[-2000:])
         assert f"pip install 'selfdisc-gym{extra}'" in done.stderr and "Traceback" not in done.stderr, done.stderr
+
+
+#: what the sdist must hold besides the packages (MANIFEST.in), whether or not git is at hand
+SDIST_MUST_HOLD = (
+    "hyperparams/ppo.yml",
+    "examples/reuse_pendulum.py",
+    "benchmarks/env_speed.py",
+    "docs/ARCHITECTURE.md",
+    "docs/figures/fig4_discovery.png",
+    "tests/conftest.py",
+    "tests/env/data/named_scenes.json",
+    "agents/models/ppo_reach_seed1.zip",
+    "selfdisc_gym/assets/humanoid_left_arm.urdf",
+    "Makefile",
+    "CHANGELOG.md",
+    "LICENSE",
+)
+
+
+def test_sdist_holds_every_tracked_file_and_builds_without_warnings(tmp_path: Path) -> None:
+    import shutil
+    import tarfile
+
+    build = f"from setuptools import build_meta; print(build_meta.build_sdist({str(tmp_path)!r}))"
+    done = _run([sys.executable, "-c", build], cwd=ROOT)
+    shutil.rmtree(ROOT / "selfdisc_gym.egg-info", ignore_errors=True)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "warning" not in (done.stdout + done.stderr).lower(), done.stdout + done.stderr
+    (archive,) = tmp_path.glob("selfdisc_gym-*.tar.gz")
+    with tarfile.open(archive) as tar:
+        held = {n.split("/", 1)[1] for n in tar.getnames() if "/" in n}
+    assert set(SDIST_MUST_HOLD) <= held, sorted(set(SDIST_MUST_HOLD) - held)
+    if shutil.which("git") and (ROOT / ".git").exists():
+        listed = _run(["git", "ls-files"], cwd=ROOT)
+        tracked = set(listed.stdout.split()) - {".gitignore"}
+        assert listed.returncode == 0 and tracked <= held, sorted(tracked - held)
