@@ -21,7 +21,10 @@ def run(args: argparse.Namespace) -> int:
     from selfdisc_gym.agents.extras import require
 
     require("train", "selfdisc eval", ("tqdm", "matplotlib"))
+    settings = settings_from(EvalSettings, args)
+    if settings.ray:
+        require("ray", "selfdisc eval --ray", ("ray",))
     from selfdisc_gym.agents.evaluation.evaluate import evaluate
     from selfdisc_gym.agents.pictures.plots import make_all
 
-    return evaluate(settings_from(EvalSettings, args), draw=make_all)
+    return evaluate(settings, draw=make_all)

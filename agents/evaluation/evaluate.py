@@ -30,10 +30,10 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from selfdisc_gym.agents.evaluation.episode import Snapshots, load_snapshots, run_episode, steps_per_second
+from selfdisc_gym.agents.evaluation.episode import load_snapshots
 from selfdisc_gym.agents.evaluation.plan import DEFAULT_SCENES, PAPER, expand_range, parse_seeds, plan_scenes
 from selfdisc_gym.agents.fields import option
-from selfdisc_gym.agents.policies import make_policy, model_path, policy_name
+from selfdisc_gym.agents.policies import model_path, policy_name
 
 __all__ = ["DEFAULT_SCENES", "EvalSettings", "evaluate", "parse_policies", "parse_scenes", "parse_seeds"]
 
@@ -72,6 +72,8 @@ class EvalSettings:
     resume: bool = option(False, "skip runs already saved in OUT/runs/")
     no_illusion: bool = option(False, "skip the illusion scene")
     report_name: str = option("results.md", "name of the Markdown report in OUT")
+    ray: bool = option(False, "run every (scene, seed, policy) as a Ray task: a local cluster, or RAY_ADDRESS's")
+    ray_workers: int = option(0, "with --ray, at most this many runs at once (0: one per CPU of the cluster)")
     notes: str | None = option(None, "a Markdown file appended to the report as hand-written notes", parse=str)
 
 
@@ -183,7 +185,6 @@ def evaluate(args: EvalSettings, draw: Draw | None = None) -> int:
     """
     from selfdisc_gym.agents.evaluation import report
     from selfdisc_gym.agents.evaluation.markdown import markdown
-    from tqdm import tqdm
 
     t_start = time.perf_counter()
     notes = ""
@@ -243,50 +244,14 @@ def evaluate(args: EvalSettings, draw: Draw | None = None) -> int:
         if done is not None:
             records[key] = done
         else:
-            todo.append((key, path, scene, seed, name, spec, frames))
+            # a file's scene: its specs make the run reproducible (kept in the record)
+            extra = {} if specs is None else {"scene_file": by_name[scene].file, "scene_specs": specs}
+            todo.append((key, path, scene, seed, name, spec, frames, by_name[scene].target, extra))
 
-    env = make_env(args.steps) if todo else None
-    bar = tqdm(total=len(todo) * args.steps, unit="step", desc="selfdisc eval", dynamic_ncols=True, mininterval=0.5)
-    if len(records):
-        bar.write(f"resuming: {len(records)} of {len(plan)} runs already saved in {runs_dir}")
-    try:
-        for key, path, scene, seed, name, spec, frames in todo:
-            bar.set_postfix_str(f"{scene} seed {seed} {name}")
-            policy = make_policy(spec, env, seed)
-            snaps = Snapshots(steps_per_second(env)) if frames else None
-            done_steps = [0]
+    from selfdisc_gym.agents.evaluation.parallel import run_all
 
-            def tick(step: int, _obs: Any, _info: Any, _events: list, done_steps: list = done_steps) -> None:
-                if step % 10 == 0:
-                    bar.update(step - done_steps[0])
-                    done_steps[0] = step
-
-            rec = run_episode(env, policy, by_name[scene].target, seed, args.steps, on_step=tick, snapshots=snaps)
-            bar.update(args.steps - done_steps[0])
-            rec.update(
-                {
-                    "key": key,
-                    "scene": scene,
-                    "seed": seed,
-                    "policy": name,
-                    "policy_spec": spec,
-                    "policy_digest": digests[spec],
-                    "steps_requested": args.steps,
-                }
-            )
-            if by_name[scene].specs is not None:  # a file's scene: its specs make the run reproducible
-                rec.update(scene_file=by_name[scene].file, scene_specs=by_name[scene].specs)
-            if snaps is not None:
-                snaps.save(path[:-5] + ".frames.npz")
-            tmp = path + ".tmp"
-            with open(tmp, "w") as f:
-                json.dump(rec, f, allow_nan=False)
-            os.replace(tmp, path)  # a run file is either whole or absent
-            records[key] = rec
-    finally:
-        bar.close()
-        if env is not None:
-            env.close()
+    note = f"resuming: {len(records)} of {len(plan)} runs already saved in {runs_dir}" if records else ""
+    records.update(run_all(todo, args.steps, digests, use_ray=args.ray, workers=args.ray_workers, note=note))
 
     on_main = [
         n for n, _ in policies if all(n in runs_on[p.name] for p in main)
