@@ -11,11 +11,13 @@ from pathlib import Path
 
 from selfdisc_gym.agents.cli.options import add_options, settings_from
 from selfdisc_gym.agents.training.settings import TrainSettings
+from selfdisc_gym.agents.training.sweep import SweepSettings
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of `selfdisc train`: one per field of `TrainSettings`."""
+    """Options of `selfdisc train`: one per field of `TrainSettings`, and the sweep's (`SweepSettings`)."""
     add_options(parser, TrainSettings)
+    add_options(parser.add_argument_group("sweep (Ray Tune; training/sweep.py)"), SweepSettings)
 
 
 def settings_from_args(args: argparse.Namespace) -> TrainSettings:
@@ -28,6 +30,15 @@ def run(args: argparse.Namespace) -> int:
     from selfdisc_gym.agents.extras import require
 
     require("train", "selfdisc train")
+    sweep = settings_from(SweepSettings, args)
+    if sweep.active:
+        require("ray", "selfdisc train --seeds/--grid (a Ray Tune sweep)")
+        from selfdisc_gym.agents.training.sweep import run_sweep, table
+
+        trials = run_sweep(settings_from_args(args), sweep)
+        print(table(trials))
+        print(f"sweep: {len(trials)} trials; {Path(args.out) / 'sweep.json'}")
+        return 0
     from selfdisc_gym.agents.training.train import train
 
     summary = train(settings_from_args(args))
