@@ -17,6 +17,7 @@ what ran before), except for their wall-clock ``timing``.
 from __future__ import annotations
 
 import json
+import logging
 import os
 from collections.abc import Iterator, Mapping, Sequence
 from typing import Any, NamedTuple
@@ -121,7 +122,7 @@ def connect(num_cpus: int | None = None) -> bool:
     if ray.is_initialized():
         return False
     address = os.environ.get("RAY_ADDRESS") or None
-    kwargs: dict[str, Any] = {"address": address, "include_dashboard": False, "logging_level": "WARNING"}
+    kwargs: dict[str, Any] = {"address": address, "include_dashboard": False, "logging_level": logging.WARNING}
     if address is None:
         kwargs["num_cpus"] = num_cpus
     ray.init(**kwargs)
