@@ -36,13 +36,14 @@ test: $(VENV)/.installed
 	$(VENV)/bin/mypy $(CHECKED)
 	$(PY) -m pytest -q
 
-eval: $(VENV)/.installed
+eval: $(VENV)/.demo
 	$(VENV)/bin/selfdisc eval --out docs --seeds 3 --report-name RESULTS.md --notes docs/results_notes.md \
 		--policy naive,random,random-reach,ppo-reach
 
 bench: $(VENV)/.installed
 	$(PY) benchmarks/env_speed.py
 	$(PY) benchmarks/perception_speed.py
+	$(PY) benchmarks/eval_scaling.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info
