@@ -27,8 +27,8 @@ $(VENV)/.installed: pyproject.toml | $(VENV)/.base
 demo: $(VENV)/.demo
 	$(VENV)/bin/selfdisc demo
 
-# what `make test` lints, format-checks and type-checks (settings in pyproject.toml)
-CHECKED ?= agents tests/agents tests/conftest.py examples benchmarks
+# what `make test` lints, format-checks and type-checks (settings in pyproject.toml): the whole repository
+CHECKED ?= selfdisc_gym wrappers agents tests examples benchmarks $(wildcard scripts)
 
 test: $(VENV)/.installed
 	$(VENV)/bin/ruff check $(CHECKED)

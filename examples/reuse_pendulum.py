@@ -15,6 +15,7 @@ pixel there is no line prior. The pendulum's rod is the "body": it should become
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 import cv2
 import gymnasium as gym
@@ -26,7 +27,7 @@ from selfdisc_gym.wrappers import SelfPerception
 class OpenCVRender(gym.Wrapper):
     """``render()`` for Pendulum-v1 drawn with OpenCV (RGB, 120x160), no pygame needed."""
 
-    def render(self) -> np.ndarray:
+    def render(self) -> np.ndarray:  # type: ignore[override, unused-ignore]  # gymnasium < 1.3 types it a TypeVar
         theta = float(self.env.unwrapped.state[0])  # type: ignore[attr-defined]  # Pendulum-v1's state
         img = np.full((120, 160, 3), (200, 190, 170), np.uint8)
         cv2.rectangle(img, (120, 80), (145, 105), (40, 120, 200), -1)  # a still box: not the body
@@ -48,7 +49,9 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
 
-    env = AddRenderObservation(OpenCVRender(gym.make("Pendulum-v1", render_mode="rgb_array")), render_only=False)
+    env: gym.Env[Any, Any] = AddRenderObservation(
+        OpenCVRender(gym.make("Pendulum-v1", render_mode="rgb_array")), render_only=False
+    )
     env = SelfPerception(env, sensors={"image": small_frame, "motion": lambda o: o["state"][2:3]})
     obs, info = env.reset(seed=args.seed)
     rng = np.random.default_rng(args.seed)

@@ -385,7 +385,7 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
         return self.camera
 
     # ------------------------------------------------------------------ rendering, lifetime
-    def render(self) -> np.ndarray | None:
+    def render(self) -> np.ndarray | None:  # type: ignore[override, unused-ignore]  # gymnasium < 1.3 types it a TypeVar
         """The last camera frame (a copy) in "rgb_array" mode; None in "human" (the GUI shows the world)."""
         if self.render_mode == "rgb_array":
             if self._last_image is None:

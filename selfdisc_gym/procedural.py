@@ -108,7 +108,7 @@ def scene_seed(name: str) -> int:
 
 def scene_specs(name: str) -> list[dict[str, Any]]:
     """The object specs (a new list of new dicts) of a suite scene, e.g. ``scene_specs("proc-test-3")``."""
-    return json.loads(_generated(scene_seed(name)))  # type: ignore[no-any-return]
+    return json.loads(_generated(scene_seed(name)))
 
 
 @functools.lru_cache(maxsize=4096)

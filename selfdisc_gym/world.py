@@ -99,7 +99,7 @@ def _caching_client_class() -> type:
     import_pybullet()
     from pybullet_utils import bullet_client
 
-    class CachingBulletClient(bullet_client.BulletClient):  # type: ignore[misc]
+    class CachingBulletClient(bullet_client.BulletClient):
         def __getattr__(self, name: str) -> Any:
             attribute = super().__getattr__(name)
             if name != "disconnect" and not name.startswith("_"):

@@ -53,7 +53,7 @@ class PerceptionConfig:
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
-            want = f.default_factory  # type: ignore[misc]  # the layer's config class
+            want = f.default_factory  # the layer's config class
             if not isinstance(value, want):  # type: ignore[arg-type]
                 raise ValueError(f"PerceptionConfig.{f.name} must be a {want.__name__}, got {value!r}")  # type: ignore[union-attr]
 

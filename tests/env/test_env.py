@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import pickle
 import warnings
+from collections.abc import Iterator
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -17,7 +19,7 @@ OBS_KEYS = {"image", "accel", "force", "proximity", "joint_pos", "joint_vel", "e
 
 
 @pytest.fixture(scope="module")
-def env() -> SelfDiscoverEnv:
+def env() -> Iterator[SelfDiscoverEnv]:
     e = SelfDiscoverEnv()
     yield e
     e.close()
@@ -59,7 +61,7 @@ def test_metadata_is_copied_per_instance_and_image_size_is_honoured() -> None:
         obs, info = e.reset(seed=1)
         assert obs["image"].shape == (64, 96, 3) and info["seg"].shape == (64, 96)
         frame = e.render()
-        assert frame.shape == (64, 96, 3) and np.array_equal(frame, obs["image"])
+        assert frame is not None and frame.shape == (64, 96, 3) and np.array_equal(frame, obs["image"])
         assert not np.shares_memory(frame, obs["image"])
     finally:
         e.close()
@@ -269,7 +271,7 @@ def test_subproc_vec_env_with_two_workers_runs_the_registered_id() -> None:
     venv = SubprocVecEnv([make, make], start_method="spawn")
     try:
         venv.seed(0)
-        obs = venv.reset()
+        obs: Any = venv.reset()  # a dict of arrays (VecEnvObs is the union of every kind)
         assert obs["image"].shape == (2, 120, 160, 3) and obs["accel"].shape[0] == 2
         for _ in range(3):
             obs, rewards, dones, infos = venv.step(np.zeros((2, 6), np.float32))

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 import numpy as np
 import pytest
 
@@ -26,7 +28,7 @@ def _box(xy: tuple[float, float], kind: str = "movable", **extra: object) -> dic
 
 
 @pytest.fixture(scope="module")
-def clean() -> SelfDiscoverEnv:
+def clean() -> Iterator[SelfDiscoverEnv]:
     """An env without sensor or image noise, for exact numbers."""
     e = SelfDiscoverEnv(accel_noise=0, force_noise=0, proximity_noise=0, image_noise=0, light_variation=0)
     yield e
@@ -112,6 +114,7 @@ def test_moving_arm_readings_change(clean: SelfDiscoverEnv) -> None:
 def _cells_world(env: SelfDiscoverEnv) -> tuple[np.ndarray, np.ndarray]:
     """World position and outward normal of every skin cell now (from the skin's own geometry)."""
     c, skin = env.world.client, env.skin
+    assert env.robot is not None
     states = c.getLinkStates(env.robot.uid, skin.link_ids.tolist(), computeForwardKinematics=1)
     pos = np.array([s[4] for s in states])
     rot = np.array([c.getMatrixFromQuaternion(s[5]) for s in states]).reshape(-1, 3, 3)
@@ -235,6 +238,7 @@ def test_seg_labels_match_objects_and_label_1_covers_the_robot(clean: SelfDiscov
     labels = {o["label"] for o in info["objects"]}
     assert set(np.unique(info["seg"]).tolist()) == {0, 1} | labels
     robot = info["seg"] == 1
+    assert clean.robot is not None
     c, uid = clean.world.client, clean.robot.uid
     for link in range(-1, c.getNumJoints(uid)):
         c.changeVisualShape(uid, link, rgbaColor=[0, 0, 0, 0])
@@ -279,9 +283,11 @@ def test_image_noise_and_light_variation_are_on_by_default() -> None:
     env = SelfDiscoverEnv(scene="paper-2")
     try:
         o1, _ = env.reset(seed=0)
+        assert env.camera.background is not None
         bg1 = env.camera.background.astype(float).mean()
         frames = [env.step(STILL)[0]["image"].astype(float) for _ in range(12)]
         env.reset(seed=1)
+        assert env.camera.background is not None
         bg2 = env.camera.background.astype(float).mean()
     finally:
         env.close()

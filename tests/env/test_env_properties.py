@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from typing import Any
 from unittest import mock
 
@@ -21,7 +22,9 @@ NOISE_LIMITS = {
     "image_noise": 255.0,
     "light_variation": 1.0,
 }
-_not_numbers = st.one_of(st.none(), st.booleans(), st.text(max_size=5), st.lists(st.floats(), max_size=2), st.just({}))
+_not_numbers: st.SearchStrategy[Any] = st.one_of(
+    st.none(), st.booleans(), st.text(max_size=5), st.lists(st.floats(), max_size=2), st.just({})
+)
 _non_finite = st.sampled_from([math.nan, math.inf, -math.inf])
 
 
@@ -111,7 +114,7 @@ def test_any_valid_arguments_build_an_env_whose_observations_stay_in_its_space(
 
 
 @pytest.fixture(scope="module")
-def env() -> SelfDiscoverEnv:
+def env() -> Iterator[SelfDiscoverEnv]:
     e = SelfDiscoverEnv(scene="paper-9")
     yield e
     e.close()
@@ -144,7 +147,8 @@ def test_any_invalid_action_raises_value_error_naming_the_action(env: SelfDiscov
     before = env.robot.joint_state()[0] if env.robot is not None else None
     with pytest.raises(ValueError, match="^action"):
         env.step(action)
-    assert env.robot is not None and np.array_equal(env.robot.joint_state()[0], before)  # no step was taken
+    assert env.robot is not None and before is not None
+    assert np.array_equal(env.robot.joint_state()[0], before)  # no step was taken
 
 
 _valid_actions = st.lists(

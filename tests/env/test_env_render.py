@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import warnings
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -61,7 +62,7 @@ def test_render_fps_follows_control_hz_and_leaves_the_class_alone(headless: None
         assert other.metadata["render_fps"] == 20.0
         assert SelfDiscoverEnv.metadata["render_fps"] == 30
         env.reset(seed=0)
-        frame = env.render()
+        frame: Any = env.render()  # checked below
         assert isinstance(frame, np.ndarray) and frame.shape == (120, 160, 3)
     finally:
         env.close()

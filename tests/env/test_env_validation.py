@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Iterator
+from typing import Any, cast
 
 import numpy as np
 import pytest
@@ -70,7 +72,7 @@ def test_bad_constructor_argument_names_itself_before_pybullet(
     no_pybullet: None, name: str, value: object, error: type, fragment: str
 ) -> None:
     with pytest.raises(error) as caught:
-        SelfDiscoverEnv(**{name: value})
+        SelfDiscoverEnv(**{name: cast(Any, value)})  # wrong kinds on purpose
     message = str(caught.value)
     assert message.startswith(name), message
     assert fragment in message, message
@@ -96,9 +98,9 @@ def test_unknown_scene_name_is_refused_before_pybullet(no_pybullet: None) -> Non
 
 def test_valid_numbers_of_other_types_are_accepted_and_canonicalised() -> None:
     e = SelfDiscoverEnv(
-        image_size=np.array([64, 48]),
-        control_hz=np.float32(20.0),
-        substeps=np.int64(6),
+        image_size=cast(Any, np.array([64, 48])),  # numpy numbers on purpose
+        control_hz=cast(Any, np.float32(20.0)),
+        substeps=cast(Any, np.int64(6)),
         accel_noise=np.float64(0.0),
         force_noise=0,
         light_variation=1,
@@ -124,7 +126,7 @@ def test_bounds_themselves_are_accepted() -> None:
 
 
 @pytest.fixture(scope="module")
-def env() -> SelfDiscoverEnv:
+def env() -> Iterator[SelfDiscoverEnv]:
     e = SelfDiscoverEnv()
     yield e
     e.close()
@@ -163,6 +165,6 @@ def test_bad_seed_names_the_seed(env: SelfDiscoverEnv, seed: object, error: type
 
 
 def test_numpy_integer_seed_equals_the_python_int(env: SelfDiscoverEnv) -> None:
-    a, _ = env.reset(seed=np.int64(7))
+    a, _ = env.reset(seed=cast(Any, np.int64(7)))  # a numpy integer on purpose
     b, _ = env.reset(seed=7)
     assert all(np.array_equal(a[k], b[k]) for k in a)

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any
+from typing import Any, cast
 
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
@@ -184,6 +184,6 @@ def test_the_issue_examples_are_rejected_with_the_field_and_value() -> None:
 
 def test_perception_config_takes_only_its_layers_configs() -> None:
     with pytest.raises(ValueError, match="PerceptionConfig.motion must be a MotionConfig"):
-        PerceptionConfig(motion=TouchConfig())  # type: ignore[arg-type]
+        PerceptionConfig(motion=cast(Any, TouchConfig()))  # the wrong layer's config, on purpose
     with pytest.raises(ValueError, match="PerceptionConfig.reward must be a RewardConfig"):
-        PerceptionConfig(reward={"w_self_info": 1.0})  # type: ignore[arg-type]
+        PerceptionConfig(reward=cast(Any, {"w_self_info": 1.0}))  # a dict, on purpose

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import warnings
+from typing import Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -136,4 +137,4 @@ def test_timings_only_on_request() -> None:
         env.close()
         timed.close()
     with pytest.raises(ValueError, match="timings must be True or False"):
-        SelfPerception(gym.make("SelfDiscover-v0"), timings="yes")  # type: ignore[arg-type]
+        SelfPerception(gym.make("SelfDiscover-v0"), timings=cast(Any, "yes"))  # not a bool, on purpose

@@ -174,7 +174,7 @@ def test_the_reach_controller_wrapper_observes_which_protoobjects_it_pushed() ->
 class _CountingModel:
     """Stands in for an SB3 model: always chooses the sweep, counts its decisions."""
 
-    action_space = gym.spaces.Discrete(K + 1)
+    action_space: gym.spaces.Discrete = gym.spaces.Discrete(K + 1)
 
     def __init__(self) -> None:
         self.calls = 0
