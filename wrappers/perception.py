@@ -230,7 +230,7 @@ class PerceptionStack:
             line = self.grid.upsample(self.top_down.line(ee_uv), (hw, ww)) if ee_uv is not None else None
             arm = check.arm_region(p_self, line)
         masks = [labels == att.segment[i] if att.seen[i] else np.zeros(0, dtype=bool) for i in range(len(att.ids))]
-        on_arm = np.array([np.count_nonzero(m & arm) / max(np.count_nonzero(m), 1) if m.size else 0.0 for m in masks])
+        on_arm = np.array([np.count_nonzero(m & arm) / (np.count_nonzero(m) or 1) if m.size else 0.0 for m in masks])
         ids = np.where(att.valid, att.ids, -1)
         return check.update(lab, arm, p_touch > 0.5, ids, masks, att.p_moving, self.p_self), on_arm
 
