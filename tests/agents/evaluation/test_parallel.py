@@ -103,3 +103,17 @@ def test_connect_joins_the_cluster_ray_address_names(monkeypatch: pytest.MonkeyP
 def test_bad_worker_count_is_refused(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="--ray-workers: expected 0 .* got -1"):
         cli.main(["eval", "--out", str(tmp_path), *ARGS, "--ray", "--ray-workers", "-1"])
+
+
+def test_ray_evaluation_of_a_scene_file_keeps_its_specs(cluster: None, tmp_path: Path) -> None:
+    spec = {"shape": "box", "size": [0.03, 0.03, 0.03], "rgba": [1, 0, 0, 1], "xy": [0.0, 0.05], "kind": "movable"}
+    scenes = tmp_path / "mine.json"
+    scenes.write_text(json.dumps({"one-cube": [spec]}))
+    args = ["--scenes", str(scenes), "--seeds", "1", "--steps", "30", "--no-illusion"]
+    assert cli.main(["eval", "--out", str(tmp_path / "serial"), *args]) == 0
+    assert cli.main(["eval", "--out", str(tmp_path / "ray"), *args, "--ray"]) == 0
+    (path,) = (tmp_path / "ray" / "runs").glob("*.json")
+    a, b = _record(tmp_path / "serial", path.stem), _record(tmp_path / "ray", path.stem)
+    assert a == b and b["scene_file"] == str(scenes) and len(b["objects"]) == 1
+    (kept,) = b["scene_specs"]  # the file's spec, canonicalised (defaults filled in)
+    assert {k: kept[k] for k in spec} == {**spec, "rgba": [1.0, 0.0, 0.0, 1.0]}
