@@ -37,8 +37,8 @@ test: $(VENV)/.installed
 	$(PY) -m pytest -q
 
 eval: $(VENV)/.demo
-	$(VENV)/bin/selfdisc eval --out docs --seeds 3 --report-name RESULTS.md --notes docs/results_notes.md \
-		--policy naive,random,random-reach,ppo-reach
+	$(VENV)/bin/selfdisc eval --out docs --scenes paper-1..paper-10 --suite proc-test --suite-policy oracle \
+		--policy naive,random,random-reach,oracle --report-name RESULTS.md --notes docs/results_notes.md
 
 bench: $(VENV)/.installed
 	$(PY) benchmarks/env_speed.py

@@ -280,6 +280,7 @@ def evaluate(args: EvalSettings, draw: Draw | None = None) -> int:
         "policies": [spec for _, spec in policies],
         "suites": {sn: [p.name for p in planned if p.suite == sn] for sn in suites},
         "n_runs_paper": len(paper_runs),
+        "planned_runs": len(plan),
         "resumed_runs": len(plan) - len(todo),
         "eval_wall_s": round(time.perf_counter() - t_start, 1),
     }

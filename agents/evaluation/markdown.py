@@ -177,7 +177,11 @@ def markdown(results: Mapping[str, Any], command: str, figures: Sequence[str], n
         resumed = s.get("resumed_runs", 0)
         lines.append(
             f"Wall time of this invocation: {s['eval_wall_s']:.0f} s"
-            + (f" ({resumed} of {tm['runs']} runs loaded from OUT/runs by `--resume`, not re-run)." if resumed else ".")
+            + (
+                f" ({resumed} of {s.get('planned_runs', tm['runs'])} runs loaded from OUT/runs by `--resume`, not re-run)."
+                if resumed
+                else "."
+            )
         )
     if figures:
         lines += ["", "## Figures", ""]

@@ -152,7 +152,7 @@ def aggregate(
         r["timing"]["steps_per_s"] for r in illusion
     ]
     results["timings"] = {
-        "runs": len(wall),
+        "runs": len(wall),  # the paper scenes and the illusion scene
         "run_wall_s_total": round(float(np.sum(wall)), 1),
         "run_wall_s_median": round(float(np.median(wall)), 2),
         "steps_per_s_median": round(float(np.median(sps)), 1),
