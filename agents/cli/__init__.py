@@ -2,6 +2,10 @@
 
 Each subcommand lives in its own module, which provides ``add_arguments(parser)`` and ``run(args)``;
 this file only dispatches, so ``selfdisc --help`` stays fast (the modules import lazily).
+
+Errors a user can fix (a bad option, a bad file: ValueError, OSError) end with one line on stderr,
+``selfdisc <command>: error: ...``, and exit code 2 (1 for OSError); Ctrl-C ends with one line saying
+what was kept, and exit code 130. Any other exception is a bug and keeps its traceback.
 """
 
 from __future__ import annotations
@@ -32,6 +36,16 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: What an interrupted command keeps, by subcommand (``{out}``: its --out).
+KEPT = {
+    "demo": "nothing is kept of an interrupted demo",
+    "eval": "the runs that finished are kept in {out}/runs; rerun with --resume to go on",
+    "train": "the checkpoints so far are kept in {out}/checkpoints; go on with --resume-from CHECKPOINT",
+}
+#: Exit code of a run ended by Ctrl-C (128 + SIGINT, as a shell reports it).
+INTERRUPTED = 130
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     module = importlib.import_module(COMMANDS[args.command][0])
@@ -40,6 +54,16 @@ def main(argv: list[str] | None = None) -> int:
     except MissingExtra as error:  # an optional dependency: say which extra installs it
         print(f"selfdisc {args.command}: error: {error}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        kept = KEPT[args.command].format(out=getattr(args, "out", "."))
+        print(f"\nselfdisc {args.command}: interrupted (Ctrl-C); {kept}", file=sys.stderr)
+        return INTERRUPTED
+    except ValueError as error:
+        print(f"selfdisc {args.command}: error: {error}", file=sys.stderr)
+        return 2
+    except OSError as error:
+        print(f"selfdisc {args.command}: error: {error}", file=sys.stderr)
+        return 1
     return int(result or 0)
 
 

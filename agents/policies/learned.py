@@ -9,15 +9,13 @@ camera model), so the evaluation replays what was trained.
 
 from __future__ import annotations
 
-import json
-import zipfile
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
-from selfdisc_gym.agents.policies.actions import config_from, make_controller
+from selfdisc_gym.agents.policies.actions import ACTIONS, config_from, make_controller
 from selfdisc_gym.agents.policies.controllers import (
     PUSHED,
     Controller,
@@ -28,17 +26,8 @@ from selfdisc_gym.agents.policies.controllers import (
     object_slots,
     perception_ids,
 )
-from selfdisc_gym.agents.policies.observation import ObservationMap
-
-
-def _algo_of(path: Path) -> Any:
-    """PPO or SAC, from the policy class recorded in a saved SB3 model."""
-    from stable_baselines3 import PPO, SAC
-
-    with zipfile.ZipFile(path) as archive:
-        data = json.loads(archive.read("data"))
-    module = str(data.get("policy_class", {}).get("__module__", ""))
-    return SAC if module.startswith("stable_baselines3.sac") else PPO
+from selfdisc_gym.agents.policies.model_file import ModelFile, build_model, read_model_file
+from selfdisc_gym.agents.policies.observation import POLICY_KEYS, ObservationMap
 
 
 class LearnedPolicy(DrivenPolicy):
@@ -78,28 +67,40 @@ class LearnedPolicy(DrivenPolicy):
         return np.asarray(action).reshape(self.model.action_space.shape)
 
 
+def observation_keys(file: ModelFile) -> tuple[str, ...]:
+    """What the saved policy observes: its record's ``observation_keys``, or for a model saved before they
+    were recorded, ``POLICY_KEYS`` (and ``pushed`` for `SlotPolicy`), as ``training/settings.py`` chose them."""
+    keys = file.meta.get("observation_keys")
+    if keys is None:
+        slot = file.policy == ("selfdisc_gym.agents.policies.slot", "SlotPolicy")
+        return POLICY_KEYS + ((PUSHED,) if slot else ())
+    if not isinstance(keys, list) or not keys or not all(isinstance(k, str) for k in keys):
+        raise ValueError(f"load_policy: {file.path}: observation_keys must be a list of key names, got {keys!r:.80}")
+    return tuple(keys)
+
+
 def load_policy(path: str | Path, env: gym.Env) -> LearnedPolicy:
-    """Load a model saved by `selfdisc train` as ``callable(wrapped_obs) -> action``.
+    """Load a model saved by `selfdisc train` as ``callable(wrapped_obs) -> action``, running nothing from it.
+
+    The file is read by `model_file.read_model_file` (plain JSON and tensors only); the model's spaces are
+    rebuilt from ``env`` and the file's own record (its action space, frames per decision, controller
+    config, observed keys), and the weights must fit them exactly.
 
     Args:
-        path: the ``.zip`` written by `selfdisc train` (PPO or SAC, detected from the file).
+        path: the ``.zip`` written by `selfdisc train` (PPO or SAC, from its policy class).
         env: the `SelfPerception`-wrapped env the policy will act in (its observation space must hold the
             policy's keys, with the same shapes as in training).
 
     Raises:
-        ValueError: the file is missing or is not an SB3 model, or the env does not match the policy.
+        ValueError: the file is missing, is not an SB3 model, needs unpickling, or does not fit the env.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"load_policy: no model file at {path}; expected a .zip written by `selfdisc train`")
-    try:
-        algo = _algo_of(path)
-    except (zipfile.BadZipFile, KeyError, json.JSONDecodeError) as error:
-        raise ValueError(f"load_policy: {path} is not a Stable-Baselines3 model zip ({error})") from error
-    model = algo.load(path, device="cpu")
-    keys = tuple(model.observation_space.spaces)
-    meta = getattr(model, "selfdisc", None) or {}
+    file = read_model_file(path)
+    path = file.path
+    meta = file.meta
+    keys = observation_keys(file)
     action = meta.get("action") or "joint"
+    if action not in ACTIONS:
+        raise ValueError(f"load_policy: {path}: recorded action {action!r} is not one of {list(ACTIONS)}")
     # a reach policy that observes its pushes sees them beside the perception's keys (Driver.observe)
     remembers = PUSHED in keys
     if remembers and action != "reach":
@@ -115,16 +116,10 @@ def load_policy(path: str | Path, env: gym.Env) -> LearnedPolicy:
         k = object_slots(space)
         space = spaces.Dict({**space.spaces, PUSHED: spaces.Box(0.0, 1.0, (k,), np.float32)})
     observation = ObservationMap(space, keys=keys)
-    for key in keys:
-        want, got = model.observation_space.spaces[key].shape, observation.observation_space.spaces[key].shape
-        if want != got:
-            raise ValueError(f"load_policy: observation key {key!r} has shape {got}, the policy expects {want}")
-    controller = make_controller(
-        action,
-        env,
-        int(meta.get("action_repeat", 1)),
-        config_from(action, meta.get(action)),
-        decision_space=model.action_space,
-    )
+    repeat = meta.get("action_repeat", 1)
+    if not isinstance(repeat, int) or isinstance(repeat, bool) or repeat < 1:
+        raise ValueError(f"load_policy: {path}: action_repeat must be an integer >= 1, got {repeat!r}")
+    controller = make_controller(action, env, repeat, config_from(action, meta.get(action)))
+    model = build_model(file, observation.observation_space, controller.decision_space)
     memory, ids = (PushMemory(), perception_ids(env)) if remembers else (None, None)
     return LearnedPolicy(model, observation, controller, memory, ids)

@@ -103,6 +103,7 @@ def train(
             "hand": controller_config("hand") if settings.action == "hand" else None,
             "reach": controller_config("reach") if settings.action == "reach" else None,
             "command": command_for(settings),
+            "observation_keys": list(keys),  # load_policy rebuilds the observation space from these
         }
         reward_log = RewardPartsCallback(settings.intrinsic_weight)
         episodes = [(scene, seed) for scene in settings.eval_scenes for seed in settings.eval_seeds]

@@ -1,0 +1,130 @@
+"""Writing and reading result files safely: every write is atomic, every name stays inside its folder.
+
+A write goes to a temporary file beside the target (same folder, so the same file system), is flushed
+and fsynced, then renamed over the target with `os.replace`; the folder is fsynced too where the
+platform allows. A reader therefore sees the old file or the new one, never a truncated mix, whatever
+interrupts the write (Ctrl-C, a crash, a full disk). A failed write removes its temporary file and
+leaves the old target untouched.
+
+- `atomic_path(path)`: a context manager yielding the temporary path, for writers that take a path
+  (matplotlib, numpy, Stable-Baselines3); on success it is fsynced and renamed over ``path``.
+- `write_bytes`, `write_text`, `write_json`, `write_npz`, `save_figure`, `save_model`: the common cases.
+- `inside(directory, name, what)`: ``directory / name`` after checking that ``name`` stays inside
+  ``directory`` (no absolute path, no ``..`` out of it, no symlink escape); raises ValueError naming
+  ``what`` (the option) otherwise.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import os
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+StrPath = str | os.PathLike[str]
+
+
+def _fsync_dir(directory: Path) -> None:
+    """Make a rename in ``directory`` durable (best effort: not every platform opens folders)."""
+    try:
+        fd = os.open(directory, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def _fsync_file(path: Path) -> None:
+    with open(path, "rb") as f:
+        os.fsync(f.fileno())
+
+
+@contextlib.contextmanager
+def atomic_path(path: StrPath) -> Iterator[Path]:
+    """Yield a temporary path beside ``path`` (same suffix); on a clean exit it replaces ``path``.
+
+    The writer inside the block writes the whole file to the yielded path; on an exception the
+    temporary file is removed and ``path`` is left as it was.
+    """
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp" + target.suffix, dir=target.parent)
+    os.close(fd)
+    tmp = Path(tmp_name)
+    try:
+        yield tmp
+        _fsync_file(tmp)
+        os.replace(tmp, target)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        raise
+    _fsync_dir(target.parent)
+
+
+def write_bytes(path: StrPath, data: bytes) -> None:
+    """``data`` as the whole content of ``path``, atomically."""
+    with atomic_path(path) as tmp, open(tmp, "wb") as f:
+        f.write(data)
+
+
+def write_text(path: StrPath, text: str) -> None:
+    """``text`` (UTF-8) as the whole content of ``path``, atomically."""
+    write_bytes(path, text.encode("utf-8"))
+
+
+def write_json(path: StrPath, value: Any, *, indent: int | None = 1, allow_nan: bool = False) -> None:
+    """``value`` as JSON (no NaN by default), atomically."""
+    write_text(path, json.dumps(value, indent=indent, allow_nan=allow_nan) + "\n")
+
+
+def write_npz(path: StrPath, compressed: bool = True, **arrays: Any) -> None:
+    """``arrays`` as one ``.npz`` at exactly ``path`` (numpy would append ``.npz`` to a bare name), atomically."""
+    buffer = io.BytesIO()
+    (np.savez_compressed if compressed else np.savez)(buffer, **arrays)
+    write_bytes(path, buffer.getvalue())
+
+
+def save_figure(fig: Any, path: StrPath, **kwargs: Any) -> None:
+    """A matplotlib figure, ``fig.savefig(path, **kwargs)``, atomically (the format from ``path``'s suffix)."""
+    kwargs.setdefault("format", Path(path).suffix.lstrip(".") or None)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, **kwargs)
+
+
+def save_model(model: Any, path: StrPath) -> None:
+    """A Stable-Baselines3 model's ``save`` to exactly ``path`` (SB3 appends ``.zip`` to a bare name), atomically."""
+    buffer = io.BytesIO()
+    model.save(buffer)
+    write_bytes(path, buffer.getvalue())
+
+
+def inside(directory: StrPath, name: StrPath, what: str) -> Path:
+    """``directory / name``, refusing a ``name`` that leaves ``directory``.
+
+    Raises:
+        ValueError: ``name`` is empty, absolute, or resolves (following ``..`` and symlinks) outside
+            ``directory``; the message names ``what`` (e.g. ``--report-name``).
+    """
+    text = os.fspath(name)
+    if not text or not text.strip():
+        raise ValueError(f"{what}: expected a file name inside {os.fspath(directory)!r}, got {text!r}")
+    if os.path.isabs(text):
+        raise ValueError(f"{what}: expected a name inside {os.fspath(directory)!r}, got the absolute path {text!r}")
+    base = Path(directory).resolve()
+    target = (base / text).resolve()
+    if target == base or base not in target.parents:
+        raise ValueError(
+            f"{what}: {text!r} leaves the output directory {os.fspath(directory)!r}; expected a name inside it"
+        )
+    return Path(directory) / text

@@ -1,0 +1,171 @@
+"""Loading a model never runs code from the file; the shipped model loads and acts as before.
+
+The hostile zips are built from the shipped model by ``scripts/hostile_inputs.py``: a pickled payload
+added to ``data``, and one hidden inside the genuine ``observation_space`` entry. Each payload would
+create a marker file; Stable-Baselines3's own loader is run once on each to prove the payload is live.
+"""
+
+from __future__ import annotations
+
+import base64
+import importlib.util
+import json
+import pickle
+import zipfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import torch
+from selfdisc_gym.agents import cli
+from selfdisc_gym.agents.evaluation.evaluate import make_env
+from selfdisc_gym.agents.policies import make_policy, shipped_model
+from selfdisc_gym.agents.policies.learned import load_policy
+from selfdisc_gym.agents.policies.model_file import class_reference, read_model_file
+
+_SCRIPT = Path(__file__).resolve().parents[3] / "scripts" / "hostile_inputs.py"
+
+
+def _hostile() -> Any:
+    spec = importlib.util.spec_from_file_location("hostile_inputs", _SCRIPT)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+hostile = _hostile()
+SHIPPED = Path(shipped_model("ppo-reach"))
+
+
+@pytest.fixture(scope="module")
+def env() -> Any:
+    e = make_env(50)
+    yield e
+    e.close()
+
+
+def test_payloads_are_live_under_sb3_load(tmp_path: Path) -> None:
+    """Sanity: SB3's load runs both payloads (so the tests below would notice if ours did)."""
+    from stable_baselines3.common.save_util import load_from_zip_file
+
+    for build in (hostile.model_with_extra_entry, hostile.model_with_hidden_payload):
+        marker = tmp_path / f"{build.__name__}.ran"
+        load_from_zip_file(build(SHIPPED, tmp_path / f"{build.__name__}.zip", marker), device="cpu")
+        assert marker.exists(), build.__name__
+
+
+def test_load_policy_runs_nothing(tmp_path: Path, env: Any) -> None:
+    marker = tmp_path / "ran"
+    extra = hostile.model_with_extra_entry(SHIPPED, tmp_path / "extra.zip", marker)
+    with pytest.raises(ValueError, match=r"data entry 'evil' is a pickled object.*refused"):
+        load_policy(extra, env)
+    hidden = hostile.model_with_hidden_payload(SHIPPED, tmp_path / "hidden.zip", marker)
+    policy = load_policy(hidden, env)  # the genuine entries are rebuilt, the payload never read
+    obs, _ = env.reset(seed=0, options={"scene": "paper-1"})
+    assert policy(obs).shape == (6,)
+    assert not marker.exists()
+
+
+@pytest.mark.slow
+def test_eval_and_demo_run_nothing(tmp_path: Path) -> None:
+    marker = tmp_path / "ran"
+    extra = hostile.model_with_extra_entry(SHIPPED, tmp_path / "extra.zip", marker)
+    hidden = hostile.model_with_hidden_payload(SHIPPED, tmp_path / "hidden.zip", marker)
+    base = ["--scenes", "paper-1", "--seeds", "1", "--steps", "5", "--no-illusion"]
+    assert cli.main(["eval", "--out", str(tmp_path / "e1"), *base, "--policy", str(extra)]) == 2
+    assert not (tmp_path / "e1" / "runs").exists() or not any((tmp_path / "e1" / "runs").iterdir())
+    assert cli.main(["eval", "--out", str(tmp_path / "e2"), *base, "--policy", str(hidden)]) == 0
+    assert (tmp_path / "e2" / "results.json").is_file()
+    assert cli.main(["demo", "--out", str(tmp_path / "d1"), "--steps", "5", "--policy", str(extra)]) == 2
+    assert cli.main(["demo", "--out", str(tmp_path / "d2"), "--steps", "5", "--policy", str(hidden)]) == 0
+    assert not marker.exists()
+
+
+def test_shipped_model_acts_as_sb3_load_did(env: Any) -> None:
+    """Same spaces as the pickled ones and the same action distribution on 300 observations."""
+    from stable_baselines3 import PPO
+
+    new = load_policy(SHIPPED, env)
+    old = PPO.load(SHIPPED, device="cpu")  # the shipped file is ours: the reference loader
+    assert new.model.observation_space == old.observation_space
+    assert new.model.action_space == old.action_space
+    naive = make_policy("naive", env, 3)
+    rng = np.random.default_rng(0)
+    obs, _ = env.reset(seed=3, options={"scene": "paper-4"})
+    same = 0
+    for i in range(300):
+        po = new.observation.observation(obs) if i % 2 == 0 else new.model.observation_space.sample()
+        a_new, _ = new.model.predict(po, deterministic=True)
+        a_old, _ = old.predict(po, deterministic=True)
+        with torch.no_grad():
+            t = new.model.policy.obs_to_tensor(po)[0]
+            assert torch.equal(
+                new.model.policy.get_distribution(t).distribution.logits,
+                old.policy.get_distribution(t).distribution.logits,
+            )
+        same += int(np.array_equal(a_new, a_old))
+        obs, *_ = env.step(naive(obs) if rng.random() < 0.9 else env.action_space.sample())
+    assert same == 300
+
+
+def _rewrite(tmp_path: Path, edit: Any, name: str = "m.zip") -> Path:
+    with zipfile.ZipFile(SHIPPED) as archive:
+        members = {n: archive.read(n) for n in archive.namelist()}
+    edit(members)
+    target = tmp_path / name
+    with zipfile.ZipFile(target, "w") as archive:
+        for n, raw in members.items():
+            archive.writestr(n, raw)
+    return target
+
+
+def test_refusals_name_the_problem(tmp_path: Path, env: Any) -> None:
+    def data_edit(change: Any) -> Any:
+        def edit(members: dict[str, bytes]) -> None:
+            data = json.loads(members["data"])
+            change(data)
+            members["data"] = json.dumps(data).encode()
+
+        return edit
+
+    evil_class = {":type:": "x", ":serialized:": base64.b64encode(pickle.dumps(hostile._Payload("1"))).decode()}
+    cases = {
+        "policy_class": (data_edit(lambda d: d.update(policy_class=evil_class)), "more than name a class"),
+        "off-list class": (
+            data_edit(lambda d: d.update(policy_class={":serialized:": base64.b64encode(pickle.dumps(Path)).decode()})),
+            "not one this project trains",
+        ),
+        "kwargs": (data_edit(lambda d: d.update(policy_kwargs=evil_class)), "'policy_kwargs' is a pickled"),
+        "pth": (lambda m: m.update({"policy.pth": pickle.dumps(hostile._Payload("1"))}), "not a file of tensors only"),
+        "no data": (lambda m: m.pop("data"), "not a Stable-Baselines3 model zip"),
+        "data list": (lambda m: m.update(data=b"[]"), "must be a JSON object"),
+        "weights": (
+            lambda m: m.update({"policy.pth": _torch_bytes({"x": torch.zeros(2)})}),
+            "weights do not fit",
+        ),
+    }
+    for name, (edit, message) in cases.items():
+        path = _rewrite(tmp_path, edit, f"{name.replace(' ', '_')}.zip")
+        with pytest.raises(ValueError, match=message):
+            load_policy(path, env)
+    (tmp_path / "garbage.zip").write_bytes(b"PK\x03\x04" + bytes(100))
+    with pytest.raises(ValueError, match="not a Stable-Baselines3 model zip"):
+        load_policy(tmp_path / "garbage.zip", env)
+
+
+def _torch_bytes(value: Any) -> bytes:
+    import io
+
+    buffer = io.BytesIO()
+    torch.save(value, buffer)
+    return buffer.getvalue()
+
+
+def test_class_reference_reads_opcodes_only() -> None:
+    ref = class_reference({":serialized:": base64.b64encode(pickle.dumps(Path)).decode()}, "x")
+    assert ref == ("pathlib", "Path")
+    file = read_model_file(SHIPPED)
+    assert file.policy == ("stable_baselines3.common.policies", "MultiInputActorCriticPolicy")
+    assert file.algo == "ppo" and "observation_space" not in file.data
