@@ -5,7 +5,8 @@ this file only dispatches, so ``selfdisc --help`` stays fast (the modules import
 
 Errors a user can fix (a bad option, a bad file: ValueError, OSError) end with one line on stderr,
 ``selfdisc <command>: error: ...``, and exit code 2 (1 for OSError); Ctrl-C ends with one line saying
-what was kept, and exit code 130. Any other exception is a bug and keeps its traceback.
+what was kept, and exit code 130 (`main`'s ``handle_errors``). Any other exception is a bug and keeps its
+traceback.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+import warnings
 
 from selfdisc_gym.agents.extras import MissingExtra
 
@@ -46,9 +48,20 @@ KEPT = {
 INTERRUPTED = 130
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None, *, handle_errors: bool | None = None) -> int:
+    """Run ``selfdisc`` on ``argv`` (default: the command line) and return the exit code.
+
+    With ``handle_errors`` (default: only when ``argv`` is None, i.e. the real command line), a
+    ValueError or OSError ends in one line on stderr and exit code 2 or 1, Ctrl-C in one line and 130;
+    without it they propagate, so a program or a test calling ``main([...])`` sees the exception.
+    """
     args = build_parser().parse_args(argv)
     module = importlib.import_module(COMMANDS[args.command][0])
+    if handle_errors is None:
+        handle_errors = argv is None
+    if not handle_errors:
+        return int(module.run(args) or 0)
+    warnings.formatwarning = _one_line_warning
     try:
         result = module.run(args)
     except MissingExtra as error:  # an optional dependency: say which extra installs it
@@ -65,6 +78,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"selfdisc {args.command}: error: {error}", file=sys.stderr)
         return 1
     return int(result or 0)
+
+
+def _one_line_warning(message: Warning | str, category: type[Warning], *_args: object, **_kwargs: object) -> str:
+    return f"selfdisc: warning: {message}\n"
 
 
 if __name__ == "__main__":

@@ -27,6 +27,7 @@ from selfdisc_gym.agents.evaluation.metrics import (
 )
 from selfdisc_gym.agents.policies.controllers import control_period
 from selfdisc_gym.agents.policies.oracle import reads_ground_truth
+from selfdisc_gym.agents.storage import write_npz
 
 #: an extension level: the protoobject level with unattended pixels filled from the top-down map
 FILLED = "protoobject_filled"
@@ -210,7 +211,7 @@ class Snapshots:
                 if np.size(p["mask"]):
                     masks[i, j] = p["mask"]
                 table[i, j] = (p["slot"], p["id"], p["p_self"], p["p_usable"], p["p_moving"], *p["bbox"], 1.0)
-        np.savez_compressed(
+        write_npz(
             path,
             step=np.array([f["step"] for f in self.frames]),
             image=np.stack([f["image"] for f in self.frames]),

@@ -23,13 +23,13 @@ Example::
 from __future__ import annotations
 
 import hashlib
-import json
 import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from selfdisc_gym.agents.evaluation import records as records_io
 from selfdisc_gym.agents.evaluation.episode import load_snapshots
 from selfdisc_gym.agents.evaluation.plan import DEFAULT_SCENES, PAPER, expand_range, parse_seeds, plan_scenes
 from selfdisc_gym.agents.fields import option
@@ -152,27 +152,6 @@ def policy_digest(spec: str) -> str | None:
     return digest.hexdigest()
 
 
-def _load_done(
-    path: str,
-    spec: str,
-    steps: int,
-    need_frames: bool,
-    digest: str | None = None,
-    scene_specs: list[dict[str, Any]] | None = None,
-) -> dict[str, Any] | None:
-    """The saved run at ``path`` if it was made by the same policy (spec and model ``digest``), steps and
-    scene specs (a file's scene; None for a named one)."""
-    if not os.path.exists(path) or (need_frames and not os.path.exists(path[:-5] + ".frames.npz")):
-        return None
-    try:
-        with open(path) as f:
-            rec = json.load(f)
-    except (OSError, json.JSONDecodeError):
-        return None
-    same = rec.get("policy_spec") == spec and rec.get("steps_requested") == steps and rec.get("policy_digest") == digest
-    return rec if same and rec.get("scene_specs") == scene_specs else None
-
-
 #: Draws the figures: (figure directory, paper runs, snapshots, illusion runs, runs by policy) -> paths written.
 Draw = Callable[[str, Sequence[dict[str, Any]], dict[str, Any], Sequence[dict[str, Any]], dict[str, Any]], list[str]]
 
@@ -240,7 +219,9 @@ def evaluate(args: EvalSettings, draw: Draw | None = None) -> int:
         key = f"{scene}__s{seed}__{name}"
         path = os.path.join(runs_dir, key + ".json")
         specs = by_name[scene].specs
-        done = _load_done(path, spec, args.steps, frames, digests[spec], specs) if args.resume else None
+        expect = {"key": key, "scene": scene, "seed": seed, "policy": name, "policy_spec": spec}
+        expect |= {"policy_digest": digests[spec], "steps_requested": args.steps, "scene_specs": specs}
+        done = records_io.load_record(path, expect, frames) if args.resume else None
         if done is not None:
             records[key] = done
         else:

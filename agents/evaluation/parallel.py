@@ -16,7 +16,6 @@ what ran before), except for their wall-clock ``timing``.
 
 from __future__ import annotations
 
-import json
 import logging
 import os
 from collections.abc import Iterator, Mapping, Sequence
@@ -65,13 +64,10 @@ def execute(env: Any, run: Run, steps: int, digest: str | None, on_step: Any = N
 
 
 def save(run: Run, rec: Mapping[str, Any], snaps: Snapshots | None) -> None:
-    """Write the run's frames (if kept) and then its record; the record file is either whole or absent."""
-    if snaps is not None:
-        snaps.save(run.path[:-5] + ".frames.npz")
-    tmp = run.path + ".tmp"
-    with open(tmp, "w") as f:
-        json.dump(rec, f, allow_nan=False)
-    os.replace(tmp, run.path)
+    """Write the run's frames (if kept) and then its record, each atomically (``records.save_record``)."""
+    from selfdisc_gym.agents.evaluation.records import save_record
+
+    save_record(run.path, rec if isinstance(rec, dict) else dict(rec), snaps)
 
 
 def run_serial(

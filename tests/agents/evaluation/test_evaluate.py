@@ -192,18 +192,3 @@ def test_discovery_curve_pools_usable_objects_over_runs() -> None:
     assert curve.shape == (6,)
     np.testing.assert_allclose(curve, [0, 0, 1 / 3, 1 / 3, 2 / 3, 2 / 3])
     assert not discovery_curve([{"objects": []}], 4).any()
-
-
-def test_resume_keys_a_saved_run_to_the_model_file_that_made_it(tmp_path: Path) -> None:
-    from selfdisc_gym.agents.evaluation.evaluate import _load_done, policy_digest
-
-    model = tmp_path / "model.zip"
-    model.write_bytes(b"first model")
-    run = tmp_path / "run.json"
-    run.write_text(
-        json.dumps({"policy_spec": str(model), "steps_requested": 30, "policy_digest": policy_digest(str(model))})
-    )
-    assert _load_done(str(run), str(model), 30, False, policy_digest(str(model))) is not None
-    model.write_bytes(b"another model, same path")
-    assert _load_done(str(run), str(model), 30, False, policy_digest(str(model))) is None  # re-run, not resumed
-    assert policy_digest("naive") is None

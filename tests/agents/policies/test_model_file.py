@@ -74,12 +74,18 @@ def test_eval_and_demo_run_nothing(tmp_path: Path) -> None:
     extra = hostile.model_with_extra_entry(SHIPPED, tmp_path / "extra.zip", marker)
     hidden = hostile.model_with_hidden_payload(SHIPPED, tmp_path / "hidden.zip", marker)
     base = ["--scenes", "paper-1", "--seeds", "1", "--steps", "5", "--no-illusion"]
-    assert cli.main(["eval", "--out", str(tmp_path / "e1"), *base, "--policy", str(extra)]) == 2
+    assert cli.main(["eval", "--out", str(tmp_path / "e1"), *base, "--policy", str(extra)], handle_errors=True) == 2
     assert not (tmp_path / "e1" / "runs").exists() or not any((tmp_path / "e1" / "runs").iterdir())
-    assert cli.main(["eval", "--out", str(tmp_path / "e2"), *base, "--policy", str(hidden)]) == 0
+    assert cli.main(["eval", "--out", str(tmp_path / "e2"), *base, "--policy", str(hidden)], handle_errors=True) == 0
     assert (tmp_path / "e2" / "results.json").is_file()
-    assert cli.main(["demo", "--out", str(tmp_path / "d1"), "--steps", "5", "--policy", str(extra)]) == 2
-    assert cli.main(["demo", "--out", str(tmp_path / "d2"), "--steps", "5", "--policy", str(hidden)]) == 0
+    assert (
+        cli.main(["demo", "--out", str(tmp_path / "d1"), "--steps", "5", "--policy", str(extra)], handle_errors=True)
+        == 2
+    )
+    assert (
+        cli.main(["demo", "--out", str(tmp_path / "d2"), "--steps", "5", "--policy", str(hidden)], handle_errors=True)
+        == 0
+    )
     assert not marker.exists()
 
 
