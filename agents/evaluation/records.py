@@ -147,7 +147,8 @@ def _other_run(rec: Any, expect: Mapping[str, Any]) -> bool:
     return "scene_specs" in expect and rec.get("scene_specs") != expect["scene_specs"]
 
 
-def _broken(path: str, why: str) -> None:
+def _broken(path: str, why: str) -> dict[str, Any] | None:
+    """Warn that the record or frames at ``path`` are broken; None (the run is made again)."""
     warnings.warn(f"--resume: {path}: {why}; running it again", RecordWarning, stacklevel=3)
     return None
 
