@@ -15,11 +15,11 @@ infinitely long (null when more than half never did).
 from __future__ import annotations
 
 import json
-import os
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
+from selfdisc_gym.agents import storage
 from selfdisc_gym.agents.evaluation.metrics import LEVELS, confusion_rows
 
 #: the paper's Fig. 7 (naive motion, 10 experiments); scored as evaluation/metrics.py declares
@@ -325,11 +325,8 @@ def _cmp(ours: float | None, paper: float) -> dict[str, Any]:
 
 
 def write_text(path: str, text: str) -> None:
-    """Write ``text`` to ``path`` atomically (a temporary file beside it, then a rename)."""
-    tmp = path + ".tmp"
-    with open(tmp, "w") as f:
-        f.write(text)
-    os.replace(tmp, path)
+    """Write ``text`` to ``path`` atomically (``agents/storage.py``: temporary file, fsync, rename)."""
+    storage.write_text(path, text)
 
 
 def write_json(path: str, results: Mapping[str, Any]) -> None:

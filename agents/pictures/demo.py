@@ -26,6 +26,7 @@ from selfdisc_gym.agents.evaluation.episode import run_episode, steps_per_second
 from selfdisc_gym.agents.evaluation.metrics import DEFAULT, MetricsConfig
 from selfdisc_gym.agents.pictures.overlay import GREEN, GREY, MAGENTA, WHITE, YELLOW
 from selfdisc_gym.agents.pictures.video import VideoWriter, resolve_format
+from selfdisc_gym.agents.storage import save_figure
 
 
 def _seconds(step: int, rate: int) -> str:
@@ -152,7 +153,7 @@ def _summary(rec: dict, first: tuple[str, np.ndarray] | None, last_frame: np.nda
     ax1.set_ylim(-0.02, 1.02)
     ax1.set_xlabel("time (s)")
     ax1.legend(fontsize=7, ncol=4, loc="upper left")
-    fig.savefig(path, dpi=100)
+    save_figure(fig, path, dpi=100)
     plt.close(fig)
 
 

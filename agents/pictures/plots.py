@@ -25,6 +25,7 @@ from selfdisc_gym.agents.pictures.overlay import (  # noqa: E402
     probability_image,
     protoobject_overlay,
 )
+from selfdisc_gym.agents.storage import save_figure  # noqa: E402
 
 
 def _rate(record: Mapping[str, Any]) -> int:
@@ -52,7 +53,7 @@ def fig2_arm_moving(record: Mapping[str, Any], path: str) -> None:
     ax.set_title(f"Arm moving from the skin's accelerometers (Eq. 1): {record['scene']}, seed {record['seed']}")
     ax.legend(loc="upper right", fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 
@@ -93,7 +94,7 @@ def fig3_self_usable(record: Mapping[str, Any], obj: Mapping[str, Any] | None, p
     a1.set_title(f"Self and usability of one object over time (Eqs. 3, 5): {title}", fontsize=9)
     a2.set_xlabel("time (s)")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 
@@ -143,7 +144,7 @@ def fig4_discovery(record: Mapping[str, Any], frames: Sequence[Mapping[str, Any]
         fontsize=9,
     )
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 
@@ -163,7 +164,7 @@ def fig5_self_detection(record: Mapping[str, Any], frames: Sequence[Mapping[str,
         fontsize=9,
     )
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 
@@ -186,7 +187,7 @@ def fig6_illusion(record: Mapping[str, Any], frames: Sequence[Mapping[str, Any]]
         fontsize=9,
     )
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 
@@ -215,7 +216,7 @@ def fig_policies(by_policy: Mapping[str, Sequence[Mapping[str, Any]]], path: str
     ax.legend(loc="lower right", fontsize=8)
     ax.set_title("discovery by policy, pooled over the evaluated runs")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 

@@ -8,11 +8,15 @@
 - `DiscoveryEvalCallback` runs the current policy deterministically on held-out (scene, seed) pairs every
   ``eval_freq`` environment steps, logs ``eval/*``, appends to ``evaluations.json`` and keeps the best
   model (most discoveries net of false ones, then fewest median steps to all).
+- `AtomicCheckpointCallback` is SB3's `CheckpointCallback` with each checkpoint written atomically
+  (``agents/storage.py``): an interrupted save never leaves a truncated ``.zip``.
+
+Every file these callbacks write (``evaluations.json``, ``best_model.zip``, checkpoints) is written
+atomically.
 """
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -22,7 +26,8 @@ import gymnasium as gym
 import numpy as np
 from selfdisc_gym.agents.policies.controllers import HeldAction
 from selfdisc_gym.agents.policies.learned import LearnedPolicy
-from stable_baselines3.common.callbacks import BaseCallback
+from selfdisc_gym.agents.storage import save_model, write_json
+from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
 
 #: Info key under which the perception wrapper may report its intrinsic reward terms (a dict name -> value).
 REWARD_TERMS_KEYS = ("intrinsic_terms", "reward_terms")
@@ -196,11 +201,11 @@ class DiscoveryEvalCallback(BaseCallback):
         self.logger.record("eval/median_steps_to_all", float(self.max_steps + 1 if median is None else median))
         self.history.append({"summary": summary, "runs": runs})
         self.out_dir.mkdir(parents=True, exist_ok=True)
-        (self.out_dir / "evaluations.json").write_text(json.dumps(self.history, indent=1))
+        write_json(self.out_dir / "evaluations.json", self.history, allow_nan=True)
         score = (summary["discovered"] - summary["false"], -(self.max_steps + 1 if median is None else median))
         if self._best is None or score > self._best:
             self._best = score
-            self.model.save(self.out_dir / "best_model.zip")
+            save_model(self.model, self.out_dir / "best_model.zip")
         return summary
 
     def _on_step(self) -> bool:
@@ -218,3 +223,24 @@ class DiscoveryEvalCallback(BaseCallback):
         if self.env is not None:
             self.env.close()
             self.env = None
+
+
+class AtomicCheckpointCallback(CheckpointCallback):
+    """SB3's `CheckpointCallback` (same arguments, same file names) writing each model checkpoint atomically.
+
+    Only the model is checkpointed (``save_replay_buffer`` and ``save_vecnormalize`` are refused: this
+    project uses neither).
+    """
+
+    def __init__(self, save_freq: int, save_path: str, name_prefix: str = "rl_model", verbose: int = 0) -> None:
+        if save_freq < 1:
+            raise ValueError(f"checkpoint frequency: expected >= 1 step, got {save_freq}")
+        super().__init__(save_freq, save_path, name_prefix, verbose=verbose)
+
+    def _on_step(self) -> bool:
+        if self.n_calls % self.save_freq == 0:
+            path = self._checkpoint_path(extension="zip")
+            save_model(self.model, path)
+            if self.verbose >= 2:
+                print(f"Saving model checkpoint to {path}")
+        return True

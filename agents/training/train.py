@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import json
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -31,6 +30,7 @@ from typing import Any
 
 import gymnasium as gym
 from selfdisc_gym.agents.policies.actions import controller_config
+from selfdisc_gym.agents.storage import save_model, write_json
 from selfdisc_gym.agents.training.envs import SelfDiscoverFactory, make_vec_env, policy_env_from
 from selfdisc_gym.agents.training.settings import (
     TrainSettings,
@@ -58,9 +58,13 @@ def train(
         eval_factory: builds the held-out evaluation env (default: the same with ``eval_steps``).
     """
     import torch
-    from selfdisc_gym.agents.training.callbacks import DiscoveryEvalCallback, RewardPartsCallback
+    from selfdisc_gym.agents.training.callbacks import (
+        AtomicCheckpointCallback,
+        DiscoveryEvalCallback,
+        RewardPartsCallback,
+    )
     from stable_baselines3 import PPO, SAC
-    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+    from stable_baselines3.common.callbacks import CallbackList
 
     if settings.timesteps < 1:
         raise ValueError(f"timesteps must be >= 1, got {settings.timesteps}")
@@ -115,7 +119,7 @@ def train(
             out / "eval",
             action_repeat=repeat,
         )
-        checkpoints = CheckpointCallback(
+        checkpoints = AtomicCheckpointCallback(
             save_freq=max(1, settings.checkpoint_freq // settings.n_envs),
             save_path=str(out / "checkpoints"),
             name_prefix=settings.algo,
@@ -126,9 +130,9 @@ def train(
             tb_log_name=settings.algo,
             progress_bar=settings.progress_bar,
         )
-        model.save(out / "model.zip")
+        save_model(model, out / "model.zip")
         # the final checkpoint, whatever the frequency, so a short run always leaves one
-        model.save(out / "checkpoints" / f"{settings.algo}_{model.num_timesteps}_steps.zip")
+        save_model(model, out / "checkpoints" / f"{settings.algo}_{model.num_timesteps}_steps.zip")
     finally:
         venv.close()
     wall = time.perf_counter() - started
@@ -143,5 +147,5 @@ def train(
         "train_episodes": reward_log.episodes,
         "eval": evaluation.history[-1]["summary"] if evaluation.history else None,
     }
-    (out / "train.json").write_text(json.dumps(summary, indent=1))
+    write_json(out / "train.json", summary, allow_nan=True)
     return summary
