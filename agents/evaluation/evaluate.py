@@ -29,6 +29,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from selfdisc_gym.agents import checks, storage
 from selfdisc_gym.agents.evaluation import records as records_io
 from selfdisc_gym.agents.evaluation.episode import load_snapshots
 from selfdisc_gym.agents.evaluation.plan import DEFAULT_SCENES, PAPER, expand_range, parse_seeds, plan_scenes
@@ -172,8 +173,8 @@ def evaluate(args: EvalSettings, draw: Draw | None = None) -> int:
             raise ValueError(f"--notes: expected an existing Markdown file, got {args.notes!r}")
         with open(args.notes) as f:
             notes = f.read()
-    if args.steps < 1:
-        raise ValueError(f"--steps: expected a positive number of steps, got {args.steps}")
+    checks.integer(args.steps, "--steps", 1, checks.MAX_STEPS)
+    report_path = storage.inside(args.out, args.report_name, "--report-name")
     planned = plan_scenes(args.scenes, args.suite, args.limit, args.seeds)  # every scene checked before a run
     policies = parse_policies(args.policy)
     on_suites = _suite_policies(args, policies)
@@ -229,6 +230,15 @@ def evaluate(args: EvalSettings, draw: Draw | None = None) -> int:
             extra = {} if specs is None else {"scene_file": by_name[scene].file, "scene_specs": specs}
             todo.append((key, path, scene, seed, name, spec, frames, by_name[scene].target, extra))
 
+    if todo:  # every policy is built (a model file read and matched to an env) before the first run
+        from selfdisc_gym.agents.policies import make_policy
+
+        check_env = make_env(args.steps)
+        try:
+            for _, spec in dict.fromkeys(policies):
+                make_policy(spec, check_env, 0)
+        finally:
+            check_env.close()
     from selfdisc_gym.agents.evaluation.parallel import run_all
 
     note = f"resuming: {len(records)} of {len(plan)} runs already saved in {runs_dir}" if records else ""
@@ -268,7 +278,7 @@ def evaluate(args: EvalSettings, draw: Draw | None = None) -> int:
     results = report.aggregate(paper_runs, illusion_runs, by_policy, settings, suites=suites)
     report.write_json(os.path.join(args.out, "results.json"), results)
     text = markdown(results, settings["command"], written, notes, rate=int(paper_runs[0]["sample_every"]))
-    report.write_text(os.path.join(args.out, args.report_name), text)
+    report.write_text(str(report_path), text)
     short = [k for k, t in results["targets"].items() if not t["met"]]
     print(
         f"wrote {os.path.join(args.out, 'results.json')}, {os.path.join(args.out, args.report_name)} and "

@@ -26,6 +26,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from selfdisc_gym.agents import checks
+
 from selfdisc_gym.procedural import parse_name
 from selfdisc_gym.scene_files import load_scene_file
 from selfdisc_gym.scenes import PAPER_SCENE_NAMES, SUITES, is_scene_name, suite_names, unknown_scene_message
@@ -60,19 +62,19 @@ class PlannedScene:
 def parse_seeds(text: str, option: str = "--seeds") -> list[int]:
     """ "3" -> seeds 0, 1, 2; "4,7" (or "7,") -> exactly those seeds."""
     try:
-        if "," not in text:
-            n = int(text)
-            if n < 1:
-                raise ValueError
-            return list(range(n))
-        seeds = [int(s) for s in text.split(",") if s.strip()]
+        count = int(text) if "," not in text else None
+        if count is not None and count < 1:
+            raise ValueError
+        seeds = [int(s) for s in text.split(",") if s.strip()] if count is None else []
     except ValueError:
         raise ValueError(
             f"{option}: expected a count N >= 1 or a comma-separated list of seeds >= 0, got {text!r}"
         ) from None
+    if count is not None:  # bounded (agents/checks.py): a huge count is refused, not a MemoryError
+        return list(range(checks.seed_count(count, option)))
     if not seeds or min(seeds) < 0:
         raise ValueError(f"{option}: expected seeds >= 0, got {text!r}")
-    return list(dict.fromkeys(seeds))
+    return checks.seed_values(list(dict.fromkeys(seeds)), option)
 
 
 def expand_range(item: str, option: str) -> list[str]:

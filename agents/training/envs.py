@@ -184,15 +184,17 @@ def make_vec_env(
     action: str = "joint",
     keys: Sequence[str] = POLICY_KEYS,
 ) -> Any:
-    """`SubprocVecEnv` of ``n_envs`` workers (forkserver), or an in-process `DummyVecEnv` for one."""
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+    """`SubprocVecEnv` of ``n_envs`` workers (forkserver; a worker's error raised with its own cause,
+    ``training/workers.py``), or an in-process `DummyVecEnv` for one."""
+    from selfdisc_gym.agents.training.workers import ReportingSubprocVecEnv
+    from stable_baselines3.common.vec_env import DummyVecEnv
 
     if n_envs < 1:
         raise ValueError(f"n_envs must be >= 1, got {n_envs}")
     fns: list[Callable[[], gym.Env]] = [
         functools.partial(_worker_env, factory, action_repeat, action, keys=tuple(keys)) for _ in range(n_envs)
     ]
-    return DummyVecEnv(fns) if n_envs == 1 else SubprocVecEnv(fns)
+    return DummyVecEnv(fns) if n_envs == 1 else ReportingSubprocVecEnv(fns)
 
 
 def policy_env_from(

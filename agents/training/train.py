@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
+from selfdisc_gym.agents import checks
 from selfdisc_gym.agents.policies.actions import controller_config
 from selfdisc_gym.agents.storage import save_model, write_json
 from selfdisc_gym.agents.training.envs import SelfDiscoverFactory, make_vec_env, policy_env_from
@@ -66,6 +67,11 @@ def train(
     from stable_baselines3 import PPO, SAC
     from stable_baselines3.common.callbacks import CallbackList
 
+    checks.train_settings(settings, scenes=False)
+    if factory is None:
+        checks.scene_names(settings.scenes, "--scenes")
+    if eval_factory is None:
+        checks.scene_names(settings.eval_scenes, "--eval-scenes")
     if settings.timesteps < 1:
         raise ValueError(f"timesteps must be >= 1, got {settings.timesteps}")
     if settings.episode_steps < 1 or settings.eval_steps < 1:
