@@ -18,6 +18,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of `selfdisc train`: one per field of `TrainSettings`, and the sweep's (`SweepSettings`)."""
     add_options(parser, TrainSettings)
     add_options(parser.add_argument_group("sweep (Ray Tune; training/sweep.py)"), SweepSettings)
+    parser.add_argument(
+        "--resume-from",
+        metavar="CHECKPOINT",
+        default=None,
+        help="continue a run from its checkpoint (or model.zip) with the same settings; --timesteps counts "
+        "the checkpoint's steps (default: start afresh)",
+    )
 
 
 def settings_from_args(args: argparse.Namespace) -> TrainSettings:
@@ -41,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     from selfdisc_gym.agents.training.train import train
 
-    summary = train(settings_from_args(args))
+    summary = train(settings_from_args(args), resume_from=getattr(args, "resume_from", None))
     result = summary["eval"]
     print(
         f"trained {summary['timesteps']} steps in {summary['wall_seconds']:.0f} s "

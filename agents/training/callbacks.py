@@ -208,6 +208,9 @@ class DiscoveryEvalCallback(BaseCallback):
             save_model(self.model, self.out_dir / "best_model.zip")
         return summary
 
+    def _on_training_start(self) -> None:
+        self._last_eval = int(self.model.num_timesteps)  # a resumed run counts from its checkpoint
+
     def _on_step(self) -> bool:
         if self.num_timesteps - self._last_eval >= self.eval_freq:
             self._last_eval = self.num_timesteps

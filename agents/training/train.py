@@ -15,6 +15,12 @@ and proprioception. Writes to ``--out``: ``model.zip`` (final), ``checkpoints/``
 ``eval/evaluations.json`` and ``eval/best_model.zip`` (held-out discovery during training),
 ``train.json`` (settings, command, wall time, final held-out summary).
 
+``--resume-from CHECKPOINT`` (`train`'s ``resume_from``) continues a run from one of its checkpoints
+(or its ``model.zip``) with the same settings: the weights, optimizer state and step count are read
+from the file without unpickling anything (``policies/model_file.py``), the settings recorded in it
+must equal the ones given (except ``RUN_FIELDS``), and training goes on until ``--timesteps`` in all,
+counting the checkpoint's steps.
+
 `selfdisc_gym.agents.policies.learned.load_policy` turns a saved model into ``callable(wrapped_obs) ->
 action`` for the evaluation.
 """
@@ -44,11 +50,48 @@ from selfdisc_gym.agents.training.settings import (
     policy_keys,
 )
 
+#: Settings a resumed run may change: how long, where, and how it reports (not what it learns).
+RUN_FIELDS = ("timesteps", "out", "progress_bar", "verbose", "torch_threads")
+
+
+def resumable(path: str | Path, settings: TrainSettings) -> Any:
+    """The checkpoint at ``path`` read safely (`model_file.ModelFile`), if it was made with ``settings``.
+
+    Raises:
+        ValueError: the file is not a model, or was trained with other settings (the first differing
+            field named, with both values), or already holds ``settings.timesteps`` steps.
+    """
+    from selfdisc_gym.agents.policies.model_file import read_model_file
+
+    file = read_model_file(path)
+    recorded = file.meta.get("settings")
+    given = jsonable(dataclasses.asdict(settings))
+    if isinstance(recorded, dict):
+        for name, value in given.items():
+            if name not in RUN_FIELDS and name in recorded and recorded[name] != value:
+                raise ValueError(
+                    f"--resume-from {path}: it was trained with {name} = {recorded[name]!r}, this run has "
+                    f"{value!r}; a run continues with the same settings"
+                )
+    elif file.algo != settings.algo or (file.meta.get("action") or "joint") != settings.action:
+        raise ValueError(
+            f"--resume-from {path}: it was trained with --algo {file.algo} --action {file.meta.get('action')}, "
+            f"this run has --algo {settings.algo} --action {settings.action}"
+        )
+    done = int(file.data.get("num_timesteps", 0))
+    if done >= settings.timesteps:
+        raise ValueError(
+            f"--resume-from {path}: the checkpoint already holds {done} steps; --timesteps counts them too, "
+            f"so ask for more than {done}, got {settings.timesteps}"
+        )
+    return file
+
 
 def train(
     settings: TrainSettings,
     factory: Callable[[], gym.Env] | None = None,
     eval_factory: Callable[[], gym.Env] | None = None,
+    resume_from: str | Path | None = None,
 ) -> dict[str, Any]:
     """Train, checkpoint and evaluate; return the run's summary (also written to ``out/train.json``).
 
@@ -57,6 +100,7 @@ def train(
         factory: builds one perception-wrapped training env (default: `SelfDiscoverFactory` over
             ``settings.scenes``); tests pass a synthetic one.
         eval_factory: builds the held-out evaluation env (default: the same with ``eval_steps``).
+        resume_from: a checkpoint of a run with the same settings to continue (see the module's docstring).
     """
     import torch
     from selfdisc_gym.agents.training.callbacks import (
@@ -79,6 +123,7 @@ def train(
             f"episode_steps and eval_steps must be >= 1, got {settings.episode_steps}, {settings.eval_steps}"
         )
     params = hyperparams_for(settings)
+    resume = resumable(resume_from, settings) if resume_from is not None else None
     torch.set_num_threads(max(1, settings.torch_threads))
     out = Path(settings.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -113,6 +158,7 @@ def train(
             "hand": controller_config("hand") if settings.action == "hand" else None,
             "reach": controller_config("reach") if settings.action == "reach" else None,
             "command": command_for(settings),
+            "settings": jsonable(dataclasses.asdict(settings)),  # what --resume-from compares
             "observation_keys": list(keys),  # load_policy rebuilds the observation space from these
         }
         reward_log = RewardPartsCallback(settings.intrinsic_weight)
@@ -130,8 +176,15 @@ def train(
             save_path=str(out / "checkpoints"),
             name_prefix=settings.algo,
         )
+        start = 0
+        if resume is not None:
+            from selfdisc_gym.agents.policies.model_file import restore
+
+            restore(model, resume)
+            start = int(model.num_timesteps)
         model.learn(
-            total_timesteps=settings.timesteps,
+            total_timesteps=settings.timesteps - start,
+            reset_num_timesteps=resume is None,
             callback=CallbackList([reward_log, checkpoints, evaluation]),
             tb_log_name=settings.algo,
             progress_bar=settings.progress_bar,
@@ -146,7 +199,8 @@ def train(
         "settings": jsonable(dataclasses.asdict(settings)),
         "command": command_for(settings),
         "wall_seconds": wall,
-        "steps_per_second": model.num_timesteps / wall,
+        "steps_per_second": (model.num_timesteps - start) / wall,
+        "resumed_from": None if resume_from is None else {"path": str(resume_from), "timesteps": start},
         "timesteps": int(model.num_timesteps),
         "intrinsic_mean": reward_log.intrinsic_sum / max(1, reward_log.steps),
         "intrinsic_abs_mean": reward_log.intrinsic_abs_sum / max(1, reward_log.steps),
