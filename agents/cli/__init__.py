@@ -61,6 +61,7 @@ def main(argv: list[str] | None = None, *, handle_errors: bool | None = None) ->
         handle_errors = argv is None
     if not handle_errors:
         return int(module.run(args) or 0)
+    shown = warnings.formatwarning
     warnings.formatwarning = _one_line_warning
     try:
         result = module.run(args)
@@ -77,6 +78,8 @@ def main(argv: list[str] | None = None, *, handle_errors: bool | None = None) ->
     except OSError as error:
         print(f"selfdisc {args.command}: error: {error}", file=sys.stderr)
         return 1
+    finally:
+        warnings.formatwarning = shown
     return int(result or 0)
 
 

@@ -88,11 +88,11 @@ class ReportingSubprocVecEnv(SubprocVecEnv):
         try:
             super().__init__([_Build(fn, p) for fn, p in zip(env_fns, paths, strict=True)], start_method)
         except _PIPE_ERRORS as error:
-            for process in getattr(self, "processes", []):
-                process.terminate()
             self._raise(error)
 
     def _raise(self, error: BaseException) -> NoReturn:
+        for process in getattr(self, "processes", []):  # the others too: the run is over
+            process.terminate()
         causes = []
         for path in sorted(Path(self._reports).glob("worker*.txt")):
             text, _, where = path.read_text(encoding="utf-8").partition("\n")
