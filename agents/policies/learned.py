@@ -5,6 +5,9 @@ Loading a policy needs only the policies (the controllers of ``actions.py`` and 
 ``training/train.py``) names its action space, how many frames each decision was held and the
 controller's config; the controller is rebuilt for the env it will act in (its control period, its
 camera model), so the evaluation replays what was trained.
+
+Nothing stored in the file is executed: ``model_file.py`` reads it as JSON and tensors only and the
+model's spaces are rebuilt here from the env (Stable-Baselines3's own ``load`` is never called).
 """
 
 from __future__ import annotations
@@ -119,7 +122,11 @@ def load_policy(path: str | Path, env: gym.Env) -> LearnedPolicy:
     repeat = meta.get("action_repeat", 1)
     if not isinstance(repeat, int) or isinstance(repeat, bool) or repeat < 1:
         raise ValueError(f"load_policy: {path}: action_repeat must be an integer >= 1, got {repeat!r}")
-    controller = make_controller(action, env, repeat, config_from(action, meta.get(action)))
+    try:
+        config = config_from(action, meta.get(action))
+    except TypeError as error:  # a recorded field the controller's config does not have
+        raise ValueError(f"load_policy: {path}: its {action} controller config does not fit ({error})") from error
+    controller = make_controller(action, env, repeat, config)
     model = build_model(file, observation.observation_space, controller.decision_space)
     memory, ids = (PushMemory(), perception_ids(env)) if remembers else (None, None)
     return LearnedPolicy(model, observation, controller, memory, ids)
