@@ -70,10 +70,10 @@ def tolerated(call: Callable[[], Any], expect: str) -> tuple[str, bool]:
         except Exception as error:
             return f"unexpected {first_line(error)}", False
     said = [str(w.message) for w in caught if expect in str(w.message)]
-    finite = bool(np.isfinite(reward)) and all(np.isfinite(np.asarray(v, float)).all() for v in obs.values())
-    return f"warned ({said[0] if said else 'no warning'}); observation and reward finite: {finite}", bool(
-        said
-    ) and finite
+    added = ("self_map", "objects", "body_moving", "touching")  # the wrapper's outputs (the env's keys pass through)
+    finite = bool(np.isfinite(reward)) and all(np.isfinite(np.asarray(obs[k], float)).all() for k in added)
+    text = f"warned ({said[0] if said else 'no warning'}); the perception's outputs and the reward finite: {finite}"
+    return text, bool(said) and finite
 
 
 class _Broken(gym.Wrapper):
