@@ -107,10 +107,9 @@ def test_shipped_model_acts_as_sb3_load_did(env: Any) -> None:
         a_old, _ = old.predict(po, deterministic=True)
         with torch.no_grad():
             t = new.model.policy.obs_to_tensor(po)[0]
-            assert torch.equal(
-                new.model.policy.get_distribution(t).distribution.logits,
-                old.policy.get_distribution(t).distribution.logits,
-            )
+            logits_new: Any = new.model.policy.get_distribution(t).distribution
+            logits_old: Any = old.policy.get_distribution(t).distribution
+            assert torch.equal(logits_new.logits, logits_old.logits)
         same += int(np.array_equal(a_new, a_old))
         obs, *_ = env.step(naive(obs) if rng.random() < 0.9 else env.action_space.sample())
     assert same == 300
