@@ -4,8 +4,8 @@
 
 Each case is run for real, here and now (a hostile model zip, a broken run record, a bad option, a
 Ctrl-C, 2000 resets of paper-9, a 6000-step episode, ...); its row says what was tried, what happened
-(the error's first line, the exit code, the number measured) and whether that is what the project
-promises. The exit code is 1 if any case is not. ``--quick`` shortens the two long measurements (for a
+(the error's first line, the exit code, the number measured; TMP stands for the script's temporary
+folder) and whether that is what the project promises. The exit code is 1 if any case is not. ``--quick`` shortens the two long measurements (for a
 smoke run; the document is then marked as such). The cases of the environment and the wrapper are in
 ``scripts/reliability_env.py``; the hostile inputs are built by ``scripts/hostile_inputs.py``.
 """
@@ -44,7 +44,9 @@ def _cli(args: list[str]) -> tuple[int, str]:
     err = io.StringIO()
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
         code = cli.main(args, handle_errors=True)
-    lines = [ln for ln in err.getvalue().splitlines() if ln.startswith("selfdisc")]
+    lines = [
+        ln for ln in err.getvalue().splitlines() if ln.startswith("selfdisc ") and ("error:" in ln or "Ctrl-C" in ln)
+    ]
     return code, (lines[-1] if lines else "")[:220]
 
 
@@ -299,7 +301,7 @@ def main(argv: list[str] | None = None) -> int:
                 now, ok = run()
             except Exception as error:  # a case that crashes is reported, not hidden
                 now, ok = f"the case itself failed: {first_line(error)}", False
-            rows.append((area, tried, now, ok))
+            rows.append((area, tried, now.replace(tmp, "TMP"), ok))  # no path of this machine in the document
             print(f"[{i}/{len(cases)}] {'ok ' if ok else 'NO '} {tried} ({time.perf_counter() - t0:.1f} s)", flush=True)
     doc = Path(args.out).read_text() if Path(args.out).exists() else ""
     head = doc.split("<!-- table -->")[0] if "<!-- table -->" in doc else "# Reliability\n\n"
