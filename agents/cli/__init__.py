@@ -53,14 +53,19 @@ def main(argv: list[str] | None = None, *, handle_errors: bool | None = None) ->
 
     With ``handle_errors`` (default: only when ``argv`` is None, i.e. the real command line), a
     ValueError or OSError ends in one line on stderr and exit code 2 or 1, Ctrl-C in one line and 130;
-    without it they propagate, so a program or a test calling ``main([...])`` sees the exception.
+    without it they propagate, so a program or a test calling ``main([...])`` sees the exception. A
+    missing optional dependency (`MissingExtra`) always ends in one line and exit code 2.
     """
     args = build_parser().parse_args(argv)
     module = importlib.import_module(COMMANDS[args.command][0])
     if handle_errors is None:
         handle_errors = argv is None
     if not handle_errors:
-        return int(module.run(args) or 0)
+        try:
+            return int(module.run(args) or 0)
+        except MissingExtra as error:  # an optional dependency: always one line, saying which extra
+            print(f"selfdisc {args.command}: error: {error}", file=sys.stderr)
+            return 2
     shown = warnings.formatwarning
     warnings.formatwarning = _one_line_warning
     try:
