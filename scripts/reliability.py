@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import errno
+import functools
 import io
 import json
 import os
@@ -26,6 +27,7 @@ import time
 import warnings
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
@@ -121,7 +123,9 @@ def resume_cases(work: Path) -> list[Case]:
     for name, (content, what) in hostile.broken_records(expect).items():
         path = work / f"{name}.json"
         path.write_bytes(content)
-        cases.append(("resume", f"`--resume` over a run record holding {what}", lambda p=path: attempt(p, False)))
+        cases.append(
+            ("resume", f"`--resume` over a run record holding {what}", functools.partial(attempt, path, False))
+        )
     cut = work / "cut.json"
     cut.write_bytes(good.read_bytes())
     Path(frames_path(str(cut))).write_bytes(Path(frames_path(str(good))).read_bytes())
@@ -141,10 +145,10 @@ def write_cases(work: Path) -> list[Case]:
         storage.write_json(target, {"old": True})
         real = os.fsync
 
-        def no_space(_fd: int) -> None:
+        def no_space(_fd: Any) -> None:
             raise OSError(errno.ENOSPC, "No space left on device")
 
-        os.fsync = no_space
+        os.fsync = no_space  # type: ignore[assignment]  # a full disk, simulated
         try:
             storage.write_json(target, {"new": list(range(1000))})
         except OSError as error:

@@ -3,6 +3,7 @@ specs, observations, configs, memory over many resets and a long episode (each o
 
 from __future__ import annotations
 
+import functools
 import subprocess
 import sys
 from collections.abc import Callable
@@ -175,7 +176,11 @@ def cases(quick: bool = False) -> list[tuple[str, str, Callable[[], tuple[str, b
         ("image_size=(100000, 100000)", {"image_size": (100000, 100000)}),
     ]
     out: list[tuple[str, str, Callable[[], tuple[str, bool]]]] = [
-        ("env", f"`SelfDiscoverEnv({text})`", lambda kw=kw: _refused(lambda: _make(**kw), next(iter(kw))))
+        (
+            "env",
+            f"`SelfDiscoverEnv({text})`",
+            functools.partial(_refused, functools.partial(_make, **kw), next(iter(kw))),
+        )
         for text, kw in env_args
     ]
     pile = [_box((0.0, 0.0), name=f"box {i}") for i in range(20)]

@@ -14,13 +14,13 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from selfdisc_gym.agents.fields import integers, literal_pair, option
+from selfdisc_gym.agents.storage import write_json
 from selfdisc_gym.agents.training.settings import TrainSettings, command_for, jsonable
 
 #: What each trial reports to Tune (from the training's final held-out evaluation).
@@ -160,9 +160,7 @@ def run_sweep(base: TrainSettings, sweep: SweepSettings) -> list[dict[str, Any]]
             }
         )
     trials.sort(key=lambda t: (seeds.index(t["seed"]), json.dumps(jsonable(t["grid"]), sort_keys=True)))
-    tmp = out / "sweep.json.tmp"
-    tmp.write_text(json.dumps({"trials": trials}, indent=1))
-    os.replace(tmp, out / "sweep.json")
+    write_json(out / "sweep.json", {"trials": trials}, allow_nan=True)  # atomic (agents/storage.py)
     return trials
 
 
