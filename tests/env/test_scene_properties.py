@@ -3,14 +3,15 @@
 from __future__ import annotations
 
 import json
+import math
 from typing import Any
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from selfdisc_gym import procedural, scene_checks
-from selfdisc_gym.scene_geometry import footprint, footprint_gap
+from selfdisc_gym.scene_geometry import footprint_gap
 from selfdisc_gym.scenes import SHAPES, TABLE_HALF, scene_specs, suite_names, validate_scene, validate_spec
 
 SIZE_RANGE = (0.005, 0.15)
@@ -106,6 +107,7 @@ def test_a_valid_spec_validates_and_round_trips(spec: dict[str, Any]) -> None:
 
 # ---------------------------------------------------------------- procedural seeds
 @given(seed=st.integers(0, 2**63 - 1))
+@example(seed=3740963)  # a box 13 mm from a truck on the separating axis, yet circles apart: not a problem
 @settings(max_examples=40, deadline=None)
 def test_any_seed_gives_a_valid_apart_visible_reachable_scene(seed: int) -> None:
     specs = procedural.generate(seed)
@@ -113,13 +115,16 @@ def test_any_seed_gives_a_valid_apart_visible_reachable_scene(seed: int) -> None
     checked = validate_scene(specs)
     assert 2 <= len(checked) <= 5 and any(s.kind == "movable" for s in checked)
     assert scene_checks.layout_problems(specs) == []
-    for i, a in enumerate(checked):
-        for b in checked[i + 1 :]:
-            gap = footprint_gap(footprint(a.shape, a.size, a.xy, a.yaw), footprint(b.shape, b.size, b.xy, b.yaw))
-            same_chain = scene_checks.chain_of(a.name) is not None and scene_checks.chain_of(
-                a.name
-            ) == scene_checks.chain_of(b.name)
-            assert gap >= (-0.002 if same_chain else scene_checks.GAP - 1e-9), (seed, a.name, b.name, gap)
+    bodies = [scene_checks.Body(s) for s in checked]
+    for i, a in enumerate(bodies):
+        for b in bodies[i + 1 :]:
+            gap = footprint_gap(a.outline, b.outline)
+            same_chain = a.chain is not None and a.chain == b.chain
+            need = -0.002 if same_chain else scene_checks.GAP - 1e-9
+            # footprint_gap is the separating-axis gap, a lower bound of the true distance: two objects whose
+            # circumscribed circles are `need` apart are apart however their axes lie
+            circles_apart = math.dist(a.spec.xy, b.spec.xy) >= a.radius + b.radius + need
+            assert gap >= need or circles_apart, (seed, a.spec.name, b.spec.name, gap)
 
 
 @given(name=st.sampled_from(suite_names("proc-train") + suite_names("proc-val") + suite_names("proc-test")))
