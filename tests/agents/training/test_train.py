@@ -335,6 +335,10 @@ def real_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
             "--checkpoint-freq",
             "128",
             "--no-progress",
+            # the self map's information changes every frame; usability needs a whole contact to change,
+            # which 64-frame episodes of hand targets rarely give since Eq. 5 reads the contact's outcome
+            "--reward-terms",
+            "self_info,usable_info,certain_bonus",
             "--hp",
             "n_steps=64",
             "--hp",
