@@ -4,8 +4,10 @@
 *wrapped* observation (the perception wrapper keeps the environment's own keys, so the naive motion
 reads them unchanged). ``spec`` is ``"naive"`` (the paper's preprogrammed non-goal-directed motion,
 ``naive.py``), ``"random"`` (uniform random actions), ``"random-reach"`` (the reach-and-push options of
-``reach.py`` chosen at random: a learned reach policy's control), ``"oracle"`` (every object pushed once,
-read from the ground truth the evaluation hands it: ``oracle.py``, the upper bound of exploration), the name of a shipped model
+``reach.py`` chosen at random: a learned reach policy's control), ``"systematic"`` (the same options by a
+scripted rule: push every attended protoobject not yet pushed, then sweep; ``systematic.py``), ``"oracle"``
+(every object pushed once, read from the ground truth the evaluation hands it: ``oracle.py``, the upper
+bound of exploration), the name of a shipped model
 (``"ppo-reach"``, the file ``agents/models/ppo_reach_seed1.zip``, read through package resources), or the
 path of a model saved by ``selfdisc train``, which ``learned.load_policy`` loads.
 """
@@ -23,7 +25,7 @@ import numpy as np
 Policy = Callable[[Any], np.ndarray]
 
 #: names accepted besides a model
-BUILTIN = ("naive", "random", "random-reach", "oracle")
+BUILTIN = ("naive", "random", "random-reach", "oracle", "systematic")
 #: shipped models by name -> file in the package's ``models/`` folder
 SHIPPED = {"ppo-reach": "ppo_reach_seed1.zip"}
 #: where the shipped model lived before 0.2.0 (still accepted, with a DeprecationWarning)
@@ -86,6 +88,17 @@ def make_policy(spec: str, env: Any, seed: int) -> Policy:
         from selfdisc_gym.agents.policies.oracle import OracleExplorer
 
         return OracleExplorer(dt=control_period(env))
+    if spec == "systematic":
+        from selfdisc_gym.agents.policies.controllers import control_period, object_slots, perception_ids
+        from selfdisc_gym.agents.policies.reach import camera_unproject
+        from selfdisc_gym.agents.policies.systematic import SystematicReach
+
+        space = getattr(env, "observation_space", None)
+        if space is None or "objects" not in getattr(space, "spaces", {}):
+            raise ValueError("policy 'systematic' needs SelfPerception's observation (an 'objects' table)")
+        return SystematicReach(
+            camera_unproject(env), object_slots(space), perception_ids(env), seed=seed, dt=control_period(env)
+        )
     path = model_path(spec)
     if path is None:
         raise ValueError(

@@ -32,6 +32,7 @@ from selfdisc_gym.agents.policies.controllers import (
 from selfdisc_gym.agents.policies.observation import POLICY_KEYS, PolicyObservation
 from selfdisc_gym.agents.training.discovery import DiscoveryLog
 from selfdisc_gym.agents.training.scenes import SceneSampler
+from selfdisc_gym.wrappers.reward import PushNovelty
 
 #: Info keys whose per-frame values are summed over a decision's frames (the reward's parts).
 SUMMED_INFO_KEYS = ("intrinsic_reward",)
@@ -73,11 +74,24 @@ class ControllerAction(gym.Wrapper):
     are summed over the decision's frames, so that logged parts still add up to the returned reward;
     ``info["option_frames"]`` says how many frames it took. An episode end inside the decision stops it.
     With ``remember_pushes`` (reach options) the observation gains ``pushed`` (K,): each slot's
-    protoobject's pushes so far (`PushMemory`, by `SelfPerception.protoobject_ids`).
+    protoobject's pushes so far (`PushMemory`, by `SelfPerception.protoobject_ids`), and ``info``
+    says which protoobject the decision pushed (``push_target``, -1 for an empty slot or a sweep).
+    With ``novelty_weight`` w > 0 (it needs ``remember_pushes``) each decision also earns
+    w * ``push_novelty`` (``wrappers/reward.py``: 1 / sqrt(1 + earlier pushes of the target's id)),
+    added to the reward, to ``info["intrinsic_reward"]`` and to ``info["reward_terms"]``.
     """
 
-    def __init__(self, env: gym.Env, controller: Controller, remember_pushes: bool = False) -> None:
+    def __init__(
+        self, env: gym.Env, controller: Controller, remember_pushes: bool = False, novelty_weight: float = 0.0
+    ) -> None:
         super().__init__(env)
+        novelty_weight = float(novelty_weight)
+        if not np.isfinite(novelty_weight) or novelty_weight < 0:
+            raise ValueError(f"ControllerAction: novelty_weight must be a finite number >= 0, got {novelty_weight}")
+        if novelty_weight > 0 and not remember_pushes:
+            raise ValueError("ControllerAction: push novelty (novelty_weight > 0) needs remember_pushes=True")
+        self.novelty_weight = novelty_weight
+        self.novelty = PushNovelty()
         space = env.observation_space
         memory, ids = None, None
         if remember_pushes:
@@ -97,6 +111,7 @@ class ControllerAction(gym.Wrapper):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict]:
         obs, info = self.env.reset(seed=seed, options=options)
         self.driver.reset(seed)
+        self.novelty.reset()
         self._obs = obs
         return self.driver.observe(obs), info
 
@@ -104,7 +119,12 @@ class ControllerAction(gym.Wrapper):
         if self._obs is None:
             raise ValueError("ControllerAction: step() before reset()")
         obs = self._obs
-        self.driver.begin(action, obs)
+        target = -1
+        started = self.driver.begin(action, obs)
+        if self.driver.ids is not None:
+            ids = np.asarray(self.driver.ids())
+            if isinstance(started, (int, np.integer)) and 0 <= int(started) < len(ids):
+                target = int(ids[int(started)])
         parts, frames = RewardParts(), 0
         while True:
             obs, reward, terminated, truncated, info = self.env.step(self.driver.act(obs))
@@ -115,14 +135,30 @@ class ControllerAction(gym.Wrapper):
         self._obs = obs
         info = parts.info(info)
         info["option_frames"] = frames
-        return self.driver.observe(obs), parts.total, terminated, truncated, info
+        total = parts.total
+        if self.driver.ids is not None:
+            info["push_target"] = target
+            novelty = self.novelty(target)
+            terms = dict(info.get("reward_terms") or {})
+            terms["push_novelty"] = novelty
+            info["reward_terms"] = terms
+            if self.novelty_weight > 0:
+                total += self.novelty_weight * novelty
+                info["intrinsic_reward"] = float(info.get("intrinsic_reward", 0.0)) + self.novelty_weight * novelty
+        return self.driver.observe(obs), total, terminated, truncated, info
 
 
-def controlled(env: gym.Env, action: str = "reach", action_repeat: int = 1) -> gym.Env:
+def controlled(env: gym.Env, action: str = "reach", action_repeat: int = 1, novelty_weight: float = 0.0) -> gym.Env:
     """``env`` with `ControllerAction` for ``action`` (default controller config); reach options remember
-    their pushes. A plain function of the env and keywords, so that rl-zoo3's ``env_wrapper`` list can
-    name it (``hyperparams/ppo.yml``)."""
-    return ControllerAction(env, make_controller(action, env, action_repeat), remember_pushes=action == "reach")
+    their pushes (and pay ``novelty_weight`` * push novelty). A plain function of the env and keywords,
+    so that rl-zoo3's ``env_wrapper`` list can name it (``hyperparams/ppo.yml``)."""
+    reach = action == "reach"
+    return ControllerAction(
+        env,
+        make_controller(action, env, action_repeat),
+        remember_pushes=reach,
+        novelty_weight=novelty_weight if reach else 0.0,
+    )
 
 
 @dataclass(frozen=True)
@@ -149,10 +185,14 @@ class SelfDiscoverFactory:
 
 
 def policy_env(
-    base: gym.Env, action: str = "joint", keys: Sequence[str] = POLICY_KEYS, action_repeat: int = 1
+    base: gym.Env,
+    action: str = "joint",
+    keys: Sequence[str] = POLICY_KEYS,
+    action_repeat: int = 1,
+    novelty_weight: float = 0.0,
 ) -> gym.Env:
     """Stack the logging, the action space and the policy's observation on a perception-wrapped env."""
-    return PolicyObservation(controlled(DiscoveryLog(base), action, action_repeat), keys=tuple(keys))
+    return PolicyObservation(controlled(DiscoveryLog(base), action, action_repeat, novelty_weight), keys=tuple(keys))
 
 
 def _worker_env(
@@ -161,6 +201,7 @@ def _worker_env(
     action: str = "joint",
     monitor: bool = True,
     keys: Sequence[str] = POLICY_KEYS,
+    novelty_weight: float = 0.0,
 ) -> gym.Env:
     """Worker entry point: limit native threads, build the env, add SB3's Monitor."""
     try:
@@ -169,7 +210,7 @@ def _worker_env(
         cv2.setNumThreads(1)
     except ImportError:  # pragma: no cover - opencv is a dependency
         pass
-    env = policy_env(factory(), action, keys, action_repeat)
+    env = policy_env(factory(), action, keys, action_repeat, novelty_weight)
     if monitor:
         from stable_baselines3.common.monitor import Monitor
 
@@ -183,6 +224,7 @@ def make_vec_env(
     action_repeat: int = 1,
     action: str = "joint",
     keys: Sequence[str] = POLICY_KEYS,
+    novelty_weight: float = 0.0,
 ) -> Any:
     """`SubprocVecEnv` of ``n_envs`` workers (forkserver; a worker's error raised with its own cause,
     ``training/workers.py``), or an in-process `DummyVecEnv` for one."""
@@ -192,14 +234,20 @@ def make_vec_env(
     if n_envs < 1:
         raise ValueError(f"n_envs must be >= 1, got {n_envs}")
     fns: list[Callable[[], gym.Env]] = [
-        functools.partial(_worker_env, factory, action_repeat, action, keys=tuple(keys)) for _ in range(n_envs)
+        functools.partial(
+            _worker_env, factory, action_repeat, action, keys=tuple(keys), novelty_weight=novelty_weight
+        )
+        for _ in range(n_envs)
     ]
     return DummyVecEnv(fns) if n_envs == 1 else ReportingSubprocVecEnv(fns)
 
 
 def policy_env_from(
-    factory: Callable[[], gym.Env], action: str = "joint", keys: Sequence[str] = POLICY_KEYS
+    factory: Callable[[], gym.Env],
+    action: str = "joint",
+    keys: Sequence[str] = POLICY_KEYS,
+    novelty_weight: float = 0.0,
 ) -> gym.Env:
     """The training-time evaluation env: ``factory()`` with `DiscoveryLog`, the action space (one frame per
     joint or hand decision: the evaluated policy holds its decisions itself) and `PolicyObservation`."""
-    return policy_env(factory(), action, keys)
+    return policy_env(factory(), action, keys, novelty_weight=novelty_weight)

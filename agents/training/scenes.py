@@ -3,7 +3,8 @@
 `SceneSampler` passes ``options={"scene": name}`` to the wrapped env's ``reset`` (the environment's
 contract, ``docs/ARCHITECTURE.md``). The generator is seeded from the first seeded ``reset`` so that a worker
 seeded with the same number draws the same sequence of scenes; ``random`` layouts themselves come from
-the environment's own generator.
+the environment's own generator. A suite's name in the list (``proc-train``, ``selfdisc_gym/procedural.py``)
+stands for all its scenes.
 """
 
 from __future__ import annotations
@@ -13,9 +14,20 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from selfdisc_gym.scenes import SUITES, suite_names
+
+
+def expand_suites(scenes: list[str] | tuple[str, ...]) -> tuple[str, ...]:
+    """``scenes`` with each suite name replaced by the suite's scene names (duplicates dropped, order kept)."""
+    out: list[str] = []
+    for name in scenes:
+        out += suite_names(name) if name in SUITES else [name]
+    return tuple(dict.fromkeys(out))
+
 
 class SceneSampler(gym.Wrapper):
-    """Reset the wrapped env into a scene drawn uniformly from ``scenes`` (unless options name one).
+    """Reset the wrapped env into a scene drawn uniformly from ``scenes`` (unless options name one); a
+    suite's name stands for its scenes (`expand_suites`).
 
     Raises:
         ValueError: ``scenes`` is empty or holds something that is not a non-empty string.
@@ -26,7 +38,7 @@ class SceneSampler(gym.Wrapper):
         scenes = tuple(scenes)
         if not scenes or not all(isinstance(s, str) and s for s in scenes):
             raise ValueError(f"SceneSampler: scenes must be a non-empty list of scene names, got {scenes!r}")
-        self.scenes = scenes
+        self.scenes = expand_suites(scenes)
         self._rng = np.random.default_rng()
         self.scene: str | None = None
 

@@ -2,6 +2,16 @@
 
 Everything one training run depends on is a field of `TrainSettings` (written to ``train.json``); the
 command-line options of ``selfdisc train`` are generated from its fields (``agents/cli/train.py``).
+
+The split (``selfdisc_gym/procedural.py``): training draws its scenes from the ``proc-train`` suite
+(``--suite``, plus any ``--scenes``), the training-time evaluation, which picks the best checkpoint,
+runs on ``proc-val`` scenes; ``proc-test`` and the paper scenes are never used here.
+
+The reward (``--reward``): ``belief`` is the perception's intrinsic reward with the terms of
+``--reward-terms`` (``wrappers/reward.py``; default: only new knowledge, ``new_knowledge`` +
+``certain_bonus``, and the count-based ``push_novelty`` that the training env computes from the
+decisions), ``rnd`` the prediction error of random network distillation on the policy's observation
+(``training/curiosity.py``), with every perception term off.
 """
 
 from __future__ import annotations
@@ -16,13 +26,21 @@ from selfdisc_gym.agents.policies.actions import ACTIONS
 from selfdisc_gym.agents.policies.controllers import PUSHED
 from selfdisc_gym.agents.policies.observation import POLICY_KEYS
 
-from selfdisc_gym.scenes import PAPER_SCENE_NAMES
+from selfdisc_gym.scenes import SUITES, suite_names
 
-#: Default split: train on sampled layouts and half the paper scenes ...
-TRAIN_SCENES = ("random",) + PAPER_SCENE_NAMES[:5]
-#: ... and measure discovery during training on the other half, with seeds never used in training.
-EVAL_SCENES = PAPER_SCENE_NAMES[5:]
+#: Default split: train on the procedural training suite ...
+TRAIN_SUITE = "proc-train"
+#: ... and measure discovery during training (the learning curve, the best checkpoint) on 20 validation scenes.
+EVAL_SCENES = tuple(f"proc-val-{i}" for i in range(20))
 EVAL_SEEDS = (1000,)
+#: The rewards of ``--reward``: the perception's beliefs, or random network distillation (curiosity.py).
+REWARDS = ("belief", "rnd")
+#: Reward terms computed by the training env from the decisions, not by the perception (``ControllerAction``).
+DECISION_TERMS = ("push_novelty",)
+#: Default reward terms: knowledge a protoobject never had, and novelty of the pushed protoobject's id.
+REWARD_TERMS = ("new_knowledge", "certain_bonus", "push_novelty")
+#: Default weights of the terms (``--reward-weights`` overrides them); the others keep RewardConfig's.
+REWARD_WEIGHTS = {"push_novelty": 0.2}
 
 #: Hyperparameters per algorithm (SB3 keyword arguments); ``--hp key=value`` overrides them.
 HYPERPARAMS: dict[str, dict[str, Any]] = {
@@ -68,6 +86,15 @@ ACTION_HYPERPARAMS: dict[str, dict[str, Any]] = {
 POLICY_NETS = ("mlp", "slot")
 
 
+def _suite(text: str) -> str | None:
+    text = text.strip()
+    if text == "none":
+        return None
+    if text not in SUITES:
+        raise ValueError(f"--suite: expected one of {list(SUITES)} or 'none', got {text!r}")
+    return text
+
+
 def _reward_terms(text: str) -> tuple[str, ...] | None:
     return None if text.strip() == "wrapper" else names(text)
 
@@ -93,8 +120,14 @@ class TrainSettings:
     )
     seed: int = option(0, "seed of the learner and the workers (worker i gets seed + i)")
     out: Path = option(Path("runs/train"), "output directory")
+    suite: str | None = option(
+        TRAIN_SUITE,
+        "training suite (selfdisc_gym/procedural.py), or 'none' for --scenes only; train on proc-train only",
+        parse=_suite,
+        show=lambda v: "none" if v is None else str(v),
+    )
     scenes: tuple[str, ...] = option(
-        TRAIN_SCENES, "training scenes, comma-separated; one is drawn per episode", parse=names
+        (), "more training scenes, comma-separated; one scene of the suite and these is drawn per episode", parse=names
     )
     n_envs: int = option(2, "SubprocVecEnv workers (1: an in-process DummyVecEnv)")
     episode_steps: int = option(450, "training episode length in frames (the evaluation uses 900)")
@@ -117,11 +150,17 @@ class TrainSettings:
     eval_scenes: tuple[str, ...] = option(EVAL_SCENES, "held-out scenes of the training-time evaluation", parse=names)
     eval_seeds: tuple[int, ...] = option(EVAL_SEEDS, "held-out seeds of the training-time evaluation", parse=integers)
     eval_steps: int = option(300, "steps per held-out evaluation episode (stops once all are discovered)")
-    eval_freq: int = option(1_000, "decisions between held-out evaluations, 0 = only at the end")
-    checkpoint_freq: int = option(1_000, "decisions between checkpoints")
+    eval_freq: int = option(500, "decisions between held-out evaluations, 0 = only at the end")
+    checkpoint_freq: int = option(500, "decisions between checkpoints")
     intrinsic_weight: float = option(1.0, "weight of the intrinsic reward (SelfPerception's intrinsic_weight)")
+    reward: str = option(
+        "belief",
+        "intrinsic reward: the perception's beliefs (belief, --reward-terms) or random network "
+        "distillation on the policy's observation (rnd, training/curiosity.py)",
+        choices=REWARDS,
+    )
     reward_terms: tuple[str, ...] | None = option(
-        ("usable_info", "certain_bonus"),
+        REWARD_TERMS,
         "intrinsic terms to switch on, the others off, or 'wrapper' for the "
         "wrapper's own switches; docs/TRAINING.md ablation",
         parse=_reward_terms,
@@ -146,14 +185,54 @@ class TrainSettings:
     verbose: int = option(0, "SB3 verbosity")
 
 
+def training_scenes(settings: TrainSettings) -> tuple[str, ...]:
+    """The scenes training draws from: the suite's names, then ``scenes``; at least one."""
+    suite = tuple(suite_names(settings.suite)) if settings.suite is not None else ()
+    scenes = tuple(dict.fromkeys(suite + settings.scenes))
+    if not scenes:
+        raise ValueError("training scenes: --suite none needs at least one scene in --scenes")
+    return scenes
+
+
+def _check_reward(settings: TrainSettings) -> None:
+    if settings.reward not in REWARDS:
+        raise ValueError(f"reward must be one of {list(REWARDS)}, got {settings.reward!r}")
+
+
 def perception_config(settings: TrainSettings) -> Any:
-    """The `PerceptionConfig` with the reward terms and weights of ``settings`` (None: all defaults)."""
-    if settings.reward_terms is None and not settings.reward_weights:
+    """The `PerceptionConfig` with the reward terms and weights of ``settings`` (None: all defaults);
+    with ``reward="rnd"`` every perception term is off (the reward is the RND error alone)."""
+    _check_reward(settings)
+    from selfdisc_gym.agents.training.rewards import apply_reward_overrides, reward_term_names
+
+    if settings.reward == "rnd":
+        terms: tuple[str, ...] | None = ()
+    elif settings.reward_terms is None:
+        terms = None
+    else:
+        known = reward_term_names() + DECISION_TERMS
+        unknown = [t for t in settings.reward_terms if t not in known]
+        if unknown:
+            raise ValueError(f"reward terms {unknown} unknown; expected some of {list(known)}")
+        terms = tuple(t for t in settings.reward_terms if t not in DECISION_TERMS)
+    weights = {k: w for k, w in settings.reward_weights if k not in DECISION_TERMS}
+    if terms is None and not weights:
         return None
-    from selfdisc_gym.agents.training.rewards import apply_reward_overrides
     from selfdisc_gym.wrappers import PerceptionConfig
 
-    return apply_reward_overrides(PerceptionConfig(), settings.reward_terms, dict(settings.reward_weights))
+    return apply_reward_overrides(PerceptionConfig(), terms, weights)
+
+
+def novelty_weight(settings: TrainSettings) -> float:
+    """The weight of ``push_novelty`` (0 when the term is off, with ``rnd`` or with the wrapper's terms)."""
+    _check_reward(settings)
+    if settings.reward != "belief" or settings.reward_terms is None or "push_novelty" not in settings.reward_terms:
+        return 0.0
+    weights = {**REWARD_WEIGHTS, **dict(settings.reward_weights)}
+    weight = float(weights["push_novelty"])
+    if not weight >= 0 or weight == float("inf"):
+        raise ValueError(f"reward weight for 'push_novelty' must be a finite number >= 0, got {weight}")
+    return weight
 
 
 def policy_net(settings: TrainSettings) -> str:

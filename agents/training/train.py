@@ -45,9 +45,11 @@ from selfdisc_gym.agents.training.settings import (
     frames_per_action,
     hyperparams_for,
     jsonable,
+    novelty_weight,
     perception_config,
     policy_class,
     policy_keys,
+    training_scenes,
 )
 
 #: Settings a resumed run may change: how long, where, and how it reports (not what it learns).
@@ -129,7 +131,9 @@ def train(
     out.mkdir(parents=True, exist_ok=True)
     perception = perception_config(settings)
     if factory is None:
-        factory = SelfDiscoverFactory(settings.scenes, settings.episode_steps, perception, settings.intrinsic_weight)
+        factory = SelfDiscoverFactory(
+            training_scenes(settings), settings.episode_steps, perception, settings.intrinsic_weight
+        )
     if eval_factory is None:
         eval_factory = SelfDiscoverFactory(
             settings.eval_scenes, settings.eval_steps, perception, settings.intrinsic_weight
@@ -140,7 +144,12 @@ def train(
     started = time.perf_counter()
     repeat = frames_per_action(settings.action, settings.action_repeat)
     keys = policy_keys(settings)
-    venv = make_vec_env(factory, settings.n_envs, repeat, settings.action, keys)
+    novelty = novelty_weight(settings)
+    venv = make_vec_env(factory, settings.n_envs, repeat, settings.action, keys, novelty)
+    if settings.reward == "rnd":
+        from selfdisc_gym.agents.training.curiosity import RNDReward
+
+        venv = RNDReward(venv, seed=settings.seed, weight=settings.intrinsic_weight)
     try:
         model = algo_class(
             policy,
@@ -164,7 +173,7 @@ def train(
         reward_log = RewardPartsCallback(settings.intrinsic_weight)
         episodes = [(scene, seed) for scene in settings.eval_scenes for seed in settings.eval_seeds]
         evaluation = DiscoveryEvalCallback(
-            functools.partial(policy_env_from, eval_factory, settings.action, keys),
+            functools.partial(policy_env_from, eval_factory, settings.action, keys, novelty),
             episodes,
             settings.eval_steps,
             settings.eval_freq if settings.eval_freq > 0 else settings.timesteps + 1,
