@@ -14,13 +14,14 @@
 # env_wrapper list would be applied on top of Monitor). Inside, first innermost:
 #   SelfDiscover-v0         limited to episode_steps frames (450 per training episode; the evaluation
 #                           uses the registered 900)
-#   SceneSampler            a training scene per episode (held-out scenes: paper-6 ... paper-10)
+#   SceneSampler            a training scene per episode from the proc-train suite (TrainSettings'
+#                           suite; scenes: more scenes beside it); never proc-val, proc-test or paper-N
 #   SelfPerception          the default perception with the chosen intrinsic reward terms
-#                           (reward_terms; see docs/TRAINING.md)
+#                           (reward_terms: new knowledge only, wrappers/reward.py; docs/TRAINING.md)
 #   DiscoveryLog            ground-truth discovery into info for logs only (never reward or observation)
 #   ControllerAction        reach options: the policy picks a working-memory protoobject to push, or a
 #                           sweep; a fixed controller plays the whole option (one decision = one push,
-#                           60-150 frames)
+#                           60-150 frames) and pays the push novelty (reward term push_novelty)
 #   PolicyObservation       the policy's input: self map, object table, proprioception
 # n_timesteps counts decisions (options). The network is SB3's MultiInputPolicy, as with
 # `selfdisc train` (its default, --policy-net mlp): rl-zoo3 names only SB3's own policies, so the slot
@@ -28,8 +29,8 @@
 SelfDiscoverReach-v0:
   env_kwargs:
     episode_steps: 450
-    scenes: ["random", "paper-1", "paper-2", "paper-3", "paper-4", "paper-5"]
-    reward_terms: ["usable_info", "certain_bonus"]
+    scenes: []
+    reward_terms: ["new_knowledge", "certain_bonus", "push_novelty"]
     action: "reach"
   n_envs: 2
   n_timesteps: !!float 2e3

@@ -132,8 +132,12 @@ class RNDReward(VecEnvWrapper):
         for i in range(n):
             last = infos[i].get("terminal_observation") if dones[i] else None
             if last is not None:
-                batch[i] = flatten({k: np.asarray(v)[None] for k, v in last.items()} if isinstance(last, dict)
-                                   else np.asarray(last)[None], 1)[0]
+                batch[i] = flatten(
+                    {k: np.asarray(v)[None] for k, v in last.items()}
+                    if isinstance(last, dict)
+                    else np.asarray(last)[None],
+                    1,
+                )[0]
         errors, scores = self.rnd.step(batch)
         rewards = np.asarray(rewards, np.float32) + (self.weight * scores).astype(np.float32)
         for i in range(n):

@@ -234,9 +234,7 @@ def make_vec_env(
     if n_envs < 1:
         raise ValueError(f"n_envs must be >= 1, got {n_envs}")
     fns: list[Callable[[], gym.Env]] = [
-        functools.partial(
-            _worker_env, factory, action_repeat, action, keys=tuple(keys), novelty_weight=novelty_weight
-        )
+        functools.partial(_worker_env, factory, action_repeat, action, keys=tuple(keys), novelty_weight=novelty_weight)
         for _ in range(n_envs)
     ]
     return DummyVecEnv(fns) if n_envs == 1 else ReportingSubprocVecEnv(fns)

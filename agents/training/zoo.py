@@ -54,8 +54,10 @@ def make_training_env(
     from selfdisc_gym.agents.training.settings import (
         TrainSettings,
         frames_per_action,
+        novelty_weight,
         perception_config,
         policy_keys,
+        training_scenes,
     )
 
     cv2.setNumThreads(1)  # one core per worker, as selfdisc train's workers
@@ -86,10 +88,10 @@ def make_training_env(
         changes[name] = value
     settings = dataclasses.replace(TrainSettings(), **changes)
     factory = SelfDiscoverFactory(
-        settings.scenes, settings.episode_steps, perception_config(settings), settings.intrinsic_weight
+        training_scenes(settings), settings.episode_steps, perception_config(settings), settings.intrinsic_weight
     )
     repeat = frames_per_action(settings.action, settings.action_repeat)
-    return policy_env(factory(), settings.action, policy_keys(settings), repeat)
+    return policy_env(factory(), settings.action, policy_keys(settings), repeat, novelty_weight(settings))
 
 
 if ENV_ID not in registry:  # idempotent; the time limit is inside, on frames (episode_steps)

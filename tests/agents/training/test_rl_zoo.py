@@ -22,9 +22,11 @@ from selfdisc_gym.agents.training.settings import (
     TrainSettings,
     frames_per_action,
     hyperparams_for,
+    novelty_weight,
     perception_config,
     policy_class,
     policy_keys,
+    training_scenes,
 )
 
 #: the repository's root (tests/agents/training/ is three levels below it)
@@ -64,8 +66,9 @@ def test_registered_env_is_the_selfdisc_train_stack_step_for_step() -> None:
     d = TrainSettings()
     kwargs = dict(_conf()["env_kwargs"], episode_steps=90)
     ours = gym.make(zoo.ENV_ID, **kwargs)
-    factory = SelfDiscoverFactory(d.scenes, 90, perception_config(d), d.intrinsic_weight)
-    theirs = policy_env(factory(), d.action, policy_keys(d), frames_per_action(d.action, d.action_repeat))
+    factory = SelfDiscoverFactory(training_scenes(d), 90, perception_config(d), d.intrinsic_weight)
+    repeat = frames_per_action(d.action, d.action_repeat)
+    theirs = policy_env(factory(), d.action, policy_keys(d), repeat, novelty_weight(d))
     try:
         assert ours.action_space == theirs.action_space == gym.spaces.Discrete(7)  # six slots and the sweep
         assert ours.observation_space == theirs.observation_space
