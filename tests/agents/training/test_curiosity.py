@@ -181,3 +181,19 @@ def test_training_is_bit_reproducible_for_a_fixed_seed(tmp_path: Path, reward: s
     first, again, other = run(tmp_path / "a", 0), run(tmp_path / "b", 0), run(tmp_path / "c", 1)
     assert first == again
     assert first != other
+
+
+@pytest.mark.slow
+def test_real_training_on_the_suite_is_bit_reproducible(tmp_path: Path) -> None:
+    """Two short `selfdisc train` runs (reach options, slot scorer, belief reward, two subprocess workers on
+    proc-train) with the same seed write identical weights at the checkpoint."""
+    from selfdisc_gym.agents.cli import main
+
+    def run(out: Path) -> bytes:
+        args = ["train", "--policy-net", "slot", "--timesteps", "32", "--out", str(out), "--episode-steps", "200"]
+        args += ["--eval-scenes", "proc-val-0", "--eval-steps", "30", "--eval-freq", "0", "--checkpoint-freq", "32"]
+        args += ["--no-progress", "--hp", "n_steps=16", "--hp", "batch_size=16", "--hp", "n_epochs=2"]
+        assert main(args) == 0
+        return _weights(out / "checkpoints" / "ppo_32_steps.zip")
+
+    assert run(tmp_path / "a") == run(tmp_path / "b")
