@@ -70,7 +70,9 @@ def train_settings(settings: Any, scenes: bool = True) -> None:
     """Every field of a `TrainSettings` that can be checked without building an env (``scenes``: also
     the training and held-out scene names, when the default env factory will build them)."""
     if scenes:
-        scene_names(settings.scenes, "--scenes")
+        from selfdisc_gym.agents.training.settings import training_scenes  # the suite, then --scenes
+
+        scene_names(training_scenes(settings), "--suite / --scenes")
         scene_names(settings.eval_scenes, "--eval-scenes")
     seed_values(list(settings.eval_seeds), "--eval-seeds")
     integer(settings.seed, "--seed", 0, MAX_SEED)

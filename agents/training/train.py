@@ -115,7 +115,7 @@ def train(
 
     checks.train_settings(settings, scenes=False)
     if factory is None:
-        checks.scene_names(settings.scenes, "--scenes")
+        checks.scene_names(training_scenes(settings), "--suite / --scenes")
     if eval_factory is None:
         checks.scene_names(settings.eval_scenes, "--eval-scenes")
     if settings.timesteps < 1:

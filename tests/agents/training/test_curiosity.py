@@ -84,7 +84,7 @@ def test_a_suite_name_in_the_scene_sampler_stands_for_its_scenes() -> None:
 class _Pushes:
     """A controller stand-in: decision i < K is one frame; ids fixed per slot."""
 
-    decision_space = spaces.Discrete(7)
+    decision_space: spaces.Discrete = spaces.Discrete(7)
     done = True
 
     def reset(self, seed: int | None = None) -> None: ...
