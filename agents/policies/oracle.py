@@ -140,17 +140,9 @@ class OraclePushes(ReachOptions):
             return decision
         if not isinstance(decision, Push):
             raise ValueError(f"OraclePushes: a decision must be a Push or {HOLD!r}, got {decision!r}")
-        c = self.config
         tip = hand_tip_fk(np.asarray(obs["joint_pos"], dtype=np.float64))
         start, end = np.asarray(decision.start, np.float64), np.asarray(decision.end, np.float64)
-        up, low = TABLE_TOP + c.travel_height, TABLE_TOP + decision.height
-        lifted = np.r_[tip[:2], max(tip[2], up)]
-        self._add(tip, lifted, c.travel_speed)
-        self._add(lifted, np.r_[start, up], c.travel_speed)
-        self._add(np.r_[start, up], np.r_[start, low], c.travel_speed)
-        self._add(np.r_[start, low], np.r_[end, low], c.push_speed)
-        self._add(np.r_[end, low], np.r_[end, up], c.travel_speed)
-        self._add(np.r_[end, up], np.asarray(c.rest), c.travel_speed)
+        self._plan_push(tip, start, end, decision.height)
         self._settle = self.oracle.settle_frames
         return decision
 

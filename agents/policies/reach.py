@@ -189,7 +189,14 @@ class ReachOptions:
             # does not hide it; an object already pushed far to -y is pushed back (+y) instead
             side = 1.0 if p[1] < TABLE_CENTER[1] + c.back_y else -1.0
             start, end = p - [0.0, side * c.approach], p + [0.0, side * c.through]
-        up, low = TABLE_TOP + c.travel_height, TABLE_TOP + c.push_height
+        self._plan_push(tip, start, end, c.push_height)
+        return k
+
+    def _plan_push(self, tip: np.ndarray, start: np.ndarray, end: np.ndarray, height: float) -> None:
+        """The waypoints of one push from the hand's tip: lift, travel above ``start``, lower to ``height``
+        above the table, push to ``end``, lift, withdraw to ``rest``."""
+        c = self.config
+        up, low = TABLE_TOP + c.travel_height, TABLE_TOP + height
         lifted = np.r_[tip[:2], max(tip[2], up)]
         self._add(tip, lifted, c.travel_speed)
         self._add(lifted, np.r_[start, up], c.travel_speed)
@@ -197,7 +204,6 @@ class ReachOptions:
         self._add(np.r_[start, low], np.r_[end, low], c.push_speed)
         self._add(np.r_[end, low], np.r_[end, up], c.travel_speed)
         self._add(np.r_[end, up], np.asarray(c.rest), c.travel_speed)
-        return k
 
     def _add(self, a: np.ndarray, b: np.ndarray, speed: float) -> None:
         self._plan.append(self._waypoint(a, b, speed))
