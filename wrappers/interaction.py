@@ -67,7 +67,8 @@ class InteractionConfig:
     arm_radius: float = 0.12  # distance to the arm's chain (fraction of the image width) that may be arm; measured
     arm_margin: int = 2  # working pixels the arm region is widened by; chosen (hand and blur)
     ring: int = 1  # working pixels around a mask that also count towards its change; chosen
-    moved_frac: float = 0.5  # changed share of the widened mask read as displaced; chosen on proc-train-0..19
+    moved_frac: float = 0.25  # changed share of the widened mask read as displaced; chosen on proc-train-0..39
+    moving_clear: int = 4  # working pixels a moving protoobject's mask must keep from the arm to be read; chosen
     still_frac: float = 0.1  # changed share below which a reached protoobject stayed; chosen
     min_valid: float = 0.7  # share of the widened mask seen before the contact, needed for a reading; chosen
     rest_frames: int = 5  # frames a protoobject must be still (P(O_M) < 0.5) before its place is read; chosen
@@ -82,6 +83,7 @@ class InteractionConfig:
         "arm_radius": Real(0.0, 1.0),
         "arm_margin": Int(0, 50),
         "ring": Int(0, 50),
+        "moving_clear": Int(0, 50),
         "moved_frac": Real(0.0, 1.0, lo_open=True),
         "still_frac": PROBABILITY,
         "min_valid": Real(0.0, 1.0, lo_open=True),
@@ -135,6 +137,8 @@ class InteractionCheck:
         self.reached = np.zeros((h, w), dtype=bool)  # where the arm was during the contact(s)
         self._still: dict[int, int] = {}
         self.last_frac = np.zeros(0)
+        #: ids read displaced while moving clear of the arm's kinematic chain (see ``update``'s ``body``)
+        self.moved_clear: set[int] = set()
 
     def arm_region(
         self, p_self: np.ndarray | None, line: np.ndarray | None, arm_uv: np.ndarray | None = None
@@ -152,6 +156,12 @@ class InteractionCheck:
             arm |= line > c.line_core
         return dilate(arm, c.arm_margin)
 
+    def body_region(self, arm_uv: np.ndarray) -> np.ndarray:
+        """(h, w) bool: the pixels within ``arm_radius`` of the arm's chain (``arm_uv``, working pixels, from
+        the robot's kinematics), widened by ``arm_margin``: where the arm is by the body model alone."""
+        c = self.config
+        return dilate(chain_mask(arm_uv, self.shape, c.arm_radius * self.shape[1]), c.arm_margin)
+
     def update(
         self,
         lab: np.ndarray,
@@ -161,6 +171,7 @@ class InteractionCheck:
         masks: list[np.ndarray],
         p_moving: np.ndarray,
         p_self: np.ndarray,
+        body: np.ndarray | None = None,
     ) -> np.ndarray:
         """One frame; return the reading per slot (``DISPLACED``, ``STAYED`` or ``NO_READING``).
 
@@ -171,6 +182,11 @@ class InteractionCheck:
             ids: (K,) protoobject ids (-1: empty slot).
             masks: K (h, w) bool masks at the working size (empty or all-False when not seen).
             p_moving, p_self: (K,) P(O_M) and P(self) of each slot.
+            body: (h, w) bool, the pixels near the arm's kinematic chain alone (`body_region`), or None.
+                With it, a protoobject moving now (P(O_M) >= 0.5) whose mask keeps ``moving_clear`` off it
+                is read at once, whatever its P(self): something that moves on its own away from the arm
+                after a contact (a ball rolling off) is not the arm, though the visual field, which sees it
+                move while the body moves, takes it for self. Its id joins ``moved_clear``.
         """
         c = self.config
         k = len(ids)
@@ -183,6 +199,7 @@ class InteractionCheck:
         if len(self._still) > 4 * max(k, 1):  # forget ids no longer in memory (bounded)
             keep = {int(ids[i]) for i in seen}
             self._still = {pid: n for pid, n in self._still.items() if pid in keep}
+            self.moved_clear &= keep
         if touching:  # no readings while touching
             if not self.touching and self.window_left <= 0:  # onset: freeze the scene as it was before
                 self.before = self.memory.copy()
@@ -199,27 +216,35 @@ class InteractionCheck:
         self.window_left -= 1
         before = self.before
         near_arm = dilate(arm, c.ring)  # a mask widened by ring reaches the arm iff it meets this
+        far_body: np.ndarray | None = None
         valid: np.ndarray | None = None
-        changed = None
+        diff: np.ndarray | None = None
         for i in seen:
             pid = int(ids[i])
-            if p_self[i] >= 0.5 or self._still.get(pid, 0) < c.rest_frames:
-                continue
-            if (masks[i] & near_arm).any():  # the arm is (still) over or next to it: wait
-                continue
+            free = False
+            if body is not None and p_moving[i] >= 0.5:
+                if far_body is None:
+                    far_body = dilate(body, c.moving_clear)
+                free = not (masks[i] & far_body).any()
+            if not free and (
+                p_self[i] >= 0.5 or self._still.get(pid, 0) < c.rest_frames or (masks[i] & near_arm).any()
+            ):
+                continue  # believed self, not yet at rest, or the arm is (still) over or next to it: wait
             if valid is None:
                 valid = ~np.isnan(before[..., 0])
             region = dilate(masks[i], c.ring)
             n_region = int(region.sum())
             if n_region == 0 or int((region & valid).sum()) < c.min_valid * n_region:
                 continue
-            if changed is None:
+            if diff is None:
                 diff = np.sqrt(np.sum((lab - np.nan_to_num(before)) ** 2, axis=-1))
-                changed = (diff > c.change_threshold) & valid & ~arm
-            frac = float((changed & region).sum()) / n_region
+            clear = ~(far_body if free else arm)  # type: ignore[operator]
+            frac = float(((diff > c.change_threshold) & valid & clear & region).sum()) / n_region
             self.last_frac[i] = frac
             if frac >= c.moved_frac:
                 out[i] = DISPLACED
-            elif frac <= c.still_frac and (masks[i] & self.reached).any():
+                if free:
+                    self.moved_clear.add(pid)
+            elif not free and frac <= c.still_frac and (masks[i] & self.reached).any():
                 out[i] = STAYED
         return out

@@ -214,9 +214,9 @@ class PerceptionStack:
         ee_uv: np.ndarray | None,
         arm_uv: np.ndarray | None,
         p_touch: float,
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Each slot's before/after contact reading (interaction.py) and its mask's share in the arm
-        region, at the working size."""
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Each slot's before/after contact reading (interaction.py), its mask's share in the arm region
+        at the working size, and whether it was seen moving on its own clear of the arm's chain."""
         labels = att.labels_work
         hw, ww = labels.shape
         check = self._check((hw, ww))
@@ -224,15 +224,21 @@ class PerceptionStack:
         lab = cv2.cvtColor(small.astype(np.float32) * np.float32(1.0 / 255.0), cv2.COLOR_RGB2Lab)
         # the arm is where the robot believes itself, and near its chain (or the line prior's core without it)
         p_self = cv2.resize(pix_td, (ww, hw), interpolation=cv2.INTER_AREA)
+        body = None
         if arm_uv is not None:
-            arm = check.arm_region(p_self, None, np.asarray(arm_uv, float) * (ww / self.w, hw / self.h))
+            chain = np.asarray(arm_uv, float) * (ww / self.w, hw / self.h)
+            arm = check.arm_region(p_self, None, chain)
+            body = check.body_region(chain)
         else:
             line = self.grid.upsample(self.top_down.line(ee_uv), (hw, ww)) if ee_uv is not None else None
             arm = check.arm_region(p_self, line)
         masks = [labels == att.segment[i] if att.seen[i] else np.zeros(0, dtype=bool) for i in range(len(att.ids))]
         on_arm = np.array([np.count_nonzero(m & arm) / (np.count_nonzero(m) or 1) if m.size else 0.0 for m in masks])
         ids = np.where(att.valid, att.ids, -1)
-        return check.update(lab, arm, p_touch > 0.5, ids, masks, att.p_moving, self.p_self), on_arm
+        readings = check.update(lab, arm, p_touch > 0.5, ids, masks, att.p_moving, self.p_self, body)
+        # a protoobject seen moving on its own clear of the arm's chain is no part of the arm (interaction.py)
+        free = np.isin(ids, list(check.moved_clear)) & (ids >= 0)
+        return readings, on_arm, free
 
     def step(
         self,
@@ -276,9 +282,9 @@ class PerceptionStack:
         tm["top_down"] = t6 - t5
 
         recalled = [(int(i), *self.beliefs[int(att.ids[i])][2:]) for i in back]
-        readings = on_arm = None
+        readings = on_arm = free = None
         if self.config.interaction.enabled:
-            readings, on_arm = self._readings(image, att, pix_td, ee_uv, arm_uv, p_touch_held)
+            readings, on_arm, free = self._readings(image, att, pix_td, ee_uv, arm_uv, p_touch_held)
         self.usability.update(
             att.seen,
             att.valid,
@@ -291,6 +297,7 @@ class PerceptionStack:
             recalled,
             readings,
             on_arm,
+            free,
         )
         gate = self.usability.gate
         recallable = self.attention.memory.remembered_ids()

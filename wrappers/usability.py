@@ -246,6 +246,7 @@ class Usability:
         recalled: list[tuple[int, int, float]],
         readings: np.ndarray | None = None,
         on_arm: np.ndarray | None = None,
+        free: np.ndarray | None = None,
     ) -> np.ndarray:
         """Eq. 5 on the slots seen this frame; empty slots return to the prior. Returns P(usable).
 
@@ -254,7 +255,8 @@ class Usability:
         whose gate state comes back. With ``readings`` (K,) from interaction.py (1 displaced, 0 stayed,
         -1 none) a slot with a reading takes Eq. 5 with (B_M = 1, T = 1, O_M = reading): the contact's
         outcome; the others keep their P(U), except that a slot believed self (P(self) > 0.5) or lying
-        mostly in the arm region (``on_arm`` (K,), its share there, > 0.5) is held at the prior."""
+        mostly in the arm region (``on_arm`` (K,), its share there, > 0.5) is held at the prior, unless
+        ``free`` (K,) says it was seen moving on its own clear of the arm's kinematic chain after a contact."""
         cfg = self.config
         self.gate.restart(new | ~valid)
         for i, out, sm in recalled:
@@ -265,13 +267,17 @@ class Usability:
             self.p = np.where(seen, self.gate(self.p, upd, age), self.p)
         else:
             read = seen & (np.asarray(readings) >= 0)
-            upd = usability_update(self.p, 1.0, 1.0, np.where(read, readings, 0.0), p_self, self.tensor, cfg)
+            # what moves on its own clear of the arm's chain is outbody, whatever the visual field says
+            outbody = np.zeros(len(self.p), dtype=bool) if free is None else np.asarray(free, dtype=bool)
+            p_s = np.where(outbody, 0.0, p_self)
+            upd = usability_update(self.p, 1.0, 1.0, np.where(read, readings, 0.0), p_s, self.tensor, cfg)
             self.p = np.where(read, upd, self.p)
             # use is a property of outbody protoobjects: a slot believed to be the arm, or lying mostly where
             # the arm is (it merged with it), holds no usable object
             armlike = np.asarray(p_self) > 0.5
             if on_arm is not None:
                 armlike |= np.asarray(on_arm) > 0.5
+            armlike &= ~outbody
             self.p = np.where(seen & armlike, cfg.prior, self.p)
         self.p[~valid] = cfg.prior
         return self.p

@@ -25,10 +25,11 @@ by frame waypoint following, stall detection included):
   until the object has been moved ``shift`` (a sticker: rub across it; a fixed object: the push stalls
   and ends there), lift, withdraw the arm out of the camera's view (``ReachConfig.rest``) and hold it
   still ``settle_frames`` frames so the camera sees what the push did;
-- a push whose target was not touched (``info["touching"]`` during the push: e.g. an object wedged
-  between others, where the hand met a neighbour) is followed by a press from above at its centre (the
-  hand lowers until it stalls on the object), up to ``attempts`` decisions per object; when every object
-  is done the arm stays at rest, still.
+- a movable object that stands less than ``min_moved`` from where its push began (the hand grazed it, or
+  it turned in place) is pushed again from where it now stands; a fixed object or sticker whose push did
+  not touch it (``info["touching"]`` during the push: e.g. wedged between others, where the hand met a
+  neighbour) is followed by a press from above at its centre (the hand lowers until it stalls on it); up
+  to ``attempts`` decisions per object. When every object is done the arm stays at rest, still.
 
 Nothing in it is random: the same scene gives the same pushes for any seed (the seed only reseeds the
 unused generator of `reach.ReachOptions`).
@@ -75,10 +76,11 @@ class OracleConfig:
     rub_height: float = 0.0  # the hand's tip above the table when rubbing a sticker (a 1 mm plate); chosen
     settle_frames: int = 15  # frames the arm holds still out of view after a push (0.5 s at 30 Hz); chosen
     hold_frames: int = 30  # frames of one "stay still" decision once every object is done; chosen
-    attempts: int = 2  # decisions at most per object (a push, then presses) while none touches it; chosen
+    attempts: int = 3  # decisions at most per object: pushes of a movable one until it moved, else a push, then presses
+    min_moved: float = 0.03  # a movable object is done once it stands this far (m) from where its last push began; chosen
 
     def __post_init__(self) -> None:
-        for name in ("clearance", "shift"):
+        for name in ("clearance", "shift", "min_moved"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"OracleConfig.{name}: expected > 0 m, got {getattr(self, name)}")
         if not 0 <= self.rub_height < self.reach.push_height:
@@ -178,6 +180,7 @@ class OracleExplorer(DrivenPolicy):
         self._attempts: dict[int, int] = {}
         self._done: set[int] = set()
         self._target: int | None = None
+        self._target_xy = np.zeros(2)  # where the target stood when its push began
         self._touched_now: set[int] = set()
         #: (label, step of the decision) of every push started this episode, in order
         self.pushes: list[tuple[int, int]] = []
@@ -201,18 +204,29 @@ class OracleExplorer(DrivenPolicy):
             self._attempts = {lbl: 0 for lbl in self._order}
         self._touched_now.update(int(t) for t in info.get("touching", []))
 
+    def _by_label(self, label: int) -> dict[str, Any]:
+        return next(o for o in self._objects if int(o["label"]) == label)
+
     def decide(self, obs: dict[str, Any]) -> Any:
-        if self._target is not None and self._target in self._touched_now:
-            self._done.add(self._target)
+        if self._target is not None:
+            obj = self._by_label(self._target)
+            if obj["kind"] == "movable":  # done once it has moved (a push may only graze it)
+                moved = float(np.hypot(*(np.asarray(obj["xyz"][:2], np.float64) - self._target_xy)))
+                if moved >= self.config.min_moved:
+                    self._done.add(self._target)
+            elif self._target in self._touched_now:
+                self._done.add(self._target)
         self._target = None
         self._touched_now = set()
         for label in self._order:
             if label not in self._done and self._attempts[label] < self.config.attempts:
-                obj = next(o for o in self._objects if int(o["label"]) == label)
+                obj = self._by_label(label)
                 self._attempts[label] += 1
                 self._target = label
+                self._target_xy = np.asarray(obj["xyz"][:2], np.float64)
                 self.pushes.append((label, self._step))
-                return self._push(obj) if self._attempts[label] == 1 else self._press(obj)
+                again = self._attempts[label] > 1 and obj["kind"] != "movable"
+                return self._press(obj) if again else self._push(obj)
         return HOLD
 
     def __call__(self, obs: dict[str, Any]) -> np.ndarray:
