@@ -237,7 +237,11 @@ class PerceptionStack:
         ids = np.where(att.valid, att.ids, -1)
         readings = check.update(lab, arm, p_touch > 0.5, ids, masks, att.p_moving, self.p_self, body)
         # a protoobject seen moving on its own clear of the arm's chain is no part of the arm (interaction.py)
+        # and its share in the arm region is its share near the chain alone (the visual field's P(self)
+        # follows it as it moves while the body moves)
         free = np.isin(ids, list(check.moved_clear)) & (ids >= 0)
+        for i in np.flatnonzero(free) if body is not None else ():
+            on_arm[i] = np.count_nonzero(masks[i] & body) / (np.count_nonzero(masks[i]) or 1) if masks[i].size else 0.0
         return readings, on_arm, free
 
     def step(

@@ -255,8 +255,9 @@ class Usability:
         whose gate state comes back. With ``readings`` (K,) from interaction.py (1 displaced, 0 stayed,
         -1 none) a slot with a reading takes Eq. 5 with (B_M = 1, T = 1, O_M = reading): the contact's
         outcome; the others keep their P(U), except that a slot believed self (P(self) > 0.5) or lying
-        mostly in the arm region (``on_arm`` (K,), its share there, > 0.5) is held at the prior, unless
-        ``free`` (K,) says it was seen moving on its own clear of the arm's kinematic chain after a contact."""
+        mostly in the arm region (``on_arm`` (K,), its share there, > 0.5) is held at the prior; ``free``
+        (K,) marks slots seen moving on their own clear of the arm's kinematic chain after a contact, which
+        are outbody in Eq. 5 and in the first test whatever their P(self)."""
         cfg = self.config
         self.gate.restart(new | ~valid)
         for i, out, sm in recalled:
@@ -274,10 +275,9 @@ class Usability:
             self.p = np.where(read, upd, self.p)
             # use is a property of outbody protoobjects: a slot believed to be the arm, or lying mostly where
             # the arm is (it merged with it), holds no usable object
-            armlike = np.asarray(p_self) > 0.5
+            armlike = (np.asarray(p_self) > 0.5) & ~outbody
             if on_arm is not None:
                 armlike |= np.asarray(on_arm) > 0.5
-            armlike &= ~outbody
             self.p = np.where(seen & armlike, cfg.prior, self.p)
         self.p[~valid] = cfg.prior
         return self.p

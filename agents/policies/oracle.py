@@ -77,7 +77,9 @@ class OracleConfig:
     settle_frames: int = 15  # frames the arm holds still out of view after a push (0.5 s at 30 Hz); chosen
     hold_frames: int = 30  # frames of one "stay still" decision once every object is done; chosen
     attempts: int = 3  # decisions at most per object: pushes of a movable one until it moved, else a push, then presses
-    min_moved: float = 0.03  # a movable object is done once it stands this far (m) from where its last push began; chosen
+    min_moved: float = (
+        0.03  # a movable object is done once it stands this far (m) from where its last push began; chosen
+    )
 
     def __post_init__(self) -> None:
         for name in ("clearance", "shift", "min_moved"):

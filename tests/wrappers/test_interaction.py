@@ -146,3 +146,63 @@ def test_reset_forgets_the_scene() -> None:
 def test_bad_config_names_the_field(field: str, value: object) -> None:
     with pytest.raises(ValueError, match=field):
         InteractionConfig(**{field: value})
+
+
+def _rolling_frames() -> list[tuple[np.ndarray, np.ndarray, bool, list[np.ndarray]]]:
+    """A block seen still, pushed under the hand, then rolling away (2 px a frame) as the arm withdraws."""
+    before, no_arm = scene([(10, 4, RED)])
+    frames = [(before, no_arm, False, [block_mask(10, 4)])] * 3
+    covered, arm = scene([], arm=(5, 20, 0, 12))
+    frames += [(covered, arm, True, [np.zeros((H, W), bool)])] * 4
+    for k in range(1, 8):
+        lab, _ = scene([(10, 8 + 2 * k, RED)])
+        frames.append((lab, no_arm, False, [block_mask(10, 8 + 2 * k)]))
+    return frames
+
+
+def test_an_object_rolling_away_clear_of_the_arms_chain_reads_displaced_whatever_its_p_self() -> None:
+    """A ball set rolling by a push is taken for self by the visual field (it moves while the body moves)
+    and never rests in view; with the arm's chain (``body``) far from it, it is read at once."""
+    far_chain = np.zeros((H, W), bool)
+    far_chain[25:, :3] = True  # the arm's chain, withdrawn to the bottom-left corner
+    check = InteractionCheck((H, W))
+    readings = [
+        check.update(lab, arm, touching, np.arange(1), masks, np.ones(1), np.full(1, 0.95), far_chain)
+        for lab, arm, touching, masks in _rolling_frames()
+    ]
+    assert readings[-1][0] == DISPLACED and 0 in check.moved_clear
+    # without the chain, or with the chain beside it, it waits for a rest it never reaches
+    check = InteractionCheck((H, W))
+    assert all(
+        check.update(lab, arm, touching, np.arange(1), masks, np.ones(1), np.full(1, 0.95))[0] == NO_READING
+        for lab, arm, touching, masks in _rolling_frames()
+    )
+    near_chain = np.zeros((H, W), bool)
+    near_chain[5:25, 6:40] = True
+    check = InteractionCheck((H, W))
+    assert all(
+        check.update(lab, arm, touching, np.arange(1), masks, np.ones(1), np.full(1, 0.95), near_chain)[0] == NO_READING
+        for lab, arm, touching, masks in _rolling_frames()
+    )
+
+
+def test_a_long_object_pushed_a_third_of_its_length_reads_displaced() -> None:
+    """A 16 px long object moved 6 px (a truck pushed 2 cm): under half of its widened mask changes."""
+
+    def long_scene(c: int):
+        lab = np.empty((H, W, 3), np.float32)
+        lab[:] = TABLE
+        lab[10:16, c : c + 16] = RED
+        mask = np.zeros((H, W), bool)
+        mask[10:16, c : c + 16] = True
+        return lab, mask
+
+    check = InteractionCheck((H, W))
+    no_arm = np.zeros((H, W), bool)
+    lab0, m0 = long_scene(6)
+    covered, arm = scene([], arm=(5, 20, 0, 26))
+    lab1, m1 = long_scene(12)
+    frames = [(lab0, no_arm, False, [m0])] * 3 + [(covered, arm, True, [np.zeros((H, W), bool)])] * 4
+    frames += [(lab1, no_arm, False, [m1])] * 8
+    assert run(check, frames)[-1][0] == DISPLACED
+    assert 0.25 <= check.last_frac[0] < 0.5  # 0.2's threshold (half the mask) missed such pushes

@@ -108,3 +108,23 @@ def test_arm_fragment_stays_not_usable() -> None:
         p = stack.step(img, np.array([0.99 if k < 60 else 0.01]), force, None, None, _chain(hand))
         worst = max(worst, float(p.p_usable[p.valid].max()) if p.valid.any() else 0.0)
     assert worst <= cfg.usability.prior + 1e-9
+
+
+def test_ball_rolling_out_of_view_after_its_push_is_discovered() -> None:
+    """Traced in proc-train-15: the hand pushes a ball, which rolls on and out of the image while the arm
+    withdraws. The visual field takes it for self (it moves while the body moves) and it never rests in
+    view, so 0.2 never read it; seen moving clear of the arm's chain, it is displaced and usable."""
+    script: list[tuple] = [((60, 40, RED), None, False, 0.99)] * 40
+    script += [((60 + k, 40, RED), (68 + k, 48), True, 0.99) for k in range(1, 11)]  # pushed under the hand
+    script += [((70 + 3 * k, 40, RED), None, False, 0.99) for k in range(1, 30)]  # rolls off to the right
+    stack = PerceptionStack((H, W), 1, PerceptionConfig())
+    stack.motion = _ScriptedMotion()
+    best = 0.0
+    for box, arm_to, touching, moving in script:
+        force = np.array([3.0 if touching else 0.0, 0.0])
+        p = stack.step(_frame(box, arm_to), np.array([moving]), force, None, None, _chain(arm_to))
+        if arm_to is None and p.valid.any():
+            d = np.linalg.norm(p.centroid - np.array([box[0] + 8, box[1] + 8]), axis=1)
+            near = p.valid & (d < 8)
+            best = max(best, float(p.p_usable[near].max()) if near.any() else 0.0)
+    assert best > 0.5

@@ -118,3 +118,23 @@ def test_gate_function_entry_by_entry() -> None:
     # ready and not vetoed -> new; too young -> prev; too few quiet frames -> prev;
     # vetoed -> no rise; vetoed but falling -> falls
     np.testing.assert_allclose(out, [0.6, 0.2, 0.2, 0.2, 0.1])
+
+
+def test_free_slot_is_outbody_but_a_free_slot_lying_on_the_arm_is_held_at_the_prior() -> None:
+    """``free``: seen moving on its own clear of the arm's chain (interaction.py). Such a slot's displaced
+    reading raises P(U) though the visual field believes it self; once its segment lies mostly on the arm
+    (it merged with the hand coming back) it is held at the prior like any arm-like slot."""
+    from selfdisc_gym.wrappers.usability import Usability
+
+    one = np.ones(1, dtype=bool)
+    u = Usability(1)
+    u.start(one)
+    args = dict(seen=one, valid=one, new=~one, age=np.full(1, 50), p_moving=np.ones(1), p_self=np.full(1, 0.95),
+                p_body_moving=0.9, p_touch=0.0, recalled=[], readings=np.ones(1, dtype=np.int64))  # fmt: skip
+    held = Usability(1)
+    held.start(one)
+    for _ in range(5):
+        p_free = u.update(**args, on_arm=np.zeros(1), free=one)[0]
+        p_held = held.update(**args, on_arm=np.zeros(1), free=~one)[0]
+    assert p_free > 0.9 and p_held == pytest.approx(u.config.prior)
+    assert u.update(**args, on_arm=np.full(1, 0.8), free=one)[0] == pytest.approx(u.config.prior)
