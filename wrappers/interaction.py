@@ -69,6 +69,9 @@ class InteractionConfig:
     ring: int = 1  # working pixels around a mask that also count towards its change; chosen
     moved_frac: float = 0.25  # changed share of the widened mask read as displaced; chosen on proc-train-0..39
     moving_clear: int = 4  # working pixels a moving protoobject's mask must keep from the arm to be read; chosen
+    moving_frames: int = 3  # frames a protoobject must have moved (P(O_M) >= 0.5) in a row to be read moving; chosen
+    vacated_ring: int = 6  # working pixels around a mask searched for the place it left; chosen (a 5 cm push)
+    vacated_frac: float = 0.1  # share (of the widened mask's size) of left-behind pixels a displacement needs; chosen
     still_frac: float = 0.1  # changed share below which a reached protoobject stayed; chosen
     min_valid: float = 0.7  # share of the widened mask seen before the contact, needed for a reading; chosen
     rest_frames: int = 5  # frames a protoobject must be still (P(O_M) < 0.5) before its place is read; chosen
@@ -84,6 +87,9 @@ class InteractionConfig:
         "arm_margin": Int(0, 50),
         "ring": Int(0, 50),
         "moving_clear": Int(0, 50),
+        "moving_frames": FRAMES,
+        "vacated_ring": Int(0, 50),
+        "vacated_frac": PROBABILITY,
         "moved_frac": Real(0.0, 1.0, lo_open=True),
         "still_frac": PROBABILITY,
         "min_valid": Real(0.0, 1.0, lo_open=True),
@@ -136,6 +142,7 @@ class InteractionCheck:
         self.window_left = 0
         self.reached = np.zeros((h, w), dtype=bool)  # where the arm was during the contact(s)
         self._still: dict[int, int] = {}
+        self._moving: dict[int, int] = {}
         self.last_frac = np.zeros(0)
         #: ids read displaced while moving clear of the arm's kinematic chain (see ``update``'s ``body``)
         self.moved_clear: set[int] = set()
@@ -155,6 +162,22 @@ class InteractionCheck:
         elif line is not None:
             arm |= line > c.line_core
         return dilate(arm, c.arm_margin)
+
+    def _left_behind(self, lab: np.ndarray, mask: np.ndarray, region: np.ndarray, changed: np.ndarray) -> float:
+        """Share (of ``region``'s size) of the pixels around a protoobject, within ``vacated_ring`` of its
+        widened mask, that were of one of its own colours before the contact (within ``change_threshold``
+        of a pixel of its mask now) and have changed: the place it left.
+        A printed sticker uncovered by an object moving off it changed under its mask too, but left no
+        place of its own colour behind (it did not move)."""
+        c = self.config
+        assert self.before is not None
+        around = dilate(region, c.vacated_ring) & ~region & changed
+        if not around.any():
+            return 0.0
+        own = lab[mask]  # its colours now (faces in light and shade), (m, 3)
+        d2 = np.sum((self.before[around][:, None, :] - own[None, :, :]) ** 2, axis=-1)
+        was_own = d2.min(axis=1) <= c.change_threshold**2
+        return float(np.count_nonzero(was_own)) / float(np.count_nonzero(region))
 
     def body_region(self, arm_uv: np.ndarray) -> np.ndarray:
         """(h, w) bool: the pixels within ``arm_radius`` of the arm's chain (``arm_uv``, working pixels, from
@@ -193,12 +216,15 @@ class InteractionCheck:
         out = np.full(k, NO_READING, dtype=np.int64)
         self.last_frac = np.full(k, np.nan)  # changed share of each slot's mask this frame (diagnostics)
         seen = [i for i in range(k) if ids[i] >= 0 and masks[i].size and masks[i].any()]
-        for i in seen:  # consecutive still frames, by protoobject id
+        for i in seen:  # consecutive still and moving frames, by protoobject id
             pid = int(ids[i])
-            self._still[pid] = self._still.get(pid, 0) + 1 if p_moving[i] < 0.5 else 0
+            still = p_moving[i] < 0.5
+            self._still[pid] = self._still.get(pid, 0) + 1 if still else 0
+            self._moving[pid] = 0 if still else self._moving.get(pid, 0) + 1
         if len(self._still) > 4 * max(k, 1):  # forget ids no longer in memory (bounded)
             keep = {int(ids[i]) for i in seen}
             self._still = {pid: n for pid, n in self._still.items() if pid in keep}
+            self._moving = {pid: n for pid, n in self._moving.items() if pid in keep}
             self.moved_clear &= keep
         if touching:  # no readings while touching
             if not self.touching and self.window_left <= 0:  # onset: freeze the scene as it was before
@@ -222,7 +248,7 @@ class InteractionCheck:
         for i in seen:
             pid = int(ids[i])
             free = False
-            if body is not None and p_moving[i] >= 0.5:
+            if body is not None and self._moving.get(pid, 0) >= c.moving_frames:
                 if far_body is None:
                     far_body = dilate(body, c.moving_clear)
                 free = not (masks[i] & far_body).any()
@@ -239,9 +265,10 @@ class InteractionCheck:
             if diff is None:
                 diff = np.sqrt(np.sum((lab - np.nan_to_num(before)) ** 2, axis=-1))
             clear = ~(far_body if free else arm)  # type: ignore[operator]
-            frac = float(((diff > c.change_threshold) & valid & clear & region).sum()) / n_region
+            changed = (diff > c.change_threshold) & valid & clear
+            frac = float((changed & region).sum()) / n_region
             self.last_frac[i] = frac
-            if frac >= c.moved_frac:
+            if frac >= c.moved_frac and (free or self._left_behind(lab, masks[i], region, changed) >= c.vacated_frac):
                 out[i] = DISPLACED
                 if free:
                     self.moved_clear.add(pid)

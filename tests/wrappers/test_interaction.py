@@ -206,3 +206,33 @@ def test_a_long_object_pushed_a_third_of_its_length_reads_displaced() -> None:
     frames += [(lab1, no_arm, False, [m1])] * 8
     assert run(check, frames)[-1][0] == DISPLACED
     assert 0.25 <= check.last_frac[0] < 0.5  # 0.2's threshold (half the mask) missed such pushes
+
+
+def test_sticker_uncovered_by_an_object_pushed_off_it_is_not_displaced_but_the_object_is() -> None:
+    """The illusion scene, traced (naive motion, seed 1): a truck stands on part of a printed sticker and
+    is pushed off it. Under the sticker's mask 45 % changed (what was truck is now print), above the 25 %
+    threshold; but the sticker left no place of its own colour behind, the truck did."""
+    sticker, truck = (40.0, -20.0, 40.0), RED
+
+    def frame(truck_col: int):
+        lab = np.empty((H, W, 3), np.float32)
+        lab[:] = TABLE
+        lab[8:20, 10:22] = sticker
+        lab[8:20, truck_col : truck_col + 8] = truck
+        m_sticker = np.zeros((H, W), bool)
+        m_sticker[8:20, 10:22] = True
+        m_sticker[8:20, truck_col : truck_col + 8] = False
+        m_truck = np.zeros((H, W), bool)
+        m_truck[8:20, truck_col : truck_col + 8] = True
+        return lab, [m_sticker, m_truck]
+
+    no_arm = np.zeros((H, W), bool)
+    lab0, masks0 = frame(16)  # the truck covers the sticker's right half
+    covered, arm = scene([], arm=(4, 24, 12, 34))
+    lab1, masks1 = frame(26)  # pushed 10 px to the right, off the sticker
+    frames = [(lab0, no_arm, False, masks0)] * 3 + [(covered, arm, True, [np.zeros((H, W), bool)] * 2)] * 4
+    frames += [(lab1, no_arm, False, masks1)] * 8
+    check = InteractionCheck((H, W))
+    last = run(check, frames)[-1]
+    assert check.last_frac[0] >= 0.25  # its place changed as much as a pushed object's would
+    assert last[0] != DISPLACED and last[1] == DISPLACED
