@@ -21,11 +21,24 @@ protoobject that is outbody (P(self) < 0.5), at rest (P(O_M) < 0.5 for ``rest_fr
 the arm (its mask widened by ``ring`` reaches no arm pixel) and mostly seen before (``min_valid`` of its
 widened mask) is read as
 
-- **displaced** (O_M = 1) when the changed pixels reach ``moved_frac`` of its widened mask: it stands
-  where something else stood before, or where it stood is now changed;
+- **displaced** (O_M = 1) when the changed pixels reach ``moved_frac`` of its widened mask (it stands
+  where something else stood before) and it left a place behind: within ``vacated_ring`` around it,
+  changed pixels of ``vacated_frac`` of its size were of one of its own colours before. A printed
+  sticker that an object was pushed off changed under its mask as much, but left no place of its colour
+  behind: it did not move. An object whose own mask (not widened) changed over ``whole_frac`` stands wholly
+  somewhere new (pushed further than ``vacated_ring``, or attended only after its push) and needs no
+  left place;
 - **stayed** (O_M = 0) when they stay below ``still_frac`` and it lies in the reached area: the arm
   reached it and it did not move (a fixed object, a sticker under the hand);
 - nothing otherwise.
+
+*Moving away.* A protoobject that has moved (P(O_M) >= 0.5) for ``moving_frames`` frames in a row and
+keeps ``moving_clear`` working pixels off the arm's kinematic chain alone (`body_region`, from
+``arm_uv``) and off the image border (where the arm enters the view, the part of its chain outside the
+image may not be drawn) is read at once, whatever its P(self), with changes counted everywhere off that chain: a
+ball set rolling by the push never rests in view, and the visual field, which sees it move while the
+body moves, takes it for self. Displaced so, its id joins ``moved_clear``; `PerceptionStack` then treats
+it as outbody in Eq. 5 and measures its share in the arm region on the chain alone.
 
 *The arm region* is where the robot itself says its arm may be, no ground truth: pixels whose top-down
 P(self) exceeds ``arm_self``, and those within ``arm_radius`` of the arm's chain (``arm_uv``: shoulder,
@@ -68,10 +81,11 @@ class InteractionConfig:
     arm_margin: int = 2  # working pixels the arm region is widened by; chosen (hand and blur)
     ring: int = 1  # working pixels around a mask that also count towards its change; chosen
     moved_frac: float = 0.25  # changed share of the widened mask read as displaced; chosen on proc-train-0..39
-    moving_clear: int = 4  # working pixels a moving protoobject's mask must keep from the arm to be read; chosen
+    moving_clear: int = 1  # working pixels a moving protoobject's mask must keep from the arm to be read; chosen
     moving_frames: int = 3  # frames a protoobject must have moved (P(O_M) >= 0.5) in a row to be read moving; chosen
     vacated_ring: int = 6  # working pixels around a mask searched for the place it left; chosen (a 5 cm push)
     vacated_frac: float = 0.1  # share (of the widened mask's size) of left-behind pixels a displacement needs; chosen
+    whole_frac: float = 0.8  # changed share of the mask itself: it stands wholly somewhere new (no left place needed)
     still_frac: float = 0.1  # changed share below which a reached protoobject stayed; chosen
     min_valid: float = 0.7  # share of the widened mask seen before the contact, needed for a reading; chosen
     rest_frames: int = 5  # frames a protoobject must be still (P(O_M) < 0.5) before its place is read; chosen
@@ -90,6 +104,7 @@ class InteractionConfig:
         "moving_frames": FRAMES,
         "vacated_ring": Int(0, 50),
         "vacated_frac": PROBABILITY,
+        "whole_frac": PROBABILITY,
         "moved_frac": Real(0.0, 1.0, lo_open=True),
         "still_frac": PROBABILITY,
         "min_valid": Real(0.0, 1.0, lo_open=True),
@@ -98,7 +113,10 @@ class InteractionConfig:
         "candidate_margin": Int(0, 50),
     }
 
-    ORDER: ClassVar[tuple[tuple[str, str, bool], ...]] = (("still_frac", "moved_frac", True),)
+    ORDER: ClassVar[tuple[tuple[str, str, bool], ...]] = (
+        ("still_frac", "moved_frac", True),
+        ("moved_frac", "whole_frac", True),
+    )
 
     def __post_init__(self) -> None:
         validate(self, self.RULES, self.ORDER)
@@ -251,7 +269,8 @@ class InteractionCheck:
             if body is not None and self._moving.get(pid, 0) >= c.moving_frames:
                 if far_body is None:
                     far_body = dilate(body, c.moving_clear)
-                free = not (masks[i] & far_body).any()
+                m = masks[i]  # off the image border too: where the arm enters the view, its chain may be out of it
+                free = not (m & far_body).any() and not (m[0].any() or m[-1].any() or m[:, 0].any() or m[:, -1].any())
             if not free and (
                 p_self[i] >= 0.5 or self._still.get(pid, 0) < c.rest_frames or (masks[i] & near_arm).any()
             ):
@@ -268,7 +287,10 @@ class InteractionCheck:
             changed = (diff > c.change_threshold) & valid & clear
             frac = float((changed & region).sum()) / n_region
             self.last_frac[i] = frac
-            if frac >= c.moved_frac and (free or self._left_behind(lab, masks[i], region, changed) >= c.vacated_frac):
+            whole = float((changed & masks[i]).sum()) / max(int(masks[i].sum()), 1) >= c.whole_frac
+            if frac >= c.moved_frac and (
+                free or whole or self._left_behind(lab, masks[i], region, changed) >= c.vacated_frac
+            ):
                 out[i] = DISPLACED
                 if free:
                     self.moved_clear.add(pid)
