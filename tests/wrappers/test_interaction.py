@@ -236,3 +236,25 @@ def test_sticker_uncovered_by_an_object_pushed_off_it_is_not_displaced_but_the_o
     last = run(check, frames)[-1]
     assert check.last_frac[0] >= 0.25  # its place changed as much as a pushed object's would
     assert last[0] != DISPLACED and last[1] == DISPLACED
+
+
+def test_a_moving_region_on_the_image_border_is_not_read_as_rolling_away() -> None:
+    """Traced on paper-2 (naive, seed 2): the upper arm leaving the view at the image's bottom edge moved
+    clear of the drawn chain (its shoulder end was out of the image) and was read as rolling away."""
+    far_chain = np.zeros((H, W), bool)
+    far_chain[:3, 30:] = True
+    before, no_arm = scene([])
+    covered, arm = scene([], arm=(5, 20, 0, 12))
+    frames = [(before, no_arm, False, [np.zeros((H, W), bool)])] * 3
+    frames += [(covered, arm, True, [np.zeros((H, W), bool)])] * 4
+    check = InteractionCheck((H, W))
+    for lab, arm_m, touching, masks in frames:
+        check.update(lab, arm_m, touching, np.arange(1), masks, np.ones(1), np.full(1, 0.95), far_chain)
+    for k in range(6):  # a strip of arm colour along the bottom edge, shrinking as it leaves
+        lab, _ = scene([])
+        strip = np.zeros((H, W), bool)
+        strip[H - 3 :, : 20 - 2 * k] = True
+        lab[strip] = ARM
+        reading = check.update(lab, no_arm, False, np.arange(1), [strip], np.ones(1), np.full(1, 0.95), far_chain)
+        assert reading[0] == NO_READING
+    assert not check.moved_clear

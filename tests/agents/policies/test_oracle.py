@@ -39,6 +39,7 @@ def env() -> Any:
 def _episode(env: Any, scene: Any, seed: int) -> dict[str, Any]:
     """The oracle on the raw env (it needs no perception): actions, contacts, robot pixels, its pushes."""
     obs, info = env.reset(seed=seed, options={"scene": scene})
+    start_xy = {int(o["label"]): np.asarray(o["xyz"][:2], float) for o in info["objects"]}
     policy = make_policy("oracle", env, seed)
     assert isinstance(policy, OracleExplorer)
     policy.reset(seed)
@@ -61,6 +62,11 @@ def _episode(env: Any, scene: Any, seed: int) -> dict[str, Any]:
         "pushes": list(policy.pushes),
         "labels": [int(o["label"]) for o in info["objects"]],
         "kinds": {o["kind"] for o in info["objects"]},
+        "moved": {
+            int(o["label"]): float(np.hypot(*(np.asarray(o["xyz"][:2]) - start_xy[int(o["label"])])))
+            for o in info["objects"]
+            if o["kind"] == "movable"
+        },  # fmt: skip
     }
 
 
@@ -80,6 +86,15 @@ def test_every_object_is_touched_within_the_episode(run: dict[str, Any]) -> None
     touched = set().union(*run["touching"])
     assert touched >= set(run["labels"]), f"never touched: {sorted(set(run['labels']) - touched)}"
     assert {label for label, _ in run["pushes"]} == set(run["labels"])
+
+
+def test_every_movable_object_is_pushed_until_it_moved(run: dict[str, Any]) -> None:
+    """A push that only grazes a movable object is followed by another one (OracleConfig.min_moved)."""
+    config = OracleConfig()
+    pushes = [label for label, _ in run["pushes"]]
+    for label, moved in run["moved"].items():
+        assert 1 <= pushes.count(label) <= config.attempts
+        assert moved >= config.min_moved or pushes.count(label) == config.attempts, (label, moved)
 
 
 def test_each_push_is_followed_by_a_frame_without_the_arm(run: dict[str, Any]) -> None:
