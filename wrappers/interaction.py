@@ -33,7 +33,7 @@ widened mask) is read as
 - nothing otherwise.
 
 *Moving away.* A protoobject that has moved (P(O_M) >= 0.5) for ``moving_frames`` frames in a row and
-keeps ``moving_clear`` working pixels off the arm's kinematic chain alone (`body_region`, from
+keeps ``moving_clear`` working pixels off the arm's kinematic chain alone (`body_mask`, from
 ``arm_uv``) and off the image border (where the arm enters the view, the part of its chain outside the
 image may not be drawn) is read at once, whatever its P(self), with changes counted everywhere off that chain: a
 ball set rolling by the push never rests in view, and the visual field, which sees it move while the
@@ -162,8 +162,10 @@ class InteractionCheck:
         self._still: dict[int, int] = {}
         self._moving: dict[int, int] = {}
         self.last_frac = np.zeros(0)
-        #: ids read displaced while moving clear of the arm's kinematic chain (see ``update``'s ``body``)
+        #: ids read displaced while moving clear of the arm's kinematic chain (see ``update``'s ``chain``)
         self.moved_clear: set[int] = set()
+        self._chain: np.ndarray | None = None
+        self._body: np.ndarray | None = None
 
     def arm_region(
         self, p_self: np.ndarray | None, line: np.ndarray | None, arm_uv: np.ndarray | None = None
@@ -197,11 +199,17 @@ class InteractionCheck:
         was_own = d2.min(axis=1) <= c.change_threshold**2
         return float(np.count_nonzero(was_own)) / float(np.count_nonzero(region))
 
-    def body_region(self, arm_uv: np.ndarray) -> np.ndarray:
-        """(h, w) bool: the pixels within ``arm_radius`` of the arm's chain (``arm_uv``, working pixels, from
-        the robot's kinematics), widened by ``arm_margin``: where the arm is by the body model alone."""
-        c = self.config
-        return dilate(chain_mask(arm_uv, self.shape, c.arm_radius * self.shape[1]), c.arm_margin)
+    def body_mask(self) -> np.ndarray:
+        """(h, w) bool: the pixels within ``arm_radius`` of this frame's chain (``update``'s ``chain``),
+        widened by ``arm_margin``: where the arm is by the body model alone (all False without a chain).
+        Drawn on first use in a frame."""
+        if self._body is None:
+            c = self.config
+            if self._chain is None:
+                self._body = np.zeros(self.shape, dtype=bool)
+            else:
+                self._body = dilate(chain_mask(self._chain, self.shape, c.arm_radius * self.shape[1]), c.arm_margin)
+        return self._body
 
     def update(
         self,
@@ -212,7 +220,7 @@ class InteractionCheck:
         masks: list[np.ndarray],
         p_moving: np.ndarray,
         p_self: np.ndarray,
-        body: np.ndarray | None = None,
+        chain: np.ndarray | None = None,
     ) -> np.ndarray:
         """One frame; return the reading per slot (``DISPLACED``, ``STAYED`` or ``NO_READING``).
 
@@ -223,14 +231,16 @@ class InteractionCheck:
             ids: (K,) protoobject ids (-1: empty slot).
             masks: K (h, w) bool masks at the working size (empty or all-False when not seen).
             p_moving, p_self: (K,) P(O_M) and P(self) of each slot.
-            body: (h, w) bool, the pixels near the arm's kinematic chain alone (`body_region`), or None.
-                With it, a protoobject moving now (P(O_M) >= 0.5) whose mask keeps ``moving_clear`` off it
-                is read at once, whatever its P(self): something that moves on its own away from the arm
-                after a contact (a ball rolling off) is not the arm, though the visual field, which sees it
-                move while the body moves, takes it for self. Its id joins ``moved_clear``.
+            chain: (n, 2) the arm's chain in working pixels (``arm_uv``, from the robot's kinematics), or
+                None. With it, a protoobject moving for ``moving_frames`` frames whose mask keeps
+                ``moving_clear`` off `body_mask` (and off the image border) is read at once, whatever its
+                P(self): something that moves on its own away from the arm after a contact (a ball rolling
+                off) is not the arm, though the visual field, which sees it move while the body moves,
+                takes it for self. Its id joins ``moved_clear``.
         """
         c = self.config
         k = len(ids)
+        self._chain, self._body = chain, None
         out = np.full(k, NO_READING, dtype=np.int64)
         self.last_frac = np.full(k, np.nan)  # changed share of each slot's mask this frame (diagnostics)
         seen = [i for i in range(k) if ids[i] >= 0 and masks[i].size and masks[i].any()]
@@ -266,9 +276,9 @@ class InteractionCheck:
         for i in seen:
             pid = int(ids[i])
             free = False
-            if body is not None and self._moving.get(pid, 0) >= c.moving_frames:
+            if chain is not None and self._moving.get(pid, 0) >= c.moving_frames:
                 if far_body is None:
-                    far_body = dilate(body, c.moving_clear)
+                    far_body = dilate(self.body_mask(), c.moving_clear)
                 m = masks[i]  # off the image border too: where the arm enters the view, its chain may be out of it
                 free = not (m & far_body).any() and not (m[0].any() or m[-1].any() or m[:, 0].any() or m[:, -1].any())
             if not free and (

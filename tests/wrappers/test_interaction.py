@@ -162,9 +162,8 @@ def _rolling_frames() -> list[tuple[np.ndarray, np.ndarray, bool, list[np.ndarra
 
 def test_an_object_rolling_away_clear_of_the_arms_chain_reads_displaced_whatever_its_p_self() -> None:
     """A ball set rolling by a push is taken for self by the visual field (it moves while the body moves)
-    and never rests in view; with the arm's chain (``body``) far from it, it is read at once."""
-    far_chain = np.zeros((H, W), bool)
-    far_chain[25:, :3] = True  # the arm's chain, withdrawn to the bottom-left corner
+    and never rests in view; with the arm's chain (``chain``) far from it, it is read at once."""
+    far_chain = np.array([[0.0, H - 1.0], [1.0, H - 1.0]])  # the arm's chain, withdrawn to the bottom-left corner
     check = InteractionCheck((H, W))
     readings = [
         check.update(lab, arm, touching, np.arange(1), masks, np.ones(1), np.full(1, 0.95), far_chain)
@@ -177,8 +176,7 @@ def test_an_object_rolling_away_clear_of_the_arms_chain_reads_displaced_whatever
         check.update(lab, arm, touching, np.arange(1), masks, np.ones(1), np.full(1, 0.95))[0] == NO_READING
         for lab, arm, touching, masks in _rolling_frames()
     )
-    near_chain = np.zeros((H, W), bool)
-    near_chain[5:25, 6:40] = True
+    near_chain = np.array([[6.0, 13.0], [W - 1.0, 13.0]])  # the chain along the block's path
     check = InteractionCheck((H, W))
     assert all(
         check.update(lab, arm, touching, np.arange(1), masks, np.ones(1), np.full(1, 0.95), near_chain)[0] == NO_READING
@@ -241,8 +239,7 @@ def test_sticker_uncovered_by_an_object_pushed_off_it_is_not_displaced_but_the_o
 def test_a_moving_region_on_the_image_border_is_not_read_as_rolling_away() -> None:
     """Traced on paper-2 (naive, seed 2): the upper arm leaving the view at the image's bottom edge moved
     clear of the drawn chain (its shoulder end was out of the image) and was read as rolling away."""
-    far_chain = np.zeros((H, W), bool)
-    far_chain[:3, 30:] = True
+    far_chain = np.array([[30.0, 0.0], [W - 1.0, 0.0]])  # top right, far from the bottom edge
     before, no_arm = scene([])
     covered, arm = scene([], arm=(5, 20, 0, 12))
     frames = [(before, no_arm, False, [np.zeros((H, W), bool)])] * 3
