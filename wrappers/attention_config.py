@@ -80,6 +80,7 @@ class AttentionConfig:
     segment_move_high: float = 2.5  # two-frame shift of a segment read as moving (V_M fill); chosen
     refine_masks: bool = True  # full-resolution masks keep only pixels of the segment's colour bin; chosen
     mask_background_dist: float = 12.0  # Lab distance to a background colour that drops a mask pixel; chosen
+    refine_min_kept: float = 0.25  # a refined mask keeping less of its upsampled pixels keeps them all; chosen
     background_bin: bool = True  # pixels within mask_background_dist of a background colour: own class; chosen
     min_thickness: int = 2  # narrower segments (working pixels) are colour fringes along edges; chosen
     recall_frames: int = (
@@ -132,6 +133,7 @@ class AttentionConfig:
         "segment_move_high": NON_NEGATIVE,
         "refine_masks": FLAG,
         "mask_background_dist": NON_NEGATIVE,
+        "refine_min_kept": PROBABILITY,
         "background_bin": FLAG,
         "min_thickness": Int(0, 4096),
         "recall_frames": FRAMES,

@@ -16,7 +16,8 @@ map are returned at full resolution by ``attention.py``):
    under the segment, from low-resolution frame differencing, and the segment's two-frame rigid
    shift). The pixel saliency map is each segment's score on its pixels, in [0, 1].
 3. **Masks** at full resolution keep only the pixels of a segment's own colour bin that are not of a
-   remembered background colour (``refine_masks``).
+   remembered background colour (``refine_masks``); a mask that would keep less than
+   ``refine_min_kept`` of its upsampled pixels keeps them all (refining trims, it never erases).
 """
 
 from __future__ import annotations
@@ -318,6 +319,15 @@ class Segmentation:
         keep = (self._colour_bins(cv2.cvtColor(sm, cv2.COLOR_RGB2HSV)) == seg_bin) & (crop > 0)
         if len(self._bg_lab):
             keep[keep] = ~self._near_background_of(sm, keep)
+        # refining trims a mask, it must not erase it: a thin grey segment (a robot-coloured object's
+        # shaded side) can lose every full-resolution pixel to the finer colour bins; such a segment
+        # keeps its upsampled pixels
+        kept = np.bincount(crop[keep], minlength=n)
+        whole = np.bincount(crop.ravel(), minlength=n)
+        lost = (kept < self.config.refine_min_kept * whole) & (whole > 0)
+        lost[0] = False
+        if lost.any():
+            keep |= lost[crop]
         out[y0:y1, x0:x1] = crop * keep  # label where kept, else 0
         return out
 

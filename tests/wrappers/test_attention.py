@@ -147,3 +147,26 @@ def test_object_of_the_tables_hue_bin_is_cut_from_the_table() -> None:
     assert inside > 0.9 * 24 * 14 and masks[0].sum() - inside < 2 * (24 + 14)
     without, _ = _brick_on_table(AttentionConfig(background_static_frames=20, background_bin=False))
     assert not without, without  # merged with the table (one image-wide background segment)
+
+
+def test_refining_a_mask_trims_it_but_never_erases_it() -> None:
+    """Traced on proc-val-13: the shaded side of a slate (robot-grey) cylinder is a thin working segment
+    whose full-resolution pixels all fall in other colour bins; refined, its mask was empty, so the
+    protoobject could not be seen or scored. A mask that would keep under ``refine_min_kept`` of its
+    upsampled pixels keeps them all. Here every full-resolution pixel of the box is made to miss its
+    segment's bin (the working bin of the segment is set to one no pixel has)."""
+    import cv2
+
+    img = _frame([(60, 50, 16, 12, RED)], noise=0.0)
+    for kept, expect_empty in ((0.0, True), (0.25, False)):
+        att = Attention((H, W), AttentionConfig(refine_min_kept=kept))
+        seg = att.segmentation
+        s = seg.update(img)
+        full = cv2.resize(s.labels, (W, H), interpolation=cv2.INTER_NEAREST)
+        label = int(s.ids[0])
+        seg._lab_id[s.labels == label] = 255  # a bin no pixel of the image is in
+        refined = seg.refine(img, full, s.ids, s.stats, s.n)
+        n = int((refined == label).sum())
+        assert (n == 0) == expect_empty, (kept, n)
+        if not expect_empty:
+            assert n == int((full == label).sum())
