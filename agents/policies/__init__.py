@@ -6,7 +6,7 @@ reads them unchanged). ``spec`` is ``"naive"`` (the paper's preprogrammed non-go
 ``naive.py``), ``"random"`` (uniform random actions), ``"random-reach"`` (the reach-and-push options of
 ``reach.py`` chosen at random: a learned reach policy's control), ``"systematic"`` (the same options by a
 scripted rule: push every attended protoobject not yet pushed, then sweep; ``systematic.py``), ``"oracle"``
-(every object pushed once, read from the ground truth the evaluation hands it: ``oracle.py``, the upper
+(every object pushed, a movable one until it moved, read from the ground truth the evaluation hands it: ``oracle.py``, the upper
 bound of exploration), the name of a shipped model
 (``"ppo-reach"``, the file ``agents/models/ppo_reach_seed1.zip``, read through package resources), or the
 path of a model saved by ``selfdisc train``, which ``learned.load_policy`` loads.

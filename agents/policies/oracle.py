@@ -1,4 +1,4 @@
-"""The oracle explorer (``--policy oracle``): pushes every object of the scene once, read from ground truth.
+"""The oracle explorer (``--policy oracle``): pushes every object of the scene, a movable one until it moved, read from ground truth.
 
 The upper bound of exploration. Where the reach options (``reach.py``) aim at what the perception
 believes is an object, the oracle aims at what the simulator says is one: it reads the ground-truth
@@ -161,7 +161,7 @@ class OraclePushes(ReachOptions):
 
 
 class OracleExplorer(DrivenPolicy):
-    """``--policy oracle``: every ground-truth object pushed once (see the module docstring).
+    """``--policy oracle``: every ground-truth object pushed, a movable one until it moved (see the module docstring).
 
     A `DrivenPolicy` and `ReadsGroundTruth`: call ``observe_ground_truth(info)`` after the reset and after
     every step; ``reset(seed)`` before each episode.
