@@ -166,6 +166,7 @@ class InteractionCheck:
         self.moved_clear: set[int] = set()
         self._chain: np.ndarray | None = None
         self._body: np.ndarray | None = None
+        self._drawn = False  # `_body` was drawn by this frame's `arm_region`
 
     def arm_region(
         self, p_self: np.ndarray | None, line: np.ndarray | None, arm_uv: np.ndarray | None = None
@@ -178,10 +179,25 @@ class InteractionCheck:
         c = self.config
         arm = np.zeros(self.shape, dtype=bool) if p_self is None else p_self > c.arm_self
         if arm_uv is not None and len(arm_uv) >= 2:
-            arm |= chain_mask(arm_uv, self.shape, c.arm_radius * self.shape[1])
-        elif line is not None:
+            # (widening distributes over the union: the chain's part is `body_mask`, drawn once a frame)
+            return dilate(arm, c.arm_margin) | self._chain_region(arm_uv, fresh=True)
+        if line is not None:
             arm |= line > c.line_core
         return dilate(arm, c.arm_margin)
+
+    def _chain_region(self, chain: np.ndarray | None, fresh: bool = False) -> np.ndarray:
+        """`body_mask` of ``chain`` for this frame, drawn once: ``fresh`` (from `arm_region`) draws it anew
+        and lets the next `update` with the same array reuse it."""
+        if fresh or self._body is None or chain is not self._chain:
+            c = self.config
+            self._drawn = fresh
+            self._chain = chain
+            self._body = (
+                np.zeros(self.shape, dtype=bool)
+                if chain is None
+                else dilate(chain_mask(chain, self.shape, c.arm_radius * self.shape[1]), c.arm_margin)
+            )
+        return self._body
 
     def _left_behind(self, lab: np.ndarray, mask: np.ndarray, region: np.ndarray, changed: np.ndarray) -> float:
         """Share (of ``region``'s size) of the pixels around a protoobject, within ``vacated_ring`` of its
@@ -202,14 +218,8 @@ class InteractionCheck:
     def body_mask(self) -> np.ndarray:
         """(h, w) bool: the pixels within ``arm_radius`` of this frame's chain (``update``'s ``chain``),
         widened by ``arm_margin``: where the arm is by the body model alone (all False without a chain).
-        Drawn on first use in a frame."""
-        if self._body is None:
-            c = self.config
-            if self._chain is None:
-                self._body = np.zeros(self.shape, dtype=bool)
-            else:
-                self._body = dilate(chain_mask(self._chain, self.shape, c.arm_radius * self.shape[1]), c.arm_margin)
-        return self._body
+        Drawn once a frame, by `arm_region` or on first use."""
+        return self._chain_region(self._chain)
 
     def update(
         self,
@@ -240,7 +250,9 @@ class InteractionCheck:
         """
         c = self.config
         k = len(ids)
-        self._chain, self._body = chain, None
+        if not (self._drawn and chain is self._chain):  # `arm_region` drew this frame's chain, or it is drawn on use
+            self._chain, self._body = chain, None
+        self._drawn = False
         out = np.full(k, NO_READING, dtype=np.int64)
         self.last_frac = np.full(k, np.nan)  # changed share of each slot's mask this frame (diagnostics)
         seen = [i for i in range(k) if ids[i] >= 0 and masks[i].size and masks[i].any()]
@@ -272,7 +284,8 @@ class InteractionCheck:
         near_arm = dilate(arm, c.ring)  # a mask widened by ring reaches the arm iff it meets this
         far_body: np.ndarray | None = None
         valid: np.ndarray | None = None
-        diff: np.ndarray | None = None
+        recoloured: np.ndarray | None = None
+        changed: dict[bool, np.ndarray] = {}  # changed pixels off the arm region (False) or off the chain (True)
         for i in seen:
             pid = int(ids[i])
             free = False
@@ -291,15 +304,18 @@ class InteractionCheck:
             n_region = int(region.sum())
             if n_region == 0 or int((region & valid).sum()) < c.min_valid * n_region:
                 continue
-            if diff is None:
-                diff = np.sqrt(np.sum((lab - np.nan_to_num(before)) ** 2, axis=-1))
-            clear = ~(far_body if free else arm)  # type: ignore[operator]
-            changed = (diff > c.change_threshold) & valid & clear
-            frac = float((changed & region).sum()) / n_region
+            if free not in changed:
+                if recoloured is None:  # seen before and of another colour now, wherever the arm is
+                    diff = np.sqrt(np.sum((lab - np.nan_to_num(before)) ** 2, axis=-1))
+                    recoloured = (diff > c.change_threshold) & valid
+                changed[free] = recoloured & ~(far_body if free and far_body is not None else arm)
+            moved = changed[free]
+            frac = float((moved & region).sum()) / n_region
             self.last_frac[i] = frac
-            whole = float((changed & masks[i]).sum()) / max(int(masks[i].sum()), 1) >= c.whole_frac
             if frac >= c.moved_frac and (
-                free or whole or self._left_behind(lab, masks[i], region, changed) >= c.vacated_frac
+                free
+                or float((moved & masks[i]).sum()) / max(int(masks[i].sum()), 1) >= c.whole_frac
+                or self._left_behind(lab, masks[i], region, moved) >= c.vacated_frac
             ):
                 out[i] = DISPLACED
                 if free:

@@ -238,7 +238,7 @@ class PerceptionStack:
         # a protoobject seen moving on its own clear of the arm's chain is no part of the arm (interaction.py)
         # and its share in the arm region is its share near the chain alone (the visual field's P(self)
         # follows it as it moves while the body moves)
-        free = np.isin(ids, list(check.moved_clear)) & (ids >= 0)
+        free = np.isin(ids, list(check.moved_clear))
         for i in np.flatnonzero(free):
             m = masks[i]
             on_arm[i] = np.count_nonzero(m & check.body_mask()) / (np.count_nonzero(m) or 1) if m.size else 0.0

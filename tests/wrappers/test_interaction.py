@@ -255,3 +255,17 @@ def test_a_moving_region_on_the_image_border_is_not_read_as_rolling_away() -> No
         reading = check.update(lab, no_arm, False, np.arange(1), [strip], np.ones(1), np.full(1, 0.95), far_chain)
         assert reading[0] == NO_READING
     assert not check.moved_clear
+
+
+def test_the_chains_region_is_drawn_for_each_frames_chain_even_from_a_reused_array() -> None:
+    """`arm_region` and `update` share one drawing of the chain per frame; a caller that refills one
+    array in place each frame still gets that frame's region."""
+    lab, no_arm = scene([])
+    chain = np.array([[0.0, H - 1.0], [5.0, H - 1.0]])
+    check = InteractionCheck((H, W))
+    arm = check.arm_region(np.zeros((H, W)), None, chain)
+    assert np.array_equal(arm, check.body_mask()) and arm[H - 1, 0] and not arm[0, W - 1]
+    check.update(lab, arm, False, np.arange(0), [], np.zeros(0), np.zeros(0), chain)
+    chain[:] = [[W - 6.0, 0.0], [W - 1.0, 0.0]]  # the next frame's chain, in the same array
+    check.update(lab, no_arm, False, np.arange(0), [], np.zeros(0), np.zeros(0), chain)
+    assert check.body_mask()[0, W - 1] and not check.body_mask()[H - 1, 0]
