@@ -85,5 +85,10 @@ def train_settings(settings: Any, scenes: bool = True) -> None:
     integer(settings.checkpoint_freq, "--checkpoint-freq", 1, 10**10)
     integer(settings.torch_threads, "--torch-threads", 1, 1024)
     finite(settings.intrinsic_weight, "--intrinsic-weight")
+    integer(settings.imitate_decisions, "--imitate-decisions", 1, 10**7)
+    integer(settings.imitate_epochs, "--imitate-epochs", 1, 10**4)
+    finite(settings.imitate_lr, "--imitate-lr")
+    if not settings.imitate_lr > 0:
+        raise ValueError(f"--imitate-lr: expected a number > 0, got {settings.imitate_lr!r}")
     for name, weight in settings.reward_weights:
         finite(weight, f"--reward-weights {name}")

@@ -155,6 +155,7 @@ class DiscoveryEvalCallback(BaseCallback):
         eval_freq: environment steps (summed over workers) between evaluations.
         out_dir: where ``evaluations.json`` and ``best_model.zip`` go.
         action_repeat: frames each action is held, as in training.
+        evaluate_at_start: also evaluate before the first update (the cloned policy of ``--imitate``).
     """
 
     def __init__(
@@ -166,8 +167,10 @@ class DiscoveryEvalCallback(BaseCallback):
         out_dir: Path,
         action_repeat: int = 1,
         verbose: int = 0,
+        evaluate_at_start: bool = False,
     ) -> None:
         super().__init__(verbose)
+        self.evaluate_at_start = bool(evaluate_at_start)
         if not episodes:
             raise ValueError("DiscoveryEvalCallback: episodes must hold at least one (scene, seed) pair")
         if max_steps < 1 or eval_freq < 1:
@@ -210,6 +213,9 @@ class DiscoveryEvalCallback(BaseCallback):
 
     def _on_training_start(self) -> None:
         self._last_eval = int(self.model.num_timesteps)  # a resumed run counts from its checkpoint
+        if self.evaluate_at_start:
+            self.evaluate()
+            self.logger.dump(self.num_timesteps)
 
     def _on_step(self) -> bool:
         if self.num_timesteps - self._last_eval >= self.eval_freq:

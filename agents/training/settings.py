@@ -42,6 +42,9 @@ REWARD_TERMS = ("new_knowledge", "certain_bonus", "push_novelty")
 #: Default weights of the terms (``--reward-weights`` overrides them); the others keep RewardConfig's.
 REWARD_WEIGHTS = {"push_novelty": 0.2}
 
+#: Scripted policies ``--imitate`` can clone (training/imitation.py's TEACHERS).
+IMITATION_TEACHERS = ("systematic",)
+
 #: Hyperparameters per algorithm (SB3 keyword arguments); ``--hp key=value`` overrides them.
 HYPERPARAMS: dict[str, dict[str, Any]] = {
     "ppo": {
@@ -180,6 +183,15 @@ class TrainSettings:
         repeat=True,
         show=_show_hyperparam,
     )
+    imitate: str = option(
+        "none",
+        "scripted policy whose choices start the actor and critic by behaviour cloning before PPO "
+        "(systematic; needs --policy-net slot), or none; training/imitation.py",
+        choices=("none",) + IMITATION_TEACHERS,
+    )
+    imitate_decisions: int = option(400, "decisions of the teacher recorded for cloning (not counted in --timesteps)")
+    imitate_epochs: int = option(30, "passes over the demonstrations when cloning")
+    imitate_lr: float = option(1e-3, "Adam learning rate of the cloning")
     torch_threads: int = option(1, "torch threads of the learner (the workers take the other cores)")
     progress_bar: bool = option(True, "no progress bar", flag="--no-progress")
     verbose: int = option(0, "SB3 verbosity")
@@ -260,6 +272,20 @@ def policy_class(settings: TrainSettings) -> Any:
 
         return SlotPolicy
     return "MultiInputPolicy"
+
+
+def imitation(settings: TrainSettings) -> str | None:
+    """The teacher to clone before PPO, or None; cloning needs the slot scorer (it observes the pushes)."""
+    if settings.imitate == "none":
+        return None
+    if settings.imitate not in IMITATION_TEACHERS:
+        raise ValueError(f"imitate must be 'none' or one of {list(IMITATION_TEACHERS)}, got {settings.imitate!r}")
+    if policy_net(settings) != "slot":
+        raise ValueError(
+            f"--imitate {settings.imitate} clones a choice among the reach options from the pushes it observes: "
+            f"it needs --policy-net slot (and so --action reach, --algo ppo), got --policy-net {settings.policy_net}"
+        )
+    return settings.imitate
 
 
 def hyperparams_for(settings: TrainSettings) -> dict[str, Any]:

@@ -44,6 +44,7 @@ from selfdisc_gym.agents.training.settings import (
     command_for,
     frames_per_action,
     hyperparams_for,
+    imitation,
     jsonable,
     novelty_weight,
     perception_config,
@@ -125,6 +126,7 @@ def train(
             f"episode_steps and eval_steps must be >= 1, got {settings.episode_steps}, {settings.eval_steps}"
         )
     params = hyperparams_for(settings)
+    teacher = imitation(settings)
     resume = resumable(resume_from, settings) if resume_from is not None else None
     torch.set_num_threads(max(1, settings.torch_threads))
     out = Path(settings.out)
@@ -179,6 +181,7 @@ def train(
             settings.eval_freq if settings.eval_freq > 0 else settings.timesteps + 1,
             out / "eval",
             action_repeat=repeat,
+            evaluate_at_start=teacher is not None and resume is None,
         )
         checkpoints = AtomicCheckpointCallback(
             save_freq=max(1, settings.checkpoint_freq // settings.n_envs),
@@ -186,11 +189,19 @@ def train(
             name_prefix=settings.algo,
         )
         start = 0
+        cloned = None
         if resume is not None:
             from selfdisc_gym.agents.policies.model_file import restore
 
             restore(model, resume)
             start = int(model.num_timesteps)
+        elif teacher is not None:  # behaviour cloning first (training/imitation.py); a resumed run has it
+            from selfdisc_gym.agents.training.imitation import clone, record_demonstrations
+
+            demos = record_demonstrations(venv, settings.imitate_decisions)
+            cloned = clone(model, demos, settings.imitate_epochs, settings.imitate_lr, settings.seed)
+            cloned["teacher"] = teacher
+            write_json(out / "imitation.json", cloned)
         model.learn(
             total_timesteps=settings.timesteps - start,
             reset_num_timesteps=resume is None,
@@ -214,6 +225,7 @@ def train(
         "intrinsic_mean": reward_log.intrinsic_sum / max(1, reward_log.steps),
         "intrinsic_abs_mean": reward_log.intrinsic_abs_sum / max(1, reward_log.steps),
         "train_episodes": reward_log.episodes,
+        "imitation": cloned,
         "eval": evaluation.history[-1]["summary"] if evaluation.history else None,
     }
     write_json(out / "train.json", summary, allow_nan=True)

@@ -1,0 +1,155 @@
+"""Behaviour cloning of the scripted ``systematic`` explorer: the starting point of a PPO run.
+
+PPO from random weights spends its first updates learning what a fixed rule already does: push each
+attended protoobject once, then sweep. ``selfdisc train --imitate systematic`` starts from that rule
+instead, and lets the intrinsic reward improve on it (which slots to skip, when to sweep, when a
+second push is worth it):
+
+1. **Demonstrations.** The training workers (the same `SubprocVecEnv`, the same proc-train scenes) are
+   stepped for ``imitate_decisions`` decisions with the teacher's choices. The teacher is
+   `systematic.choose` read from the policy's own observation: the object table, and the pushes so far
+   from ``pushed`` (``min(n, 3) / 3`` is exact for the rule's at most two pushes). Ties go to the lower
+   slot where `SystematicReach` takes the lower protoobject id; a retry waits for a sweep, which the
+   teacher remembers per worker (the student does not see it: it learns the rule where it can).
+2. **Cloning.** The actor is fitted to the teacher's choices by cross-entropy, and the critic to the
+   demonstrations' discounted intrinsic returns (Monte Carlo, ``gamma`` of the run; the unfinished
+   episode at the end is cut, so its last returns are short), so that PPO's first advantages are not
+   those of a random critic:
+
+       L = -(1/N) sum_n log pi(a_n | o_n) + vf_coef * (1/N) sum_n (V(o_n) - G_n)^2,
+       G_n = r_n + gamma * G_{n+1} (0 after an episode's end)
+
+   for ``imitate_epochs`` passes of Adam (learning rate ``imitate_lr``, minibatches of the run's
+   ``batch_size``, shuffled by a generator seeded from the run's seed).
+3. **PPO** then runs as without cloning; its optimizer starts fresh. The demonstrations' decisions do
+   not count towards ``--timesteps``.
+
+Everything is drawn from the run's seed, so two runs with the same settings clone the same weights.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from selfdisc_gym.agents.policies.controllers import PUSHED
+from selfdisc_gym.agents.policies.systematic import SystematicConfig, choose
+
+#: PushMemory's default cap: ``pushed`` is ``min(n, cap) / cap``.
+_PUSH_CAP = 3
+
+
+def teacher_choice(obs: dict[str, np.ndarray], last_was_sweep: bool, config: SystematicConfig | None = None) -> int:
+    """The ``systematic`` rule's option for one worker's policy observation (the module docstring, 1).
+
+    Raises:
+        ValueError: the observation has no ``objects`` table or no ``pushed`` column.
+    """
+    if "objects" not in obs or PUSHED not in obs:
+        raise ValueError(
+            f"imitation: the teacher reads the observation's 'objects' and {PUSHED!r}; got keys {sorted(obs)} "
+            "(cloning needs --policy-net slot, which observes the pushes)"
+        )
+    rows = np.asarray(obs["objects"], dtype=np.float64)
+    k = rows.shape[0]
+    pushes = np.rint(np.asarray(obs[PUSHED], dtype=np.float64).reshape(-1) * _PUSH_CAP).astype(int)
+    valid = rows[:, 0] >= 0.5
+    ids = np.where(valid, np.arange(k), -1)
+    counts = {slot: int(pushes[slot]) for slot in range(k) if valid[slot]}
+    return choose(rows, ids, counts, last_was_sweep, config or SystematicConfig())
+
+
+def discounted_returns(rewards: np.ndarray, dones: np.ndarray, gamma: float) -> np.ndarray:
+    """(T, E) Monte Carlo returns of (T, E) rewards, restarting after each ``done`` (0 after the last step)."""
+    returns = np.zeros_like(rewards, dtype=np.float64)
+    running = np.zeros(rewards.shape[1], dtype=np.float64)
+    for t in range(rewards.shape[0] - 1, -1, -1):
+        running = rewards[t] + gamma * running * (1.0 - dones[t])
+        returns[t] = running
+    return returns
+
+
+def record_demonstrations(venv: Any, decisions: int) -> dict[str, Any]:
+    """Step ``venv`` (the run's vec env, not yet reset by the learner) with the teacher for ``decisions``
+    decisions in all; return the observations, the teacher's actions, rewards and episode ends."""
+    if decisions < 1:
+        raise ValueError(f"imitate_decisions must be >= 1, got {decisions}")
+    n = int(venv.num_envs)
+    steps = -(-int(decisions) // n)
+    obs = venv.reset()
+    last_sweep = [True] * n
+    observed: list[dict[str, np.ndarray]] = []
+    actions, rewards, dones = [], [], []
+    for _ in range(steps):
+        chosen = np.array(
+            [teacher_choice({key: value[e] for key, value in obs.items()}, last_sweep[e]) for e in range(n)]
+        )
+        observed.append({key: np.array(value, copy=True) for key, value in obs.items()})
+        obs, reward, done, _ = venv.step(chosen)
+        k = int(observed[-1]["objects"].shape[1])
+        last_sweep = [bool(done[e]) or int(chosen[e]) == k for e in range(n)]
+        actions.append(chosen)
+        rewards.append(np.asarray(reward, dtype=np.float64))
+        dones.append(np.asarray(done, dtype=np.float64))
+    return {
+        "obs": {key: np.stack([o[key] for o in observed]) for key in observed[0]},  # (T, E, ...)
+        "actions": np.stack(actions),  # (T, E)
+        "rewards": np.stack(rewards),
+        "dones": np.stack(dones),
+    }
+
+
+def clone(model: Any, demos: dict[str, Any], epochs: int, lr: float, seed: int) -> dict[str, float]:
+    """Fit ``model.policy`` (an SB3 actor-critic) to ``demos`` (the module docstring, 2); return the share
+    of decisions whose greedy action is the teacher's (``agreement``; below 1 where the teacher breaks a
+    tie between like candidates by slot, which a slot-symmetric scorer cannot see, or retries after a
+    sweep it does not observe) and the last epoch's mean losses."""
+    import torch
+    from stable_baselines3.common.utils import obs_as_tensor
+
+    if epochs < 1:
+        raise ValueError(f"imitate_epochs must be >= 1, got {epochs}")
+    if not (np.isfinite(lr) and lr > 0):
+        raise ValueError(f"imitate_lr must be a finite number > 0, got {lr}")
+    policy = model.policy
+    gamma = float(model.gamma)
+    returns = discounted_returns(demos["rewards"], demos["dones"], gamma).reshape(-1)
+    obs = {key: value.reshape((-1,) + value.shape[2:]) for key, value in demos["obs"].items()}
+    actions = demos["actions"].reshape(-1)
+    count = len(actions)
+    tensors = obs_as_tensor(obs, policy.device)
+    assert isinstance(tensors, dict)  # the reach options' observation is a Dict
+    target_actions = torch.as_tensor(actions, device=policy.device)
+    target_returns = torch.as_tensor(returns, dtype=torch.float32, device=policy.device)
+    optimizer = torch.optim.Adam(policy.parameters(), lr=float(lr))
+    generator = torch.Generator().manual_seed(int(seed))
+    batch = max(1, int(getattr(model, "batch_size", 64)))
+    vf_coef = float(getattr(model, "vf_coef", 0.5))
+    policy.set_training_mode(True)
+    actor_loss = value_loss = 0.0
+    for _ in range(int(epochs)):
+        order = torch.randperm(count, generator=generator)
+        sums = np.zeros(2)
+        for start in range(0, count, batch):
+            idx = order[start : start + batch]
+            values, log_prob, _ = policy.evaluate_actions({k: v[idx] for k, v in tensors.items()}, target_actions[idx])
+            a_loss = -log_prob.mean()
+            v_loss = torch.mean((values.flatten() - target_returns[idx]) ** 2)
+            loss = a_loss + vf_coef * v_loss
+            optimizer.zero_grad()
+            loss.backward()
+            optimizer.step()
+            sums += np.array([a_loss.item(), v_loss.item()]) * len(idx)
+        actor_loss, value_loss = (sums / count).tolist()
+    policy.set_training_mode(False)
+    with torch.no_grad():
+        greedy = policy.get_distribution(tensors).distribution.probs.argmax(dim=1)
+    agreement = float((greedy == target_actions).float().mean())
+    return {
+        "decisions": int(count),
+        "episodes_ended": int(demos["dones"].sum()),
+        "agreement": agreement,
+        "actor_loss": float(actor_loss),
+        "value_loss": float(value_loss),
+        "teacher_sweeps": float(np.mean(actions == int(demos["obs"]["objects"].shape[2]))),
+    }
