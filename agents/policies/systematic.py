@@ -56,28 +56,35 @@ def choose(
         counts: pushes so far per protoobject id.
         last_was_sweep: the previous decision was a sweep (or there was none yet).
     """
+    return equally_good(objects, ids, counts, last_was_sweep, config)[0]
+
+
+def equally_good(
+    objects: np.ndarray, ids: np.ndarray, counts: dict[int, int], last_was_sweep: bool, config: SystematicConfig
+) -> list[int]:
+    """The options the rule ranks first, `choose`'s first: the candidates with the fewest pushes (in the
+    order of their ids), or the sweep alone. The order among them (first attended first) only makes
+    the rule deterministic; any of them follows it (`imitation` clones the set)."""
     rows = np.asarray(objects, dtype=np.float64)
     ids = np.asarray(ids).reshape(-1)
     k = rows.shape[0]
     if ids.shape != (k,):
         raise ValueError(f"systematic: ids must have one entry per slot ({k},), got shape {ids.shape}")
-    best: tuple[int, int, int] | None = None  # (pushes, id, slot)
+    candidates: list[tuple[int, int, int]] = []  # (pushes, id, slot)
     for slot in range(k):
         j = int(ids[slot])
         valid, _, _, w, h, p_self, p_usable = rows[slot, :7]
         if j < 0 or valid < 0.5 or p_self >= config.max_self or p_usable > 0.5 or w * h >= config.max_area:
             continue
         n = counts.get(j, 0)
-        if n >= config.max_pushes:
-            continue
-        if best is None or (n, j) < best[:2]:
-            best = (n, j, slot)
-    if best is None:
-        return k
-    pushes, _, slot = best
-    if pushes > 0 and not last_was_sweep:  # a retry waits for a sweep
-        return k
-    return slot
+        if n < config.max_pushes:
+            candidates.append((n, j, slot))
+    if not candidates:
+        return [k]
+    fewest = min(n for n, _, _ in candidates)
+    if fewest > 0 and not last_was_sweep:  # a retry waits for a sweep
+        return [k]
+    return [slot for n, _, slot in sorted(candidates) if n == fewest]
 
 
 class SystematicReach(DrivenPolicy):

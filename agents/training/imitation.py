@@ -10,13 +10,15 @@ second push is worth it):
    `systematic.choose` read from the policy's own observation: the object table, and the pushes so far
    from ``pushed`` (``min(n, 3) / 3`` is exact for the rule's at most two pushes). Ties go to the lower
    slot where `SystematicReach` takes the lower protoobject id; a retry waits for a sweep, which the
-   teacher remembers per worker (the student does not see it: it learns the rule where it can).
-2. **Cloning.** The actor is fitted to the teacher's choices by cross-entropy, and the critic to the
-   demonstrations' discounted intrinsic returns (Monte Carlo, ``gamma`` of the run; the unfinished
-   episode at the end is cut, so its last returns are short), so that PPO's first advantages are not
-   those of a random critic:
+   teacher remembers per worker (the student does not observe it).
+2. **Cloning.** The rule ranks several options first when several candidates have had as few
+   pushes (`systematic.equally_good`); it plays the first attended, an order a slot-symmetric scorer
+   cannot see and that carries no meaning. So the actor is fitted to the set A_n of those options, by
+   the log of the probability it gives the set, and the critic to the demonstrations' discounted
+   intrinsic returns (Monte Carlo, ``gamma`` of the run; the unfinished episode at the end is cut, so
+   its last returns are short), so that PPO's first advantages are not those of a random critic:
 
-       L = -(1/N) sum_n log pi(a_n | o_n) + vf_coef * (1/N) sum_n (V(o_n) - G_n)^2,
+       L = -(1/N) sum_n log sum_{a in A_n} pi(a | o_n) + vf_coef * (1/N) sum_n (V(o_n) - G_n)^2,
        G_n = r_n + gamma * G_{n+1} (0 after an episode's end)
 
    for ``imitate_epochs`` passes of Adam (learning rate ``imitate_lr``, minibatches of the run's
@@ -33,14 +35,17 @@ from typing import Any
 
 import numpy as np
 from selfdisc_gym.agents.policies.controllers import PUSHED
-from selfdisc_gym.agents.policies.systematic import SystematicConfig, choose
+from selfdisc_gym.agents.policies.systematic import SystematicConfig, equally_good
 
 #: PushMemory's default cap: ``pushed`` is ``min(n, cap) / cap``.
 _PUSH_CAP = 3
 
 
-def teacher_choice(obs: dict[str, np.ndarray], last_was_sweep: bool, config: SystematicConfig | None = None) -> int:
-    """The ``systematic`` rule's option for one worker's policy observation (the module docstring, 1).
+def teacher_options(
+    obs: dict[str, np.ndarray], last_was_sweep: bool, config: SystematicConfig | None = None
+) -> list[int]:
+    """The options the ``systematic`` rule ranks first for one worker's policy observation (the module
+    docstring, 1), the teacher's own choice first.
 
     Raises:
         ValueError: the observation has no ``objects`` table or no ``pushed`` column.
@@ -56,7 +61,12 @@ def teacher_choice(obs: dict[str, np.ndarray], last_was_sweep: bool, config: Sys
     valid = rows[:, 0] >= 0.5
     ids = np.where(valid, np.arange(k), -1)
     counts = {slot: int(pushes[slot]) for slot in range(k) if valid[slot]}
-    return choose(rows, ids, counts, last_was_sweep, config or SystematicConfig())
+    return equally_good(rows, ids, counts, last_was_sweep, config or SystematicConfig())
+
+
+def teacher_choice(obs: dict[str, np.ndarray], last_was_sweep: bool, config: SystematicConfig | None = None) -> int:
+    """The option the teacher plays (the first of `teacher_options`)."""
+    return teacher_options(obs, last_was_sweep, config)[0]
 
 
 def discounted_returns(rewards: np.ndarray, dones: np.ndarray, gamma: float) -> np.ndarray:
@@ -79,11 +89,14 @@ def record_demonstrations(venv: Any, decisions: int) -> dict[str, Any]:
     obs = venv.reset()
     last_sweep = [True] * n
     observed: list[dict[str, np.ndarray]] = []
-    actions, rewards, dones = [], [], []
+    actions, rewards, dones, accepted = [], [], [], []
     for _ in range(steps):
-        chosen = np.array(
-            [teacher_choice({key: value[e] for key, value in obs.items()}, last_sweep[e]) for e in range(n)]
-        )
+        options = [teacher_options({key: value[e] for key, value in obs.items()}, last_sweep[e]) for e in range(n)]
+        chosen = np.array([first for first, *_ in options])
+        good = np.zeros((n, int(venv.action_space.n)), dtype=bool)
+        for e, equal in enumerate(options):
+            good[e, equal] = True
+        accepted.append(good)
         observed.append({key: np.array(value, copy=True) for key, value in obs.items()})
         obs, reward, done, _ = venv.step(chosen)
         k = int(observed[-1]["objects"].shape[1])
@@ -93,17 +106,17 @@ def record_demonstrations(venv: Any, decisions: int) -> dict[str, Any]:
         dones.append(np.asarray(done, dtype=np.float64))
     return {
         "obs": {key: np.stack([o[key] for o in observed]) for key in observed[0]},  # (T, E, ...)
-        "actions": np.stack(actions),  # (T, E)
+        "actions": np.stack(actions),  # (T, E) the teacher's choices
+        "accepted": np.stack(accepted),  # (T, E, K + 1) the options the rule ranks as high as its choice
         "rewards": np.stack(rewards),
         "dones": np.stack(dones),
     }
 
 
 def clone(model: Any, demos: dict[str, Any], epochs: int, lr: float, seed: int) -> dict[str, float]:
-    """Fit ``model.policy`` (an SB3 actor-critic) to ``demos`` (the module docstring, 2); return the share
-    of decisions whose greedy action is the teacher's (``agreement``; below 1 where the teacher breaks a
-    tie between like candidates by slot, which a slot-symmetric scorer cannot see, or retries after a
-    sweep it does not observe) and the last epoch's mean losses."""
+    """Fit ``model.policy`` (an SB3 actor-critic) to ``demos`` (the module docstring, 2); return how often
+    its greedy action is one the rule ranks first (``agreement``; it cannot be 1 where the rule retries
+    only after a sweep, which the policy does not observe) and the last epoch's mean losses."""
     import torch
     from stable_baselines3.common.utils import obs_as_tensor
 
@@ -112,14 +125,13 @@ def clone(model: Any, demos: dict[str, Any], epochs: int, lr: float, seed: int) 
     if not (np.isfinite(lr) and lr > 0):
         raise ValueError(f"imitate_lr must be a finite number > 0, got {lr}")
     policy = model.policy
-    gamma = float(model.gamma)
-    returns = discounted_returns(demos["rewards"], demos["dones"], gamma).reshape(-1)
+    returns = discounted_returns(demos["rewards"], demos["dones"], float(model.gamma)).reshape(-1)
     obs = {key: value.reshape((-1,) + value.shape[2:]) for key, value in demos["obs"].items()}
-    actions = demos["actions"].reshape(-1)
-    count = len(actions)
+    accepted = demos["accepted"].reshape((-1, demos["accepted"].shape[-1]))
+    count = len(accepted)
     tensors = obs_as_tensor(obs, policy.device)
     assert isinstance(tensors, dict)  # the reach options' observation is a Dict
-    target_actions = torch.as_tensor(actions, device=policy.device)
+    good = torch.as_tensor(accepted, device=policy.device)
     target_returns = torch.as_tensor(returns, dtype=torch.float32, device=policy.device)
     optimizer = torch.optim.Adam(policy.parameters(), lr=float(lr))
     generator = torch.Generator().manual_seed(int(seed))
@@ -132,9 +144,10 @@ def clone(model: Any, demos: dict[str, Any], epochs: int, lr: float, seed: int) 
         sums = np.zeros(2)
         for start in range(0, count, batch):
             idx = order[start : start + batch]
-            values, log_prob, _ = policy.evaluate_actions({k: v[idx] for k, v in tensors.items()}, target_actions[idx])
-            a_loss = -log_prob.mean()
-            v_loss = torch.mean((values.flatten() - target_returns[idx]) ** 2)
+            part = {k: v[idx] for k, v in tensors.items()}
+            log_p = policy.get_distribution(part).distribution.logits  # normalised log-probabilities
+            a_loss = -torch.logsumexp(log_p.masked_fill(~good[idx], -torch.inf), dim=1).mean()
+            v_loss = torch.mean((policy.predict_values(part).flatten() - target_returns[idx]) ** 2)
             loss = a_loss + vf_coef * v_loss
             optimizer.zero_grad()
             loss.backward()
@@ -144,12 +157,12 @@ def clone(model: Any, demos: dict[str, Any], epochs: int, lr: float, seed: int) 
     policy.set_training_mode(False)
     with torch.no_grad():
         greedy = policy.get_distribution(tensors).distribution.probs.argmax(dim=1)
-    agreement = float((greedy == target_actions).float().mean())
+    agreement = float(good[torch.arange(count), greedy].float().mean())
     return {
         "decisions": int(count),
         "episodes_ended": int(demos["dones"].sum()),
         "agreement": agreement,
         "actor_loss": float(actor_loss),
         "value_loss": float(value_loss),
-        "teacher_sweeps": float(np.mean(actions == int(demos["obs"]["objects"].shape[2]))),
+        "teacher_sweeps": float(np.mean(demos["actions"] == accepted.shape[-1] - 1)),
     }

@@ -10,7 +10,13 @@ import torch
 from gymnasium import spaces
 from selfdisc_gym.agents import checks
 from selfdisc_gym.agents.policies.systematic import SystematicConfig, choose
-from selfdisc_gym.agents.training.imitation import clone, discounted_returns, record_demonstrations, teacher_choice
+from selfdisc_gym.agents.training.imitation import (
+    clone,
+    discounted_returns,
+    record_demonstrations,
+    teacher_choice,
+    teacher_options,
+)
 from selfdisc_gym.agents.training.settings import TrainSettings, imitation
 
 K = 6
@@ -61,6 +67,14 @@ def test_teacher_agrees_with_the_systematic_rule_when_ids_follow_the_slots() -> 
         assert teacher_choice(obs, sweep) == expected
 
 
+def test_teacher_options_are_every_candidate_with_the_fewest_pushes_its_choice_first() -> None:
+    obs = _obs([_row(), _row(p_self=0.9), _row(), _row()], [1, 0, 0, 0])
+    assert teacher_options(obs, last_was_sweep=False) == [2, 3]
+    assert teacher_choice(obs, last_was_sweep=False) == 2
+    assert teacher_options(_obs([_row(), _row()], [1, 1]), last_was_sweep=False) == [K]
+    assert teacher_options(_obs([_row(), _row()], [1, 1]), last_was_sweep=True) == [0, 1]
+
+
 def test_teacher_needs_the_pushes_in_the_observation() -> None:
     with pytest.raises(ValueError, match="pushed.*policy-net slot"):
         teacher_choice({"objects": np.zeros((K, 8), np.float32)}, True)
@@ -90,8 +104,8 @@ class _SlotEnv(gym.Env):
         self.t = 0
 
     def _draw(self) -> dict[str, np.ndarray]:
-        # the teacher's choice is a function of what the slots hold: one candidate never pushed (or none,
-        # then a sweep), the others the arm, discovered, or pushed twice already
+        # which options the rule ranks first is a function of what the slots hold: candidates never pushed
+        # (or none, then the sweep), the others the arm, discovered, or pushed twice already
         n = int(self.rng.integers(1, K + 1))
         rows, pushes = [], []
         for _ in range(n):
@@ -99,10 +113,10 @@ class _SlotEnv(gym.Env):
             rows.append(_row(p_self=0.9 if kind == 0 else 0.1, p_usable=0.9 if kind == 1 else 0.2))
             rows[-1][1:3] = self.rng.random(2).tolist()
             pushes.append(2 if kind == 2 else 0)
-        if self.rng.random() < 0.8:
-            slot = int(self.rng.integers(0, n))
-            rows[slot][5:7] = [0.1, 0.2]
-            pushes[slot] = 0
+        if self.rng.random() < 0.8:  # one to three candidates never pushed: any of them follows the rule
+            for slot in self.rng.choice(n, size=min(n, int(self.rng.integers(1, 4))), replace=False):
+                rows[int(slot)][5:7] = [0.1, 0.2]
+                pushes[int(slot)] = 0
         obs = _obs(rows, pushes)
         obs["touching"] = np.zeros(1, np.float32)
         self.obs = obs
@@ -135,6 +149,10 @@ def test_demonstrations_hold_the_teachers_choices_and_cloning_learns_them() -> N
     model, venv = _model()
     demos = record_demonstrations(venv, 400)
     assert demos["actions"].shape == (200, 2) and demos["obs"]["objects"].shape == (200, 2, K, 8)
+    assert demos["accepted"].shape == (200, 2, K + 1)
+    assert (demos["accepted"].sum(axis=2) > 1).mean() > 0.3  # ties the student cannot break by slot
+    chosen = np.take_along_axis(demos["accepted"], demos["actions"][..., None], axis=2)
+    assert chosen.all()  # the teacher's own choice is always among the options
     assert demos["dones"].sum() == 2 * (200 // 10)
     before = clone(model, demos, epochs=1, lr=1e-3, seed=0)
     after = clone(model, demos, epochs=40, lr=1e-3, seed=0)
