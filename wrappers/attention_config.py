@@ -83,6 +83,9 @@ class AttentionConfig:
     refine_min_kept: float = 0.25  # a refined mask keeping less of its upsampled pixels keeps them all; chosen
     background_bin: bool = True  # pixels within mask_background_dist of a background colour: own class; chosen
     min_thickness: int = 2  # narrower segments (working pixels) are colour fringes along edges; chosen
+    fringe_reach: int = 2  # a segment with no inner pixel (none has its 4 neighbours in it) within this many
+    # working pixels of a kept segment that has one is taken for that object's fringe of mixed pixels and
+    # dropped (0: off); chosen on proc-val (segmentation.py, docs/METHOD.md)
     recall_frames: int = (
         150  # frames a forgotten protoobject is remembered to re-identify it (0: off); chosen, docs/RESULTS.md
     )
@@ -136,6 +139,7 @@ class AttentionConfig:
         "refine_min_kept": PROBABILITY,
         "background_bin": FLAG,
         "min_thickness": Int(0, 4096),
+        "fringe_reach": Int(0, 50),
         "recall_frames": FRAMES,
         "recall_beliefs": FLAG,
         "recall_dist": NON_NEGATIVE,

@@ -9,7 +9,9 @@ map are returned at full resolution by ``attention.py``):
    label boundary belong to none). Segments smaller than ``min_area_frac`` or larger than
    ``max_area_frac`` of the image, or touching more than ``max_borders`` image borders (table,
    floor), are background and dropped; so are the pieces of a static background (table, wall) the
-   arm cuts off (segments within ``background_colour_dist`` of a remembered background colour).
+   arm cuts off (segments within ``background_colour_dist`` of a remembered background colour). A
+   segment without an inner pixel next to a kept one with inner pixels is taken for that object's
+   fringe of mixed pixels and dropped (``fringe_reach``).
 2. **Saliency** of each segment: a weighted sum of colour contrast (chroma distance to the image
    mean), intensity contrast (lightness distance to the image mean), colour bias (similarity to
    reference colours, or chroma when none are given) and optical flow (mean frame-difference motion
@@ -180,6 +182,7 @@ class Segmentation:
         )
         wide = ((borders >= 3) | (area > c.max_area_frac * total)) & (static_frac > 0.9)
         keep &= ~self._background(mean_lab, area, wide, total)
+        keep &= ~self._fringes(labels, n, keep)
         seg_motion = np.bincount(flat, weights=motion.ravel().astype(np.float64), minlength=n) / safe_area
         static = self._static_saliency(mean_lab, area, total)
         seg_ids = np.flatnonzero(keep)
@@ -219,6 +222,31 @@ class Segmentation:
         keep &= np.minimum(stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_HEIGHT]) >= c.min_thickness
         keep[0] = False
         return keep, borders
+
+    def _fringes(self, labels: np.ndarray, n: int, keep: np.ndarray) -> np.ndarray:
+        """(n,) bool: kept segments that are taken for another kept segment's fringe. Along an object's
+        outline the camera mixes its colour with the table's; the mixed pixels fall in a third colour bin
+        and form a segment one or two pixels wide around the object, which moves when it is pushed (and
+        reads displaced on the table). Such a segment has no inner pixel (none whose four neighbours all
+        carry its label) and lies within ``fringe_reach`` of a kept segment that has one. A thin segment
+        alone (a grey object's shaded side, whose top is dropped as the arm's colour) is kept; a thin
+        sliver of another object right beside one is lost with the fringes (docs/METHOD.md)."""
+        reach = self.config.fringe_reach
+        out = np.zeros(n, dtype=bool)
+        if reach <= 0 or n < 2:
+            return out
+        core = labels[1:-1, 1:-1]
+        inner = (core == labels[:-2, 1:-1]) & (core == labels[2:, 1:-1]) & (core == labels[1:-1, :-2])
+        inner &= core == labels[1:-1, 2:]
+        thick = np.bincount(core[inner], minlength=n) > 0
+        thin = keep & ~thick
+        thin[0] = False
+        solid = keep & thick
+        if not thin.any() or not solid.any():
+            return out
+        kernel = np.ones((2 * reach + 1, 2 * reach + 1), np.uint8)
+        near = cv2.dilate(solid[labels].view(np.uint8), kernel).view(bool)
+        return thin & (np.bincount(labels[near], minlength=n) > 0)
 
     @staticmethod
     def _mean_lab(sm: np.ndarray, flat: np.ndarray, n: int, safe_area: np.ndarray) -> np.ndarray:

@@ -78,3 +78,39 @@ def test_motion_table_matches_float32_ramp() -> None:
     got = seg._motion(b)
     assert got.dtype == np.float32 and 0 < (got > 0).mean() < 1
     np.testing.assert_array_equal(got, want)
+
+
+TABLE, SQUARE, MIX = (150, 120, 90), (0, 200, 0), (75, 160, 45)  # MIX: half the square's, half the table's
+
+
+def _square_with_strip(square: bool = True, strip_rows: int = 3, strip: tuple[int, int, int] = MIX) -> np.ndarray:
+    """A tan table (it touches every border: background), a green square and a strip a few pixels tall
+    along its lower edge, drawn at the working size (60x80, no resizing); the three colours fall in
+    three colour bins."""
+    img = np.full((60, 80, 3), TABLE, np.uint8)
+    if square:
+        img[20:32, 30:42] = SQUARE
+    img[32 : 32 + strip_rows, 30:42] = strip
+    return img
+
+
+def _strip_kept(image: np.ndarray, rows: int = 3, **config: int) -> tuple[bool, bool]:
+    from selfdisc_gym.wrappers.attention_config import AttentionConfig
+
+    seg = Segmentation((60, 80), AttentionConfig(blur=1, **config))
+    segs = seg.update(image)
+    kept = set(segs.ids.tolist())
+    strip, square = int(segs.labels[34, 35]), int(segs.labels[25, 35])
+    assert strip > 0 and segs.stats[strip, cv2.CC_STAT_HEIGHT] == rows - 1  # its first row is the colour edge
+    return strip in kept, square > 0 and square in kept
+
+
+def test_a_thin_segment_along_an_objects_edge_is_taken_for_its_fringe_and_dropped() -> None:
+    """A strip with no inner pixel beside a kept segment with inner pixels is taken for the object's fringe
+    of mixed pixels (proc-val-7: a pushed pink truck's outline read displaced on the table); a strip
+    thick enough to have inner pixels is an object beside it, a thin one alone is kept too; with
+    fringe_reach 0 nothing is dropped."""
+    assert _strip_kept(_square_with_strip()) == (False, True)
+    assert _strip_kept(_square_with_strip(), fringe_reach=0) == (True, True)
+    assert _strip_kept(_square_with_strip(strip_rows=5), rows=5) == (True, True)
+    assert _strip_kept(_square_with_strip(square=False))[0] is True
