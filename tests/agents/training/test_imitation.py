@@ -196,3 +196,26 @@ def test_settings_need_the_slot_scorer_and_check_the_cloning_numbers() -> None:
     ):
         with pytest.raises(ValueError, match=option):
             checks.train_settings(TrainSettings(**{field: value}), scenes=False)
+
+
+@pytest.mark.slow
+def test_selfdisc_train_clones_systematic_on_the_real_env_and_evaluates_the_clone_first(tmp_path) -> None:
+    """`selfdisc train --imitate systematic` on SelfDiscover-v0 (two workers, proc-train scenes): the
+    demonstrations are recorded, the clone is evaluated before the first PPO update, and the summary
+    records the cloning."""
+    import json
+
+    from selfdisc_gym.agents.cli import main
+
+    out = tmp_path / "bc"
+    args = ["train", "--policy-net", "slot", "--imitate", "systematic", "--imitate-decisions", "8"]
+    args += ["--imitate-epochs", "2", "--timesteps", "16", "--out", str(out), "--episode-steps", "200"]
+    args += ["--eval-scenes", "proc-val-0", "--eval-steps", "40", "--eval-freq", "16", "--no-progress"]
+    args += ["--hp", "n_steps=8", "--hp", "batch_size=8", "--hp", "n_epochs=1"]
+    assert main(args) == 0
+    cloned = json.loads((out / "imitation.json").read_text())
+    assert cloned["decisions"] == 8 and cloned["teacher"] == "systematic"
+    assert 0.0 <= cloned["agreement"] <= 1.0 and np.isfinite(cloned["actor_loss"])
+    history = json.loads((out / "eval" / "evaluations.json").read_text())
+    assert [h["summary"]["timesteps"] for h in history] == [0, 16]
+    assert json.loads((out / "train.json").read_text())["imitation"] == cloned
