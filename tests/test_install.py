@@ -81,6 +81,7 @@ def test_wheel_metadata_has_the_core_and_the_extras(wheel: Path) -> None:
     torch_extras = {r.split("extra ==")[1].strip(" '\"") for r in requires if r.startswith("torch")}
     assert torch_extras == {"train"}  # torch comes only with [train] (and what includes it)
     assert "selfdisc_gym/agents/models/ppo_reach_seed1.zip" in names
+    assert "selfdisc_gym/agents/models/slot_clone_seed0.zip" in names
     assert "selfdisc_gym/assets/humanoid_left_arm.urdf" in names
     assert meta.get_all("Classifier")
 
@@ -116,6 +117,7 @@ SDIST_MUST_HOLD = (
     "tests/conftest.py",
     "tests/env/data/named_scenes.json",
     "agents/models/ppo_reach_seed1.zip",
+    "agents/models/slot_clone_seed0.zip",
     "selfdisc_gym/assets/humanoid_left_arm.urdf",
     "Makefile",
     "CHANGELOG.md",

@@ -8,7 +8,9 @@ reads them unchanged). ``spec`` is ``"naive"`` (the paper's preprogrammed non-go
 scripted rule: push every attended protoobject not yet pushed, then sweep; ``systematic.py``), ``"oracle"``
 (every object pushed, a movable one until it moved, read from the ground truth the evaluation hands it: ``oracle.py``, the upper
 bound of exploration), the name of a shipped model
-(``"ppo-reach"``, the file ``agents/models/ppo_reach_seed1.zip``, read through package resources), or the
+(``"ppo-reach"``, the file ``agents/models/ppo_reach_seed1.zip``: the MLP of version 0.1; ``"slot-clone"``,
+``agents/models/slot_clone_seed0.zip``: the slot scorer cloned from ``systematic``, version 0.4's choice on
+proc-val, docs/TRAINING.md; read through package resources), or the
 path of a model saved by ``selfdisc train``, which ``learned.load_policy`` loads.
 """
 
@@ -27,7 +29,7 @@ Policy = Callable[[Any], np.ndarray]
 #: names accepted besides a model
 BUILTIN = ("naive", "random", "random-reach", "oracle", "systematic")
 #: shipped models by name -> file in the package's ``models/`` folder
-SHIPPED = {"ppo-reach": "ppo_reach_seed1.zip"}
+SHIPPED = {"ppo-reach": "ppo_reach_seed1.zip", "slot-clone": "slot_clone_seed0.zip"}
 #: where the shipped model lived before 0.2.0 (still accepted, with a DeprecationWarning)
 LEGACY_PATHS = {"agents/policies/ppo_reach_seed1.zip": "ppo-reach"}
 

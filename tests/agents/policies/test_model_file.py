@@ -20,6 +20,7 @@ import pytest
 import torch
 from selfdisc_gym.agents import cli
 from selfdisc_gym.agents.evaluation.evaluate import make_env
+from selfdisc_gym.agents.policies import SHIPPED as SHIPPED_NAMES
 from selfdisc_gym.agents.policies import make_policy, shipped_model
 from selfdisc_gym.agents.policies.learned import load_policy
 from selfdisc_gym.agents.policies.model_file import class_reference, read_model_file
@@ -89,12 +90,14 @@ def test_eval_and_demo_run_nothing(tmp_path: Path) -> None:
     assert not marker.exists()
 
 
-def test_shipped_model_acts_as_sb3_load_did(env: Any) -> None:
+@pytest.mark.parametrize("name", sorted(SHIPPED_NAMES))
+def test_shipped_model_acts_as_sb3_load_did(env: Any, name: str) -> None:
     """Same spaces as the pickled ones and the same action distribution on 300 observations."""
     from stable_baselines3 import PPO
 
-    new = load_policy(SHIPPED, env)
-    old = PPO.load(SHIPPED, device="cpu")  # the shipped file is ours: the reference loader
+    path = Path(shipped_model(name))
+    new = load_policy(path, env)
+    old = PPO.load(path, device="cpu")  # the shipped files are ours: the reference loader
     assert new.model.observation_space == old.observation_space
     assert new.model.action_space == old.action_space
     naive = make_policy("naive", env, 3)
@@ -102,7 +105,8 @@ def test_shipped_model_acts_as_sb3_load_did(env: Any) -> None:
     obs, _ = env.reset(seed=3, options={"scene": "paper-4"})
     same = 0
     for i in range(300):
-        po = new.observation.observation(obs) if i % 2 == 0 else new.model.observation_space.sample()
+        seen = new.driver.observe(obs)  # with the policy's pushes (``pushed``) when it observes them
+        po = new.observation.observation(seen) if i % 2 == 0 else new.model.observation_space.sample()
         a_new, _ = new.model.predict(po, deterministic=True)
         a_old, _ = old.predict(po, deterministic=True)
         with torch.no_grad():
