@@ -32,6 +32,8 @@ from gymnasium import spaces
 
 #: The observation key a driver with a `PushMemory` adds: each slot's protoobject's pushes so far.
 PUSHED = "pushed"
+#: PushMemory's default cap: ``pushed`` is ``min(n, PUSH_CAP) / PUSH_CAP``.
+PUSH_CAP = 3
 
 
 @runtime_checkable
@@ -162,7 +164,7 @@ class PushMemory:
     `SelfPerception.protoobject_ids` (kept through occlusions by re-identification).
     """
 
-    def __init__(self, cap: int = 3) -> None:
+    def __init__(self, cap: int = PUSH_CAP) -> None:
         if cap < 1:
             raise ValueError(f"PushMemory: cap must be >= 1, got {cap}")
         self.cap = int(cap)

@@ -6,8 +6,9 @@ instead, and lets the intrinsic reward improve on it (which slots to skip, when 
 second push is worth it):
 
 1. **Demonstrations.** The training workers (the same `SubprocVecEnv`, the same proc-train scenes) are
-   stepped for ``imitate_decisions`` decisions with the teacher's choices. The teacher is
-   `systematic.choose` read from the policy's own observation: the object table, and the pushes so far
+   stepped for ``imitate_decisions`` decisions with the teacher's choices. The teacher is the
+   ``systematic`` rule (`systematic.equally_good`, whose first option `choose` plays) read from the
+   policy's own observation: the object table, and the pushes so far
    from ``pushed`` (``min(n, 3) / 3`` is exact for the rule's at most two pushes). Ties go to the lower
    slot where `SystematicReach` takes the lower protoobject id; a retry waits for a sweep, which the
    teacher remembers per worker (the student does not observe it).
@@ -34,11 +35,8 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from selfdisc_gym.agents.policies.controllers import PUSHED
+from selfdisc_gym.agents.policies.controllers import PUSH_CAP, PUSHED
 from selfdisc_gym.agents.policies.systematic import SystematicConfig, equally_good
-
-#: PushMemory's default cap: ``pushed`` is ``min(n, cap) / cap``.
-_PUSH_CAP = 3
 
 
 def teacher_options(
@@ -57,7 +55,7 @@ def teacher_options(
         )
     rows = np.asarray(obs["objects"], dtype=np.float64)
     k = rows.shape[0]
-    pushes = np.rint(np.asarray(obs[PUSHED], dtype=np.float64).reshape(-1) * _PUSH_CAP).astype(int)
+    pushes = np.rint(np.asarray(obs[PUSHED], dtype=np.float64).reshape(-1) * PUSH_CAP).astype(int)
     valid = rows[:, 0] >= 0.5
     ids = np.where(valid, np.arange(k), -1)
     counts = {slot: int(pushes[slot]) for slot in range(k) if valid[slot]}
@@ -87,20 +85,20 @@ def record_demonstrations(venv: Any, decisions: int) -> dict[str, Any]:
     n = int(venv.num_envs)
     steps = -(-int(decisions) // n)
     obs = venv.reset()
+    sweep = int(venv.action_space.n) - 1  # the option after the K slots
     last_sweep = [True] * n
     observed: list[dict[str, np.ndarray]] = []
     actions, rewards, dones, accepted = [], [], [], []
     for _ in range(steps):
         options = [teacher_options({key: value[e] for key, value in obs.items()}, last_sweep[e]) for e in range(n)]
         chosen = np.array([first for first, *_ in options])
-        good = np.zeros((n, int(venv.action_space.n)), dtype=bool)
+        good = np.zeros((n, sweep + 1), dtype=bool)
         for e, equal in enumerate(options):
             good[e, equal] = True
         accepted.append(good)
         observed.append({key: np.array(value, copy=True) for key, value in obs.items()})
         obs, reward, done, _ = venv.step(chosen)
-        k = int(observed[-1]["objects"].shape[1])
-        last_sweep = [bool(done[e]) or int(chosen[e]) == k for e in range(n)]
+        last_sweep = [bool(done[e]) or int(chosen[e]) == sweep for e in range(n)]
         actions.append(chosen)
         rewards.append(np.asarray(reward, dtype=np.float64))
         dones.append(np.asarray(done, dtype=np.float64))

@@ -42,7 +42,7 @@ REWARD_TERMS = ("new_knowledge", "certain_bonus", "push_novelty")
 #: Default weights of the terms (``--reward-weights`` overrides them); the others keep RewardConfig's.
 REWARD_WEIGHTS = {"push_novelty": 0.2}
 
-#: Scripted policies ``--imitate`` can clone (training/imitation.py's TEACHERS).
+#: Scripted policies ``--imitate`` can clone (training/imitation.py).
 IMITATION_TEACHERS = ("systematic",)
 
 #: Hyperparameters per algorithm (SB3 keyword arguments); ``--hp key=value`` overrides them.
