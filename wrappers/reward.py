@@ -34,7 +34,11 @@ perception does not see what the policy chose):
 * ``push_novelty``: a count-based novelty over protoobject ids, paid when a decision pushes the
   protoobject j in its slot (an empty slot or a sweep pays nothing),
 
-      r = 1 / sqrt(1 + n(j))      n(j): the episode's earlier pushes of id j
+      r = 1 / sqrt(1 + n(j))  if P(U_j) <= 1/2 at the decision, else 0
+                                  n(j): the episode's earlier pushes of id j
+
+  A push of what is already believed usable teaches nothing new about what is usable, so it pays
+  nothing (0.4 paid it, and PPO learned to push discovered objects: docs/TRAINING.md).
 
 The intrinsic reward is r = sum_term weight_term * r_term over the enabled terms. With
 ``clip_negative`` the information terms count only gains (entropy drops), not losses.
@@ -107,8 +111,9 @@ def usable_knowledge(p: np.ndarray | float) -> np.ndarray:
 class PushNovelty:
     """The ``push_novelty`` term: 1 / sqrt(1 + n(j)) for a push of protoobject id j pushed n(j) times before.
 
-    The counts are per episode (`reset`); ``__call__(j)`` records the push and returns its term, 0 for
-    ``j < 0`` (an empty slot, a sweep).
+    The counts are per episode (`reset`); ``__call__(j, usable)`` records the push and returns its term:
+    0 for ``j < 0`` (an empty slot, a sweep) and for a protoobject already believed usable (``usable``:
+    its P(usable) > 1/2 when the decision was taken).
     """
 
     def __init__(self) -> None:
@@ -117,13 +122,13 @@ class PushNovelty:
     def reset(self) -> None:
         self.counts = {}
 
-    def __call__(self, protoobject_id: int) -> float:
+    def __call__(self, protoobject_id: int, usable: bool = False) -> float:
         j = int(protoobject_id)
         if j < 0:
             return 0.0
         n = self.counts.get(j, 0)
         self.counts[j] = n + 1
-        return float(1.0 / np.sqrt(1.0 + n))
+        return 0.0 if usable else float(1.0 / np.sqrt(1.0 + n))
 
 
 class IntrinsicReward:

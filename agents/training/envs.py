@@ -38,6 +38,8 @@ from selfdisc_gym.wrappers.reward import PushNovelty
 SUMMED_INFO_KEYS = ("intrinsic_reward",)
 #: Info keys holding a dict of per-frame reward terms, summed term by term.
 SUMMED_TERM_KEYS = ("intrinsic_terms", "reward_terms")
+#: P(usable)'s column in SelfPerception's object rows [valid, cx, cy, w, h, p_self, p_usable, p_moving].
+P_USABLE_COLUMN = 6
 
 
 class RewardParts:
@@ -77,7 +79,8 @@ class ControllerAction(gym.Wrapper):
     protoobject's pushes so far (`PushMemory`, by `SelfPerception.protoobject_ids`), and ``info``
     says which protoobject the decision pushed (``push_target``, -1 for an empty slot or a sweep).
     With ``novelty_weight`` w > 0 (it needs ``remember_pushes``) each decision also earns
-    w * ``push_novelty`` (``wrappers/reward.py``: 1 / sqrt(1 + earlier pushes of the target's id)),
+    w * ``push_novelty`` (``wrappers/reward.py``: 1 / sqrt(1 + earlier pushes of the target's id), 0 for
+    a target already believed usable),
     added to the reward, to ``info["intrinsic_reward"]`` and to ``info["reward_terms"]``.
     """
 
@@ -119,12 +122,13 @@ class ControllerAction(gym.Wrapper):
         if self._obs is None:
             raise ValueError("ControllerAction: step() before reset()")
         obs = self._obs
-        target = -1
+        target, usable = -1, False
         started = self.driver.begin(action, obs)
         if self.driver.ids is not None:
             ids = np.asarray(self.driver.ids())
             if isinstance(started, (int, np.integer)) and 0 <= int(started) < len(ids):
                 target = int(ids[int(started)])
+                usable = bool(np.asarray(obs["objects"])[int(started), P_USABLE_COLUMN] > 0.5)
         parts, frames = RewardParts(), 0
         while True:
             obs, reward, terminated, truncated, info = self.env.step(self.driver.act(obs))
@@ -138,7 +142,7 @@ class ControllerAction(gym.Wrapper):
         total = parts.total
         if self.driver.ids is not None:
             info["push_target"] = target
-            novelty = self.novelty(target)
+            novelty = self.novelty(target, usable)
             terms = dict(info.get("reward_terms") or {})
             terms["push_novelty"] = novelty
             info["reward_terms"] = terms

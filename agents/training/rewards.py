@@ -21,16 +21,22 @@ def reward_term_names() -> tuple[str, ...]:
     return tuple(IntrinsicReward.TERMS)
 
 
-def apply_reward_overrides(config: Any, terms: Iterable[str] | None, weights: Mapping[str, float]) -> Any:
+def apply_reward_overrides(
+    config: Any,
+    terms: Iterable[str] | None,
+    weights: Mapping[str, float],
+    thresholds: Iterable[float] | None = None,
+) -> Any:
     """``config`` with ``reward`` switched to exactly ``terms`` (None: unchanged) and re-weighted.
 
     Args:
         config: a `PerceptionConfig`.
         terms: names of the terms to switch on; every other term is switched off. None keeps the switches.
         weights: term name -> weight (``w_<name>``).
+        thresholds: ``certain_bonus``'s P(usable) levels (``certain_thresholds``); None keeps them.
 
     Raises:
-        ValueError: an unknown term name, or a weight that is not a finite number.
+        ValueError: an unknown term name, a weight that is not a finite number, or a threshold outside (0, 1).
     """
     known = reward_term_names()
     changes: dict[str, Any] = {}
@@ -47,6 +53,11 @@ def apply_reward_overrides(config: Any, terms: Iterable[str] | None, weights: Ma
         if weight != weight or weight in (float("inf"), float("-inf")):
             raise ValueError(f"reward weight for {name!r} must be finite, got {weight}")
         changes[f"w_{name}"] = weight
+    if thresholds is not None:
+        levels = tuple(float(t) for t in thresholds)
+        if not levels or not all(0.0 < t < 1.0 for t in levels):
+            raise ValueError(f"reward thresholds: expected P(usable) levels in (0, 1), got {list(levels)}")
+        changes["certain_thresholds"] = levels
     return dataclasses.replace(config, reward=dataclasses.replace(config.reward, **changes))
 
 

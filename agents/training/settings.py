@@ -175,6 +175,13 @@ class TrainSettings:
         parse=float_pairs,
         show=lambda v: ",".join(f"{k}={w}" for k, w in v),
     )
+    reward_thresholds: tuple[float, ...] | None = option(
+        None,
+        "P(usable) levels at which certain_bonus pays once per protoobject, comma-separated "
+        "(0.5: only the discovery itself); default: RewardConfig's (0.5, 0.9)",
+        parse=lambda text: None if text.strip() == "default" else tuple(float(t) for t in names(text)),
+        show=lambda v: "default" if v is None else ",".join(str(t) for t in v),
+    )
     hyperparams: tuple[tuple[str, Any], ...] = option(
         (),
         "hyperparameter override name=value (a Python literal) of HYPERPARAMS[algo]; repeat for several",
@@ -228,11 +235,12 @@ def perception_config(settings: TrainSettings) -> Any:
             raise ValueError(f"reward terms {unknown} unknown; expected some of {list(known)}")
         terms = tuple(t for t in settings.reward_terms if t not in DECISION_TERMS)
     weights = {k: w for k, w in settings.reward_weights if k not in DECISION_TERMS}
-    if terms is None and not weights:
+    thresholds = None if settings.reward == "rnd" else settings.reward_thresholds
+    if terms is None and not weights and thresholds is None:
         return None
     from selfdisc_gym.wrappers import PerceptionConfig
 
-    return apply_reward_overrides(PerceptionConfig(), terms, weights)
+    return apply_reward_overrides(PerceptionConfig(), terms, weights, thresholds)
 
 
 def novelty_weight(settings: TrainSettings) -> float:

@@ -101,6 +101,13 @@ def test_push_novelty_decays_with_the_pushes_of_the_same_id_and_resets() -> None
     assert novelty(3) == 1.0
 
 
+def test_push_novelty_pays_nothing_for_a_protoobject_already_believed_usable() -> None:
+    novelty = PushNovelty()
+    assert novelty(7, usable=True) == 0.0  # a discovered object: nothing new to learn by pushing it
+    assert novelty.counts == {7: 1}  # but the push is counted
+    assert novelty(7) == pytest.approx(1 / np.sqrt(2))  # its belief fell back: a second push
+
+
 def test_new_knowledge_weight_is_validated() -> None:
     with pytest.raises(ValueError, match="w_new_knowledge"):
         RewardConfig(w_new_knowledge=float("nan"))

@@ -118,6 +118,48 @@ def test_push_novelty_pays_one_over_sqrt_of_earlier_pushes_of_the_target_id() ->
         ControllerAction(_WithIds(SyntheticPerceptionEnv()), _Pushes(), True, novelty_weight=-1.0)
 
 
+class _UsableSlot(gym.Wrapper):
+    """Slot 1's protoobject (id 6) is believed usable: P(usable) = 0.8 in its object row."""
+
+    protoobject_ids = np.array([5, 6, -1, -1, -1, -1])
+
+    def _mark(self, obs: dict) -> dict:
+        objects = np.array(obs["objects"], copy=True)
+        objects[1, 6] = 0.8
+        return {**obs, "objects": objects}
+
+    def reset(self, **kwargs):  # type: ignore[no-untyped-def]
+        obs, info = self.env.reset(**kwargs)
+        return self._mark(obs), info
+
+    def step(self, action):  # type: ignore[no-untyped-def]
+        obs, *rest = self.env.step(action)
+        return (self._mark(obs), *rest)
+
+
+def test_push_novelty_pays_nothing_for_pushing_a_protoobject_believed_usable() -> None:
+    env = ControllerAction(_UsableSlot(SyntheticPerceptionEnv()), _Pushes(), remember_pushes=True, novelty_weight=0.5)
+    env.reset(seed=0)
+    infos = [env.step(a) for a in (1, 0, 1)]
+    assert [info["reward_terms"]["push_novelty"] for *_, info in infos] == pytest.approx([0.0, 1.0, 0.0])
+    assert [info["push_target"] for *_, info in infos] == [6, 5, 6]
+
+
+def test_reward_thresholds_set_the_certain_bonus_levels_and_are_checked() -> None:
+    assert perception_config(TrainSettings(reward_thresholds=(0.5,))).reward.certain_thresholds == (0.5,)
+    assert perception_config(TrainSettings()).reward.certain_thresholds == (0.5, 0.9)  # RewardConfig's
+    import argparse
+
+    from selfdisc_gym.agents.cli.train import add_arguments, settings_from_args
+
+    parser = argparse.ArgumentParser()
+    add_arguments(parser)
+    assert settings_from_args(parser.parse_args(["--reward-thresholds", "0.5,0.8"])).reward_thresholds == (0.5, 0.8)
+    assert settings_from_args(parser.parse_args([])).reward_thresholds is None
+    with pytest.raises(ValueError, match="reward thresholds"):
+        perception_config(TrainSettings(reward_thresholds=(1.5,)))
+
+
 def test_rnd_pays_less_for_an_observation_seen_often_than_for_a_new_one() -> None:
     rnd = RND(8, seed=0)
     rng = np.random.default_rng(0)
