@@ -92,3 +92,7 @@ def train_settings(settings: Any, scenes: bool = True) -> None:
         raise ValueError(f"--imitate-lr: expected a number > 0, got {settings.imitate_lr!r}")
     for name, weight in settings.reward_weights:
         finite(weight, f"--reward-weights {name}")
+    for level in settings.reward_thresholds or ():
+        finite(level, "--reward-thresholds")
+        if not 0 < level < 1:
+            raise ValueError(f"--reward-thresholds: expected P(usable) levels in (0, 1), got {level!r}")

@@ -17,7 +17,9 @@
 #   SceneSampler            a training scene per episode from the proc-train suite (TrainSettings'
 #                           suite; scenes: more scenes beside it); never proc-val, proc-test or paper-N
 #   SelfPerception          the default perception with the chosen intrinsic reward terms
-#                           (reward_terms: new knowledge only, wrappers/reward.py; docs/TRAINING.md)
+#                           (reward_terms: discoveries only, certain_bonus at P(usable) = 1/2 and the
+#                           novelty of pushing what is not yet believed usable; wrappers/reward.py,
+#                           docs/TRAINING.md)
 #   DiscoveryLog            ground-truth discovery into info for logs only (never reward or observation)
 #   ControllerAction        reach options: the policy picks a working-memory protoobject to push, or a
 #                           sweep; a fixed controller plays the whole option (one decision = one push,
@@ -30,7 +32,7 @@ SelfDiscoverReach-v0:
   env_kwargs:
     episode_steps: 450
     scenes: []
-    reward_terms: ["new_knowledge", "certain_bonus", "push_novelty"]
+    reward_terms: ["certain_bonus", "push_novelty"]
     action: "reach"
   n_envs: 2
   n_timesteps: !!float 2e3

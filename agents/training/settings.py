@@ -8,9 +8,9 @@ The split (``selfdisc_gym/procedural.py``): training draws its scenes from the `
 runs on ``proc-val`` scenes; ``proc-test`` and the paper scenes are never used here.
 
 The reward (``--reward``): ``belief`` is the perception's intrinsic reward with the terms of
-``--reward-terms`` (``wrappers/reward.py``; default: only new knowledge, ``new_knowledge`` +
-``certain_bonus``, and the count-based ``push_novelty`` that the training env computes from the
-decisions), ``rnd`` the prediction error of random network distillation on the policy's observation
+``--reward-terms`` (``wrappers/reward.py``; default: only discoveries, ``certain_bonus`` at
+P(usable) = 1/2 (``--reward-thresholds``), and the count-based ``push_novelty`` of pushing what is
+not yet believed usable, which the training env computes from the decisions), ``rnd`` the prediction error of random network distillation on the policy's observation
 (``training/curiosity.py``), with every perception term off.
 """
 
@@ -37,8 +37,13 @@ EVAL_SEEDS = (1000,)
 REWARDS = ("belief", "rnd")
 #: Reward terms computed by the training env from the decisions, not by the perception (``ControllerAction``).
 DECISION_TERMS = ("push_novelty",)
-#: Default reward terms: knowledge a protoobject never had, and novelty of the pushed protoobject's id.
-REWARD_TERMS = ("new_knowledge", "certain_bonus", "push_novelty")
+#: Default reward terms: a protoobject id believed usable for the first time (certain_bonus at
+#: REWARD_THRESHOLDS), and the novelty of pushing a protoobject not yet believed usable. Until 0.4 the
+#: default also paid new_knowledge and certain_bonus at 0.9, certainty gained beyond the discovery,
+#: and PPO learned to push what was already discovered (docs/TRAINING.md).
+REWARD_TERMS = ("certain_bonus", "push_novelty")
+#: Default P(usable) levels of certain_bonus: the discovery itself (P(usable) > 1/2) only.
+REWARD_THRESHOLDS = (0.5,)
 #: Default weights of the terms (``--reward-weights`` overrides them); the others keep RewardConfig's.
 REWARD_WEIGHTS = {"push_novelty": 0.2}
 
@@ -176,9 +181,9 @@ class TrainSettings:
         show=lambda v: ",".join(f"{k}={w}" for k, w in v),
     )
     reward_thresholds: tuple[float, ...] | None = option(
-        None,
+        REWARD_THRESHOLDS,
         "P(usable) levels at which certain_bonus pays once per protoobject, comma-separated "
-        "(0.5: only the discovery itself); default: RewardConfig's (0.5, 0.9)",
+        "(0.5: only the discovery itself), or 'default' for RewardConfig's (0.5, 0.9)",
         parse=lambda text: None if text.strip() == "default" else tuple(float(t) for t in names(text)),
         show=lambda v: "default" if v is None else ",".join(str(t) for t in v),
     )

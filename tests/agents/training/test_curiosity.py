@@ -54,10 +54,10 @@ def test_suite_and_reward_options_parse_and_reject() -> None:
             parser.parse_args(bad)
 
 
-def test_belief_reward_switches_the_new_knowledge_terms_and_rnd_switches_every_term_off() -> None:
+def test_belief_reward_pays_discoveries_only_and_rnd_switches_every_term_off() -> None:
     belief = perception_config(TrainSettings()).reward
-    assert (belief.use_new_knowledge, belief.use_certain_bonus) == (True, True)
-    assert not (belief.use_usable_info or belief.use_self_info or belief.use_touch_novelty)
+    assert belief.use_certain_bonus and belief.certain_thresholds == (0.5,)  # P(usable) crossing 1/2, once per id
+    assert not (belief.use_usable_info or belief.use_self_info or belief.use_touch_novelty or belief.use_new_knowledge)
     assert novelty_weight(TrainSettings()) == 0.2
     assert novelty_weight(TrainSettings(reward_weights=(("push_novelty", 0.5),))) == 0.5
     rnd = perception_config(TrainSettings(reward="rnd")).reward
@@ -146,8 +146,8 @@ def test_push_novelty_pays_nothing_for_pushing_a_protoobject_believed_usable() -
 
 
 def test_reward_thresholds_set_the_certain_bonus_levels_and_are_checked() -> None:
-    assert perception_config(TrainSettings(reward_thresholds=(0.5,))).reward.certain_thresholds == (0.5,)
-    assert perception_config(TrainSettings()).reward.certain_thresholds == (0.5, 0.9)  # RewardConfig's
+    assert perception_config(TrainSettings(reward_thresholds=(0.5, 0.7))).reward.certain_thresholds == (0.5, 0.7)
+    assert perception_config(TrainSettings(reward_thresholds=None)).reward.certain_thresholds == (0.5, 0.9)
     import argparse
 
     from selfdisc_gym.agents.cli.train import add_arguments, settings_from_args
@@ -155,9 +155,15 @@ def test_reward_thresholds_set_the_certain_bonus_levels_and_are_checked() -> Non
     parser = argparse.ArgumentParser()
     add_arguments(parser)
     assert settings_from_args(parser.parse_args(["--reward-thresholds", "0.5,0.8"])).reward_thresholds == (0.5, 0.8)
-    assert settings_from_args(parser.parse_args([])).reward_thresholds is None
+    assert settings_from_args(parser.parse_args([])).reward_thresholds == (0.5,)
+    assert settings_from_args(parser.parse_args(["--reward-thresholds", "default"])).reward_thresholds is None
     with pytest.raises(ValueError, match="reward thresholds"):
         perception_config(TrainSettings(reward_thresholds=(1.5,)))
+    from selfdisc_gym.agents import checks
+
+    for bad in ((0.0,), (0.5, float("nan"))):
+        with pytest.raises(ValueError, match="--reward-thresholds"):
+            checks.train_settings(TrainSettings(reward_thresholds=bad), scenes=False)
 
 
 def test_rnd_pays_less_for_an_observation_seen_often_than_for_a_new_one() -> None:
