@@ -4,7 +4,8 @@
 
 * **Association.** Each slot is associated with the segment that best matches it by box overlap,
   centroid distance and colour (greedy, best pair first). A slot whose segment's colour has drifted
-  more than ``match_max_colour`` from the colour it first held is a new protoobject (new id).
+  more than ``match_max_colour`` from the colour it first held holds another protoobject: a new id, or
+  the id of one remembered at that place, of that colour (re-identification, below).
 * **Forgetting and inhibition of return.** A slot unmatched for ``max_missing`` frames is freed, and
   its place is inhibited for ``ior_frames`` frames, so attention moves on.
 * **Filling.** Free slots take the most salient unattended, uninhibited segments; when all slots are
@@ -82,7 +83,7 @@ class WorkingMemory:
         self._recall = [r[:5] + (r[5] - 1,) for r in self._recall if r[5] > 1]
         new = np.zeros(k, dtype=bool)
         restored = np.zeros(k, dtype=bool)
-        self._age_slots(segs, assigned, new)
+        self._age_slots(segs, assigned, new, restored)
         self._fill(segs, assigned, taken, new, restored)
         return assigned, new, restored, self._slot_motion(assigned)
 
@@ -114,21 +115,25 @@ class WorkingMemory:
             m[:, j] = -np.inf
         return assigned, taken
 
-    def _age_slots(self, segs: Segments, assigned: np.ndarray, new: np.ndarray) -> None:
-        """Update matched slots (a colour drift starts a new protoobject), age and free unmatched ones."""
+    def _age_slots(self, segs: Segments, assigned: np.ndarray, new: np.ndarray, restored: np.ndarray) -> None:
+        """Update matched slots (a colour drift starts another protoobject: a new one, or one remembered
+        there), age and free unmatched ones."""
         c = self.config
         for i in range(c.n_slots):
             if not self.valid[i]:
                 continue
             j = assigned[i]
             if j >= 0 and np.linalg.norm(segs.lab[j] - self.colour0[i]) > c.match_max_colour:
-                # the slot drifted onto something of another colour than it first held: a new one
+                # the slot drifted onto something of another colour than it first held: another
+                # protoobject, new or one remembered there (the arm leaving an object it covered)
+                left = int(self.ids[i])
                 self._forget(i)
-                self.ids[i] = self._next_id
-                self._next_id += 1
-                self.age[i] = -1
+                if self._take(i, segs.centroid[j], segs.lab[j], exclude=left):
+                    restored[i] = True
+                    self.age[i] -= 1  # aged below with every slot
+                else:
+                    self.age[i] = -1
                 self._hist_n[i] = 0
-                self.colour0[i] = segs.lab[j]
                 new[i] = True
             if j >= 0:
                 self._set_slot(segs, i, j)
@@ -187,10 +192,10 @@ class WorkingMemory:
             assigned[i] = j
             self._set_slot(segs, i, j)
 
-    def _take(self, i: int, cent: np.ndarray, lab: np.ndarray) -> bool:
-        """Give slot ``i`` a new id, or a forgotten protoobject's id, age and first colour if it is
-        back near its place, of its colour (then True)."""
-        r = self._recall_match(cent, lab)
+    def _take(self, i: int, cent: np.ndarray, lab: np.ndarray, exclude: int = -1) -> bool:
+        """Give slot ``i`` a new id, or a forgotten protoobject's id (not ``exclude``), age and first
+        colour if it is back near its place, of its colour (then True)."""
+        r = self._recall_match(cent, lab, exclude)
         if r is None:
             self.ids[i] = self._next_id
             self._next_id += 1
@@ -218,11 +223,14 @@ class WorkingMemory:
                 )
             )
 
-    def _recall_match(self, cent: np.ndarray, lab: np.ndarray) -> int | None:
-        """Index of the nearest remembered protoobject within ``recall_dist`` and of the same colour."""
+    def _recall_match(self, cent: np.ndarray, lab: np.ndarray, exclude: int = -1) -> int | None:
+        """Index of the nearest remembered protoobject (other than id ``exclude``) within ``recall_dist``
+        and of the same colour."""
         c = self.config
         best, best_d = None, np.inf
-        for n, (_, rc, col, col0, _, _) in enumerate(self._recall):
+        for n, (pid, rc, col, col0, _, _) in enumerate(self._recall):
+            if pid == exclude:
+                continue
             d = float(np.linalg.norm(cent - rc)) / self.diag
             cd = min(float(np.linalg.norm(lab - col)), float(np.linalg.norm(lab - col0)))
             if d < c.recall_dist and cd < c.match_max_colour and d < best_d:

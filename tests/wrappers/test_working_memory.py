@@ -153,3 +153,20 @@ def test_reidentified_protoobject_keeps_its_history_and_its_beliefs_only_when_as
     assert abs(after - PER_FRAME.usability.prior) < 0.02
     before, after, _, _ = _usable_then_hidden(recall_beliefs=True)
     assert after > 0.9 and abs(after - before) < 0.02  # the belief it had when forgotten (one frame on)
+
+
+def test_a_slot_drifting_back_onto_a_remembered_protoobject_takes_back_its_id() -> None:
+    """The arm sliding over a still red box: the slot follows the box's colour as it darkens (a colour
+    drift: another protoobject), then as the arm leaves, back to red: the red box is the one it held."""
+    dark = (60, 50, 45)
+    ramp = [tuple(int(round(r + (d - r) * t / 12)) for r, d in zip(RED, dark, strict=True)) for t in range(13)]
+    att = Attention((H, W), RECALL)
+    ids = []
+    for rgb in [RED] * 30 + ramp + [dark] * 10 + ramp[::-1] + [RED] * 20:
+        out = att.update(_frame([(40, 40, rgb)]))
+        assert out.valid.sum() == 1  # one slot follows the box throughout
+        ids.append(int(out.ids[out.valid][0]))
+    down, back = ids[: 30 + 13 + 10], ids[30 + 13 + 10 :]
+    assert len(set(down)) >= 2  # the drift made other protoobjects of the darkening box ...
+    assert set(back) <= set(down)  # ... and on the way back the slot takes back the remembered ones,
+    assert ids[-1] == ids[0]  # down to the red box's own id
