@@ -186,8 +186,9 @@ class WorkingMemory:
             self.valid[i] = True
             self.missing[i] = 0
             self._hist_n[i] = 0
-            if self._take(i, segs.centroid[j], segs.lab[j]):
-                restored[i] = True
+            # assigned, not or-ed: a slot that took back an id by a colour drift this frame may be replaced
+            # assigned, not or-ed: a slot that took back an id by a colour drift this frame may be replaced
+            restored[i] = self._take(i, segs.centroid[j], segs.lab[j])
             new[i] = True
             assigned[i] = j
             self._set_slot(segs, i, j)

@@ -170,3 +170,22 @@ def test_a_slot_drifting_back_onto_a_remembered_protoobject_takes_back_its_id() 
     assert len(set(down)) >= 2  # the drift made other protoobjects of the darkening box ...
     assert set(back) <= set(down)  # ... and on the way back the slot takes back the remembered ones,
     assert ids[-1] == ids[0]  # down to the red box's own id
+
+
+def test_every_restored_slot_holds_an_id_remembered_the_frame_before() -> None:
+    """Random boxes that drift in colour, vanish and come back: whatever the order of drifts, losses and
+    replacements within a frame, a slot marked restored holds an id that was remembered or attended the
+    frame before (what the perception's BeliefStore keeps; else it has no beliefs to hand back)."""
+    rng = np.random.default_rng(3)
+    att = Attention((H, W), replace(RECALL, n_slots=3, min_age=2, replace_margin=1.0))
+    boxes = [[float(rng.uniform(0, 140)), int(rng.integers(0, 100)), RED] for _ in range(6)]
+    remembered: set[int] = set()
+    for _ in range(400):
+        for b in boxes:
+            if rng.random() < 0.2:  # a colour step: darken, brighten or change hue a little
+                b[2] = tuple(int(np.clip(c + rng.integers(-40, 41), 0, 255)) for c in b[2])
+        shown = [tuple(b) for b in boxes if rng.random() < 0.85]
+        out = att.update(_frame(shown))
+        for i in np.flatnonzero(out.restored):
+            assert int(out.ids[i]) in remembered
+        remembered = set(att.memory.remembered_ids()) | {int(j) for j in out.ids[out.valid]}
