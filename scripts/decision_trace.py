@@ -7,10 +7,11 @@ decision of the reach options is recorded with
   counts and the last-decision-was-a-sweep flag of the policy's own history), and if not, whether it
   swept where the rule would push, or pushed where the rule would sweep or push something else;
 * the ground-truth kind of what it pushed (for the trace only; the policy never sees it): a movable
-  object not yet discovered, one already discovered, a fixed object, a sticker, or the background / arm.
+  object not yet discovered, one already discovered, a fixed object, a sticker, or the background / arm;
+  and whether that object had been pushed before in the episode (under any protoobject id).
 
-Printed per policy: usable objects discovered, the median steps to all (`selfdisc eval`'s), and the
-counts of both classifications. docs/TRAINING.md's trace of version 0.5 came from
+Printed per policy: usable objects discovered, the median steps to all (`selfdisc eval`'s), the
+counts of both classifications, and the pushes of an object pushed before. docs/TRAINING.md's trace of version 0.5 came from
 
     python scripts/decision_trace.py --policy slot-clone,systematic,RUN/checkpoints/ppo_1000_steps.zip \
         --scenes proc-val-0..proc-val-19 --seed 1000 --steps 900
@@ -108,6 +109,7 @@ def trace(policy_name: str, scenes: list[str], seed: int, steps: int) -> dict[st
         raise ValueError(f"decision_trace: {policy_name!r} does not decide on reach options")
     log = DecisionLog(policy)
     records, rules, pushed = [], Counter(), Counter()
+    object_pushes = repeats = 0
     for scene in scenes:
         log.start()
         record = run_episode(env, policy, scene, seed, steps, on_step=log.on_step)
@@ -115,11 +117,17 @@ def trace(policy_name: str, scenes: list[str], seed: int, steps: int) -> dict[st
         objects = {o["label"]: o for o in log.info["objects"]}
         discovered_at = {e["label"]: e["step"] for e in record["events"] if e["event"] == "discovered"}
         sweep = int(env.config.attention.n_slots)
+        seen: set[int] = set()
         for n, row in enumerate(log.rows):
             rule, what = classify(row, objects, discovered_at, sweep)
             rules[rule] += 1
-            if n:  # the first decision is taken before the first frame's info exists
-                pushed[what] += 1
+            if not n:  # the first decision is taken before the first frame's info exists
+                continue
+            pushed[what] += 1
+            if what not in ("sweep", BACKGROUND):
+                object_pushes += 1
+                repeats += row["label"] in seen
+                seen.add(row["label"])
         records.append(record)
     env.close()
     return {
@@ -131,6 +139,8 @@ def trace(policy_name: str, scenes: list[str], seed: int, steps: int) -> dict[st
         "decisions": sum(rules.values()),
         "against_rule": dict(rules),
         "pushed": dict(pushed),
+        "object_pushes": object_pushes,
+        "repeated_object_pushes": repeats,
     }
 
 
@@ -151,6 +161,7 @@ def main() -> None:
         print(f"{name}: {r['discovered']} of {r['usable']} discovered, {r['false']} false, median steps to all {med}")
         print(f"  {r['decisions']} decisions: " + ", ".join(f"{k} {v}" for k, v in sorted(r["against_rule"].items())))
         print("  pushed (after the first decision): " + ", ".join(f"{k} {v}" for k, v in sorted(r["pushed"].items())))
+        print(f"  pushes of an object: {r['object_pushes']}, of one pushed before: {r['repeated_object_pushes']}")
     if args.json is not None:
         args.json.write_text(json.dumps(out, indent=1))
 

@@ -14,7 +14,8 @@ The paper's terms (each weighted and switchable in ``RewardConfig``):
 * ``touch_novelty``: on each touch onset (P(T) rising through 0.5), r = 1 / sqrt(1 + n) with n the
   onsets so far in the episode, so that touching is rewarding but repeated touching less so.
 
-New knowledge only (off in the wrapper's defaults; ``selfdisc train`` switches it on):
+New knowledge only (off in the wrapper's defaults; ``selfdisc train --reward-terms new_knowledge``;
+its default was this term until 0.4, now only ``certain_bonus`` at 1/2 and ``push_novelty``):
 
 * ``new_knowledge``: what a protoobject is now known to be usable beyond the best it was ever known,
 
@@ -27,6 +28,9 @@ New knowledge only (off in the wrapper's defaults; ``selfdisc train`` switches i
   global touch cue lowered it while the hand pushed something else. Only the "usable" side counts:
   a new protoobject starts at the prior P(U_0) = 0.1 (already 0.53 bits "not usable"), and every
   still protoobject loses P(usable) during any push, so certainty about "not usable" is free.
+  Its catch: K is ~0 when P(usable) crosses 1/2 and grows above it, so almost all it pays is
+  certainty gained *after* the discovery; PPO learned to push discovered objects for it
+  (docs/TRAINING.md, version 0.5).
 
 and, computed where the decisions are known (the training env, `PushNovelty` below, because the
 perception does not see what the policy chose):

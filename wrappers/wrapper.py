@@ -73,8 +73,8 @@ class SelfPerception(gym.Wrapper, gym.utils.RecordConstructorArgs):
       ``certain_thresholds`` (0.5, 0.9).
     - ``touch_novelty`` (off by default): 1 / sqrt(1 + n) at the n-th touch onset (P(T) rising
       through 0.5).
-    - ``new_knowledge`` (off by default; `selfdisc train`'s default): per id, the gain of its "usable"
-      certainty 1 - H(P(U)) over the best it had this episode (reward.py, docs/METHOD.md).
+    - ``new_knowledge`` (off by default; `selfdisc train`'s default until 0.4): per id, the gain of its
+      "usable" certainty 1 - H(P(U)) over the best it had this episode (reward.py, docs/METHOD.md).
     r_int = sum of w_term * term over enabled terms; gains only when ``clip_negative``.
 
     Beliefs are reset on ``reset``; the wrapper has no randomness, so the same env episode gives the
