@@ -51,7 +51,7 @@ class DecisionLog:
             raise ValueError("decision_trace: the policy must act through reach options with a push memory")
         self.policy = policy
         self.decide = policy.decide
-        policy.decide = self._decide  # type: ignore[method-assign]
+        policy.decide = self._decide
         self.info: dict[str, Any] | None = None
         self.rows: list[dict[str, Any]] = []
         self._last_was_sweep = True
@@ -108,7 +108,9 @@ def trace(policy_name: str, scenes: list[str], seed: int, steps: int) -> dict[st
     if not isinstance(policy, DrivenPolicy):
         raise ValueError(f"decision_trace: {policy_name!r} does not decide on reach options")
     log = DecisionLog(policy)
-    records, rules, pushed = [], Counter(), Counter()
+    records: list[dict[str, Any]] = []
+    rules: Counter[str] = Counter()
+    pushed: Counter[str] = Counter()
     object_pushes = repeats = 0
     for scene in scenes:
         log.start()

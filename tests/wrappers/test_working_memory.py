@@ -159,7 +159,14 @@ def test_a_slot_drifting_back_onto_a_remembered_protoobject_takes_back_its_id() 
     """The arm sliding over a still red box: the slot follows the box's colour as it darkens (a colour
     drift: another protoobject), then as the arm leaves, back to red: the red box is the one it held."""
     dark = (60, 50, 45)
-    ramp = [tuple(int(round(r + (d - r) * t / 12)) for r, d in zip(RED, dark, strict=True)) for t in range(13)]
+    ramp: list[tuple[int, int, int]] = [
+        (
+            round(RED[0] + (dark[0] - RED[0]) * t / 12),
+            round(RED[1] + (dark[1] - RED[1]) * t / 12),
+            round(RED[2] + (dark[2] - RED[2]) * t / 12),
+        )
+        for t in range(13)
+    ]
     att = Attention((H, W), RECALL)
     ids = []
     for rgb in [RED] * 30 + ramp + [dark] * 10 + ramp[::-1] + [RED] * 20:
@@ -178,13 +185,15 @@ def test_every_restored_slot_holds_an_id_remembered_the_frame_before() -> None:
     frame before (what the perception's BeliefStore keeps; else it has no beliefs to hand back)."""
     rng = np.random.default_rng(3)
     att = Attention((H, W), replace(RECALL, n_slots=3, min_age=2, replace_margin=1.0))
-    boxes = [[float(rng.uniform(0, 140)), int(rng.integers(0, 100)), RED] for _ in range(6)]
+    places = [(float(rng.uniform(0, 140)), int(rng.integers(0, 100))) for _ in range(6)]
+    colours = [RED] * len(places)
     remembered: set[int] = set()
     for _ in range(400):
-        for b in boxes:
+        for n, c in enumerate(colours):
             if rng.random() < 0.2:  # a colour step: darken, brighten or change hue a little
-                b[2] = tuple(int(np.clip(c + rng.integers(-40, 41), 0, 255)) for c in b[2])
-        shown = [tuple(b) for b in boxes if rng.random() < 0.85]
+                r, g, b = (int(np.clip(v + rng.integers(-40, 41), 0, 255)) for v in c)
+                colours[n] = (r, g, b)
+        shown = [(x, y, c) for (x, y), c in zip(places, colours, strict=True) if rng.random() < 0.85]
         out = att.update(_frame(shown))
         for i in np.flatnonzero(out.restored):
             assert int(out.ids[i]) in remembered

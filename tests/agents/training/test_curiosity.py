@@ -128,11 +128,11 @@ class _UsableSlot(gym.Wrapper):
         objects[1, 6] = 0.8
         return {**obs, "objects": objects}
 
-    def reset(self, **kwargs):  # type: ignore[no-untyped-def]
+    def reset(self, **kwargs):
         obs, info = self.env.reset(**kwargs)
         return self._mark(obs), info
 
-    def step(self, action):  # type: ignore[no-untyped-def]
+    def step(self, action):
         obs, *rest = self.env.step(action)
         return (self._mark(obs), *rest)
 
