@@ -6,7 +6,8 @@ decision of the reach options is recorded with
 * whether it is one of the options `systematic.equally_good` ranks first in the same state (the push
   counts and the last-decision-was-a-sweep flag of the policy's own history), and if not, whether it
   swept where the rule would push, or pushed where the rule would sweep or push something else;
-* the ground-truth kind of what it pushed (for the trace only; the policy never sees it): a movable
+* the ground-truth kind of what it pushed (for the trace only; the policy never sees it), overall and
+  for the pushes that leave the rule: a movable
   object not yet discovered, one already discovered, a fixed object, a sticker, or the background / arm;
   and whether that object had been pushed before in the episode (under any protoobject id).
 
@@ -111,6 +112,7 @@ def trace(policy_name: str, scenes: list[str], seed: int, steps: int) -> dict[st
     records: list[dict[str, Any]] = []
     rules: Counter[str] = Counter()
     pushed: Counter[str] = Counter()
+    departed: Counter[str] = Counter()  # what the pushes that leave the rule pushed
     object_pushes = repeats = 0
     for scene in scenes:
         log.start()
@@ -126,6 +128,8 @@ def trace(policy_name: str, scenes: list[str], seed: int, steps: int) -> dict[st
             if not n:  # the first decision is taken before the first frame's info exists
                 continue
             pushed[what] += 1
+            if rule != "follows systematic" and what != "sweep":
+                departed[what] += 1
             if what not in ("sweep", BACKGROUND):
                 object_pushes += 1
                 repeats += row["label"] in seen
@@ -141,6 +145,7 @@ def trace(policy_name: str, scenes: list[str], seed: int, steps: int) -> dict[st
         "decisions": sum(rules.values()),
         "against_rule": dict(rules),
         "pushed": dict(pushed),
+        "pushed_against_rule": dict(departed),
         "object_pushes": object_pushes,
         "repeated_object_pushes": repeats,
     }
@@ -163,6 +168,9 @@ def main() -> None:
         print(f"{name}: {r['discovered']} of {r['usable']} discovered, {r['false']} false, median steps to all {med}")
         print(f"  {r['decisions']} decisions: " + ", ".join(f"{k} {v}" for k, v in sorted(r["against_rule"].items())))
         print("  pushed (after the first decision): " + ", ".join(f"{k} {v}" for k, v in sorted(r["pushed"].items())))
+        print(
+            "  pushed against the rule: " + ", ".join(f"{k} {v}" for k, v in sorted(r["pushed_against_rule"].items()))
+        )
         print(f"  pushes of an object: {r['object_pushes']}, of one pushed before: {r['repeated_object_pushes']}")
     if args.json is not None:
         args.json.write_text(json.dumps(out, indent=1))
