@@ -187,7 +187,6 @@ class WorkingMemory:
             self.missing[i] = 0
             self._hist_n[i] = 0
             # assigned, not or-ed: a slot that took back an id by a colour drift this frame may be replaced
-            # assigned, not or-ed: a slot that took back an id by a colour drift this frame may be replaced
             restored[i] = self._take(i, segs.centroid[j], segs.lab[j])
             new[i] = True
             assigned[i] = j

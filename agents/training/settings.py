@@ -10,7 +10,8 @@ runs on ``proc-val`` scenes; ``proc-test`` and the paper scenes are never used h
 The reward (``--reward``): ``belief`` is the perception's intrinsic reward with the terms of
 ``--reward-terms`` (``wrappers/reward.py``; default: only discoveries, ``certain_bonus`` at
 P(usable) = 1/2 (``--reward-thresholds``), and the count-based ``push_novelty`` of pushing what is
-not yet believed usable, which the training env computes from the decisions), ``rnd`` the prediction error of random network distillation on the policy's observation
+not yet believed usable, which the training env computes from the decisions), ``rnd`` the
+prediction error of random network distillation on the policy's observation
 (``training/curiosity.py``), with every perception term off.
 """
 
