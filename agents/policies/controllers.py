@@ -34,6 +34,20 @@ from gymnasium import spaces
 PUSHED = "pushed"
 #: PushMemory's default cap: ``pushed`` is ``min(n, PUSH_CAP) / PUSH_CAP``.
 PUSH_CAP = 3
+#: The key it adds beside ``pushed``: (1,) float32, 1 when the last decision was the sweep (or there
+#: was none yet this episode), else 0.
+SWEPT = "swept"
+
+
+def remembering_space(space: spaces.Dict, n_slots: int) -> spaces.Dict:
+    """``space`` with the keys a driver with a `PushMemory` adds (``pushed`` (K,), ``swept`` (1,))."""
+    return spaces.Dict(
+        {
+            **space.spaces,
+            PUSHED: spaces.Box(0.0, 1.0, (n_slots,), np.float32),
+            SWEPT: spaces.Box(0.0, 1.0, (1,), np.float32),
+        }
+    )
 
 
 @runtime_checkable
@@ -161,7 +175,10 @@ class PushMemory:
     still protoobject loses P(usable) while the hand pushes another one, and an object never touched
     looks like one that was pushed and did not move. The memory gives each slot the number of pushes
     its protoobject has had, as ``min(n, cap) / cap`` in [0, 1] (``features``); ids come from
-    `SelfPerception.protoobject_ids` (kept through occlusions by re-identification).
+    `SelfPerception.protoobject_ids` (kept through occlusions by re-identification). It also remembers
+    whether the last decision was the sweep (``swept``: an option past the K slots; True before the
+    first decision), which `systematic`'s rule reads ("a retry waits for a sweep"), so that a policy
+    that observes it can follow that rule.
     """
 
     def __init__(self, cap: int = PUSH_CAP) -> None:
@@ -169,15 +186,19 @@ class PushMemory:
             raise ValueError(f"PushMemory: cap must be >= 1, got {cap}")
         self.cap = int(cap)
         self.counts: dict[int, int] = {}
+        self.swept = True
 
     def reset(self) -> None:
         self.counts = {}
+        self.swept = True
 
     def record(self, option: int, ids: np.ndarray) -> None:
-        """Option ``option`` is about to be played: count a push of its slot's protoobject (if any)."""
+        """Option ``option`` is about to be played: count a push of its slot's protoobject (if any), and
+        remember whether it is the sweep (an option past the slots)."""
         if 0 <= option < len(ids) and ids[option] >= 0:
             key = int(ids[option])
             self.counts[key] = self.counts.get(key, 0) + 1
+        self.swept = option >= len(ids)
 
     def features(self, ids: np.ndarray) -> np.ndarray:
         """(K,) float32 in [0, 1]: each slot's protoobject's pushes so far (0 for an empty slot)."""
@@ -185,12 +206,17 @@ class PushMemory:
             [min(self.counts.get(int(i), 0), self.cap) / self.cap if i >= 0 else 0.0 for i in ids], dtype=np.float32
         )
 
+    def observation(self, ids: np.ndarray) -> dict[str, np.ndarray]:
+        """The keys of `remembering_space`: ``pushed`` (`features`) and ``swept``."""
+        return {PUSHED: self.features(ids), SWEPT: np.array([float(self.swept)], dtype=np.float32)}
+
 
 class Driver:
     """Runs a `Controller`: starts a decision (recording its push), acts frame by frame, observes.
 
     With a ``memory`` (and the perception's ``ids`` getter) each started decision is recorded as a push
-    of its slot's protoobject, and `observe` adds ``pushed`` (`PushMemory.features`) to the observation.
+    of its slot's protoobject, and `observe` adds ``pushed`` and ``swept`` (`PushMemory.observation`) to
+    the observation.
     """
 
     def __init__(
@@ -212,10 +238,10 @@ class Driver:
             self.memory.reset()
 
     def observe(self, obs: dict[str, Any]) -> dict[str, Any]:
-        """``obs``, with ``pushed`` when the driver remembers pushes."""
+        """``obs``, with ``pushed`` and ``swept`` when the driver remembers pushes."""
         if self.memory is None or self.ids is None:
             return obs
-        return {**obs, PUSHED: self.memory.features(self.ids())}
+        return {**obs, **self.memory.observation(self.ids())}
 
     def begin(self, decision: Any, obs: Mapping[str, Any]) -> Any:
         """Start ``decision``; record the push of its slot's protoobject; return the validated decision."""

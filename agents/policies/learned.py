@@ -28,6 +28,7 @@ from selfdisc_gym.agents.policies.controllers import (
     PushMemory,
     object_slots,
     perception_ids,
+    remembering_space,
 )
 from selfdisc_gym.agents.policies.model_file import ModelFile, build_model, read_model_file
 from selfdisc_gym.agents.policies.observation import POLICY_KEYS, ObservationMap
@@ -116,8 +117,7 @@ def load_policy(path: str | Path, env: gym.Env) -> LearnedPolicy:
     if remembers:
         if "objects" not in space.spaces:
             raise ValueError("load_policy: a policy that observes its pushes needs SelfPerception's 'objects'")
-        k = object_slots(space)
-        space = spaces.Dict({**space.spaces, PUSHED: spaces.Box(0.0, 1.0, (k,), np.float32)})
+        space = remembering_space(space, object_slots(space))
     observation = ObservationMap(space, keys=keys)
     repeat = meta.get("action_repeat", 1)
     if not isinstance(repeat, int) or isinstance(repeat, bool) or repeat < 1:

@@ -111,15 +111,8 @@ class SystematicReach(DrivenPolicy):
         super().__init__(Driver(ReachOptions(unproject, n_slots, reach_config, seed, dt=dt), PushMemory(), ids))
         self.config = config or SystematicConfig()
         self.n_slots = int(n_slots)
-        self._last_was_sweep = True
-
-    def reset(self, seed: int | None = None) -> None:
-        super().reset(seed)
-        self._last_was_sweep = True
 
     def decide(self, obs: dict[str, Any]) -> int:
         memory = self.driver.memory
         assert memory is not None and self.driver.ids is not None
-        option = choose(obs["objects"], self.driver.ids(), memory.counts, self._last_was_sweep, self.config)
-        self._last_was_sweep = option == self.n_slots
-        return option
+        return choose(obs["objects"], self.driver.ids(), memory.counts, memory.swept, self.config)

@@ -22,12 +22,12 @@ import numpy as np
 from gymnasium import spaces
 from selfdisc_gym.agents.policies.actions import make_controller
 from selfdisc_gym.agents.policies.controllers import (
-    PUSHED,
     Controller,
     Driver,
     PushMemory,
     object_slots,
     perception_ids,
+    remembering_space,
 )
 from selfdisc_gym.agents.policies.observation import POLICY_KEYS, PolicyObservation
 from selfdisc_gym.agents.training.discovery import DiscoveryLog
@@ -101,8 +101,7 @@ class ControllerAction(gym.Wrapper):
             if not isinstance(space, spaces.Dict) or "objects" not in space.spaces:
                 raise ValueError("ControllerAction: remembering pushes needs SelfPerception's 'objects'")
             memory, ids = PushMemory(), perception_ids(env)
-            k = object_slots(space)
-            self.observation_space = spaces.Dict({**space.spaces, PUSHED: spaces.Box(0.0, 1.0, (k,), np.float32)})
+            self.observation_space = remembering_space(space, object_slots(space))
         self.driver = Driver(controller, memory, ids)
         self.action_space = controller.decision_space
         self._obs: dict[str, Any] | None = None

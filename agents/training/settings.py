@@ -24,7 +24,7 @@ from typing import Any
 
 from selfdisc_gym.agents.fields import command_line, float_pairs, integers, literal_pair, names, option
 from selfdisc_gym.agents.policies.actions import ACTIONS
-from selfdisc_gym.agents.policies.controllers import PUSHED
+from selfdisc_gym.agents.policies.controllers import PUSHED, SWEPT
 from selfdisc_gym.agents.policies.observation import POLICY_KEYS
 
 from selfdisc_gym.scenes import SUITES, suite_names
@@ -275,8 +275,9 @@ def policy_net(settings: TrainSettings) -> str:
 
 
 def policy_keys(settings: TrainSettings) -> tuple[str, ...]:
-    """What the policy observes: ``POLICY_KEYS``, and for `SlotPolicy` also its pushes (``pushed``)."""
-    return POLICY_KEYS + ((PUSHED,) if policy_net(settings) == "slot" else ())
+    """What the policy observes: ``POLICY_KEYS``, and for `SlotPolicy` also its pushes and whether its
+    last decision was the sweep (``pushed``, ``swept``)."""
+    return POLICY_KEYS + ((PUSHED, SWEPT) if policy_net(settings) == "slot" else ())
 
 
 def policy_class(settings: TrainSettings) -> Any:

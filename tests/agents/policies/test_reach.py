@@ -138,16 +138,22 @@ def test_the_reach_controller_wrapper_runs_one_whole_option_per_step_and_sums_th
 def test_push_memory_counts_pushes_per_protoobject_id_and_follows_it_to_another_slot() -> None:
     memory = PushMemory(cap=2)
     ids = np.array([7, -1, 3, -1, -1, -1])
+    assert memory.swept  # before any decision, as after a sweep
     memory.record(0, ids)
-    memory.record(1, ids)  # an empty slot: nothing to remember
+    assert not memory.swept
+    memory.record(1, ids)  # an empty slot: nothing to remember, and not a sweep
+    assert not memory.swept
     memory.record(K, ids)  # the sweep pushes no protoobject
+    assert memory.swept
     np.testing.assert_allclose(memory.features(ids), [0.5, 0, 0, 0, 0, 0])
+    np.testing.assert_array_equal(memory.observation(ids)["swept"], [1.0])
     memory.record(0, ids)
     memory.record(0, ids)  # capped at 2 pushes
     moved = np.array([3, -1, -1, -1, 7, -1])  # protoobject 7 now sits in slot 4
     np.testing.assert_allclose(memory.features(moved), [0, 0, 0, 0, 1.0, 0])
+    assert not memory.swept
     memory.reset()
-    assert not memory.features(moved).any()
+    assert not memory.features(moved).any() and memory.swept
 
 
 def test_the_reach_controller_wrapper_observes_which_protoobjects_it_pushed() -> None:
@@ -155,9 +161,9 @@ def test_the_reach_controller_wrapper_observes_which_protoobjects_it_pushed() ->
 
     env = controlled(SelfPerception(gym.make("SelfDiscover-v0", max_episode_steps=400)), "reach")
     try:
-        assert env.observation_space["pushed"].shape == (K,)
+        assert env.observation_space["pushed"].shape == (K,) and env.observation_space["swept"].shape == (1,)
         obs, _ = env.reset(seed=0, options={"scene": "paper-6"})
-        assert not obs["pushed"].any()
+        assert not obs["pushed"].any() and obs["swept"][0] == 1.0
         slot = int(np.flatnonzero(obs["objects"][:, 0] > 0.5)[0])
         pushed_id = int(env.get_wrapper_attr("protoobject_ids")[slot])
         obs, *_ = env.step(slot)
@@ -165,8 +171,13 @@ def test_the_reach_controller_wrapper_observes_which_protoobjects_it_pushed() ->
         expect = np.where(ids == pushed_id, 1.0 / 3.0, 0.0)
         assert expect.any()  # the pushed protoobject is still attended after its push
         np.testing.assert_allclose(obs["pushed"], expect, atol=1e-6)
+        assert obs["swept"][0] == 0.0 and env.observation_space.contains(obs)
+        obs, *_ = env.step(K)
+        assert obs["swept"][0] == 1.0
+        ids = env.get_wrapper_attr("protoobject_ids")  # a sweep is no push
+        np.testing.assert_allclose(obs["pushed"], np.where(ids == pushed_id, 1.0 / 3.0, 0.0), atol=1e-6)
         obs, _ = env.reset(seed=1, options={"scene": "paper-6"})
-        assert not obs["pushed"].any()  # a new episode forgets
+        assert not obs["pushed"].any() and obs["swept"][0] == 1.0  # a new episode forgets
     finally:
         env.close()
 

@@ -121,7 +121,7 @@ def test_policy_net_slot_scores_reach_options_and_observes_the_pushes() -> None:
 
     slot = TrainSettings(policy_net="slot")
     assert policy_net(slot) == "slot" and policy_class(slot) is SlotPolicy
-    assert policy_keys(slot) == (*POLICY_KEYS, "pushed")
+    assert policy_keys(slot) == (*POLICY_KEYS, "pushed", "swept")
     assert policy_class(TrainSettings()) == "MultiInputPolicy" and policy_keys(TrainSettings()) == POLICY_KEYS
     with pytest.raises(ValueError, match="--action reach"):
         policy_net(TrainSettings(action="joint", policy_net="slot"))
