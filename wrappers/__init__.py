@@ -16,7 +16,7 @@ from .touch import TouchConfig, touch_probability
 from .usability import TABLE_II, Usability, UsabilityConfig, UsabilityGate
 from .visual_field import NodeGrid, VisualField, VisualFieldConfig
 from .working_memory import WorkingMemory
-from .wrapper import DEFAULT_SENSORS, SelfPerception
+from .wrapper import DEFAULT_SENSORS, OBJECT_COLUMNS, SelfPerception
 
 __all__ = [
     "DEFAULT_SENSORS",
@@ -38,6 +38,7 @@ __all__ = [
     "RewardConfig",
     "Segmentation",
     "Segments",
+    "OBJECT_COLUMNS",
     "SelfPerception",
     "TopDown",
     "TopDownConfig",

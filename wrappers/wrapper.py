@@ -18,7 +18,11 @@ from .reward import IntrinsicReward
 from .sensors import DEFAULT_SENSORS, OPTIONAL_DEFAULTS, SensorReader
 from .validation import is_real
 
-__all__ = ["SelfPerception", "DEFAULT_SENSORS"]
+__all__ = ["SelfPerception", "DEFAULT_SENSORS", "OBJECT_COLUMNS"]
+
+#: The columns of the ``objects`` observation, one row per working-memory slot (class docstring); a
+#: column's index is ``OBJECT_COLUMNS.index(name)``.
+OBJECT_COLUMNS: tuple[str, ...] = ("valid", "cx", "cy", "w", "h", "p_self", "p_usable", "p_moving")
 
 
 class SelfPerception(gym.Wrapper, gym.utils.RecordConstructorArgs):
@@ -123,7 +127,7 @@ class SelfPerception(gym.Wrapper, gym.utils.RecordConstructorArgs):
         k = self.config.attention.n_slots
         added = {
             "self_map": spaces.Box(0.0, 1.0, (1, gh, gw), np.float32),
-            "objects": spaces.Box(0.0, 1.0, (k, 8), np.float32),
+            "objects": spaces.Box(0.0, 1.0, (k, len(OBJECT_COLUMNS)), np.float32),
             "body_moving": spaces.Box(0.0, 1.0, (1,), np.float32),
             "touching": spaces.Box(0.0, 1.0, (1,), np.float32),
         }
@@ -143,17 +147,21 @@ class SelfPerception(gym.Wrapper, gym.utils.RecordConstructorArgs):
     def _augment(self, obs: dict[str, Any], p: Percept) -> dict[str, Any]:
         h, w = self._image_shape
         k = self.config.attention.n_slots
-        objects = np.zeros((k, 8), dtype=np.float32)
         v = p.valid
         bb = p.bbox
-        objects[:, 0] = v
-        objects[:, 1] = np.where(v, p.centroid[:, 0] / w, 0.0)
-        objects[:, 2] = np.where(v, p.centroid[:, 1] / h, 0.0)
-        objects[:, 3] = np.where(v, bb[:, 2] / w, 0.0)
-        objects[:, 4] = np.where(v, bb[:, 3] / h, 0.0)
-        objects[:, 5] = np.where(v, p.p_self, 0.0)
-        objects[:, 6] = np.where(v, p.p_usable, 0.0)
-        objects[:, 7] = np.where(v, p.p_moving, 0.0)
+        columns = {
+            "valid": v,
+            "cx": p.centroid[:, 0] / w,
+            "cy": p.centroid[:, 1] / h,
+            "w": bb[:, 2] / w,
+            "h": bb[:, 3] / h,
+            "p_self": p.p_self,
+            "p_usable": p.p_usable,
+            "p_moving": p.p_moving,
+        }
+        objects = np.zeros((k, len(OBJECT_COLUMNS)), dtype=np.float32)
+        for i, name in enumerate(OBJECT_COLUMNS):
+            objects[:, i] = np.where(v, columns[name], 0.0)
         out = dict(obs)
         out["self_map"] = p.self_map.astype(np.float32)[None]
         out["objects"] = np.clip(objects, 0.0, 1.0)

@@ -33,13 +33,14 @@ from selfdisc_gym.agents.policies.observation import POLICY_KEYS, PolicyObservat
 from selfdisc_gym.agents.training.discovery import DiscoveryLog
 from selfdisc_gym.agents.training.scenes import SceneSampler
 from selfdisc_gym.wrappers.reward import PushNovelty
+from selfdisc_gym.wrappers.wrapper import OBJECT_COLUMNS
 
 #: Info keys whose per-frame values are summed over a decision's frames (the reward's parts).
 SUMMED_INFO_KEYS = ("intrinsic_reward",)
 #: Info keys holding a dict of per-frame reward terms, summed term by term.
 SUMMED_TERM_KEYS = ("intrinsic_terms", "reward_terms")
-#: P(usable)'s column in SelfPerception's object rows [valid, cx, cy, w, h, p_self, p_usable, p_moving].
-P_USABLE_COLUMN = 6
+#: P(usable)'s column in SelfPerception's object rows.
+P_USABLE_COLUMN = OBJECT_COLUMNS.index("p_usable")
 
 
 class RewardParts:
