@@ -5,7 +5,8 @@ decision of the reach options is recorded with
 
 * whether it is one of the options `systematic.equally_good` ranks first in the same state (the push
   counts and the last-decision-was-a-sweep flag of the policy's own history), and if not, whether it
-  swept where the rule would push, or pushed where the rule would sweep or push something else;
+  swept where the rule would push (and whether right after a sweep, where the rule retries), or pushed
+  where the rule would sweep or push something else;
 * the ground-truth kind of what it pushed (for the trace only; the policy never sees it), overall and
   for the pushes that leave the rule: a movable
   object not yet discovered, one already discovered, a fixed object, a sticker, or the background / arm;
@@ -75,7 +76,16 @@ class DecisionLog:
             for p in self.info["perception"]["protoobjects"]:
                 if p["slot"] == option:
                     label = match_label(p["mask"], self.info["seg"])
-        self.rows.append({"step": self._step, "option": option, "sweep": option == k, "good": good, "label": label})
+        self.rows.append(
+            {
+                "step": self._step,
+                "option": option,
+                "sweep": option == k,
+                "after_sweep": self._last_was_sweep,
+                "good": good,
+                "label": label,
+            }
+        )
         self._last_was_sweep = option == k
         return option
 
@@ -86,8 +96,8 @@ def classify(
     """(against the rule, what was pushed) of one decision row."""
     if row["option"] in row["good"]:
         rule = "follows systematic"
-    elif row["sweep"]:
-        rule = "sweeps where systematic pushes"
+    elif row["sweep"]:  # right after a sweep the rule retries (or pushes what the sweep brought)
+        rule = "sweeps where systematic pushes" + (", after a sweep" if row["after_sweep"] else "")
     elif row["good"] == [sweep]:
         rule = "pushes where systematic sweeps"
     else:

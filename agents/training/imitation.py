@@ -11,7 +11,8 @@ second push is worth it):
    policy's own observation: the object table, and the pushes so far
    from ``pushed`` (``min(n, 3) / 3`` is exact for the rule's at most two pushes). Ties go to the lower
    slot where `SystematicReach` takes the lower protoobject id; a retry waits for a sweep, which the
-   teacher remembers per worker (the student does not observe it).
+   teacher remembers per worker and a slot policy observes as ``swept`` (since 0.6; before it, 17 of
+   the clone's 23 departures from the rule on proc-val were sweeps where the rule retried).
 2. **Cloning.** The rule ranks several options first when several candidates have had as few
    pushes (`systematic.equally_good`); it plays the first attended, an order a slot-symmetric scorer
    cannot see and that carries no meaning. So the actor is fitted to the set A_n of those options, by
@@ -113,8 +114,8 @@ def record_demonstrations(venv: Any, decisions: int) -> dict[str, Any]:
 
 def clone(model: Any, demos: dict[str, Any], epochs: int, lr: float, seed: int) -> dict[str, float]:
     """Fit ``model.policy`` (an SB3 actor-critic) to ``demos`` (the module docstring, 2); return how often
-    its greedy action is one the rule ranks first (``agreement``; it cannot be 1 where the rule retries
-    only after a sweep, which the policy does not observe) and the last epoch's mean losses."""
+    its greedy action is one the rule ranks first (``agreement``; it cannot be 1 for a policy that does not
+    observe ``swept``, as the rule retries only after a sweep) and the last epoch's mean losses."""
     import torch
     from stable_baselines3.common.utils import obs_as_tensor
 

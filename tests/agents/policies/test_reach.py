@@ -265,9 +265,10 @@ def test_selfdisc_train_on_reach_options_saves_a_policy_that_replays_them(tmp_pa
     try:
         policy = make_policy(str(out / "model.zip"), env, seed=0)
         assert isinstance(policy.controller, ReachOptions)
-        # the slot scorer observed its pushes in training, so it does here too; the MLP does not
+        # the slot scorer observed its pushes and sweeps in training, so it does here too; the MLP does not
         remembers = policy.driver.memory is not None
-        assert remembers == (net == "slot") == ("pushed" in policy.model.observation_space.spaces)
+        spaces_seen = policy.model.observation_space.spaces
+        assert remembers == (net == "slot") == ("pushed" in spaces_seen) == ("swept" in spaces_seen)
         obs, _ = env.reset(seed=0, options={"scene": "paper-6"})
         policy.reset(seed=0)
         for _ in range(40):
