@@ -77,7 +77,16 @@ def test_a_worker_error_surfaces_with_its_own_cause() -> None:
 def test_ctrl_c_ends_in_one_line_and_keeps_finished_runs(tmp_path: Path) -> None:
     cmd = [sys.executable, "-m", "selfdisc_gym", "eval", "--out", str(tmp_path), "--scenes", "paper-1,paper-2"]
     cmd += ["--seeds", "1", "--steps", "400", "--no-illusion"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=dict(os.environ))
+    # as from a terminal: a shell without job control starts background jobs with SIGINT ignored, which
+    # a child inherits and Python then never turns into KeyboardInterrupt
+    proc = subprocess.Popen(
+        cmd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=dict(os.environ),
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     first = tmp_path / "runs" / "paper-1__s0__naive.json"
     deadline = time.monotonic() + 240
     while not first.exists() and proc.poll() is None and time.monotonic() < deadline:
