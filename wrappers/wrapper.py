@@ -146,7 +146,6 @@ class SelfPerception(gym.Wrapper, gym.utils.RecordConstructorArgs):
 
     def _augment(self, obs: dict[str, Any], p: Percept) -> dict[str, Any]:
         h, w = self._image_shape
-        k = self.config.attention.n_slots
         v = p.valid
         bb = p.bbox
         columns = {
@@ -159,9 +158,8 @@ class SelfPerception(gym.Wrapper, gym.utils.RecordConstructorArgs):
             "p_usable": p.p_usable,
             "p_moving": p.p_moving,
         }
-        objects = np.zeros((k, len(OBJECT_COLUMNS)), dtype=np.float32)
-        for i, name in enumerate(OBJECT_COLUMNS):
-            objects[:, i] = np.where(v, columns[name], 0.0)
+        table = np.stack([np.asarray(columns[name], dtype=np.float64) for name in OBJECT_COLUMNS], axis=1)
+        objects = np.where(v[:, None], table, 0.0).astype(np.float32)
         out = dict(obs)
         out["self_map"] = p.self_map.astype(np.float32)[None]
         out["objects"] = np.clip(objects, 0.0, 1.0)

@@ -110,7 +110,6 @@ class SystematicReach(DrivenPolicy):
     ) -> None:
         super().__init__(Driver(ReachOptions(unproject, n_slots, reach_config, seed, dt=dt), PushMemory(), ids))
         self.config = config or SystematicConfig()
-        self.n_slots = int(n_slots)
 
     def decide(self, obs: dict[str, Any]) -> int:
         memory = self.driver.memory
