@@ -34,8 +34,9 @@ widened mask) is read as
 
 *Moving away.* A protoobject that has moved (P(O_M) >= 0.5) for ``moving_frames`` frames in a row and
 keeps ``moving_clear`` working pixels off the arm's kinematic chain alone (`body_mask`, from
-``arm_uv``) and off the image border (where the arm enters the view, the part of its chain outside the
-image may not be drawn) is read at once, whatever its P(self), with changes counted everywhere off that chain: a
+``arm_uv``) and off the stretch of the image border where the arm enters the view (`entry_zone`: the
+border within ``entry_radius`` of where the chain's band meets it; there the arm, wider near the camera than the band,
+may reach past it) is read at once, whatever its P(self), with changes counted everywhere off that chain: a
 ball set rolling by the push never rests in view, and the visual field, which sees it move while the
 body moves, takes it for self. Displaced so, its id joins ``moved_clear``; `PerceptionStack` then treats
 it as outbody in Eq. 5 and measures its share in the arm region on the chain alone.
@@ -91,6 +92,7 @@ class InteractionConfig:
     rest_frames: int = 5  # frames a protoobject must be still (P(O_M) < 0.5) before its place is read; chosen
     window: int = 150  # frames after a contact during which readings are taken (5 s at 30 Hz); chosen
     candidate_margin: int = 3  # working pixels the area the arm reached while touching is widened by; chosen
+    entry_radius: float = 0.12  # border this near (width fraction) the band's border pixels: the arm's entry; chosen
 
     RULES: ClassVar[dict[str, Rule]] = {
         "enabled": FLAG,
@@ -111,6 +113,7 @@ class InteractionConfig:
         "rest_frames": FRAMES,
         "window": FRAMES,
         "candidate_margin": Int(0, 50),
+        "entry_radius": Real(0.0, 1.0),
     }
 
     ORDER: ClassVar[tuple[tuple[str, str, bool], ...]] = (
@@ -221,6 +224,18 @@ class InteractionCheck:
         Drawn once a frame, by `arm_region` or on first use."""
         return self._chain_region(self._chain)
 
+    def entry_zone(self) -> np.ndarray:
+        """(h, w) bool: the image border where the arm enters the view, the border pixels within
+        ``entry_radius`` (of the width) of those `body_mask` covers (where the chain's band meets the
+        border). Near the camera the arm is wider in the image than
+        the chain's band, so a region touching the border there may be the arm reaching past the band;
+        elsewhere on the border it is something that left the band (a ball rolling out of view)."""
+        h, w = self.shape
+        border = np.zeros(self.shape, dtype=bool)
+        border[[0, h - 1], :] = True
+        border[:, [0, w - 1]] = True
+        return border & dilate(border & self.body_mask(), int(round(self.config.entry_radius * w)))
+
     def update(
         self,
         lab: np.ndarray,
@@ -243,7 +258,7 @@ class InteractionCheck:
             p_moving, p_self: (K,) P(O_M) and P(self) of each slot.
             chain: (n, 2) the arm's chain in working pixels (``arm_uv``, from the robot's kinematics), or
                 None. With it, a protoobject moving for ``moving_frames`` frames whose mask keeps
-                ``moving_clear`` off `body_mask` (and off the image border) is read at once, whatever its
+                ``moving_clear`` off `body_mask` (and off the arm's `entry_zone` on the border) is read at once, whatever its
                 P(self): something that moves on its own away from the arm after a contact (a ball rolling
                 off) is not the arm, though the visual field, which sees it move while the body moves,
                 takes it for self. Its id joins ``moved_clear``.
@@ -283,6 +298,7 @@ class InteractionCheck:
         before = self.before
         near_arm = dilate(arm, c.ring)  # a mask widened by ring reaches the arm iff it meets this
         far_body: np.ndarray | None = None
+        entry: np.ndarray | None = None
         valid: np.ndarray | None = None
         recoloured: np.ndarray | None = None
         changed: dict[bool, np.ndarray] = {}  # changed pixels off the arm region (False) or off the chain (True)
@@ -290,10 +306,11 @@ class InteractionCheck:
             pid = int(ids[i])
             free = False
             if chain is not None and self._moving.get(pid, 0) >= c.moving_frames:
-                if far_body is None:
+                if far_body is None or entry is None:
                     far_body = dilate(self.body_mask(), c.moving_clear)
-                m = masks[i]  # off the image border too: where the arm enters the view, its chain may be out of it
-                free = not (m & far_body).any() and not (m[0].any() or m[-1].any() or m[:, 0].any() or m[:, -1].any())
+                    entry = self.entry_zone()
+                m = masks[i]  # off the border where the arm enters the view too (it may reach past the band there)
+                free = not (m & far_body).any() and not (m & entry).any()
             if not free and (
                 p_self[i] >= 0.5 or self._still.get(pid, 0) < c.rest_frames or (masks[i] & near_arm).any()
             ):

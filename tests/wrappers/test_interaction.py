@@ -236,25 +236,57 @@ def test_sticker_uncovered_by_an_object_pushed_off_it_is_not_displaced_but_the_o
     assert last[0] != DISPLACED and last[1] == DISPLACED
 
 
-def test_a_moving_region_on_the_image_border_is_not_read_as_rolling_away() -> None:
-    """Traced on paper-2 (naive, seed 2): the upper arm leaving the view at the image's bottom edge moved
-    clear of the drawn chain (its shoulder end was out of the image) and was read as rolling away."""
-    far_chain = np.array([[30.0, 0.0], [W - 1.0, 0.0]])  # top right, far from the bottom edge
+def _contact(check: InteractionCheck, chain: np.ndarray) -> None:
+    """Three frames of the bare table, then four of a touch on the left (the window of readings opens)."""
     before, no_arm = scene([])
     covered, arm = scene([], arm=(5, 20, 0, 12))
     frames = [(before, no_arm, False, [np.zeros((H, W), bool)])] * 3
     frames += [(covered, arm, True, [np.zeros((H, W), bool)])] * 4
-    check = InteractionCheck((H, W))
     for lab, arm_m, touching, masks in frames:
-        check.update(lab, arm_m, touching, np.arange(1), masks, np.ones(1), np.full(1, 0.95), far_chain)
-    for k in range(6):  # a strip of arm colour along the bottom edge, shrinking as it leaves
+        check.update(lab, arm_m, touching, np.arange(1), masks, np.ones(1), np.full(1, 0.95), chain)
+
+
+def test_a_moving_region_where_the_arm_enters_the_view_is_not_read_as_rolling_away() -> None:
+    """Traced on paper-2 (naive, seed 2): the upper arm, close to the camera and wider in the image than
+    the chain's band, moved along the bottom edge beside the band where the chain leaves the view, and
+    was read as rolling away. The border within ``entry_radius`` of the band's own border pixels is the
+    arm's entry (`entry_zone`); a region touching it is not read as moving clear."""
+    chain = np.array([[-8.0, H + 12.0], [14.0, 8.0]])  # the shoulder below the image, the hand at the top left
+    check = InteractionCheck((H, W))
+    _contact(check, chain)
+    no_arm = np.zeros((H, W), bool)
+    band, entry = check.body_mask(), check.entry_zone()
+    assert band[H - 1].any() and entry[H - 1].sum() > band[H - 1].sum()  # the entry reaches past the band
+    for k in range(6):  # a strip of arm colour along the bottom edge beside the band, shrinking as it leaves
         lab, _ = scene([])
         strip = np.zeros((H, W), bool)
-        strip[H - 3 :, : 20 - 2 * k] = True
+        strip[H - 2 :, 13 : 20 - k] = True
         lab[strip] = ARM
-        reading = check.update(lab, no_arm, False, np.arange(1), [strip], np.ones(1), np.full(1, 0.95), far_chain)
+        assert not (strip & band).any() and (strip & entry).any()  # clear of the band, on the arm's entry
+        reading = check.update(lab, no_arm, False, np.arange(1), [strip], np.ones(1), np.full(1, 0.95), chain)
         assert reading[0] == NO_READING
     assert not check.moved_clear
+
+
+def test_a_ball_leaving_the_view_far_from_the_arms_entry_reads_displaced() -> None:
+    """Traced on paper-7 and paper-3 (naive, seed 0): a ball set rolling by the sweep cleared the arm's
+    band only as it reached the image's right edge, and any region on the border was not read, so it
+    left the view with one reading (P(usable) 0.40) and was missed. Far from where the arm enters the
+    view, a region on the border is read like any other."""
+    chain = np.array([[-8.0, H + 12.0], [10.0, H - 8.0]])  # the arm withdrawn to the bottom-left corner
+    check = InteractionCheck((H, W))
+    _contact(check, chain)
+    no_arm = np.zeros((H, W), bool)
+    readings = []
+    for k in range(5):  # the block slides out through the right edge, 1 px a frame
+        lab, _ = scene([])
+        m = np.zeros((H, W), bool)
+        m[4:10, W - 6 + k :] = True
+        lab[m] = RED
+        assert m[:, -1].any() and not (m & check.entry_zone()).any()
+        readings.append(check.update(lab, no_arm, False, np.arange(1), [m], np.ones(1), np.full(1, 0.95), chain)[0])
+    assert readings[:2] == [NO_READING, NO_READING]  # it must have moved for moving_frames (3) frames
+    assert DISPLACED in readings[2:] and 0 in check.moved_clear
 
 
 def test_the_chains_region_is_drawn_for_each_frames_chain_even_from_a_reused_array() -> None:
