@@ -36,9 +36,11 @@ test: $(VENV)/.installed
 	$(VENV)/bin/mypy $(CHECKED)
 	$(PY) -m pytest -q
 
-eval: $(VENV)/.demo
-	$(VENV)/bin/selfdisc eval --out docs --scenes paper-1..paper-10 --suite proc-test --suite-policy oracle \
-		--policy naive,random,random-reach,oracle --report-name RESULTS.md --notes docs/results_notes.md
+eval: $(VENV)/.installed  # --ray needs the [ray] extra
+	$(VENV)/bin/selfdisc eval --out docs --scenes paper-1..paper-10 --suite proc-test \
+		--suite-policy oracle,random-reach,systematic,slot-clone \
+		--policy naive,random,random-reach,oracle,systematic,slot-clone --report-name RESULTS.md \
+		--notes docs/results_notes.md --ray
 
 bench: $(VENV)/.installed
 	$(PY) benchmarks/env_speed.py
