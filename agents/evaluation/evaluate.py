@@ -34,7 +34,7 @@ from selfdisc_gym.agents.evaluation import records as records_io
 from selfdisc_gym.agents.evaluation.episode import load_snapshots
 from selfdisc_gym.agents.evaluation.plan import DEFAULT_SCENES, PAPER, expand_range, parse_seeds, plan_scenes
 from selfdisc_gym.agents.fields import option
-from selfdisc_gym.agents.policies import model_path, policy_name
+from selfdisc_gym.agents.policies import BUILTIN, model_path, policy_name
 
 __all__ = ["DEFAULT_SCENES", "EvalSettings", "evaluate", "parse_policies", "parse_scenes", "parse_seeds"]
 
@@ -91,7 +91,8 @@ def parse_scenes(text: str) -> list[str]:
 
 
 def parse_policies(text: str) -> list[tuple[str, str]]:
-    """Comma-separated specs -> (name, spec); a path is "learned" ("learned_2" for a second one)."""
+    """Comma-separated specs -> (name, spec); a builtin or shipped policy is its own name, a model file is
+    "learned" ("learned_2" for a second one)."""
     specs = [s.strip() for s in text.split(",") if s.strip()]
     if not specs:
         raise ValueError(f"--policy: expected 'naive', 'random' or a model path, got {text!r}")
@@ -143,7 +144,7 @@ def make_env(steps: int) -> Any:
 def policy_digest(spec: str) -> str | None:
     """SHA-256 of a model file named by ``spec`` (None for a builtin policy): a saved run is resumed only
     for the very model that made it, not for another file at the same path."""
-    path = None if policy_name(spec) != "learned" else model_path(spec)
+    path = None if spec in BUILTIN else model_path(spec)
     if path is None:
         return None
     digest = hashlib.sha256()

@@ -59,8 +59,8 @@ def model_path(spec: str) -> str | None:
 
 
 def policy_name(spec: str) -> str:
-    """The name a policy is reported under: its builtin name, or "learned" for a model."""
-    return spec if spec in BUILTIN else "learned"
+    """The name a policy is reported under: its builtin or shipped name, or "learned" for a model file."""
+    return spec if spec in BUILTIN or spec in SHIPPED else "learned"
 
 
 def make_policy(spec: str, env: Any, seed: int) -> Policy:

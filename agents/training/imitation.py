@@ -11,8 +11,8 @@ second push is worth it):
    policy's own observation: the object table, and the pushes so far
    from ``pushed`` (``min(n, 3) / 3`` is exact for the rule's at most two pushes). Ties go to the lower
    slot where `SystematicReach` takes the lower protoobject id; a retry waits for a sweep, which the
-   teacher remembers per worker and a slot policy observes as ``swept`` (since 0.6; before it, 25 of
-   the clone's 31 departures from the rule on proc-val were sweeps after a sweep, where the rule retried).
+   teacher reads, as the slot policy does, from ``swept`` (since 0.6; before it, 25 of the clone's 31
+   departures from the rule on proc-val were sweeps after a sweep, where the rule retried).
 2. **Cloning.** The rule ranks several options first when several candidates have had as few
    pushes (`systematic.equally_good`); it plays the first attended, an order a slot-symmetric scorer
    cannot see and that carries no meaning. So the actor is fitted to the set A_n of those options, by
@@ -36,7 +36,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from selfdisc_gym.agents.policies.controllers import PUSH_CAP, PUSHED
+from selfdisc_gym.agents.policies.controllers import PUSH_CAP, PUSHED, SWEPT
 from selfdisc_gym.agents.policies.systematic import SystematicConfig, equally_good
 
 
@@ -80,18 +80,25 @@ def discounted_returns(rewards: np.ndarray, dones: np.ndarray, gamma: float) -> 
 
 def record_demonstrations(venv: Any, decisions: int) -> dict[str, Any]:
     """Step ``venv`` (the run's vec env, not yet reset by the learner) with the teacher for ``decisions``
-    decisions in all; return the observations, the teacher's actions, rewards and episode ends."""
+    decisions in all; return the observations, the teacher's actions, rewards and episode ends.
+
+    Raises:
+        ValueError: ``decisions`` < 1, or the observation has no ``swept`` (whether the last decision was
+            the sweep, which the rule reads; the reach env with push memory adds it).
+    """
     if decisions < 1:
         raise ValueError(f"imitate_decisions must be >= 1, got {decisions}")
     n = int(venv.num_envs)
     steps = -(-int(decisions) // n)
     obs = venv.reset()
+    if SWEPT not in obs:
+        raise ValueError(f"imitation: the teacher reads the observation's {SWEPT!r}; got keys {sorted(obs)}")
     sweep = int(venv.action_space.n) - 1  # the option after the K slots
-    last_sweep = [True] * n
     observed: list[dict[str, np.ndarray]] = []
     actions, rewards, dones, accepted = [], [], [], []
     for _ in range(steps):
-        options = [teacher_options({key: value[e] for key, value in obs.items()}, last_sweep[e]) for e in range(n)]
+        swept = np.asarray(obs[SWEPT]).reshape(n, -1)[:, 0] >= 0.5
+        options = [teacher_options({key: value[e] for key, value in obs.items()}, bool(swept[e])) for e in range(n)]
         chosen = np.array([first for first, *_ in options])
         good = np.zeros((n, sweep + 1), dtype=bool)
         for e, equal in enumerate(options):
@@ -99,7 +106,6 @@ def record_demonstrations(venv: Any, decisions: int) -> dict[str, Any]:
         accepted.append(good)
         observed.append({key: np.array(value, copy=True) for key, value in obs.items()})
         obs, reward, done, _ = venv.step(chosen)
-        last_sweep = [bool(done[e]) or int(chosen[e]) == sweep for e in range(n)]
         actions.append(chosen)
         rewards.append(np.asarray(reward, dtype=np.float64))
         dones.append(np.asarray(done, dtype=np.float64))

@@ -118,11 +118,15 @@ def test_bad_arguments_raise_value_errors_naming_the_option(tmp_path: Path) -> N
     assert parse_seeds("3") == [0, 1, 2] and parse_seeds("7,") == [7]
     model = tmp_path / "a.zip"
     model.write_bytes(b"")
-    assert parse_policies(f"naive,random,{model}") == [
+    assert parse_policies(f"naive,random,{model},slot-clone,{tmp_path / 'a.zip'}") == [
         ("naive", "naive"),
         ("random", "random"),
         ("learned", str(model)),
+        ("slot-clone", "slot-clone"),  # a shipped model is reported under its name
     ]
+    other = tmp_path / "b.zip"
+    other.write_bytes(b"")
+    assert parse_policies(f"{model},{other}") == [("learned", str(model)), ("learned_2", str(other))]
 
 
 def _info(seg: np.ndarray, p: np.ndarray, moving: bool) -> dict:

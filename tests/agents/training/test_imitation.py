@@ -96,6 +96,7 @@ class _SlotEnv(gym.Env):
             {
                 "objects": spaces.Box(0.0, 1.0, (K, 8), np.float32),
                 "pushed": spaces.Box(0.0, 1.0, (K,), np.float32),
+                "swept": spaces.Box(0.0, 1.0, (1,), np.float32),
                 "touching": spaces.Box(0.0, 1.0, (1,), np.float32),
             }
         )
@@ -119,6 +120,7 @@ class _SlotEnv(gym.Env):
                 pushes[int(slot)] = 0
         obs = _obs(rows, pushes)
         obs["touching"] = np.zeros(1, np.float32)
+        obs["swept"] = np.ones(1, np.float32)  # as after a sweep: the rule's options are those of _draw
         self.obs = obs
         return obs
 
@@ -180,6 +182,25 @@ def test_cloning_rejects_bad_epochs_and_learning_rate() -> None:
         clone(model, demos, epochs=1, lr=float("nan"), seed=0)
     with pytest.raises(ValueError, match="imitate_decisions"):
         record_demonstrations(venv, 0)
+
+
+def test_demonstrations_need_the_swept_flag_the_rule_reads() -> None:
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    class _NoSwept(_SlotEnv):
+        def __init__(self) -> None:
+            super().__init__()
+            full = self.observation_space
+            assert isinstance(full, spaces.Dict)
+            self.observation_space = spaces.Dict({k: v for k, v in full.spaces.items() if k != "swept"})
+
+        def _draw(self) -> dict[str, np.ndarray]:
+            obs = super()._draw()
+            del obs["swept"]
+            return obs
+
+    with pytest.raises(ValueError, match="'swept'"):
+        record_demonstrations(DummyVecEnv([_NoSwept]), 4)
 
 
 def test_settings_need_the_slot_scorer_and_check_the_cloning_numbers() -> None:
