@@ -26,6 +26,10 @@ from typing import Any
 import numpy as np
 from selfdisc_gym.agents.policies.controllers import DrivenPolicy, Driver, PushMemory
 from selfdisc_gym.agents.policies.reach import ReachConfig, ReachOptions, Unproject
+from selfdisc_gym.wrappers.wrapper import OBJECT_COLUMNS
+
+#: the object table's columns the rule reads (`OBJECT_COLUMNS`)
+_VALID, _W, _H, _P_SELF, _P_USABLE = (OBJECT_COLUMNS.index(c) for c in ("valid", "w", "h", "p_self", "p_usable"))
 
 
 @dataclass(frozen=True)
@@ -51,7 +55,7 @@ def choose(
     """The rule of the module docstring: the option to play (a slot index, or K for the sweep).
 
     Args:
-        objects: (K, 8) `SelfPerception` rows ``[valid, cx, cy, w, h, p_self, p_usable, p_moving]``.
+        objects: (K, 8) `SelfPerception` rows (`OBJECT_COLUMNS`: valid, cx, cy, w, h, p_self, p_usable, p_moving).
         ids: (K,) the slots' protoobject ids (-1: empty).
         counts: pushes so far per protoobject id.
         last_was_sweep: the previous decision was a sweep (or there was none yet).
@@ -73,7 +77,7 @@ def equally_good(
     candidates: list[tuple[int, int, int]] = []  # (pushes, id, slot)
     for slot in range(k):
         j = int(ids[slot])
-        valid, _, _, w, h, p_self, p_usable = rows[slot, :7]
+        valid, w, h, p_self, p_usable = rows[slot, [_VALID, _W, _H, _P_SELF, _P_USABLE]]
         if j < 0 or valid < 0.5 or p_self >= config.max_self or p_usable > 0.5 or w * h >= config.max_area:
             continue
         n = counts.get(j, 0)
