@@ -35,8 +35,9 @@ widened mask) is read as
 *Moving away.* A protoobject that has moved (P(O_M) >= 0.5) for ``moving_frames`` frames in a row and
 keeps ``moving_clear`` working pixels off the arm's kinematic chain alone (`body_mask`, from
 ``arm_uv``) and off the stretch of the image border where the arm enters the view (`entry_zone`: the
-border within ``entry_radius`` of where the chain's band meets it; there the arm, wider near the camera than the band,
-may reach past it) is read at once, whatever its P(self), with changes counted everywhere off that chain: a
+border within ``entry_radius`` of where the chain's band meets it; there the arm, wider near the camera
+than the band, may reach past it) is read at once, whatever its P(self), with changes counted everywhere
+off that chain: a
 ball set rolling by the push never rests in view, and the visual field, which sees it move while the
 body moves, takes it for self. Displaced so, its id joins ``moved_clear``; `PerceptionStack` then treats
 it as outbody in Eq. 5 and measures its share in the arm region on the chain alone.
@@ -152,6 +153,9 @@ class InteractionCheck:
         self.config = config or InteractionConfig()
         vv, uu = np.mgrid[0 : self.shape[0], 0 : self.shape[1]].astype(np.float64)
         self._uu, self._vv = uu + 0.5, vv + 0.5  # pixel centres
+        self._border = np.zeros(self.shape, dtype=bool)  # the image's outermost pixels
+        self._border[[0, -1], :] = True
+        self._border[:, [0, -1]] = True
         self.reset()
 
     def reset(self) -> None:
@@ -227,14 +231,11 @@ class InteractionCheck:
     def entry_zone(self) -> np.ndarray:
         """(h, w) bool: the image border where the arm enters the view, the border pixels within
         ``entry_radius`` (of the width) of those `body_mask` covers (where the chain's band meets the
-        border). Near the camera the arm is wider in the image than
-        the chain's band, so a region touching the border there may be the arm reaching past the band;
-        elsewhere on the border it is something that left the band (a ball rolling out of view)."""
-        h, w = self.shape
-        border = np.zeros(self.shape, dtype=bool)
-        border[[0, h - 1], :] = True
-        border[:, [0, w - 1]] = True
-        return border & dilate(border & self.body_mask(), int(round(self.config.entry_radius * w)))
+        border). Near the camera the arm is wider in the image than the chain's band, so a region touching
+        the border there may be the arm reaching past the band; elsewhere on the border it is something
+        that left the band (a ball rolling out of view)."""
+        border = self._border
+        return border & dilate(border & self.body_mask(), int(round(self.config.entry_radius * self.shape[1])))
 
     def update(
         self,
@@ -258,8 +259,8 @@ class InteractionCheck:
             p_moving, p_self: (K,) P(O_M) and P(self) of each slot.
             chain: (n, 2) the arm's chain in working pixels (``arm_uv``, from the robot's kinematics), or
                 None. With it, a protoobject moving for ``moving_frames`` frames whose mask keeps
-                ``moving_clear`` off `body_mask` (and off the arm's `entry_zone` on the border) is read at once, whatever its
-                P(self): something that moves on its own away from the arm after a contact (a ball rolling
+                ``moving_clear`` off `body_mask` (and off the arm's `entry_zone` on the border) is read at
+                once, whatever its P(self): something that moves on its own away from the arm after a contact (a ball rolling
                 off) is not the arm, though the visual field, which sees it move while the body moves,
                 takes it for self. Its id joins ``moved_clear``.
         """
