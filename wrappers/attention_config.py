@@ -81,6 +81,8 @@ class AttentionConfig:
     refine_masks: bool = True  # full-resolution masks keep only pixels of the segment's colour bin; chosen
     mask_background_dist: float = 12.0  # Lab distance to a background colour that drops a mask pixel; chosen
     refine_min_kept: float = 0.25  # a refined mask keeping less of its upsampled pixels keeps them all; chosen
+    refine_own_colour: bool = True  # a mask pixel whose own (unblurred) colour is a background colour is dropped
+    # too, not only one whose blurred colour is; chosen on proc-train (segmentation.py, docs/METHOD.md)
     background_bin: bool = True  # pixels within mask_background_dist of a background colour: own class; chosen
     min_thickness: int = 2  # narrower segments (working pixels) are colour fringes along edges; chosen
     fringe_reach: int = 2  # a segment with no inner pixel (none has its 4 neighbours in it) within this many
@@ -137,6 +139,7 @@ class AttentionConfig:
         "refine_masks": FLAG,
         "mask_background_dist": NON_NEGATIVE,
         "refine_min_kept": PROBABILITY,
+        "refine_own_colour": FLAG,
         "background_bin": FLAG,
         "min_thickness": Int(0, 4096),
         "fringe_reach": Int(0, 50),

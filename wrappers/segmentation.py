@@ -18,7 +18,8 @@ map are returned at full resolution by ``attention.py``):
    under the segment, from low-resolution frame differencing, and the segment's two-frame rigid
    shift). The pixel saliency map is each segment's score on its pixels, in [0, 1].
 3. **Masks** at full resolution keep only the pixels of a segment's own colour bin that are not of a
-   remembered background colour (``refine_masks``); a mask that would keep less than
+   remembered background colour (``refine_masks``), in the blurred image or in the pixel's own colour
+   (``refine_own_colour``: the blur tints the table's pixels beside an object); a mask that would keep less than
    ``refine_min_kept`` of its upsampled pixels keeps them all (refining trims, it never erases).
 """
 
@@ -329,8 +330,9 @@ class Segmentation:
         nearest-neighbour upsampled working labels ``full``.
 
         The upsampled labels bleed one working pixel into the background around each segment; only
-        the full-resolution pixels of their segment's own colour bin that are not of a remembered
-        background colour are kept (a table pixel of the red box's hue bin is table). A pixel's
+        the full-resolution pixels of their segment's own colour bin (on the blurred image) that are
+        not of a remembered background colour, blurred or, with ``refine_own_colour``, unblurred, are
+        kept (a table pixel of the red box's hue bin is table; so is one the blur gave the box's tint). A pixel's
         fate depends on itself, its label and its blur neighbourhood only, so the work is done on
         the box around the attended segments (working boxes from ``stats``, grown by a pixel of
         rounding and by the blur radius read around it) and gives the numbers of the whole image."""
@@ -345,17 +347,32 @@ class Segmentation:
         # a segment's pixels share one colour bin: its bin upsampled is the label's bin
         seg_bin = cv2.resize(self._lab_id, (self.w, self.h), interpolation=cv2.INTER_NEAREST)[y0:y1, x0:x1]
         keep = (self._colour_bins(cv2.cvtColor(sm, cv2.COLOR_RGB2HSV)) == seg_bin) & (crop > 0)
+        own_bg = None  # (with refine_own_colour) pixels whose own, unblurred colour is a background colour
         if len(self._bg_lab):
             keep[keep] = ~self._near_background_of(sm, keep)
+            if self.config.refine_own_colour and self.config.blur > 1:
+                # the blur mixes an object's colour into the table pixels beside it (a rim of the
+                # object's bin); whether a pixel shows the table is read from the pixel itself
+                attended = crop > 0
+                own_bg = np.zeros(crop.shape, dtype=bool)
+                own_bg[attended] = self._near_background_of(np.ascontiguousarray(image[y0:y1, x0:x1]), attended)
+                keep &= ~own_bg
         # refining trims a mask, it must not erase it: a thin grey segment (a robot-coloured object's
         # shaded side) can lose every full-resolution pixel to the finer colour bins; such a segment
-        # keeps its upsampled pixels
+        # keeps its upsampled pixels, those that are not themselves of a background colour when they
+        # are enough (a small shaded side keeps no table rim), else all of them
+        min_kept = self.config.refine_min_kept
         kept = np.bincount(crop[keep], minlength=n)
         whole = np.bincount(crop.ravel(), minlength=n)
-        lost = (kept < self.config.refine_min_kept * whole) & (whole > 0)
+        lost = (kept < min_kept * whole) & (whole > 0)
         lost[0] = False
         if lost.any():
-            keep |= lost[crop]
+            restored = lost[crop]
+            if own_bg is not None:
+                clean = restored & ~own_bg
+                enough = np.bincount(crop[clean], minlength=n) >= min_kept * whole
+                restored = np.where(enough[crop], clean, restored)
+            keep |= restored
         out[y0:y1, x0:x1] = crop * keep  # label where kept, else 0
         return out
 

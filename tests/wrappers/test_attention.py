@@ -149,6 +149,53 @@ def test_object_of_the_tables_hue_bin_is_cut_from_the_table() -> None:
     assert not without, without  # merged with the table (one image-wide background segment)
 
 
+def test_the_blurred_rim_of_the_table_is_not_part_of_a_mask() -> None:
+    """Traced on proc-train-31 (random-reach, seed 0): the shaded side of an orange cylinder was a small
+    segment whose mask was half table, the table pixels beside it carrying its tint after the blur; the
+    mask's plurality was then the table, and when the side read usable the table counted as a false
+    discovery. A pixel whose own colour is the table's is not kept (``refine_own_colour``)."""
+    brick = (200, 90, 30)  # an orange-brown whose blur with the table's brown is neither colour's bin
+    for own, rim_ok in ((True, lambda n: n <= 2), (False, lambda n: n > 10)):
+        att = Attention((H, W), AttentionConfig(background_static_frames=20, refine_own_colour=own))
+        for k in range(80):
+            out = att.update(_frame([(0, 0, 160, 120, TABLE_BROWN), (60, 50, 24, 14, brick)], seed=k))
+        valid = np.flatnonzero(out.valid)
+        assert len(valid) == 1, out.bbox[out.valid]
+        mask = out.masks[valid[0]]
+        inside = int(mask[50:64, 60:84].sum())
+        assert inside > 0.9 * 24 * 14, (own, inside)  # the brick is kept whole either way
+        assert rim_ok(int(mask.sum()) - inside), (own, int(mask.sum()) - inside)
+
+
+def test_a_mask_kept_whole_keeps_no_table_pixels() -> None:
+    """A mask that refining would erase keeps its upsampled pixels (next test), but not those that show
+    the table themselves: proc-train-31's shaded cylinder side, refined to under ``refine_min_kept``,
+    got back a rim of twelve table pixels to its four. Here the brick's segment is made to miss its bin
+    (as in the next test) after the table has become background."""
+    import cv2
+
+    brick = (200, 90, 30)
+    objs = [(0, 0, 160, 120, TABLE_BROWN), (60, 50, 24, 14, brick)]
+    for own in (True, False):
+        att = Attention((H, W), AttentionConfig(background_static_frames=20, refine_own_colour=own))
+        for k in range(80):
+            att.update(_frame(objs, seed=k))
+        seg = att.segmentation
+        img = _frame(objs, seed=200)
+        s = seg.update(img)
+        full = cv2.resize(s.labels, (W, H), interpolation=cv2.INTER_NEAREST)
+        label = int(s.labels[57 // 2, 72 // 2])  # the segment at the brick's centre
+        assert label in s.ids
+        seg._lab_id[s.labels == label] = 255  # a bin no pixel of the image is in
+        mask = seg.refine(img, full, s.ids, s.stats, s.n) == label
+        upsampled = full == label
+        inside = np.zeros_like(mask)
+        inside[50:64, 60:84] = True
+        assert (upsampled & ~inside).sum() > 20  # the working segment's rim lies on the table
+        assert (mask & inside).sum() > 0.9 * 24 * 14, own  # the brick is kept either way
+        assert ((mask & ~inside).sum() == 0) == own, (own, int((mask & ~inside).sum()))
+
+
 def test_refining_a_mask_trims_it_but_never_erases_it() -> None:
     """Traced on proc-val-13: the shaded side of a slate (robot-grey) cylinder is a thin working segment
     whose full-resolution pixels all fall in other colour bins; refined, its mask was empty, so the
