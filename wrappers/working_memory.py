@@ -23,8 +23,6 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from .attention_config import AttentionConfig
@@ -104,26 +102,32 @@ class WorkingMemory:
             + c.w_match_colour * (1 - cdist / c.match_max_colour)
         )
         ok = (dist < c.match_max_dist) & (cdist < c.match_max_colour) & self.valid[:, None]
-        m = np.where(ok, m, -np.inf)
-        for _ in range(k):
-            i, j = divmod(int(np.argmax(m)), m.shape[1])  # row, column of the best match
-            if not math.isfinite(m[i, j]):
-                break
-            assigned[i] = j
-            taken[j] = True
-            m[i, :] = -np.inf
-            m[:, j] = -np.inf
+        # the best remaining pair, again and again: the allowed pairs in one sort, best first (a stable
+        # sort, so equal scores keep np.argmax's order), each taken unless its slot or segment is
+        order = np.argsort(np.where(ok, -m, np.inf), axis=None, kind="stable")[: int(np.count_nonzero(ok))]
+        n_seg = m.shape[1]
+        for f in order.tolist():
+            i, j = divmod(f, n_seg)  # row, column
+            if assigned[i] < 0 and not taken[j]:
+                assigned[i] = j
+                taken[j] = True
         return assigned, taken
 
     def _age_slots(self, segs: Segments, assigned: np.ndarray, new: np.ndarray, restored: np.ndarray) -> None:
         """Update matched slots (a colour drift starts another protoobject: a new one, or one remembered
         there), age and free unmatched ones."""
         c = self.config
+        # every slot's colour drift at once (norm_rows: the numbers of np.linalg.norm per slot); the loop
+        # changes a slot's first colour only after reading its own drift
+        drift = np.zeros(c.n_slots, dtype=bool)
+        if len(segs.ids):
+            dist = norm_rows(segs.lab[np.maximum(assigned, 0)] - self.colour0, 1)
+            drift = (assigned >= 0) & (dist > c.match_max_colour)
         for i in range(c.n_slots):
             if not self.valid[i]:
                 continue
             j = assigned[i]
-            if j >= 0 and np.linalg.norm(segs.lab[j] - self.colour0[i]) > c.match_max_colour:
+            if drift[i]:
                 # the slot drifted onto something of another colour than it first held: another
                 # protoobject, new or one remembered there (the arm leaving an object it covered)
                 left = int(self.ids[i])
@@ -158,9 +162,7 @@ class WorkingMemory:
             dd = norm_rows(segs.centroid[cand][:, None, :] - centres[None], 2) / self.diag
             free_of_ior = (dd >= c.match_max_dist).all(axis=1)
             if c.recall_over_ior and self._recall:  # a forgotten protoobject back: not inhibited
-                free_of_ior |= np.array(
-                    [self._recall_match(segs.centroid[j], segs.lab[j]) is not None for j in cand], dtype=bool
-                )
+                free_of_ior |= self._recallable(segs.centroid[cand], segs.lab[cand])
             cand = cand[free_of_ior]
         if self.valid.any() and len(cand):  # not on an attended protoobject
             inside = box_iou(segs.box[cand], self.bbox[self.valid]) > 0.2
@@ -236,6 +238,17 @@ class WorkingMemory:
             if d < c.recall_dist and cd < c.match_max_colour and d < best_d:
                 best, best_d = n, d
         return best
+
+    def _recallable(self, cent: np.ndarray, lab: np.ndarray) -> np.ndarray:
+        """(n,) bool: ``_recall_match(cent[n], lab[n]) is not None`` for n points at once (the same
+        distances, by ``norm_rows``)."""
+        c = self.config
+        rc = np.array([r[1] for r in self._recall])
+        col = np.array([r[2] for r in self._recall])
+        col0 = np.array([r[3] for r in self._recall])
+        d = norm_rows(cent[:, None, :] - rc[None], 2) / self.diag
+        cd = np.minimum(norm_rows(lab[:, None, :] - col[None], 2), norm_rows(lab[:, None, :] - col0[None], 2))
+        return ((d < c.recall_dist) & (cd < c.match_max_colour)).any(axis=1)
 
     def _set_slot(self, segs: Segments, i: int, j: int) -> None:
         box = segs.box[j]
