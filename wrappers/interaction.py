@@ -174,6 +174,8 @@ class InteractionCheck:
         self._chain: np.ndarray | None = None
         self._body: np.ndarray | None = None
         self._drawn = False  # `_body` was drawn by this frame's `arm_region`
+        self._seen_of: np.ndarray | None = None  # the `before` that `_seen` was derived from
+        self._seen: tuple[np.ndarray, np.ndarray] = (np.zeros(0, dtype=bool), np.zeros(0))
 
     def arm_region(
         self, p_self: np.ndarray | None, line: np.ndarray | None, arm_uv: np.ndarray | None = None
@@ -221,6 +223,16 @@ class InteractionCheck:
         d2 = np.sum((self.before[around][:, None, :] - own[None, :, :]) ** 2, axis=-1)
         was_own = d2.min(axis=1) <= c.change_threshold**2
         return float(np.count_nonzero(was_own)) / float(np.count_nonzero(region))
+
+    def _before_seen(self) -> tuple[np.ndarray, np.ndarray]:
+        """(h, w) bool, the pixels seen before the contact, and ``before`` with 0 where unseen
+        (``np.nan_to_num``); derived once per frozen ``before``."""
+        before = self.before
+        assert before is not None
+        if self._seen_of is not before:
+            self._seen_of = before
+            self._seen = (~np.isnan(before[..., 0]), np.nan_to_num(before))
+        return self._seen
 
     def body_mask(self) -> np.ndarray:
         """(h, w) bool: the pixels within ``arm_radius`` of this frame's chain (``update``'s ``chain``),
@@ -292,11 +304,10 @@ class InteractionCheck:
         if self.touching:  # the contact ended: read its outcome for a while
             self.touching = False
             self.window_left = c.window
-        np.copyto(self.memory, lab, where=~arm[..., None])
+        cv2.copyTo(lab, (~arm).view(np.uint8), self.memory)  # in place, off the arm (np.copyto's broadcast is slower)
         if self.window_left <= 0 or self.before is None:
             return out
         self.window_left -= 1
-        before = self.before
         near_arm = dilate(arm, c.ring)  # a mask widened by ring reaches the arm iff it meets this
         far_body: np.ndarray | None = None
         entry: np.ndarray | None = None
@@ -317,14 +328,17 @@ class InteractionCheck:
             ):
                 continue  # believed self, not yet at rest, or the arm is (still) over or next to it: wait
             if valid is None:
-                valid = ~np.isnan(before[..., 0])
+                valid, before_px = self._before_seen()
             region = dilate(masks[i], c.ring)
             n_region = int(region.sum())
             if n_region == 0 or int((region & valid).sum()) < c.min_valid * n_region:
                 continue
             if free not in changed:
                 if recoloured is None:  # seen before and of another colour now, wherever the arm is
-                    diff = np.sqrt(np.sum((lab - np.nan_to_num(before)) ** 2, axis=-1))
+                    sq = lab - before_px
+                    sq *= sq
+                    # the channels summed in np.sum's order, without its slow reduction over a 3-long axis
+                    diff = np.sqrt(sq[..., 0] + sq[..., 1] + sq[..., 2])
                     recoloured = (diff > c.change_threshold) & valid
                 changed[free] = recoloured & ~(far_body if free and far_body is not None else arm)
             moved = changed[free]

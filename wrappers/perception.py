@@ -221,7 +221,9 @@ class PerceptionStack:
         hw, ww = labels.shape
         check = self._check((hw, ww))
         small = cv2.resize(image, (ww, hw), interpolation=cv2.INTER_AREA)
-        lab = cv2.cvtColor(small.astype(np.float32) * np.float32(1.0 / 255.0), cv2.COLOR_RGB2Lab)
+        rgb = small.astype(np.float32)
+        rgb *= np.float32(1.0 / 255.0)  # in place: the product of small.astype(np.float32) * (1 / 255)
+        lab = cv2.cvtColor(rgb, cv2.COLOR_RGB2Lab)
         # the arm is where the robot believes itself, and near its chain (or the line prior's core without it)
         p_self = cv2.resize(pix_td, (ww, hw), interpolation=cv2.INTER_AREA)
         chain = None
@@ -231,14 +233,16 @@ class PerceptionStack:
         else:
             line = self.grid.upsample(self.top_down.line(ee_uv), (hw, ww)) if ee_uv is not None else None
             arm = check.arm_region(p_self, line)
-        masks = [labels == att.segment[i] if att.seen[i] else np.zeros(0, dtype=bool) for i in range(len(att.ids))]
+        seen = att.seen.tolist()
+        masks = [labels == att.segment[i] if seen[i] else np.zeros(0, dtype=bool) for i in range(len(att.ids))]
         on_arm = np.array([np.count_nonzero(m & arm) / (np.count_nonzero(m) or 1) if m.size else 0.0 for m in masks])
         ids = np.where(att.valid, att.ids, -1)
         readings = check.update(lab, arm, p_touch > 0.5, ids, masks, att.p_moving, self.p_self, chain)
         # a protoobject seen moving on its own clear of the arm's chain is no part of the arm (interaction.py)
         # and its share in the arm region is its share near the chain alone (the visual field's P(self)
         # follows it as it moves while the body moves)
-        free = np.isin(ids, list(check.moved_clear))
+        moved = check.moved_clear
+        free = np.array([pid in moved for pid in ids.tolist()], dtype=bool)  # np.isin, without its overhead
         for i in np.flatnonzero(free):
             m = masks[i]
             on_arm[i] = np.count_nonzero(m & check.body_mask()) / (np.count_nonzero(m) or 1) if m.size else 0.0
