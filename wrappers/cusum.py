@@ -139,17 +139,17 @@ class CusumDetector:
         self.g_neg = np.where(usable, np.maximum(0.0, self.g_neg - z - cfg.nu), self.g_neg)
         alarm = usable & ((self.g_pos > cfg.h) | (self.g_neg > cfg.h))
         self._quiet = np.where(alarm, 0, self._quiet + usable)
-        if alarm.any():
-            idx = np.flatnonzero(alarm)
-            self.g_pos[idx] = 0.0
-            self.g_neg[idx] = 0.0
-            self._estimate(idx)
+        self.g_pos[alarm] = 0.0
+        self.g_neg[alarm] = 0.0
+        # alarmed and stale channels re-estimated in one call: each channel's statistics are its own
+        # column's (the same numbers whichever columns are estimated with it)
+        again = alarm
         if cfg.refresh_quiet:
             stale = self._quiet >= cfg.window
-            if stale.any():
-                idx = np.flatnonzero(stale)
-                self._estimate(idx)
-                self._quiet[idx] = 0
+            self._quiet[stale] = 0
+            again = alarm | stale
+        if again.any():
+            self._estimate(np.flatnonzero(again))
         return alarm, usable
 
 
@@ -188,5 +188,5 @@ class ArmMotionFilter:
         prior = self.p * (1 - cfg.p_switch) + (1 - self.p) * cfg.p_switch
         logit = np.log(prior / (1 - prior)) + llr
         post = 1.0 / (1.0 + np.exp(-logit))
-        self.p = float(np.clip(post, cfg.p_min, cfg.p_max))
+        self.p = float(min(max(post, cfg.p_min), cfg.p_max))  # np.clip's number, without a numpy call
         return self.p
