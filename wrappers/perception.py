@@ -183,13 +183,13 @@ class PerceptionStack:
         self._touch_hist[0] = p_touch
         return p_touch, float(self._touch_hist.max())
 
-    def _protoobjects(self, att: AttentionOutput, p_s: np.ndarray, p_touch: float) -> np.ndarray:
-        """Layer 2 (Eq. 3), low-level evidence = mean visual-field P(S) under each mask; returns the
-        slots re-identified this frame."""
+    def _protoobjects(
+        self, att: AttentionOutput, seen: np.ndarray, n_lab: int, p_s: np.ndarray, p_touch: float
+    ) -> np.ndarray:
+        """Layer 2 (Eq. 3), low-level evidence = mean visual-field P(S) under each mask (``seen``: att.seen,
+        ``n_lab``: the number of working labels); returns the slots re-identified this frame."""
         cfg = self.config
         labels = att.labels_work
-        n_lab = int(labels.max()) + 1
-        seen = att.seen
         mean_s = mean_under_labels(labels, self.grid.upsample(p_s, labels.shape), n_lab)
         p_vis = np.where(seen, mean_s[att.segment], 0.5)
         self.protoobject.start(att.new, p_vis)
@@ -278,12 +278,13 @@ class PerceptionStack:
         t4 = time.perf_counter()
         tm["visual_field"] = t4 - t3
 
-        back = self._protoobjects(att, p_s, p_touch_held)
+        seen = att.seen
+        n_lab = int(att.labels_work.max()) + 1
+        back = self._protoobjects(att, seen, n_lab, p_s, p_touch_held)
         t5 = time.perf_counter()
         tm["protoobject"] = t5 - t4
 
-        self_seg = att.seen & (self.p_self > self.config.top_down.kappa)
-        n_lab = int(att.labels_work.max()) + 1
+        self_seg = seen & (self.p_self > self.config.top_down.kappa)
         p_e = self.top_down.prior(ee_uv, att.labels, att.segment[self_seg], n_lab, arm_uv)
         pix_td, self_map = self.top_down.combine(pix_vis, p_e)
         t6 = time.perf_counter()
@@ -294,7 +295,7 @@ class PerceptionStack:
         if self.config.interaction.enabled:
             readings, on_arm, free = self._readings(image, att, pix_td, ee_uv, arm_uv, p_touch_held)
         self.usability.update(
-            att.seen,
+            seen,
             att.valid,
             att.new | ~att.valid,
             att.age,

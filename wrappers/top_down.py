@@ -95,7 +95,7 @@ def _segments(points: np.ndarray) -> np.ndarray:
     """(m, 4) float64 rows (u0, v0, u1, v1): the polyline's segments whose both ends are finite."""
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
     seg = np.concatenate([pts[:-1], pts[1:]], axis=1)
-    return seg[np.isfinite(seg).all(axis=1)]
+    return seg if np.isfinite(pts).all() else seg[np.isfinite(seg).all(axis=1)]  # (all finite: the usual case)
 
 
 def chain_distance(points: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
