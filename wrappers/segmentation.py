@@ -131,17 +131,30 @@ class Segmentation:
             near |= d2.reshape(near.shape) < lim2
         return near
 
+    @staticmethod
+    def _gather(rgb: np.ndarray, where: np.ndarray) -> np.ndarray:
+        """The pixels of a uint8 RGB image where ``where`` (bool image) is true, in raster order, as
+        (n,) 4-byte RGBA words (one ``np.compress``); ``_pixels`` shows them as an image."""
+        return np.compress(where.ravel(), cv2.cvtColor(rgb, cv2.COLOR_RGB2RGBA).view(np.uint32).ravel())
+
+    @staticmethod
+    def _pixels(words: np.ndarray) -> np.ndarray:
+        """(1, n, 4) uint8 RGBA image of n gathered words (``cv2.cvtColor`` reads RGB and ignores A)."""
+        return words.view(np.uint8).reshape(1, -1, 4)
+
     def _near_background_of(self, rgb: np.ndarray, where: np.ndarray) -> np.ndarray:
         """``_near_background`` of the Lab colour of the pixels of a uint8 RGB image where ``where``
         (bool image) is true: (n,) bool in raster order.
 
-        ``cv2.cvtColor`` converts each pixel on its own, so the pixels are gathered (as 4-byte
-        RGBA words, one ``np.compress``) and only those are converted to Lab."""
-        words = cv2.cvtColor(rgb, cv2.COLOR_RGB2RGBA).view(np.uint32).ravel()
-        px = np.compress(where.ravel(), words).view(np.uint8).reshape(1, -1, 4)
-        if not px.size:
+        ``cv2.cvtColor`` converts each pixel on its own, so the pixels are gathered (``_gather``) and
+        only those are converted to Lab."""
+        return self._near_background_words(self._gather(rgb, where))
+
+    def _near_background_words(self, words: np.ndarray) -> np.ndarray:
+        """``_near_background`` of the Lab colour of n gathered RGBA words (``_gather``): (n,) bool."""
+        if not words.size:
             return np.zeros(0, dtype=bool)
-        return self._near_background(cv2.cvtColor(px, cv2.COLOR_RGB2LAB))[0]
+        return self._near_background(cv2.cvtColor(self._pixels(words), cv2.COLOR_RGB2LAB))[0]
 
     def _components(self, img: np.ndarray) -> tuple[np.ndarray, int, np.ndarray, np.ndarray, np.ndarray]:
         """Connected regions of equal colour bin: labels, count, stats, centroids, smoothed image."""
@@ -335,7 +348,9 @@ class Segmentation:
         kept (a table pixel of the red box's hue bin is table; so is one the blur gave the box's tint). A pixel's
         fate depends on itself, its label and its blur neighbourhood only, so the work is done on
         the box around the attended segments (working boxes from ``stats``, grown by a pixel of
-        rounding and by the blur radius read around it) and gives the numbers of the whole image."""
+        rounding and by the blur radius read around it) and gives the numbers of the whole image.
+        Each test reads a pixel on its own, so only the attended pixels of the box are tested,
+        gathered in raster order (``_gather``)."""
         out = np.zeros((self.h, self.w), dtype=np.int32)
         if not len(ids):
             return out
@@ -343,37 +358,39 @@ class Segmentation:
         lut = np.zeros(n, dtype=np.int32)
         lut[ids] = ids
         crop = lut.take(full[y0:y1, x0:x1])  # attended labels only
-        sm = self._smoothed_crop(image, x0, y0, x1, y1)
+        on = crop > 0
+        words = self._gather(self._smoothed_crop(image, x0, y0, x1, y1), on)
+        if not words.size:
+            return out
+        label = crop[on]  # the label of each gathered pixel
         # a segment's pixels share one colour bin: its bin upsampled is the label's bin
-        seg_bin = cv2.resize(self._lab_id, (self.w, self.h), interpolation=cv2.INTER_NEAREST)[y0:y1, x0:x1]
-        keep = (self._colour_bins(cv2.cvtColor(sm, cv2.COLOR_RGB2HSV)) == seg_bin) & (crop > 0)
-        own_bg = None  # (with refine_own_colour) pixels whose own, unblurred colour is a background colour
+        seg_bin = cv2.resize(self._lab_id, (self.w, self.h), interpolation=cv2.INTER_NEAREST)[y0:y1, x0:x1][on]
+        keep = self._colour_bins(cv2.cvtColor(self._pixels(words), cv2.COLOR_RGB2HSV))[0] == seg_bin
+        own_bg = None  # (with refine_own_colour) gathered pixels whose own, unblurred colour is a background colour
         if len(self._bg_lab):
-            keep[keep] = ~self._near_background_of(sm, keep)
+            keep[keep] = ~self._near_background_words(words[keep])
             if self.config.refine_own_colour and self.config.blur > 1:
                 # the blur mixes an object's colour into the table pixels beside it (a rim of the
                 # object's bin); whether a pixel shows the table is read from the pixel itself
-                attended = crop > 0
-                own_bg = np.zeros(crop.shape, dtype=bool)
-                own_bg[attended] = self._near_background_of(np.ascontiguousarray(image[y0:y1, x0:x1]), attended)
+                own_bg = self._near_background_of(np.ascontiguousarray(image[y0:y1, x0:x1]), on)
                 keep &= ~own_bg
         # refining trims a mask, it must not erase it: a thin grey segment (a robot-coloured object's
         # shaded side) can lose every full-resolution pixel to the finer colour bins; such a segment
         # keeps its upsampled pixels, those that are not themselves of a background colour when they
         # are enough (a small shaded side keeps no table rim), else all of them
         min_kept = self.config.refine_min_kept
-        kept = np.bincount(crop[keep], minlength=n)
-        whole = np.bincount(crop.ravel(), minlength=n)
+        kept = np.bincount(label[keep], minlength=n)
+        whole = np.bincount(label, minlength=n)
         lost = (kept < min_kept * whole) & (whole > 0)
         lost[0] = False
         if lost.any():
-            restored = lost[crop]
+            restored = lost[label]
             if own_bg is not None:
                 clean = restored & ~own_bg
-                enough = np.bincount(crop[clean], minlength=n) >= min_kept * whole
-                restored = np.where(enough[crop], clean, restored)
+                enough = np.bincount(label[clean], minlength=n) >= min_kept * whole
+                restored = np.where(enough[label], clean, restored)
             keep |= restored
-        out[y0:y1, x0:x1] = crop * keep  # label where kept, else 0
+        out[y0:y1, x0:x1][on] = label * keep  # label where kept, else 0
         return out
 
     def _refine_box(self, box: np.ndarray) -> tuple[int, int, int, int]:
