@@ -200,9 +200,9 @@ class Segmentation:
         seg_motion = np.bincount(flat, weights=motion.ravel().astype(np.float64), minlength=n) / safe_area
         static = self._static_saliency(mean_lab, area, total)
         seg_ids = np.flatnonzero(keep)
-        x0, y0 = stats[:, cv2.CC_STAT_LEFT], stats[:, cv2.CC_STAT_TOP]
-        x1, y1 = x0 + stats[:, cv2.CC_STAT_WIDTH], y0 + stats[:, cv2.CC_STAT_HEIGHT]
-        edges_all = np.stack([x0, y0, x1, y1], axis=1).astype(np.float64)
+        edges_all = np.empty((n, 4))  # x0, y0, x1, y1 from (left, top, width, height), filled (not np.stack-ed)
+        edges_all[:, :2] = stats[:, :2]
+        edges_all[:, 2:] = stats[:, :2] + stats[:, 2:4]
         seg_move = np.zeros(n)
         seg_move[seg_ids] = self._segment_motion(edges_all[seg_ids], mean_lab[seg_ids], cents[seg_ids])
         flow = np.maximum(np.clip(seg_motion * 3.0, 0, 1), seg_move)
@@ -266,10 +266,10 @@ class Segmentation:
     def _mean_lab(sm: np.ndarray, flat: np.ndarray, n: int, safe_area: np.ndarray) -> np.ndarray:
         """Lab of each segment's mean colour (8-bit OpenCV scale), not of every pixel."""
         rgb_f = sm.reshape(-1, 3).astype(np.float64)
-        mean_rgb = (
-            np.stack([np.bincount(flat, weights=rgb_f[:, i], minlength=n) for i in range(3)], axis=1)
-            / safe_area[:, None]
-        )
+        mean_rgb = np.empty((n, 3))  # the channels' sums, filled (not np.stack-ed), then the means
+        for i in range(3):
+            mean_rgb[:, i] = np.bincount(flat, weights=rgb_f[:, i], minlength=n)
+        mean_rgb /= safe_area[:, None]
         mean_lab = cv2.cvtColor(np.clip(mean_rgb, 0, 255).astype(np.uint8)[None], cv2.COLOR_RGB2LAB)[0]
         return mean_lab.astype(np.float64)
 

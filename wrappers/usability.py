@@ -136,6 +136,14 @@ def usability_tensor(
     return k
 
 
+def _pair(p: np.ndarray) -> np.ndarray:
+    """(..., 2) float64 [1 - p, p]: ``np.stack([1 - p, p], axis=-1)`` without np.stack's Python-level cost."""
+    out = np.empty(p.shape + (2,))
+    out[..., 0] = 1 - p
+    out[..., 1] = p
+    return out
+
+
 def usability_update(
     p_prev: np.ndarray,
     p_body_moving: float,
@@ -150,8 +158,8 @@ def usability_update(
     p_prev = np.asarray(p_prev, dtype=np.float64)
     pb = np.array([1 - p_body_moving, p_body_moving])
     pt = np.array([1 - p_touch, p_touch])
-    po = np.stack([1 - np.asarray(p_moving, float), np.asarray(p_moving, float)], axis=-1)  # (n, 2)
-    ps = np.stack([1 - np.asarray(p_self, float), np.asarray(p_self, float)], axis=-1)  # (n, 2)
+    po = _pair(np.asarray(p_moving, float))  # (n, 2)
+    ps = _pair(np.asarray(p_self, float))  # (n, 2)
     k_bt = np.einsum("ubtos,b,t->uos", tensor, pb, pt)
     lik = np.einsum("uos,no,ns->nu", k_bt, po, ps)  # (n, 2): L(U=0), L(U=1)
     num = lik[:, 1] * p_prev

@@ -158,7 +158,7 @@ class WorkingMemory:
         if not len(cand):
             return cand
         if self._ior:
-            centres = np.stack([p for p, _ in self._ior])
+            centres = np.array([p for p, _ in self._ior])  # (np.stack's array, without its Python-level cost)
             dd = norm_rows(segs.centroid[cand][:, None, :] - centres[None], 2) / self.diag
             free_of_ior = (dd >= c.match_max_dist).all(axis=1)
             if c.recall_over_ior and self._recall:  # a forgotten protoobject back: not inhibited
