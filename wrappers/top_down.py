@@ -108,8 +108,9 @@ def chain_distance(points: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarr
     u0, v0, u1, v1 = (seg[:, j].reshape(shape) for j in range(4))
     du, dv = u1 - u0, v1 - v0
     seg2 = du * du + dv * dv
-    t = np.clip(((u - u0) * du + (v - v0) * dv) / np.where(seg2 > 0, seg2, 1.0), 0.0, 1.0)
-    return np.hypot(u - u0 - t * du, v - v0 - t * dv).min(axis=0)
+    uu, vv = u - u0, v - v0  # each point from each segment's start, read twice
+    t = np.clip((uu * du + vv * dv) / np.where(seg2 > 0, seg2, 1.0), 0.0, 1.0)
+    return np.hypot(uu - t * du, vv - t * dv).min(axis=0)
 
 
 def chain_mask(points: np.ndarray, shape: tuple[int, int], radius: float) -> np.ndarray:
