@@ -20,6 +20,8 @@ from pathlib import Path
 
 import pytest
 
+import selfdisc_gym
+
 ROOT = Path(__file__).resolve().parents[1]
 
 CORE = {"gymnasium", "pybullet", "numpy", "opencv-python-headless"}
@@ -84,6 +86,8 @@ def test_wheel_metadata_has_the_core_and_the_extras(wheel: Path) -> None:
     assert "selfdisc_gym/agents/models/slot_clone_seed0.zip" in names
     assert "selfdisc_gym/assets/humanoid_left_arm.urdf" in names
     assert meta.get_all("Classifier")
+    # the package says the version its metadata says (pyproject.toml's, the CHANGELOG's latest)
+    assert meta["Version"] == selfdisc_gym.__version__, (meta["Version"], selfdisc_gym.__version__)
 
 
 def test_core_install_runs_env_and_wrapper_without_torch(core_env: Path) -> None:

@@ -345,8 +345,8 @@ class Segmentation:
         The upsampled labels bleed one working pixel into the background around each segment; only
         the full-resolution pixels of their segment's own colour bin (on the blurred image) that are
         not of a remembered background colour, blurred or, with ``refine_own_colour``, unblurred, are
-        kept (a table pixel of the red box's hue bin is table; so is one the blur gave the box's tint). A pixel's
-        fate depends on itself, its label and its blur neighbourhood only, so the work is done on
+        kept (a table pixel of the red box's hue bin is table; so is one the blur gave the box's
+        tint). A pixel's fate depends on itself, its label and its blur neighbourhood only, so the work is done on
         the box around the attended segments (working boxes from ``stats``, grown by a pixel of
         rounding and by the blur radius read around it) and gives the numbers of the whole image.
         Each test reads a pixel on its own, so only the attended pixels of the box are tested,
@@ -366,7 +366,7 @@ class Segmentation:
         # a segment's pixels share one colour bin: its bin upsampled is the label's bin
         seg_bin = cv2.resize(self._lab_id, (self.w, self.h), interpolation=cv2.INTER_NEAREST)[y0:y1, x0:x1][on]
         keep = self._colour_bins(cv2.cvtColor(self._pixels(words), cv2.COLOR_RGB2HSV))[0] == seg_bin
-        own_bg = None  # (with refine_own_colour) gathered pixels whose own, unblurred colour is a background colour
+        own_bg = None  # with refine_own_colour: gathered pixels whose own (unblurred) colour is a background one
         if len(self._bg_lab):
             keep[keep] = ~self._near_background_words(words[keep])
             if self.config.refine_own_colour and self.config.blur > 1:
