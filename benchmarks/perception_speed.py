@@ -8,7 +8,13 @@ measured in the same run on the same frames, the stack with the paper's per-fram
 (``InteractionConfig(enabled=False)``, the default before the contact check of wrappers/interaction.py).
 Target: at most 2 ms per frame at 160x120.
 
-    python benchmarks/perception_speed.py [--steps 300] [--repeats 5] [--sizes 160x120,320x240]
+``--against PATH`` measures a change: PATH is another checkout of this repository (for example
+``git worktree add ../ref v0.8``), whose ``wrappers`` package is imported (its code runs) and whose
+default stack runs interleaved with this one on the same frames, so both see the same load; the script
+prints both medians, their ratio, and whether every output of every frame is equal (a speed-only change
+must keep them equal).
+
+    python benchmarks/perception_speed.py [--steps 300] [--repeats 5] [--sizes 160x120,320x240] [--against PATH]
 
 Timings on a shared machine are noisy; the script reports medians.
 """
@@ -16,8 +22,14 @@ Timings on a shared machine are noisy; the script reports medians.
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import importlib.util
+import sys
 import time
 from dataclasses import replace
+from pathlib import Path
+from types import ModuleType
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -28,7 +40,46 @@ from selfdisc_gym.wrappers.perception import LAYERS
 import selfdisc_gym  # noqa: F401  (registers SelfDiscover-v0)
 
 
-def measure(width: int, height: int, steps: int, seed: int, repeats: int) -> dict[str, float]:
+def load_against(path: str) -> ModuleType:
+    """The ``wrappers`` package of the checkout at ``path``, imported as ``_against_wrappers`` (its
+    modules import each other relatively, so none of this checkout's code is mixed in)."""
+    root = Path(path).expanduser().resolve()
+    init = root / "wrappers" / "__init__.py"
+    if not init.is_file():
+        raise SystemExit(f"--against: {path!r} has no wrappers/__init__.py; expected a checkout of this repository")
+    name = "_against_wrappers"
+    for loaded in [m for m in sys.modules if m == name or m.startswith(name + ".")]:
+        del sys.modules[loaded]  # an earlier --against's modules would answer this one's imports
+    spec = importlib.util.spec_from_file_location(name, init, submodule_search_locations=[str(init.parent)])
+    if spec is None or spec.loader is None:
+        raise SystemExit(f"--against: cannot import {init}")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    if not hasattr(module, "PerceptionStack") or not hasattr(module, "PerceptionConfig"):
+        raise SystemExit(f"--against: {init} defines no PerceptionStack and PerceptionConfig")
+    return module
+
+
+def same_percept(a: Any, b: Any) -> bool:
+    """Every field of two percepts equal (arrays bit for bit, NaN equal to NaN), timings aside."""
+    for field in dataclasses.fields(a):
+        if field.name == "timings":
+            continue
+        x: Any = getattr(a, field.name)
+        y: Any = getattr(b, field.name, None)
+        if isinstance(x, list) != isinstance(y, list) or (isinstance(x, list) and len(x) != len(y)):
+            return False
+        for u, v in zip(x, y, strict=True) if isinstance(x, list) else [(x, y)]:
+            u, v = np.asarray(u), np.asarray(v)
+            if u.shape != v.shape or u.dtype != v.dtype or not np.array_equal(u, v, equal_nan=u.dtype.kind == "f"):
+                return False
+    return True
+
+
+def measure(
+    width: int, height: int, steps: int, seed: int, repeats: int, against: ModuleType | None = None
+) -> dict[str, float]:
     env = gym.make("SelfDiscover-v0", image_size=(width, height))
     policy = NaiveMotion(seed=seed, dt=env.get_wrapper_attr("dt"))
     obs, _ = env.reset(seed=seed, options={"scene": "paper-1"})
@@ -46,9 +97,18 @@ def measure(width: int, height: int, steps: int, seed: int, repeats: int) -> dic
     totals: list[float] = []
     layers: dict[str, list[float]] = {name: [] for name in LAYERS}
     reference: list[float] = []
-    for _ in range(repeats):  # fresh beliefs each pass; the first frame (no history) is left out
-        for config, sink in ((default, totals), (per_frame, reference)):
-            stack = PerceptionStack((height, width), frames[0]["accel"].size, config)
+    other: list[float] = []
+    passes: list[tuple[Any, Any, list[float]]] = [
+        (PerceptionStack, default, totals),
+        (PerceptionStack, per_frame, reference),
+    ]
+    if against is not None:
+        passes.append((against.PerceptionStack, against.PerceptionConfig(), other))
+    outputs: dict[int, list[Any]] = {}  # the first pass's percepts of this stack and of --against's
+    equal = True
+    for r in range(repeats):  # fresh beliefs each pass; the first frame (no history) is left out
+        for stack_type, config, sink in passes:
+            stack = stack_type((height, width), frames[0]["accel"].size, config)
             for n, o in enumerate(frames):
                 t0 = time.perf_counter()
                 p = stack.step(o["image"], o["accel"], o["force"], o["proximity"], o["ee_uv"], o["arm_uv"])
@@ -57,31 +117,58 @@ def measure(width: int, height: int, steps: int, seed: int, repeats: int) -> dic
                     if sink is totals:
                         for name in LAYERS:
                             layers[name].append(p.timings[name])
+                if r == 0 and against is not None and sink is not reference:
+                    outputs.setdefault(n, []).append(p)
+        if r == 0 and against is not None:
+            equal = all(same_percept(*pair) for pair in outputs.values())
+            outputs.clear()
     out = {
         "env_step": float(np.median(env_times)) * 1e3,
         "perception": float(np.median(totals)) * 1e3,
         "per_frame": float(np.median(reference)) * 1e3,
     }
+    if against is not None:
+        out["against"] = float(np.median(other)) * 1e3
+        out["against_equal"] = float(equal)
     out.update({name: float(np.median(v)) * 1e3 for name, v in layers.items()})
     return out
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--steps", type=int, default=300, help="env steps recorded per image size")
     ap.add_argument("--sizes", default="160x120,320x240", help="comma-separated WxH image sizes")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--repeats", type=int, default=5, help="passes of the stack over the recorded frames")
-    args = ap.parse_args()
+    ap.add_argument(
+        "--against",
+        metavar="PATH",
+        help="another checkout of this repository (its wrappers/ code is imported and run): its default "
+        "stack is timed interleaved with this one on the same frames, and the outputs compared",
+    )
+    args = ap.parse_args(argv)
+    for name, value in (("--steps", args.steps), ("--repeats", args.repeats)):
+        if value < 1:
+            ap.error(f"{name} must be a positive integer, got {value}")
+    against = load_against(args.against) if args.against else None
     for size in args.sizes.split(","):
-        w, h = (int(x) for x in size.lower().split("x"))
-        r = measure(w, h, args.steps, args.seed, args.repeats)
+        try:
+            w, h = (int(x) for x in size.lower().split("x"))
+        except ValueError:
+            ap.error(f"--sizes: {size!r} is not WxH (e.g. 160x120)")
+        r = measure(w, h, args.steps, args.seed, args.repeats, against)
         print(
             f"{w}x{h}: perception {r['perception']:.3f} ms/frame (median of {args.repeats} x {args.steps}), "
             f"env step {r['env_step']:.3f} ms, perception/env = {r['perception'] / r['env_step']:.2f}, "
             f"wrapped env ~{1e3 / (r['perception'] + r['env_step']):.0f} steps/s; per-frame O_M "
             f"{r['per_frame']:.3f} ms (defaults / per-frame = {r['perception'] / r['per_frame']:.2f})"
         )
+        if against is not None:
+            print(
+                f"    against {args.against}: {r['against']:.3f} ms/frame (this / against = "
+                f"{r['perception'] / r['against']:.2f}); outputs "
+                + ("equal on every frame" if r["against_equal"] else "DIFFER (not a speed-only change)")
+            )
         for name in LAYERS:
             print(f"    {name:13s} {r[name]:.3f} ms")
 
