@@ -27,7 +27,10 @@ widened mask) is read as
   sticker that an object was pushed off changed under its mask as much, but left no place of its colour
   behind: it did not move. An object whose own mask (not widened) changed over ``whole_frac`` stands wholly
   somewhere new (pushed further than ``vacated_ring``, or attended only after its push) and needs no
-  left place;
+  left place. The changed share leaves out the pixels another seen protoobject's mask covers now
+  (``others_cover``), as it leaves out the arm's: an object pushed onto part of a printed sticker
+  changes the sticker's ring where it now stands, and the covered print reads as a place of the
+  sticker's colour left behind, yet the sticker did not move (traced on proc-train-17);
 - **stayed** (O_M = 0) when they stay below ``still_frac`` and it lies in the reached area: the arm
   reached it and it did not move (a fixed object, a sticker under the hand);
 - nothing otherwise.
@@ -94,6 +97,7 @@ class InteractionConfig:
     window: int = 150  # frames after a contact during which readings are taken (5 s at 30 Hz); chosen
     candidate_margin: int = 3  # working pixels the area the arm reached while touching is widened by; chosen
     entry_radius: float = 0.12  # border this near (width fraction) the band's border pixels: the arm's entry; chosen
+    others_cover: bool = True  # pixels another seen protoobject covers now count as covered (no change); 0.9
 
     RULES: ClassVar[dict[str, Rule]] = {
         "enabled": FLAG,
@@ -115,6 +119,7 @@ class InteractionConfig:
         "window": FRAMES,
         "candidate_margin": Int(0, 50),
         "entry_radius": Real(0.0, 1.0),
+        "others_cover": FLAG,
     }
 
     ORDER: ClassVar[tuple[tuple[str, str, bool], ...]] = (
@@ -314,6 +319,7 @@ class InteractionCheck:
         valid: np.ndarray | None = None
         recoloured: np.ndarray | None = None
         changed: dict[bool, np.ndarray] = {}  # changed pixels off the arm region (False) or off the chain (True)
+        others: np.ndarray | None = None  # per pixel, how many seen protoobjects' masks cover it now
         for i in seen:
             pid = int(ids[i])
             free = False
@@ -342,7 +348,14 @@ class InteractionCheck:
                     recoloured = (diff > c.change_threshold) & valid
                 changed[free] = recoloured & ~(far_body if free and far_body is not None else arm)
             moved = changed[free]
-            frac = float((moved & region).sum()) / n_region
+            if c.others_cover:  # where another seen protoobject stands now is covered, as under the arm
+                if others is None:
+                    others = np.zeros(self.shape, dtype=np.int16)
+                    for j in seen:
+                        others += masks[j]
+                frac = float((moved & region & ((others - masks[i]) == 0)).sum()) / n_region
+            else:
+                frac = float((moved & region).sum()) / n_region
             self.last_frac[i] = frac
             if frac >= c.moved_frac and (
                 free

@@ -301,3 +301,38 @@ def test_the_chains_region_is_drawn_for_each_frames_chain_even_from_a_reused_arr
     chain[:] = [[W - 6.0, 0.0], [W - 1.0, 0.0]]  # the next frame's chain, in the same array
     check.update(lab, no_arm, False, np.arange(0), [], np.zeros(0), np.zeros(0), chain)
     assert check.body_mask()[0, W - 1] and not check.body_mask()[H - 1, 0]
+
+
+def test_sticker_an_object_was_pushed_onto_is_not_displaced_but_the_object_is() -> None:
+    """Traced on proc-train-17 (systematic): a pushed truck comes to stand over part of a printed sticker.
+    The ring of the sticker's visible part now lies under the truck: those pixels changed and were of the
+    sticker's colour before, so without ``others_cover`` the sticker reads displaced (it changed where the
+    truck stands now and 'left' a place of its colour, the part the truck covers)."""
+    sticker, truck = (40.0, -20.0, 40.0), RED
+
+    def frame(truck_col: int):
+        lab = np.empty((H, W, 3), np.float32)
+        lab[:] = TABLE
+        lab[8:20, 10:16] = sticker
+        lab[8:20, truck_col : truck_col + 8] = truck
+        m_sticker = np.zeros((H, W), bool)
+        m_sticker[8:20, 10:16] = True
+        m_sticker[8:20, truck_col : truck_col + 8] = False
+        m_truck = np.zeros((H, W), bool)
+        m_truck[8:20, truck_col : truck_col + 8] = True
+        return lab, [m_sticker, m_truck]
+
+    no_arm = np.zeros((H, W), bool)
+    lab0, masks0 = frame(20)  # the truck beside the sticker
+    covered, arm = scene([], arm=(4, 24, 18, 34))
+    lab1, masks1 = frame(11)  # pushed 9 px to the left, onto all of the sticker but its left column
+    frames = [(lab0, no_arm, False, masks0)] * 3 + [(covered, arm, True, [np.zeros((H, W), bool)] * 2)] * 4
+    frames += [(lab1, no_arm, False, masks1)] * 8
+    readings = {}
+    for flag in (True, False):
+        check = InteractionCheck((H, W), InteractionConfig(others_cover=flag))
+        readings[flag] = (run(check, frames)[-1], check.last_frac[0])
+    (covered_reading, covered_frac), (plain_reading, plain_frac) = readings[True], readings[False]
+    assert plain_reading[0] == DISPLACED and plain_frac >= 0.25  # the failure traced
+    assert covered_reading[0] != DISPLACED and covered_frac < 0.25
+    assert covered_reading[1] == DISPLACED and plain_reading[1] == DISPLACED  # the truck moved either way
