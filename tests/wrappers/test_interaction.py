@@ -141,6 +141,7 @@ def test_reset_forgets_the_scene() -> None:
         ("ring", True),
         ("arm_radius", -0.1),
         ("enabled", 1),
+        ("others_cover", "yes"),
     ],
 )
 def test_bad_config_names_the_field(field: str, value: object) -> None:
