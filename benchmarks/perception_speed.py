@@ -10,9 +10,9 @@ Target: at most 2 ms per frame at 160x120.
 
 ``--against PATH`` measures a change: PATH is another checkout of this repository (for example
 ``git worktree add ../ref v0.8``), whose ``wrappers`` package is imported (its code runs) and whose
-default stack runs interleaved with this one on the same frames, so both see the same load; the script
-prints both medians, their ratio, and whether every output of every frame is equal (a speed-only change
-must keep them equal).
+default stack steps in lockstep with this one on every frame, so both see the same load; the script
+prints both medians, their ratio and the median of the per-frame ratios, and whether every output of
+every frame is equal (a speed-only change must keep them equal).
 
     python benchmarks/perception_speed.py [--steps 300] [--repeats 5] [--sizes 160x120,320x240] [--against PATH]
 
@@ -91,44 +91,41 @@ def measure(
         env_times.append(time.perf_counter() - t0)
         frames.append(obs)
     env.close()
-    # the defaults, and the per-frame O_M as a reference, passes interleaved so both see the same load
+    # the defaults, and the per-frame O_M as a reference, stepped in lockstep so both see the same load
     default = PerceptionConfig()
     per_frame = replace(default, interaction=replace(default.interaction, enabled=False))
-    totals: list[float] = []
     layers: dict[str, list[float]] = {name: [] for name in LAYERS}
-    reference: list[float] = []
-    other: list[float] = []
-    passes: list[tuple[Any, Any, list[float]]] = [
-        (PerceptionStack, default, totals),
-        (PerceptionStack, per_frame, reference),
-    ]
+    configs: list[tuple[Any, Any]] = [(PerceptionStack, default), (PerceptionStack, per_frame)]
     if against is not None:
-        passes.append((against.PerceptionStack, against.PerceptionConfig(), other))
-    outputs: dict[int, list[Any]] = {}  # the first pass's percepts of this stack and of --against's
+        configs.append((against.PerceptionStack, against.PerceptionConfig()))
+    times: list[list[float]] = [[] for _ in configs]  # per configuration, seconds per frame
     equal = True
     for r in range(repeats):  # fresh beliefs each pass; the first frame (no history) is left out
-        for stack_type, config, sink in passes:
-            stack = stack_type((height, width), frames[0]["accel"].size, config)
-            for n, o in enumerate(frames):
+        stacks = [kind((height, width), frames[0]["accel"].size, config) for kind, config in configs]
+        for n, o in enumerate(frames):
+            # the stacks step in lockstep on each frame, in an order that turns each frame, so that
+            # every configuration sees the same load and none always runs first on a fresh frame
+            percepts: list[Any] = [None] * len(stacks)
+            for k in np.roll(np.arange(len(stacks)), n):
                 t0 = time.perf_counter()
-                p = stack.step(o["image"], o["accel"], o["force"], o["proximity"], o["ee_uv"], o["arm_uv"])
+                percepts[k] = stacks[k].step(
+                    o["image"], o["accel"], o["force"], o["proximity"], o["ee_uv"], o["arm_uv"]
+                )
                 if n:
-                    sink.append(time.perf_counter() - t0)
-                    if sink is totals:
-                        for name in LAYERS:
-                            layers[name].append(p.timings[name])
-                if r == 0 and against is not None and sink is not reference:
-                    outputs.setdefault(n, []).append(p)
-        if r == 0 and against is not None:
-            equal = all(same_percept(*pair) for pair in outputs.values())
-            outputs.clear()
+                    times[k].append(time.perf_counter() - t0)
+            if n:
+                for name in LAYERS:
+                    layers[name].append(percepts[0].timings[name])
+            if r == 0 and against is not None and equal:
+                equal = same_percept(percepts[0], percepts[2])
     out = {
         "env_step": float(np.median(env_times)) * 1e3,
-        "perception": float(np.median(totals)) * 1e3,
-        "per_frame": float(np.median(reference)) * 1e3,
+        "perception": float(np.median(times[0])) * 1e3,
+        "per_frame": float(np.median(times[1])) * 1e3,
     }
     if against is not None:
-        out["against"] = float(np.median(other)) * 1e3
+        out["against"] = float(np.median(times[2])) * 1e3
+        out["against_ratio"] = float(np.median(np.asarray(times[0]) / np.asarray(times[2])))
         out["against_equal"] = float(equal)
     out.update({name: float(np.median(v)) * 1e3 for name, v in layers.items()})
     return out
@@ -144,7 +141,7 @@ def main(argv: list[str] | None = None) -> None:
         "--against",
         metavar="PATH",
         help="another checkout of this repository (its wrappers/ code is imported and run): its default "
-        "stack is timed interleaved with this one on the same frames, and the outputs compared",
+        "stack is timed in lockstep with this one on the same frames, and the outputs compared",
     )
     args = ap.parse_args(argv)
     for name, value in (("--steps", args.steps), ("--repeats", args.repeats)):
@@ -166,7 +163,7 @@ def main(argv: list[str] | None = None) -> None:
         if against is not None:
             print(
                 f"    against {args.against}: {r['against']:.3f} ms/frame (this / against = "
-                f"{r['perception'] / r['against']:.2f}); outputs "
+                f"{r['perception'] / r['against']:.2f}, median of the frames' ratios {r['against_ratio']:.2f}); outputs "
                 + ("equal on every frame" if r["against_equal"] else "DIFFER (not a speed-only change)")
             )
         for name in LAYERS:

@@ -28,10 +28,14 @@ def test_against_itself_the_outputs_are_equal_and_a_changed_default_is_caught(
     b = bench()
     b.main([*ARGS, "--against", str(ROOT)])
     out = capsys.readouterr().out
-    line = re.search(r"against .*: ([0-9.]+) ms/frame \(this / against = ([0-9.]+)\); outputs (.*)", out)
+    line = re.search(
+        r"against .*: ([0-9.]+) ms/frame \(this / against = ([0-9.]+), median of the frames' ratios ([0-9.]+)\); "
+        r"outputs (.*)",
+        out,
+    )
     assert line is not None, out
-    assert float(line.group(1)) > 0 and float(line.group(2)) > 0
-    assert line.group(3) == "equal on every frame"
+    assert float(line.group(1)) > 0 and float(line.group(2)) > 0 and float(line.group(3)) > 0
+    assert line.group(4) == "equal on every frame"
     # a checkout whose segmentation has three more hue bins: its outputs differ
     shutil.copytree(ROOT / "wrappers", tmp_path / "wrappers", ignore=shutil.ignore_patterns("__pycache__"))
     source = tmp_path / "wrappers" / "attention_config.py"
