@@ -49,6 +49,16 @@ def _fsync_file(path: Path) -> None:
         os.fsync(f.fileno())
 
 
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+#: the mode a new file gets from open(): 0666 less the process's umask (read once, at import)
+_FILE_MODE = 0o666 & ~_umask()
+
+
 @contextlib.contextmanager
 def atomic_path(path: StrPath) -> Iterator[Path]:
     """Yield a temporary path beside ``path`` (same suffix); on a clean exit it replaces ``path``.
@@ -59,6 +69,10 @@ def atomic_path(path: StrPath) -> Iterator[Path]:
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp" + target.suffix, dir=target.parent)
+    try:  # mkstemp makes the file private (0600); the result gets the mode open() would give it
+        os.fchmod(fd, _FILE_MODE)
+    except (OSError, AttributeError):  # no fchmod (Windows) or a file system without modes
+        pass
     os.close(fd)
     tmp = Path(tmp_name)
     try:

@@ -4,7 +4,9 @@ temporary file; names are kept inside their folder; no writer in the package byp
 from __future__ import annotations
 
 import errno
+import os
 import re
+import stat
 from pathlib import Path
 from typing import Any
 
@@ -91,3 +93,12 @@ def test_no_writer_bypasses_storage() -> None:
                 offenders.append(f"{path.relative_to(AGENTS)}:{n}: {line.strip()}")
     # the demo video is written by imageio/OpenCV streaming writers (pictures/video.py): not a result file
     assert offenders == [], "\n".join(offenders)
+
+
+@pytest.mark.skipif(os.name != "posix", reason="file modes")
+def test_written_files_get_the_mode_open_gives_not_mkstemps_private_one(tmp_path: Path) -> None:
+    plain = tmp_path / "plain.txt"
+    plain.write_text("x")  # what open() gives under this process's umask (0644 under the usual 022)
+    storage.write_text(tmp_path / "atomic.txt", "x")
+    mode = stat.S_IMODE((tmp_path / "atomic.txt").stat().st_mode)
+    assert mode == stat.S_IMODE(plain.stat().st_mode)
