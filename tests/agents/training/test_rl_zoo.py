@@ -64,7 +64,7 @@ def test_rl_zoo_hyperparameters_match_selfdisc_train_defaults() -> None:
 def test_registered_env_is_the_selfdisc_train_stack_step_for_step() -> None:
     """`SelfDiscoverReach-v0` with the yml's keywords equals the stack `selfdisc train` builds, bit for bit."""
     d = TrainSettings()
-    kwargs = dict(_conf()["env_kwargs"], episode_steps=90)
+    kwargs: dict[str, Any] = {**_conf()["env_kwargs"], "episode_steps": 90}  # typed: make()'s keywords vary
     ours = gym.make(zoo.ENV_ID, **kwargs)
     factory = SelfDiscoverFactory(training_scenes(d), 90, perception_config(d), d.intrinsic_weight)
     repeat = frames_per_action(d.action, d.action_repeat)
