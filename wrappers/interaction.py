@@ -348,14 +348,14 @@ class InteractionCheck:
                     recoloured = (diff > c.change_threshold) & valid
                 changed[free] = recoloured & ~(far_body if free and far_body is not None else arm)
             moved = changed[free]
+            counted = moved & region
             if c.others_cover:  # where another seen protoobject stands now is covered, as under the arm
                 if others is None:
                     others = np.zeros(self.shape, dtype=np.int16)
                     for j in seen:
                         others += masks[j]
-                frac = float((moved & region & ((others - masks[i]) == 0)).sum()) / n_region
-            else:
-                frac = float((moved & region).sum()) / n_region
+                counted &= others <= masks[i]  # no mask but its own covers the pixel
+            frac = float(counted.sum()) / n_region
             self.last_frac[i] = frac
             if frac >= c.moved_frac and (
                 free

@@ -207,28 +207,32 @@ def test_a_long_object_pushed_a_third_of_its_length_reads_displaced() -> None:
     assert 0.25 <= check.last_frac[0] < 0.5  # 0.2's threshold (half the mask) missed such pushes
 
 
+STICKER = (40.0, -20.0, 40.0)  # Lab of a printed sticker
+
+
+def sticker_and_truck(sticker_end: int, truck_col: int) -> tuple[np.ndarray, list[np.ndarray]]:
+    """A sticker printed over rows 8-19, columns 10 .. sticker_end - 1, and an 8 px wide truck (RED) at
+    ``truck_col`` standing on it or beside it: the Lab image and the masks [sticker's visible part, truck]."""
+    lab = np.empty((H, W, 3), np.float32)
+    lab[:] = TABLE
+    lab[8:20, 10:sticker_end] = STICKER
+    lab[8:20, truck_col : truck_col + 8] = RED
+    m_sticker = np.zeros((H, W), bool)
+    m_sticker[8:20, 10:sticker_end] = True
+    m_sticker[8:20, truck_col : truck_col + 8] = False
+    m_truck = np.zeros((H, W), bool)
+    m_truck[8:20, truck_col : truck_col + 8] = True
+    return lab, [m_sticker, m_truck]
+
+
 def test_sticker_uncovered_by_an_object_pushed_off_it_is_not_displaced_but_the_object_is() -> None:
     """The illusion scene, traced (naive motion, seed 1): a truck stands on part of a printed sticker and
     is pushed off it. Under the sticker's mask 45 % changed (what was truck is now print), above the 25 %
     threshold; but the sticker left no place of its own colour behind, the truck did."""
-    sticker, truck = (40.0, -20.0, 40.0), RED
-
-    def frame(truck_col: int):
-        lab = np.empty((H, W, 3), np.float32)
-        lab[:] = TABLE
-        lab[8:20, 10:22] = sticker
-        lab[8:20, truck_col : truck_col + 8] = truck
-        m_sticker = np.zeros((H, W), bool)
-        m_sticker[8:20, 10:22] = True
-        m_sticker[8:20, truck_col : truck_col + 8] = False
-        m_truck = np.zeros((H, W), bool)
-        m_truck[8:20, truck_col : truck_col + 8] = True
-        return lab, [m_sticker, m_truck]
-
     no_arm = np.zeros((H, W), bool)
-    lab0, masks0 = frame(16)  # the truck covers the sticker's right half
+    lab0, masks0 = sticker_and_truck(22, 16)  # the truck covers the sticker's right half
     covered, arm = scene([], arm=(4, 24, 12, 34))
-    lab1, masks1 = frame(26)  # pushed 10 px to the right, off the sticker
+    lab1, masks1 = sticker_and_truck(22, 26)  # pushed 10 px to the right, off the sticker
     frames = [(lab0, no_arm, False, masks0)] * 3 + [(covered, arm, True, [np.zeros((H, W), bool)] * 2)] * 4
     frames += [(lab1, no_arm, False, masks1)] * 8
     check = InteractionCheck((H, W))
@@ -309,24 +313,10 @@ def test_sticker_an_object_was_pushed_onto_is_not_displaced_but_the_object_is() 
     The ring of the sticker's visible part now lies under the truck: those pixels changed and were of the
     sticker's colour before, so without ``others_cover`` the sticker reads displaced (it changed where the
     truck stands now and 'left' a place of its colour, the part the truck covers)."""
-    sticker, truck = (40.0, -20.0, 40.0), RED
-
-    def frame(truck_col: int):
-        lab = np.empty((H, W, 3), np.float32)
-        lab[:] = TABLE
-        lab[8:20, 10:16] = sticker
-        lab[8:20, truck_col : truck_col + 8] = truck
-        m_sticker = np.zeros((H, W), bool)
-        m_sticker[8:20, 10:16] = True
-        m_sticker[8:20, truck_col : truck_col + 8] = False
-        m_truck = np.zeros((H, W), bool)
-        m_truck[8:20, truck_col : truck_col + 8] = True
-        return lab, [m_sticker, m_truck]
-
     no_arm = np.zeros((H, W), bool)
-    lab0, masks0 = frame(20)  # the truck beside the sticker
+    lab0, masks0 = sticker_and_truck(16, 20)  # the truck beside the sticker
     covered, arm = scene([], arm=(4, 24, 18, 34))
-    lab1, masks1 = frame(11)  # pushed 9 px to the left, onto all of the sticker but its left column
+    lab1, masks1 = sticker_and_truck(16, 11)  # pushed 9 px to the left, onto all of the sticker but its left column
     frames = [(lab0, no_arm, False, masks0)] * 3 + [(covered, arm, True, [np.zeros((H, W), bool)] * 2)] * 4
     frames += [(lab1, no_arm, False, masks1)] * 8
     readings = {}
