@@ -46,6 +46,10 @@ class AttentionConfig:
     min_saturation: int = 70  # HSV saturation (0-255) above which a pixel is chromatic; chosen, idem
     min_value: int = 40  # HSV value below which a pixel is dark (achromatic); chosen, idem
     value_bins: int = 5  # lightness bins of achromatic pixels; chosen, idem
+    saturation_edge: int = 14  # a saturation step (HSV, 0-255) above this between neighbours of one colour bin
+    # parts the bin's regions on either side (0: off); two touching objects of one hue bin. Since 0.10, chosen
+    # on proc-train (segmentation.py, docs/METHOD.md "Steps inside a colour bin")
+    hue_edge: int = 3  # the same for a hue step (HSV hue, 0-179) between chromatic neighbours (0: off); idem
     min_area_frac: float = 0.0008  # smallest segment, fraction of image area; chosen, idem
     max_area_frac: float = 0.3  # largest segment (bigger is background); chosen, idem
     max_borders: int = 3  # a segment touching more image borders is background (table); chosen
@@ -104,6 +108,8 @@ class AttentionConfig:
         "min_saturation": Int(0, 255),
         "min_value": Int(0, 255),
         "value_bins": Int(1, 254),
+        "saturation_edge": Int(0, 255),
+        "hue_edge": Int(0, 90),
         "min_area_frac": Real(0.0, 1.0, lo_open=True),
         "max_area_frac": Real(0.0, 1.0, lo_open=True),
         "max_borders": Int(0, 4),

@@ -6,7 +6,9 @@ map are returned at full resolution by ``attention.py``):
 
 1. **Segments.** The image is smoothed, each pixel is labelled by colour (hue bin when saturated,
    intensity bin otherwise) and the connected regions of equal label are the segments (pixels on a
-   label boundary belong to none). Segments smaller than ``min_area_frac`` or larger than
+   label boundary belong to none). Inside one colour bin, a step of saturation or hue between
+   neighbours that parts two regions of the bin is a boundary too (``saturation_edge``, ``hue_edge``:
+   two touching objects of one hue bin). Segments smaller than ``min_area_frac`` or larger than
    ``max_area_frac`` of the image, or touching more than ``max_borders`` image borders (table,
    floor), are background and dropped; so are the pieces of a static background (table, wall) the
    arm cuts off (segments within ``background_colour_dist`` of a remembered background colour). A
@@ -162,21 +164,72 @@ class Segmentation:
         if self.ww != self.w:
             img = cv2.resize(img, (self.ww, self.wh), interpolation=cv2.INTER_AREA)
         sm = cv2.blur(img, (c.blur, c.blur)) if c.blur > 1 else img
-        lab_id = self._colour_bins(cv2.cvtColor(sm, cv2.COLOR_RGB2HSV))
+        hsv = cv2.cvtColor(sm, cv2.COLOR_RGB2HSV)
+        lab_id = self._colour_bins(hsv)
         if c.background_bin and len(self._bg_lab):
             # pixels of a remembered background colour form their own class, so an object of the
             # table's hue bin (a yellow brick on a brown table) is cut from the table
             near = self._near_background(cv2.cvtColor(sm, cv2.COLOR_RGB2LAB))
             np.putmask(lab_id, near, c.hue_bins + c.value_bins)
         self._lab_id = lab_id
-        edge = np.zeros(lab_id.shape, dtype=bool)
-        dh = lab_id[:, 1:] != lab_id[:, :-1]
-        dv = lab_id[1:, :] != lab_id[:-1, :]
-        edge[:, 1:] |= dh
-        edge[1:, :] |= dv
+        edge = self._edges(lab_id)
+        if c.saturation_edge or c.hue_edge:
+            edge |= self._chroma_cut(hsv, lab_id < c.hue_bins, edge)
         interior = (~edge).astype(np.uint8)
         n, labels, stats, cents = cv2.connectedComponentsWithStats(interior, connectivity=4)
         return labels, n, stats, cents, sm
+
+    @staticmethod
+    def _edges(img: np.ndarray, lim: int = 0) -> np.ndarray:
+        """Pixels that differ by more than ``lim`` from their left or upper neighbour."""
+        edge = np.zeros(img.shape, dtype=bool)
+        edge[:, 1:] |= cv2.absdiff(img[:, 1:], img[:, :-1]) > lim
+        edge[1:, :] |= cv2.absdiff(img[1:, :], img[:-1, :]) > lim
+        return edge
+
+    def _chroma_cut(self, hsv: np.ndarray, chromatic: np.ndarray, edge: np.ndarray) -> np.ndarray:
+        """Pixels of a step of saturation or hue that part two regions of one segment (bool image).
+
+        Two touching objects of one hue bin (an orange box pushed against a brown post, proc-train-22, or
+        against a red one, -38) form one segment. They differ in saturation or in hue, both of which a
+        change of light leaves as they are (the lit and the shaded face of one box keep them). A step is
+        a pixel whose saturation differs from its left or upper neighbour's by more than
+        ``saturation_edge``, or whose hue (chromatic pixels, hue an angle) by more than ``hue_edge``. A
+        segment's pixels off the steps form its cores; a step pixel within two pixels of two cores of its
+        own segment (each at least ``min_area_frac`` of the image) is a cut. A step pixel beside one core
+        only (the blurred rim where an object meets the table, which is another segment) is not, so an
+        object alone loses no pixel to the rule."""
+        c = self.config
+        step = np.zeros(edge.shape, dtype=bool)
+        if c.saturation_edge:
+            step |= self._edges(cv2.extractChannel(hsv, 1), c.saturation_edge)
+        if c.hue_edge:
+            hue = cv2.extractChannel(hsv, 0)
+            hstep = np.zeros(edge.shape, dtype=bool)
+            for a, b, out in ((hue[:, 1:], hue[:, :-1], hstep[:, 1:]), (hue[1:, :], hue[:-1, :], hstep[1:, :])):
+                d = cv2.absdiff(a, b)
+                out |= np.minimum(d, 180 - d) > c.hue_edge  # hue is an angle: 179 is next to 0
+            step |= hstep & chromatic
+        step &= ~edge
+        if not step.any():
+            return step
+        _, segs = cv2.connectedComponents((~edge).astype(np.uint8), connectivity=4)
+        n, cores, stats, _ = cv2.connectedComponentsWithStats((~(edge | step)).astype(np.uint8), connectivity=4)
+        big = stats[:, cv2.CC_STAT_AREA] >= c.min_area_frac * self.wh * self.ww
+        big[0] = False
+        core_seg = np.zeros(n, dtype=np.int64)
+        core_seg[cores.ravel()] = segs.ravel()  # a core lies in one segment
+        split = np.flatnonzero(np.bincount(core_seg[big], minlength=int(segs.max()) + 1) >= 2)
+        cut = np.zeros(step.shape, dtype=bool)
+        kernel = np.ones((5, 5), np.uint8)
+        for s in split:  # the few segments with two cores or more
+            inside = segs == s
+            own = inside & big[cores]
+            f = np.where(own, cores, 0).astype(np.float32)
+            hi = cv2.dilate(f, kernel)  # the largest and the smallest core id within two pixels
+            lo = cv2.erode(np.where(own, f, np.float32(np.inf)), kernel)
+            cut |= step & inside & (lo < hi)
+        return cut
 
     # -- segments ------------------------------------------------------------------------------
     def update(self, image: np.ndarray) -> Segments:

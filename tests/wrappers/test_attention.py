@@ -145,8 +145,12 @@ def test_object_of_the_tables_hue_bin_is_cut_from_the_table() -> None:
     inside = masks[0][50:64, 60:84].sum()
     # all of the brick, and of the table at most a one-pixel rim (the blurred edge)
     assert inside > 0.9 * 24 * 14 and masks[0].sum() - inside < 2 * (24 + 14)
-    without, _ = _brick_on_table(AttentionConfig(background_static_frames=20, background_bin=False))
+    bare = AttentionConfig(background_static_frames=20, background_bin=False, saturation_edge=0, hue_edge=0)
+    without, _ = _brick_on_table(bare)
     assert not without, without  # merged with the table (one image-wide background segment)
+    # the brick is far more saturated than the table: the saturation step parts it from the table too
+    steps_only, _ = _brick_on_table(AttentionConfig(background_static_frames=20, background_bin=False))
+    assert len(steps_only) == 1 and np.abs(np.array(steps_only[0]) - np.array((60, 50, 24, 14))).max() <= 4
 
 
 def test_the_blurred_rim_of_the_table_is_not_part_of_a_mask() -> None:

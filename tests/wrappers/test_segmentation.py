@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
+from selfdisc_gym.wrappers.attention_config import AttentionConfig
 from selfdisc_gym.wrappers.segmentation import Segmentation, norm_rows, rigid_shift
 
 
@@ -95,8 +96,6 @@ def _square_with_strip(square: bool = True, strip_rows: int = 3, strip: tuple[in
 
 
 def _strip_kept(image: np.ndarray, rows: int = 3, **config: int) -> tuple[bool, bool]:
-    from selfdisc_gym.wrappers.attention_config import AttentionConfig
-
     seg = Segmentation((60, 80), AttentionConfig(blur=1, **config))
     segs = seg.update(image)
     kept = set(segs.ids.tolist())
@@ -114,3 +113,51 @@ def test_a_thin_segment_along_an_objects_edge_is_taken_for_its_fringe_and_droppe
     assert _strip_kept(_square_with_strip(), fringe_reach=0) == (True, True)
     assert _strip_kept(_square_with_strip(strip_rows=5), rows=5) == (True, True)
     assert _strip_kept(_square_with_strip(square=False))[0] is True
+
+
+WOOD = (150, 120, 90)  # a brown table: hue bin 1 of 12, chromatic
+ORANGE = (230, 120, 20)  # hue 14 (bin 0), saturation 232
+BROWN = (119, 70, 30)  # hue 13 (bin 0), saturation 191: the orange box's hue, less saturated
+
+
+RED = (214, 39, 33)  # hue 1 (bin 0), saturation 216: the orange box's bin and saturation, another hue
+ORANGE_38 = (241, 123, 32)  # proc-train-38's orange box: hue 13, saturation 221
+
+
+def _kept_areas(image: np.ndarray, saturation_edge: int, hue_edge: int = 0) -> list[float]:
+    config = AttentionConfig(saturation_edge=saturation_edge, hue_edge=hue_edge)
+    return sorted(Segmentation(image.shape[:2], config).update(image).area.tolist())
+
+
+def test_a_box_against_a_post_of_its_hue_is_cut_along_the_saturation_step() -> None:
+    """proc-train-22: an orange box pushed against a brown post of the same hue bin formed one segment,
+    which moved, and the post became usable. The two differ in saturation; with ``saturation_edge`` they
+    are two segments, without it one."""
+    image = np.full((120, 160, 3), WOOD, np.uint8)
+    image[40:60, 40:60] = ORANGE
+    image[40:60, 60:72] = BROWN
+    assert len(_kept_areas(image, 0)) == 1
+    box, post = _kept_areas(image, 14)[::-1]
+    assert box > 60 and post > 15  # each keeps most of its 100 and 60 working pixels
+
+
+def test_a_box_against_a_post_of_its_hue_bin_and_saturation_is_cut_along_the_hue_step() -> None:
+    """proc-train-38: an orange box pushed against a red post, both in hue bin 0 and equally saturated: one
+    segment without ``hue_edge``, two with it (the saturation edge alone does not see them)."""
+    image = np.full((120, 160, 3), WOOD, np.uint8)
+    image[40:60, 40:60] = ORANGE_38
+    image[40:60, 60:72] = RED
+    assert len(_kept_areas(image, 14)) == 1
+    box, post = _kept_areas(image, 14, hue_edge=3)[::-1]
+    assert box > 60 and post > 15
+
+
+def test_saturation_edges_neither_split_the_faces_of_one_box_nor_shrink_an_object() -> None:
+    """The lit and the shaded face of a box differ in brightness, not in saturation: one segment. A blurred
+    object rim is a saturation step beside one region only (the table is another colour bin), so an object
+    alone keeps every pixel it has without saturation edges."""
+    image = np.full((120, 160, 3), WOOD, np.uint8)
+    image[40:60, 40:60] = ORANGE
+    image[60:70, 40:60] = (np.asarray(ORANGE) * 0.5).astype(np.uint8)  # the shaded face: half the light
+    assert _kept_areas(image, 14, hue_edge=3) == _kept_areas(image, 0)
+    assert len(_kept_areas(image, 14, hue_edge=3)) == 1
