@@ -180,11 +180,13 @@ class Segmentation:
         return labels, n, stats, cents, sm
 
     @staticmethod
-    def _edges(img: np.ndarray, lim: int = 0) -> np.ndarray:
-        """Pixels that differ by more than ``lim`` from their left or upper neighbour."""
+    def _edges(img: np.ndarray, lim: int = 0, period: int = 0) -> np.ndarray:
+        """Pixels that differ by more than ``lim`` from their left or upper neighbour (uint8 image; with a
+        ``period``, the values are angles: 0 is next to ``period - 1``)."""
         edge = np.zeros(img.shape, dtype=bool)
-        edge[:, 1:] |= cv2.absdiff(img[:, 1:], img[:, :-1]) > lim
-        edge[1:, :] |= cv2.absdiff(img[1:, :], img[:-1, :]) > lim
+        for now, before, out in ((img[:, 1:], img[:, :-1], edge[:, 1:]), (img[1:, :], img[:-1, :], edge[1:, :])):
+            d = cv2.absdiff(now, before)
+            out |= (np.minimum(d, period - d) if period else d) > lim
         return edge
 
     def _chroma_cut(self, hsv: np.ndarray, chromatic: np.ndarray, edge: np.ndarray) -> np.ndarray:
@@ -203,13 +205,8 @@ class Segmentation:
         step = np.zeros(edge.shape, dtype=bool)
         if c.saturation_edge:
             step |= self._edges(cv2.extractChannel(hsv, 1), c.saturation_edge)
-        if c.hue_edge:
-            hue = cv2.extractChannel(hsv, 0)
-            hstep = np.zeros(edge.shape, dtype=bool)
-            for a, b, out in ((hue[:, 1:], hue[:, :-1], hstep[:, 1:]), (hue[1:, :], hue[:-1, :], hstep[1:, :])):
-                d = cv2.absdiff(a, b)
-                out |= np.minimum(d, 180 - d) > c.hue_edge  # hue is an angle: 179 is next to 0
-            step |= hstep & chromatic
+        if c.hue_edge:  # hue is an angle (0-179 in 8-bit HSV)
+            step |= self._edges(cv2.extractChannel(hsv, 0), c.hue_edge, period=180) & chromatic
         step &= ~edge
         if not step.any():
             return step

@@ -118,8 +118,6 @@ def test_a_thin_segment_along_an_objects_edge_is_taken_for_its_fringe_and_droppe
 WOOD = (150, 120, 90)  # a brown table: hue bin 1 of 12, chromatic
 ORANGE = (230, 120, 20)  # hue 14 (bin 0), saturation 232
 BROWN = (119, 70, 30)  # hue 13 (bin 0), saturation 191: the orange box's hue, less saturated
-
-
 RED = (214, 39, 33)  # hue 1 (bin 0), saturation 216: the orange box's bin and saturation, another hue
 ORANGE_38 = (241, 123, 32)  # proc-train-38's orange box: hue 13, saturation 221
 
