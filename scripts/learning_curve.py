@@ -3,7 +3,9 @@
 Reads each run's ``OUT/eval/evaluations.json`` (the training-time evaluation: usable objects discovered
 per checkpoint) and, for the baselines, a ``selfdisc eval`` ``results.json`` on the same scenes, seeds and
 length, and draws discovered objects against decisions, one line per run and one horizontal line per
-baseline. docs/figures/learning_curve_v03.png came from
+baseline. Runs whose directory names differ only in a trailing ``_s<seed>`` (``v10_rnd_s0``,
+``v10_rnd_s1``) are one group: one colour, and a row of the printed Markdown table (every seed's
+count at each evaluated decision, then the group's mean). docs/figures/learning_curve_v03.png came from
 
     python scripts/learning_curve.py runs/v03_belief_s0 runs/v03_belief_s1 runs/v03_belief_s2 \
         --baselines runs/v03_val300_baselines/results.json --label learned=ppo-reach \\
@@ -14,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 from pathlib import Path
 from typing import Any
 
@@ -36,6 +39,29 @@ def curve(run: Path) -> tuple[list[int], list[int], int]:
     except (KeyError, TypeError, ValueError) as err:
         raise SystemExit(f"{run}: an evaluation lacks summary.timesteps/discovered/total ({err})") from None
     return [t for t, _ in rows], [d for _, d in rows], total
+
+
+def group_of(run: Path) -> str:
+    """The run's group: its directory name without a trailing ``_s<seed>``."""
+    return re.sub(r"_s\d+$", "", run.name)
+
+
+def table(curves: dict[Path, tuple[list[int], list[int]]]) -> str:
+    """Markdown table: per group, every seed's count at each decision evaluated in all its runs, and the mean."""
+    groups: dict[str, list[Path]] = {}
+    for run in curves:
+        groups.setdefault(group_of(run), []).append(run)
+    steps = sorted(set.intersection(*(set(x) for x, _ in curves.values())))
+    lines = ["| runs | " + " | ".join(str(t) for t in steps) + " |", "|---|" + "---|" * len(steps)]
+    for name, runs in groups.items():
+        cells = []
+        for t in steps:
+            found = [dict(zip(*curves[run], strict=True))[t] for run in runs]
+            cells.append(
+                ", ".join(str(f) for f in found) + (f" (mean {sum(found) / len(found):.1f})" if len(found) > 1 else "")
+            )
+        lines.append(f"| {name} ({', '.join(r.name for r in runs)}) | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
 
 
 def baselines(path: Path) -> dict[str, int]:
@@ -70,9 +96,13 @@ def main() -> None:
 
     fig, ax = plt.subplots(figsize=(8.0, 4.0), dpi=120)
     total = None
+    curves: dict[Path, tuple[list[int], list[int]]] = {}
+    colours: dict[str, str] = {}
     for run in args.runs:
         x, y, total = curve(run)
-        ax.plot(x, y, marker="o", label=run.name)
+        curves[run] = (x, y)
+        colour = colours.setdefault(group_of(run), f"C{len(colours)}")
+        ax.plot(x, y, marker="o", color=colour, label=run.name)
     if args.baselines is not None:
         for (name, found), style in zip(sorted(baselines(args.baselines).items()), ("--", ":", "-."), strict=False):
             ax.axhline(found, linestyle=style, color="grey", label=f"{labels.get(name, name)} ({found})")
@@ -84,6 +114,7 @@ def main() -> None:
     fig.tight_layout()
     args.out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(args.out)
+    print(table(curves))
     print(f"wrote {args.out}")
 
 
