@@ -102,7 +102,8 @@ def main() -> None:
         x, y, total = curve(run)
         curves[run] = (x, y)
         colour = colours.setdefault(group_of(run), f"C{len(colours)}")
-        ax.plot(x, y, marker="o", color=colour, label=run.name)
+        nth = sum(group_of(r) == group_of(run) for r in curves) - 1  # this run's place in its group
+        ax.plot(x, y, marker="os^vD"[nth % 5], color=colour, label=run.name)
     if args.baselines is not None:
         for (name, found), style in zip(sorted(baselines(args.baselines).items()), ("--", ":", "-."), strict=False):
             ax.axhline(found, linestyle=style, color="grey", label=f"{labels.get(name, name)} ({found})")
