@@ -18,7 +18,9 @@ kind. Printed: a Markdown table of the groups (objects, held before the push, di
 never held the median and range of their best saliency); ``--json`` writes every object's row. The
 numbers read ground truth for the survey only; nothing here reaches the perception or the policy.
 
-    python scripts/attention_survey.py --scenes proc-train-0..proc-train-59 --steps 900
+    python scripts/attention_survey.py --scenes proc-train-0..proc-train-59 --steps 600
+
+(the command of docs/RESULTS.md's survey).
 """
 
 from __future__ import annotations
