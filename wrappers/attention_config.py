@@ -57,6 +57,8 @@ class AttentionConfig:
     background_min_frac: float = 0.05  # a dropped segment this large gives a background colour; chosen
     background_colour_dist: float = 6.0  # Lab distance to a background colour that is background; chosen
     background_memory: int = 300  # frames a background colour is remembered; chosen
+    surround: float = 0.5  # contrast is also taken to each segment's surround, its box grown by this times its
+    # size on each side (0: to the image mean only, 0.10); chosen on proc-train (segmentation.py, docs/METHOD.md)
     w_colour: float = 0.3  # weight of colour contrast; chosen (saliency weights), idem
     w_intensity: float = 0.2  # weight of intensity contrast; chosen, idem
     w_bias: float = 0.2  # weight of colour bias; chosen, idem
@@ -117,6 +119,7 @@ class AttentionConfig:
         "background_min_frac": PROBABILITY,
         "background_colour_dist": NON_NEGATIVE,
         "background_memory": FRAMES,
+        "surround": Real(0.0, 10.0),
         "w_colour": NON_NEGATIVE,
         "w_intensity": NON_NEGATIVE,
         "w_bias": NON_NEGATIVE,

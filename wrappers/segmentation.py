@@ -15,7 +15,8 @@ map are returned at full resolution by ``attention.py``):
    segment without an inner pixel next to a kept one with inner pixels is taken for that object's
    fringe of mixed pixels and dropped (``fringe_reach``).
 2. **Saliency** of each segment: a weighted sum of colour contrast (chroma distance to the image
-   mean), intensity contrast (lightness distance to the image mean), colour bias (similarity to
+   mean, or to the segment's own surround when that is larger, ``surround``), intensity contrast
+   (lightness distance, idem), colour bias (similarity to
    reference colours, or chroma when none are given) and optical flow (mean frame-difference motion
    under the segment, from low-resolution frame differencing, and the segment's two-frame rigid
    shift). The pixel saliency map is each segment's score on its pixels, in [0, 1].
@@ -239,7 +240,8 @@ class Segmentation:
         total = float(self.wh * self.ww)
         keep, borders = self._size_filter(stats, area, total)
         safe_area = np.maximum(area, 1.0)
-        mean_lab = self._mean_lab(sm, flat, n, safe_area)
+        mean_rgb = self._mean_rgb(sm, flat, n, safe_area)
+        mean_lab = self._to_lab(mean_rgb)
         self._static = np.where(motion > 0.1, 0, self._static + 1)
         static_frac = (
             np.bincount(flat, weights=(self._static >= c.background_static_frames).ravel(), minlength=n) / safe_area
@@ -248,7 +250,7 @@ class Segmentation:
         keep &= ~self._background(mean_lab, area, wide, total)
         keep &= ~self._fringes(labels, n, keep)
         seg_motion = np.bincount(flat, weights=motion.ravel().astype(np.float64), minlength=n) / safe_area
-        static = self._static_saliency(mean_lab, area, total)
+        static = self._static_saliency(mean_lab, area, total, self._surround_lab(sm, stats, mean_rgb, area))
         seg_ids = np.flatnonzero(keep)
         edges_all = np.empty((n, 4))  # x0, y0, x1, y1 from (left, top, width, height), filled (not np.stack-ed)
         edges_all[:, :2] = stats[:, :2]
@@ -313,22 +315,66 @@ class Segmentation:
         return thin & (np.bincount(labels[near], minlength=n) > 0)
 
     @staticmethod
-    def _mean_lab(sm: np.ndarray, flat: np.ndarray, n: int, safe_area: np.ndarray) -> np.ndarray:
-        """Lab of each segment's mean colour (8-bit OpenCV scale), not of every pixel."""
+    def _mean_rgb(sm: np.ndarray, flat: np.ndarray, n: int, safe_area: np.ndarray) -> np.ndarray:
+        """(n, 3) mean RGB colour of each segment."""
         rgb_f = sm.reshape(-1, 3).astype(np.float64)
         mean_rgb = np.empty((n, 3))  # the channels' sums, filled (not np.stack-ed), then the means
         for i in range(3):
             mean_rgb[:, i] = np.bincount(flat, weights=rgb_f[:, i], minlength=n)
         mean_rgb /= safe_area[:, None]
-        mean_lab = cv2.cvtColor(np.clip(mean_rgb, 0, 255).astype(np.uint8)[None], cv2.COLOR_RGB2LAB)[0]
-        return mean_lab.astype(np.float64)
+        return mean_rgb
 
-    def _static_saliency(self, mean_lab: np.ndarray, area: np.ndarray, total: float) -> np.ndarray:
-        """Colour contrast, intensity contrast and colour bias of every segment, weighted."""
+    @staticmethod
+    def _to_lab(rgb: np.ndarray) -> np.ndarray:
+        """Lab (8-bit OpenCV scale, float) of (n, 3) RGB colours: of each segment's mean colour, not of
+        every pixel."""
+        lab = cv2.cvtColor(np.clip(rgb, 0, 255).astype(np.uint8)[None], cv2.COLOR_RGB2LAB)[0]
+        return lab.astype(np.float64)
+
+    def _surround_lab(
+        self, sm: np.ndarray, stats: np.ndarray, mean_rgb: np.ndarray, area: np.ndarray
+    ) -> np.ndarray | None:
+        """(n, 3) Lab of each segment's surround, or None when ``surround`` is 0.
+
+        The surround is every pixel of the segment's bounding box grown by ``surround`` times its width
+        and height on each side (at least two working pixels, clipped to the image) that is not the
+        segment's: the table beside an object, not the whole image. Box sums come from one integral
+        image; a segment that fills its grown box (no surround) takes its own colour (no contrast)."""
+        frac = self.config.surround
+        if frac <= 0:
+            return None
+        ii = cv2.integral(sm).astype(np.float64)  # (h + 1, w + 1, 3)
+        x0, y0 = stats[:, cv2.CC_STAT_LEFT], stats[:, cv2.CC_STAT_TOP]
+        w, h = stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_HEIGHT]
+        mx = np.maximum(2, np.ceil(frac * w)).astype(np.int64)
+        my = np.maximum(2, np.ceil(frac * h)).astype(np.int64)
+        xa, xb = np.clip(x0 - mx, 0, self.ww), np.clip(x0 + w + mx, 0, self.ww)
+        ya, yb = np.clip(y0 - my, 0, self.wh), np.clip(y0 + h + my, 0, self.wh)
+        box = ii[yb, xb] - ii[ya, xb] - ii[yb, xa] + ii[ya, xa]
+        ring = ((xb - xa) * (yb - ya)).astype(np.float64) - area
+        has = ring > 0.5
+        rgb = mean_rgb.copy()
+        rgb[has] = (box[has] - mean_rgb[has] * area[has, None]) / ring[has, None]
+        return self._to_lab(rgb)
+
+    def _static_saliency(
+        self, mean_lab: np.ndarray, area: np.ndarray, total: float, surround_lab: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Colour contrast, intensity contrast and colour bias of every segment, weighted.
+
+        Contrast is to the image's mean colour and, with a surround (``surround`` > 0), the larger of
+        that and the contrast to the segment's own surround: a slate box on a tan table differs little
+        from a mean that the table, the floor and the robot set, and much from the table around it."""
         c = self.config
         g = mean_lab.T @ area / total
-        colour_contrast = np.clip(np.hypot(mean_lab[:, 1] - g[1], mean_lab[:, 2] - g[2]) / 60.0, 0, 1)
-        intensity_contrast = np.clip(np.abs(mean_lab[:, 0] - g[0]) / 100.0, 0, 1)
+        colour = np.hypot(mean_lab[:, 1] - g[1], mean_lab[:, 2] - g[2])
+        intensity = np.abs(mean_lab[:, 0] - g[0])
+        if surround_lab is not None:
+            d = mean_lab - surround_lab
+            colour = np.maximum(colour, np.hypot(d[:, 1], d[:, 2]))
+            intensity = np.maximum(intensity, np.abs(d[:, 0]))
+        colour_contrast = np.clip(colour / 60.0, 0, 1)
+        intensity_contrast = np.clip(intensity / 100.0, 0, 1)
         if self._ref_lab is not None:
             d = norm_rows(mean_lab[:, None, :] - self._ref_lab[None], 2).min(axis=1)
             bias = np.exp(-((d / 30.0) ** 2))

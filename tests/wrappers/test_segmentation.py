@@ -159,3 +159,49 @@ def test_saturation_edges_neither_split_the_faces_of_one_box_nor_shrink_an_objec
     image[60:70, 40:60] = (np.asarray(ORANGE) * 0.5).astype(np.uint8)  # the shaded face: half the light
     assert _kept_areas(image, 14, hue_edge=3) == _kept_areas(image, 0)
     assert len(_kept_areas(image, 14, hue_edge=3)) == 1
+
+
+def test_surround_colours_from_the_integral_image_match_the_pixels_around_each_segment() -> None:
+    """``_surround_lab``: the mean colour of each segment's grown box without the segment's own pixels,
+    from one integral image, equals that mean taken pixel by pixel (then converted to Lab the same way)."""
+    rng = np.random.default_rng(3)
+    image = np.full((60, 80, 3), WOOD, np.uint8)
+    for _ in range(6):  # boxes of random colours and places, some at the image border
+        x, y = rng.integers(0, 70), rng.integers(0, 50)
+        image[y : y + rng.integers(4, 12), x : x + rng.integers(4, 12)] = rng.integers(0, 256, 3)
+    seg = Segmentation((60, 80), AttentionConfig(blur=1, surround=0.5))
+    labels, n, stats, _, sm = seg._components(image)
+    area = stats[:, cv2.CC_STAT_AREA].astype(np.float64)
+    mean_rgb = seg._mean_rgb(sm, labels.ravel(), n, np.maximum(area, 1.0))
+    got = seg._surround_lab(sm, stats, mean_rgb, area)
+    assert got is not None and n > 6
+    want = np.empty((n, 3))
+    for i in range(n):
+        x0, y0, w, h = stats[i, :4]
+        mx, my = max(2, int(np.ceil(0.5 * w))), max(2, int(np.ceil(0.5 * h)))
+        box = np.zeros(labels.shape, bool)
+        box[max(0, y0 - my) : y0 + h + my, max(0, x0 - mx) : x0 + w + mx] = True
+        ring = box & (labels != i)
+        want[i] = sm[ring].mean(axis=0) if ring.any() else mean_rgb[i]
+    np.testing.assert_allclose(got, seg._to_lab(want), atol=1.0)  # Lab of uint8 colours: one level
+
+
+def test_a_box_coloured_like_the_image_mean_is_salient_against_its_surround() -> None:
+    """proc-train-55: a slate box on the tan table scored under ``min_saliency`` because its contrast was
+    taken to the image's mean colour, which the table, the dark floor and the robot set. Here the box is
+    the mean of a dark floor and a light table: to the image mean it has almost no contrast, to the table
+    around it a large one."""
+    floor, table = (40, 40, 45), (200, 185, 160)
+    image = np.full((120, 160, 3), table, np.uint8)
+    image[:55] = floor
+    box = tuple(int(v) for v in image.reshape(-1, 3).mean(axis=0))
+    image[80:100, 70:90] = box
+
+    def score(surround: float) -> float:
+        segs = Segmentation(image.shape[:2], AttentionConfig(surround=surround)).update(image)
+        inside = segs.labels[45, 40]  # the box at the working size (80 wide)
+        assert inside > 0 and inside in segs.ids.tolist()
+        return float(segs.score[inside])
+
+    min_saliency = AttentionConfig().min_saliency
+    assert score(0.0) < min_saliency <= score(0.5)
