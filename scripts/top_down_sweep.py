@@ -1,9 +1,11 @@
-"""Scores the top-down level (Fig. 7's "with top-down" rows) for several `TopDownConfig` settings.
+"""Scores the self levels of Fig. 7 for several settings of `TopDownConfig` or `VisualFieldConfig`.
 
 Records naive-motion episodes of the named scenes once (the naive motion does not read the perception),
-feeds the same frames through `PerceptionStack` for each setting and prints, per setting, the self row's
-self share, the out row's out share and E on frames where the arm moves, scored as `selfdisc eval`
-scores the top-down level (docs/METHOD.md "Evaluation protocol"). docs/METHOD.md's table of w came from
+feeds the same frames through `PerceptionStack` for each setting and prints, per setting, the top-down
+level's self row's self share, out row's out share and E on frames where the arm moves, and the same two
+shares of the visual field (without top-down), scored as `selfdisc eval` scores them (docs/METHOD.md
+"Evaluation protocol"). ``--config`` names the configuration the settings override (``top_down`` by
+default, or ``visual_field``). docs/METHOD.md's table of w came from
 
     python scripts/top_down_sweep.py --scenes proc-val-0,proc-val-1,proc-val-2,proc-val-3,proc-val-4,proc-val-5 \
         --steps 400 --settings '[{"weight": 0.5}, {"weight": 0.4}, {"weight": 0.3}, {"weight": 0.25}, {"weight": 0.2}]'
@@ -40,11 +42,25 @@ def record(scenes: list[str], steps: int) -> list[list[tuple[dict[str, Any], np.
     return out
 
 
-def score(episodes: list, setting: dict[str, Any]) -> tuple[float, float, float]:
-    """(self row self %, out row out %, mean E on moving frames) of the top-down map."""
+def configure(part: str, setting: dict[str, Any]) -> PerceptionConfig:
+    """The default `PerceptionConfig` with ``setting`` applied to its ``part`` (``top_down`` or
+    ``visual_field``); an unknown or invalid field is refused naming it."""
     base = PerceptionConfig()
-    cfg = dataclasses.replace(base, top_down=dataclasses.replace(base.top_down, **setting))
+    fields = {f.name for f in dataclasses.fields(getattr(base, part))}
+    unknown = sorted(set(setting) - fields)
+    if unknown:
+        raise SystemExit(f"--settings: {part} has no field {unknown[0]!r}; expected one of {sorted(fields)}")
+    try:
+        return dataclasses.replace(base, **{part: dataclasses.replace(getattr(base, part), **setting)})
+    except (TypeError, ValueError) as err:
+        raise SystemExit(f"--settings {json.dumps(setting)}: {err}") from None
+
+
+def score(episodes: list, cfg: PerceptionConfig) -> tuple[float, float, float, float, float]:
+    """(self row self %, out row out %, mean E on moving frames) of the top-down map, then (self row
+    self %, out row out %) of the visual field."""
     hit_self = n_self = hit_out = n_out = 0
+    vf_self = vf_out = 0
     e_moving: list[float] = []
     for frames in episodes:
         stack = PerceptionStack(frames[0][0]["image"].shape[:2], frames[0][0]["accel"].size, cfg)
@@ -55,25 +71,41 @@ def score(episodes: list, setting: dict[str, Any]) -> tuple[float, float, float]
             n_self += int(true_self.sum())
             hit_out += int((pred_out & ~true_self).sum())
             n_out += int((~true_self).sum())
+            vf_self += int(((p.pixel_self_visual > 0.6) & true_self).sum())
+            vf_out += int(((p.pixel_self_visual < 0.4) & ~true_self).sum())
             if moving and (true_self.any() or pred_self.any()):
                 e_moving.append(float((pred_self & true_self).sum() / (pred_self | true_self).sum()))
-    return 100.0 * hit_self / max(n_self, 1), 100.0 * hit_out / max(n_out, 1), float(np.mean(e_moving))
+    pct = [
+        100.0 * hit / max(n, 1) for hit, n in ((hit_self, n_self), (hit_out, n_out), (vf_self, n_self), (vf_out, n_out))
+    ]
+    return pct[0], pct[1], float(np.mean(e_moving)), pct[2], pct[3]
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--scenes", required=True, help="comma-separated scene names")
     ap.add_argument("--steps", type=int, default=400, help="frames per scene")
-    ap.add_argument("--settings", default="[{}]", help="JSON list of TopDownConfig overrides")
+    ap.add_argument(
+        "--config", default="top_down", choices=("top_down", "visual_field"), help="what --settings override"
+    )
+    ap.add_argument("--settings", default="[{}]", help="JSON list of overrides of the --config's fields")
     args = ap.parse_args()
-    settings = json.loads(args.settings)
+    if args.steps < 1:
+        raise SystemExit(f"--steps: expected an integer >= 1, got {args.steps}")
+    try:
+        settings = json.loads(args.settings)
+    except json.JSONDecodeError as err:
+        raise SystemExit(f"--settings: not JSON ({err})") from None
     if not isinstance(settings, list) or not all(isinstance(s, dict) for s in settings):
         raise SystemExit("--settings must be a JSON list of objects, e.g. '[{\"weight\": 0.3}]'")
+    configs = [configure(args.config, setting) for setting in settings]  # every setting checked first
     episodes = record([s.strip() for s in args.scenes.split(",") if s.strip()], args.steps)
-    for setting in settings:
-        self_pct, out_pct, e = score(episodes, setting)
+    for setting, cfg in zip(settings, configs, strict=True):
+        self_pct, out_pct, e, vf_self, vf_out = score(episodes, cfg)
         print(
-            f"{json.dumps(setting)}: self row {self_pct:.1f} %, out row {out_pct:.1f} %, E moving {e:.3f}", flush=True
+            f"{json.dumps(setting)}: top-down self row {self_pct:.1f} %, out row {out_pct:.1f} %, E moving {e:.3f};"
+            f" visual field self row {vf_self:.1f} %, out row {vf_out:.1f} %",
+            flush=True,
         )
 
 
