@@ -343,14 +343,14 @@ class Segmentation:
         frac = self.config.surround
         if frac <= 0:
             return None
-        ii = cv2.integral(sm).astype(np.float64)  # (h + 1, w + 1, 3)
+        ii = cv2.integral(sm)  # (h + 1, w + 1, 3) int32: exact sums (80 x 60 x 255 fits)
         x0, y0 = stats[:, cv2.CC_STAT_LEFT], stats[:, cv2.CC_STAT_TOP]
         w, h = stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_HEIGHT]
         mx = np.maximum(2, np.ceil(frac * w)).astype(np.int64)
         my = np.maximum(2, np.ceil(frac * h)).astype(np.int64)
         xa, xb = np.clip(x0 - mx, 0, self.ww), np.clip(x0 + w + mx, 0, self.ww)
         ya, yb = np.clip(y0 - my, 0, self.wh), np.clip(y0 + h + my, 0, self.wh)
-        box = ii[yb, xb] - ii[ya, xb] - ii[yb, xa] + ii[ya, xa]
+        box = (ii[yb, xb] - ii[ya, xb] - ii[yb, xa] + ii[ya, xa]).astype(np.float64)  # the corners only
         ring = ((xb - xa) * (yb - ya)).astype(np.float64) - area
         has = ring > 0.5
         rgb = mean_rgb.copy()
