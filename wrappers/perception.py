@@ -273,7 +273,13 @@ class PerceptionStack:
         t3 = time.perf_counter()
         tm["attention"] = t3 - t2
 
-        p_s = self.field.update(v_m, self.p_body_moving)
+        colour = None
+        if self.config.visual_field.background_match:
+            gh, gw = self.grid_shape
+            node_rgb = cv2.resize(image, (gw, gh), interpolation=cv2.INTER_AREA).astype(np.float32)
+            node_rgb *= np.float32(1.0 / 255.0)
+            colour = cv2.cvtColor(node_rgb, cv2.COLOR_RGB2Lab)
+        p_s = self.field.update(v_m, self.p_body_moving, colour)
         pix_vis = self.grid.upsample(p_s, (self.h, self.w))
         t4 = time.perf_counter()
         tm["visual_field"] = t4 - t3

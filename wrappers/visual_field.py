@@ -86,6 +86,12 @@ class VisualFieldConfig:
     p_min: float = 0.01  # lower clamp of P(S); chosen (keeps nodes responsive)
     p_max: float = 0.99  # upper clamp of P(S); chosen, idem
     printed_form: bool = False  # True: Eq. 7 exactly as printed; docs/METHOD.md "Layer 1" (flag only)
+    background_match: bool = True  # appearance evidence: a node that looks as it did when out; docs/METHOD.md "Layer 1"
+    l_match_self: float = 0.2  # l(match | S=1); chosen
+    l_match_out: float = 0.9  # l(match | S=0); chosen
+    match_distance: float = 8.0  # CIE Lab distance under which a node matches its reference; chosen
+    reference_below: float = 0.1  # a node's colour is its reference while P(S) is under this; chosen
+    reference_frames: int = 30  # ... and after it has held (within match_distance) this many frames; chosen
 
     RULES: ClassVar[dict[str, Rule]] = {
         "decimation": Int(1, 1024),
@@ -98,6 +104,12 @@ class VisualFieldConfig:
         "p_min": PROBABILITY,
         "p_max": PROBABILITY,
         "printed_form": FLAG,
+        "background_match": FLAG,
+        "l_match_self": Real(0.0, 1.0, lo_open=True),
+        "l_match_out": Real(0.0, 1.0, lo_open=True),
+        "match_distance": Real(0.0, 400.0, lo_open=True),
+        "reference_below": PROBABILITY,
+        "reference_frames": Int(0, 100000),
     }
 
     ORDER: ClassVar[tuple[tuple[str, str, bool], ...]] = (
@@ -152,6 +164,10 @@ class VisualField:
     def reset(self) -> None:
         self.p_self = np.full(self.grid_shape, 0.5)
         self.p_w = np.full((5, *self.grid_shape), 0.2)
+        self.reference = np.zeros((*self.grid_shape, 3), dtype=np.float32)  # Lab of each node when out
+        self.has_reference = np.zeros(self.grid_shape, dtype=bool)
+        self.candidate = np.zeros((*self.grid_shape, 3), dtype=np.float32)  # the colour each node holds
+        self.held = np.zeros(self.grid_shape, dtype=np.int64)  # frames it has held it
 
     def likelihoods(self, v_m: np.ndarray, p_body_moving: float) -> tuple[np.ndarray, np.ndarray]:
         """L0, L1 = P(V_M, B_M | S = 0 / 1) per node, marginalised over P(B_M) and the soft V_M."""
@@ -164,12 +180,24 @@ class VisualField:
         l1 = still * lb[0, 1] + v * lb[1, 1]
         return l0, l1
 
-    def update(self, v_m: np.ndarray, p_body_moving: float) -> np.ndarray:
-        """One step of Eqs. 6-8 with per-node motion evidence ``v_m`` (Gh, Gw) in [0, 1]."""
+    def update(self, v_m: np.ndarray, p_body_moving: float, colour: np.ndarray | None = None) -> np.ndarray:
+        """One step of Eqs. 6-8 with per-node motion evidence ``v_m`` (Gh, Gw) in [0, 1] and, with
+        ``background_match``, each node's mean colour ``colour`` (Gh, Gw, 3) in CIE Lab."""
         c = self.config
         l0, l1 = self.likelihoods(v_m, p_body_moving)
         if l0.shape != self.grid_shape:
             raise ValueError(f"VisualField.update expected v_m of shape {self.grid_shape}, got {l0.shape}")
+        if not c.background_match:
+            colour = None
+        if colour is not None:
+            if colour.shape != (*self.grid_shape, 3):
+                raise ValueError(
+                    f"VisualField.update expected colour of shape {(*self.grid_shape, 3)}, got {colour.shape}"
+                )
+            dist2 = ((colour - self.reference) ** 2).sum(axis=2)
+            match = self.has_reference & (dist2 < c.match_distance**2)
+            l1 = np.where(match, l1 * c.l_match_self, l1)
+            l0 = np.where(match, l0 * c.l_match_out, l0)
         # velocity mixing, written into the padded buffer whose border is T_d's fill
         np.add((1 - c.velocity_mixing) * self.p_w, c.velocity_mixing / 5.0, out=self._pad_w[:, 1:-1, 1:-1])
         p_a = self._p_a
@@ -195,6 +223,13 @@ class VisualField:
         self.p_w = joint / z
         if c.printed_form:  # Eq. 8 as printed is not a distribution over d; normalise it
             self.p_w = self.p_w / self.p_w.sum(axis=0, keepdims=True)
+        if colour is not None:
+            same = ((colour - self.candidate) ** 2).sum(axis=2) < c.match_distance**2
+            self.held = np.where(same, self.held + 1, 0)
+            self.candidate[~same] = colour[~same]
+            out = (self.p_self < c.reference_below) & (self.held >= c.reference_frames)
+            self.reference[out] = colour[out]
+            self.has_reference |= out
         return self.p_self
 
 
