@@ -29,6 +29,16 @@ one node only in the fraction r = ``motion_rate`` of frames that matches the arm
 (about 1 pixel per frame against 5-pixel nodes; r = 1 is the paper's every-frame shift). Both are
 declared choices. ``printed_form=True`` uses Eq. 7 exactly as printed (P(W_d) inside the epsilon branch).
 
+Appearance evidence (``background_match``, a declared departure): Eqs. 6-8 see only motion, so where the
+arm has just left, a still node under a moving arm is weak evidence against self (0.7 / 0.97 per frame)
+and the arm leaves a trail of self belief about 13 frames long. Each node remembers the colour it showed
+while it was out (P(S) under ``reference_below``, after the colour has held ``reference_frames`` frames,
+so the inside of a passing arm, or an arm believed out for a moment, is not taken as background); a node
+whose mean colour is within ``match_distance`` (CIE Lab) of its reference multiplies L1 by
+``l_match_self`` and L0 by ``l_match_out``. A node that does not match is no evidence either way (an
+object pushed to a new place does not look like what was there), so the cue can only say "this looks
+like the background it was", never "this is the arm".
+
 ``NodeGrid`` is the node lattice over the image (pooling pixels to nodes, upsampling nodes to pixels,
 node centres) that V_M, P(S) and the top-down prior (``top_down.py``) share.
 """

@@ -141,3 +141,54 @@ def test_bad_configuration_names_the_field() -> None:
         VisualFieldConfig(p_a=(0.5, 0.5, 0.1, 0.1, 0.1))
     with pytest.raises(ValueError, match="shape"):
         VisualField(GRID).update(np.zeros((3, 3)), 0.5)
+
+
+TABLE_LAB = np.array([60.0, 10.0, 20.0], dtype=np.float32)  # the background's colour, CIE Lab
+ARM_LAB = np.array([40.0, -30.0, 40.0], dtype=np.float32)  # the blob's
+
+
+def _arm_crossing_the_table(config: VisualFieldConfig) -> np.ndarray:
+    """P(S) after the body moves over a still table for 40 frames, then the blob (the arm's colour)
+    crosses it to the right for STEPS frames, with its motion evidence."""
+    vf = VisualField(GRID, config)
+    table = np.broadcast_to(TABLE_LAB, (*GRID, 3)).copy()
+    for _ in range(40):
+        vf.update(np.zeros(GRID), 0.99, table)
+    for k in range(STEPS):
+        blob = _blob(_col(k))
+        colour = table.copy()
+        colour[blob > 0] = ARM_LAB
+        p = vf.update(blob, 0.99, colour)
+    return p
+
+
+def test_a_node_that_looks_as_it_did_when_out_leaves_the_arms_trail_at_once() -> None:
+    col = _col(STEPS - 1)
+    without = _arm_crossing_the_table(VisualFieldConfig(background_match=False))
+    with_match = _arm_crossing_the_table(VisualFieldConfig())
+    recent = (slice(10, 14), slice(col - 2, col))  # nodes the blob left 5 to 10 frames ago
+    assert without[recent].mean() > 0.6  # the trail of Eqs. 6-8 alone
+    assert with_match[recent].mean() < 0.1  # they look like the table again: out
+    for p in (without, with_match):  # the blob itself stays self: it does not look like the table
+        assert p[10:14, col : col + 4].mean() > 0.9
+
+
+def test_a_reference_colour_is_learned_only_once_it_has_held() -> None:
+    cfg = VisualFieldConfig()
+    vf = VisualField(GRID, cfg)
+    flicker = np.broadcast_to(TABLE_LAB, (*GRID, 3)).copy()
+    for k in range(3 * cfg.reference_frames):  # believed out, but its colour changes every 10 frames
+        flicker[0, 0] = TABLE_LAB if (k // 10) % 2 else ARM_LAB
+        vf.update(np.zeros(GRID), 0.99, flicker)
+    assert vf.p_self[0, 0] < cfg.reference_below and not vf.has_reference[0, 0]
+    assert vf.has_reference[5, 5]  # a node that held its colour has one
+    for _ in range(cfg.reference_frames + 1):
+        vf.update(np.zeros(GRID), 0.99, flicker)
+    assert vf.has_reference[0, 0]
+
+
+def test_background_match_checks_the_colour_grid() -> None:
+    with pytest.raises(ValueError, match="colour of shape"):
+        VisualField(GRID).update(np.zeros(GRID), 0.5, np.zeros((*GRID, 2), dtype=np.float32))
+    with pytest.raises(ValueError, match="match_distance"):
+        VisualFieldConfig(match_distance=0.0)
