@@ -127,6 +127,15 @@ class BeliefStore:
             self._beliefs = {pid: b for pid, b in self._beliefs.items() if pid in keep}
 
 
+def _lab_at(image: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+    """CIE Lab (float32, L in 0-100) of an 8-bit RGB image area-averaged to ``size`` = (rows, cols): the
+    working image of the contact check, or one mean colour per visual-field node."""
+    small = cv2.resize(image, (size[1], size[0]), interpolation=cv2.INTER_AREA)
+    rgb = small.astype(np.float32)
+    rgb *= np.float32(1.0 / 255.0)  # in place: the product of small.astype(np.float32) * (1 / 255)
+    return cv2.cvtColor(rgb, cv2.COLOR_RGB2Lab)
+
+
 class PerceptionStack:
     """The paper's three-layer model with its signal front ends for one image size."""
 
@@ -220,10 +229,7 @@ class PerceptionStack:
         labels = att.labels_work
         hw, ww = labels.shape
         check = self._check((hw, ww))
-        small = cv2.resize(image, (ww, hw), interpolation=cv2.INTER_AREA)
-        rgb = small.astype(np.float32)
-        rgb *= np.float32(1.0 / 255.0)  # in place: the product of small.astype(np.float32) * (1 / 255)
-        lab = cv2.cvtColor(rgb, cv2.COLOR_RGB2Lab)
+        lab = _lab_at(image, (hw, ww))
         # the arm is where the robot believes itself, and near its chain (or the line prior's core without it)
         p_self = cv2.resize(pix_td, (ww, hw), interpolation=cv2.INTER_AREA)
         chain = None
@@ -273,12 +279,7 @@ class PerceptionStack:
         t3 = time.perf_counter()
         tm["attention"] = t3 - t2
 
-        colour = None
-        if self.config.visual_field.background_match:
-            gh, gw = self.grid_shape
-            node_rgb = cv2.resize(image, (gw, gh), interpolation=cv2.INTER_AREA).astype(np.float32)
-            node_rgb *= np.float32(1.0 / 255.0)
-            colour = cv2.cvtColor(node_rgb, cv2.COLOR_RGB2Lab)
+        colour = _lab_at(image, self.grid_shape) if self.config.visual_field.background_match else None
         p_s = self.field.update(v_m, self.p_body_moving, colour)
         pix_vis = self.grid.upsample(p_s, (self.h, self.w))
         t4 = time.perf_counter()
