@@ -50,6 +50,8 @@ class AttentionConfig:
     # parts the bin's regions on either side (0: off); two touching objects of one hue bin. Since 0.10, chosen
     # on proc-train (segmentation.py, docs/METHOD.md "Steps inside a colour bin")
     hue_edge: int = 3  # the same for a hue step (HSV hue, 0-179) between chromatic neighbours (0: off); idem
+    offset_hue_bins: bool = True  # a region that the hue bins shatter (a hue on a bin edge) and bins offset by half
+    # a bin keep whole is one segment of the offset bin (False: 0.12's bins only); segmentation.py, docs/METHOD.md
     min_area_frac: float = 0.0008  # smallest segment, fraction of image area; chosen, idem
     max_area_frac: float = 0.3  # largest segment (bigger is background); chosen, idem
     max_borders: int = 3  # a segment touching more image borders is background (table); chosen
@@ -112,6 +114,7 @@ class AttentionConfig:
         "value_bins": Int(1, 254),
         "saturation_edge": Int(0, 255),
         "hue_edge": Int(0, 90),
+        "offset_hue_bins": FLAG,
         "min_area_frac": Real(0.0, 1.0, lo_open=True),
         "max_area_frac": Real(0.0, 1.0, lo_open=True),
         "max_borders": Int(0, 4),
@@ -167,8 +170,11 @@ class AttentionConfig:
 
     def __post_init__(self) -> None:
         validate(self, self.RULES, self.ORDER)
-        if self.hue_bins + self.value_bins > 255:
+        need = 2 * self.hue_bins + self.value_bins + 1 if self.offset_hue_bins else self.hue_bins + self.value_bins
+        if need > 255:
+            form = "2 * hue_bins + value_bins + 1" if self.offset_hue_bins else "hue_bins + value_bins"
             raise ValueError(
-                f"AttentionConfig: hue_bins + value_bins <= 255 is required (the colour bins and the background "
-                f"class are uint8 labels), got hue_bins={self.hue_bins}, value_bins={self.value_bins}"
+                f"AttentionConfig: {form} <= 255 is required (the colour bins, the background class and, with "
+                f"offset_hue_bins, the offset hue bins are uint8 labels), got hue_bins={self.hue_bins}, "
+                f"value_bins={self.value_bins}, offset_hue_bins={self.offset_hue_bins}"
             )

@@ -8,7 +8,9 @@ map are returned at full resolution by ``attention.py``):
    intensity bin otherwise) and the connected regions of equal label are the segments (pixels on a
    label boundary belong to none). Inside one colour bin, a step of saturation or hue between
    neighbours that parts two regions of the bin is a boundary too (``saturation_edge``, ``hue_edge``:
-   two touching objects of one hue bin). Segments smaller than ``min_area_frac`` or larger than
+   two touching objects of one hue bin). A region that the hue bins shatter (a hue on a bin edge:
+   its pixels alternate between two bins) and that bins offset by half a bin keep whole takes its
+   offset bin (``offset_hue_bins``). Segments smaller than ``min_area_frac`` or larger than
    ``max_area_frac`` of the image, or touching more than ``max_borders`` image borders (table,
    floor), are background and dropped; so are the pieces of a static background (table, wall) the
    arm cuts off (segments within ``background_colour_dist`` of a remembered background colour). A
@@ -73,6 +75,11 @@ class Segmentation:
         levels = np.arange(256, dtype=np.int64)  # hue is 0-179 in 8-bit HSV
         self._hue_lut = np.clip((levels * c.hue_bins) // 180, 0, 255).astype(np.uint8)
         self._val_lut = np.clip(c.hue_bins + (levels * c.value_bins) // 256, 0, 255).astype(np.uint8)
+        # hue bins offset by half a bin, coded after the background class: a hue on an edge of the
+        # bins above lies in the middle of one of these (``offset_hue_bins``)
+        self._offset_code = c.hue_bins + c.value_bins + 1
+        half = (2 * levels * c.hue_bins + 180) // 360 % c.hue_bins
+        self._offset_lut = np.clip(self._offset_code + half, 0, 255).astype(np.uint8)
         self._levels = np.arange(256, dtype=np.float32)  # 8-bit levels, for the background tables
         # frame-difference ramp of each 8-bit difference, in float32 as on a float32 difference image
         self._motion_lut = np.clip((self._levels - c.motion_low) / (c.motion_high - c.motion_low), 0.0, 1.0)
@@ -106,14 +113,15 @@ class Segmentation:
         self._prev_grey = frame
         return cv2.LUT(diff, self._motion_lut)
 
-    def _colour_bins(self, hsv: np.ndarray) -> np.ndarray:
-        """Colour bin (uint8) of every pixel of a smoothed HSV frame: hue bin when chromatic, else
-        lightness bin. (Look-up tables on the channels; the same numbers as the integer formulas in
-        ``__init__``.)"""
+    def _colour_bins(self, hsv: np.ndarray, offset: bool = False) -> np.ndarray:
+        """Colour bin (uint8) of every pixel of a smoothed HSV frame: hue bin when chromatic (with
+        ``offset``, of the bins offset by half a bin), else lightness bin. (Look-up tables on the
+        channels; the same numbers as the integer formulas in ``__init__``.)"""
         c = self.config
         chroma = cv2.inRange(hsv, (0, c.min_saturation, c.min_value), (255, 255, 255))
         bins = cv2.LUT(cv2.extractChannel(hsv, 2), self._val_lut)
-        cv2.copyTo(cv2.LUT(cv2.extractChannel(hsv, 0), self._hue_lut), chroma, bins)
+        hue_lut = self._offset_lut if offset else self._hue_lut
+        cv2.copyTo(cv2.LUT(cv2.extractChannel(hsv, 0), hue_lut), chroma, bins)
         return bins
 
     def _near_background(self, lab: np.ndarray) -> np.ndarray:
@@ -172,13 +180,59 @@ class Segmentation:
             # table's hue bin (a yellow brick on a brown table) is cut from the table
             near = self._near_background(cv2.cvtColor(sm, cv2.COLOR_RGB2LAB))
             np.putmask(lab_id, near, c.hue_bins + c.value_bins)
+        chromatic = lab_id < c.hue_bins
+        n, labels, stats, cents = self._regions(hsv, lab_id, chromatic)
+        if c.offset_hue_bins:
+            offset = self._offset_regions(hsv, lab_id, chromatic, labels, stats)
+            if offset is not None:
+                lab_id = offset
+                n, labels, stats, cents = self._regions(hsv, lab_id, chromatic)
         self._lab_id = lab_id
+        return labels, n, stats, cents, sm
+
+    def _regions(
+        self, hsv: np.ndarray, lab_id: np.ndarray, chromatic: np.ndarray
+    ) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
+        """Connected regions of equal colour bin off the steps inside a bin: count, labels, stats, centroids."""
+        c = self.config
         edge = self._edges(lab_id)
         if c.saturation_edge or c.hue_edge:
-            edge |= self._chroma_cut(hsv, lab_id < c.hue_bins, edge)
-        interior = (~edge).astype(np.uint8)
-        n, labels, stats, cents = cv2.connectedComponentsWithStats(interior, connectivity=4)
-        return labels, n, stats, cents, sm
+            edge |= self._chroma_cut(hsv, chromatic, edge)
+        n, labels, stats, cents = cv2.connectedComponentsWithStats((~edge).astype(np.uint8), connectivity=4)
+        return n, labels, stats, cents
+
+    def _offset_regions(
+        self, hsv: np.ndarray, lab_id: np.ndarray, chromatic: np.ndarray, labels: np.ndarray, stats: np.ndarray
+    ) -> np.ndarray | None:
+        """Colour bins with the regions that the hue bins shatter recoded in the offset bins, or None.
+
+        An object whose hue lies on a bin edge (teal, HSV hue 88-92 against the edge at 90, proc-train-105
+        and -119) has pixels that alternate between two bins: nearly every pixel is an edge and the rest
+        are pieces under ``min_area_frac``, so the object is lost. In the bins offset by half a bin the
+        same hue lies mid-bin. A region of one offset bin that is at least ``min_area_frac``, has an inner
+        pixel (a rim of mixed pixels along an outline has none) and of which most pixels are chromatic
+        pixels the first bins shatter (on an edge or in a piece under ``min_area_frac``) takes its offset
+        bin. Every other pixel keeps its bin, so an object inside a bin is segmented as before."""
+        min_area = self.config.min_area_frac * self.wh * self.ww
+        small = stats[:, cv2.CC_STAT_AREA] < min_area
+        small[0] = True  # label 0: the edges
+        shattered = chromatic & small[labels]
+        if np.count_nonzero(shattered) < min_area:
+            return None
+        offset = self._colour_bins(hsv, offset=True)
+        np.copyto(offset, lab_id, where=~chromatic)  # the background class and the lightness bins stay
+        inside = ~self._edges(offset) & chromatic
+        m, regions, region_stats, _ = cv2.connectedComponentsWithStats(inside.view(np.uint8), connectivity=4)
+        area = region_stats[:, cv2.CC_STAT_AREA]
+        share = np.bincount(regions.ravel(), weights=shattered.ravel(), minlength=m)
+        core = regions[1:-1, 1:-1]
+        inner = (core == regions[:-2, 1:-1]) & (core == regions[2:, 1:-1]) & (core == regions[1:-1, :-2])
+        inner &= core == regions[1:-1, 2:]
+        take = (area >= min_area) & (2 * share > area) & (np.bincount(core[inner], minlength=m) > 0)
+        take[0] = False
+        if not take.any():
+            return None
+        return np.where(take[regions], offset, lab_id)
 
     @staticmethod
     def _edges(img: np.ndarray, lim: int = 0, period: int = 0) -> np.ndarray:
@@ -461,7 +515,10 @@ class Segmentation:
         label = crop[on]  # the label of each gathered pixel
         # a segment's pixels share one colour bin: its bin upsampled is the label's bin
         seg_bin = cv2.resize(self._lab_id, (self.w, self.h), interpolation=cv2.INTER_NEAREST)[y0:y1, x0:x1][on]
-        keep = self._colour_bins(cv2.cvtColor(self._pixels(words), cv2.COLOR_RGB2HSV))[0] == seg_bin
+        hsv = cv2.cvtColor(self._pixels(words), cv2.COLOR_RGB2HSV)
+        keep = self._colour_bins(hsv)[0] == seg_bin
+        if self.config.offset_hue_bins and (seg_bin >= self._offset_code).any():  # offset-bin segments
+            keep |= self._colour_bins(hsv, offset=True)[0] == seg_bin
         own_bg = None  # with refine_own_colour: gathered pixels whose own (unblurred) colour is a background one
         if len(self._bg_lab):
             keep[keep] = ~self._near_background_words(words[keep])

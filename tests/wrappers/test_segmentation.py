@@ -122,8 +122,10 @@ RED = (214, 39, 33)  # hue 1 (bin 0), saturation 216: the orange box's bin and s
 ORANGE_38 = (241, 123, 32)  # proc-train-38's orange box: hue 13, saturation 221
 
 
-def _kept_areas(image: np.ndarray, saturation_edge: int, hue_edge: int = 0) -> list[float]:
-    config = AttentionConfig(saturation_edge=saturation_edge, hue_edge=hue_edge)
+def _kept_areas(
+    image: np.ndarray, saturation_edge: int, hue_edge: int = 0, offset_hue_bins: bool = True
+) -> list[float]:
+    config = AttentionConfig(saturation_edge=saturation_edge, hue_edge=hue_edge, offset_hue_bins=offset_hue_bins)
     return sorted(Segmentation(image.shape[:2], config).update(image).area.tolist())
 
 
@@ -205,3 +207,53 @@ def test_a_box_coloured_like_the_image_mean_is_salient_against_its_surround() ->
 
     min_saliency = AttentionConfig().min_saliency
     assert score(0.0) < min_saliency <= score(0.5)
+
+
+def _checker(a: tuple[int, int, int], b: tuple[int, int, int], size: int = 24, cell: int = 6) -> np.ndarray:
+    rows, cols = np.mgrid[0:size, 0:size]
+    out = np.empty((size, size, 3), np.uint8)
+    out[...] = a
+    out[((rows // cell + cols // cell) % 2) == 1] = b
+    return out
+
+
+TEAL_88, TEAL_92 = (20, 150, 140), (20, 140, 150)  # HSV hue 88 and 92, one saturation: around the bin edge at 90
+
+
+def test_a_hue_on_a_bin_edge_is_one_segment_of_the_offset_bins() -> None:
+    """proc-train-119: a teal cylinder, HSV hue 88-92 around the bin edge at 90, alternated between two
+    hue bins and broke into pieces under the smallest segment. In the bins offset by half a bin it lies
+    mid-bin: with ``offset_hue_bins`` it is one segment, without it pieces."""
+    image = np.full((120, 160, 3), WOOD, np.uint8)
+    image[40:64, 40:64] = _checker(TEAL_88, TEAL_92)
+    offset = _kept_areas(image, 14, hue_edge=3)
+    plain = _kept_areas(image, 14, hue_edge=3, offset_hue_bins=False)
+    assert len(offset) == 1 and offset[0] > 80  # one segment, most of the 144 working pixels
+    assert max(plain, default=0.0) < 0.3 * offset[0]  # pieces without it
+
+
+def test_offset_bins_leave_objects_inside_a_bin_as_they_are_and_refine_keeps_both_first_bins() -> None:
+    """A region the first bins keep whole is not recoded: the orange box and the red post (one bin, cut on
+    the hue step) and a blue box beside a teal checker come out as without ``offset_hue_bins``; the teal
+    checker becomes one segment whose full-resolution mask keeps its pixels of both first bins."""
+    image = np.full((120, 160, 3), WOOD, np.uint8)
+    image[40:60, 40:60] = ORANGE
+    image[40:60, 60:72] = RED
+    image[70:94, 100:124] = _checker(TEAL_88, TEAL_92)
+    image[70:94, 124:136] = (40, 60, 200)  # blue: hue 117, bin 7 (offset bin 8), beside the teal
+    points = {"box": (25, 25), "post": (25, 33), "blue": (41, 65), "teal": (41, 56)}  # (row, col) working pixels
+
+    def segments(offset_hue_bins: bool) -> tuple[dict[str, float], dict[str, int]]:
+        seg = Segmentation(image.shape[:2], AttentionConfig(offset_hue_bins=offset_hue_bins))
+        segs = seg.update(image)
+        area = dict(zip(segs.ids.tolist(), segs.area.tolist(), strict=True))
+        up = cv2.resize(segs.labels, (160, 120), interpolation=cv2.INTER_NEAREST)
+        full = seg.refine(image, up, segs.ids, segs.stats, segs.n)
+        at = {k: int(segs.labels[p]) for k, p in points.items()}
+        return {k: area.get(v, 0.0) for k, v in at.items()}, {k: int((full == v).sum()) for k, v in at.items()}
+
+    (area_on, full_on), (area_off, _) = segments(True), segments(False)
+    for k in ("box", "post", "blue"):
+        assert area_on[k] == area_off[k] > 40
+    assert area_on["teal"] > 80 and area_off["teal"] < 20
+    assert full_on["teal"] >= 0.9 * 4 * area_on["teal"]  # both first bins' full-resolution pixels kept
