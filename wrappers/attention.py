@@ -124,7 +124,7 @@ class Attention:
         """Labels (refined masks of the attended segments) and saliency map at the image's size."""
         labels = segs.labels
         full = labels if self.ww == self.w else cv2.resize(labels, (self.w, self.h), interpolation=cv2.INTER_NEAREST)
-        sal_work = np.clip(segs.score, 0.0, 1.0).astype(np.float32).take(labels)  # take: a faster gather
+        sal_work = segs.score.clip(0.0, 1.0).astype(np.float32).take(labels)  # take: a faster gather
         saliency = (
             sal_work if self.ww == self.w else cv2.resize(sal_work, (self.w, self.h), interpolation=cv2.INTER_NEAREST)
         )

@@ -86,7 +86,7 @@ def protoobject_self_update(
     a_self = (1 - p_touch) * l_self * prior + p_touch * prior
     a_out = (1 - p_touch) * l_out * (1 - prior) + p_touch * (1 - prior)
     post = a_self / (a_self + a_out)
-    return np.clip(post, cfg.p_min, cfg.p_max)
+    return post.clip(cfg.p_min, cfg.p_max)
 
 
 def mean_under_labels(labels: np.ndarray, values: np.ndarray, n_labels: int) -> np.ndarray:
@@ -112,7 +112,7 @@ class ProtoobjectSelf:
         """Newly attended protoobjects start from the visual field under their mask (or the prior)."""
         cfg = self.config
         start = p_visual if cfg.start_from_visual_field else np.full_like(p_visual, cfg.prior)
-        self.p[new] = np.clip(start[new], cfg.p_min, cfg.p_max)
+        self.p[new] = start[new].clip(cfg.p_min, cfg.p_max)
 
     def update(
         self,

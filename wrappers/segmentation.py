@@ -257,7 +257,7 @@ class Segmentation:
         edges_all[:, 2:] = stats[:, :2] + stats[:, 2:4]
         seg_move = np.zeros(n)
         seg_move[seg_ids] = self._segment_motion(edges_all[seg_ids], mean_lab[seg_ids], cents[seg_ids])
-        flow = np.maximum(np.clip(seg_motion * 3.0, 0, 1), seg_move)
+        flow = np.maximum((seg_motion * 3.0).clip(0, 1), seg_move)
         salient = keep & (static >= c.min_static_saliency)
         score = np.where(keep, static + c.w_motion * flow, 0.0)
         seg_move = np.where(salient, seg_move, 0.0)  # V_M: the motion of salient segments only
@@ -328,7 +328,7 @@ class Segmentation:
     def _to_lab(rgb: np.ndarray) -> np.ndarray:
         """Lab (8-bit OpenCV scale, float) of (n, 3) RGB colours: of each segment's mean colour, not of
         every pixel."""
-        lab = cv2.cvtColor(np.clip(rgb, 0, 255).astype(np.uint8)[None], cv2.COLOR_RGB2LAB)[0]
+        lab = cv2.cvtColor(rgb.clip(0, 255).astype(np.uint8)[None], cv2.COLOR_RGB2LAB)[0]
         return lab.astype(np.float64)
 
     def _surround_lab(
@@ -348,8 +348,8 @@ class Segmentation:
         w, h = stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_HEIGHT]
         mx = np.maximum(2, np.ceil(frac * w)).astype(np.int64)
         my = np.maximum(2, np.ceil(frac * h)).astype(np.int64)
-        xa, xb = np.clip(x0 - mx, 0, self.ww), np.clip(x0 + w + mx, 0, self.ww)
-        ya, yb = np.clip(y0 - my, 0, self.wh), np.clip(y0 + h + my, 0, self.wh)
+        xa, xb = (x0 - mx).clip(0, self.ww), (x0 + w + mx).clip(0, self.ww)
+        ya, yb = (y0 - my).clip(0, self.wh), (y0 + h + my).clip(0, self.wh)
         box = (ii[yb, xb] - ii[ya, xb] - ii[yb, xa] + ii[ya, xa]).astype(np.float64)  # the corners only
         ring = ((xb - xa) * (yb - ya)).astype(np.float64) - area
         has = ring > 0.5
@@ -373,13 +373,13 @@ class Segmentation:
             d = mean_lab - surround_lab
             colour = np.maximum(colour, np.hypot(d[:, 1], d[:, 2]))
             intensity = np.maximum(intensity, np.abs(d[:, 0]))
-        colour_contrast = np.clip(colour / 60.0, 0, 1)
-        intensity_contrast = np.clip(intensity / 100.0, 0, 1)
+        colour_contrast = (colour / 60.0).clip(0, 1)
+        intensity_contrast = (intensity / 100.0).clip(0, 1)
         if self._ref_lab is not None:
             d = norm_rows(mean_lab[:, None, :] - self._ref_lab[None], 2).min(axis=1)
             bias = np.exp(-((d / 30.0) ** 2))
         else:
-            bias = np.clip(np.hypot(mean_lab[:, 1] - 128.0, mean_lab[:, 2] - 128.0) / 60.0, 0, 1)
+            bias = (np.hypot(mean_lab[:, 1] - 128.0, mean_lab[:, 2] - 128.0) / 60.0).clip(0, 1)
         return c.w_colour * colour_contrast + c.w_intensity * intensity_contrast + c.w_bias * bias
 
     def _background(self, mean_lab: np.ndarray, area: np.ndarray, wide: np.ndarray, total: float) -> np.ndarray:
@@ -431,7 +431,7 @@ class Segmentation:
             disp = np.where(ok, rigid_shift(edges, two_ago, self.ww, self.wh, c.border_one_edge), 0.0)
             disp = disp / self.px_scale
         self._prev_seg = (edges, past, lab, cent)
-        return np.clip((disp - c.segment_move_low) / (c.segment_move_high - c.segment_move_low), 0.0, 1.0)
+        return ((disp - c.segment_move_low) / (c.segment_move_high - c.segment_move_low)).clip(0.0, 1.0)
 
     # -- full resolution -----------------------------------------------------------------------
     def refine(self, image: np.ndarray, full: np.ndarray, ids: np.ndarray, stats: np.ndarray, n: int) -> np.ndarray:

@@ -84,7 +84,7 @@ class LinePrior:
         du, dv = float(end_uv[0]) - u0, float(end_uv[1]) - v0
         seg2 = du * du + dv * dv
         if seg2 > 0:
-            t = np.clip((self._u0 * du + self._v0 * dv) / seg2, 0.0, 1.0)
+            t = ((self._u0 * du + self._v0 * dv) / seg2).clip(0.0, 1.0)
         else:
             t = np.zeros_like(self._u0)
         d2 = (self._u0 - t * du) ** 2 + (self._v0 - t * dv) ** 2
@@ -109,7 +109,7 @@ def chain_distance(points: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarr
     du, dv = u1 - u0, v1 - v0
     seg2 = du * du + dv * dv
     uu, vv = u - u0, v - v0  # each point from each segment's start, read twice
-    t = np.clip((uu * du + vv * dv) / np.where(seg2 > 0, seg2, 1.0), 0.0, 1.0)
+    t = ((uu * du + vv * dv) / np.where(seg2 > 0, seg2, 1.0)).clip(0.0, 1.0)
     return np.hypot(uu - t * du, vv - t * dv).min(axis=0)
 
 

@@ -61,7 +61,7 @@ class TouchConfig:
 
 
 def _q_untouched(x: np.ndarray, low: float, high: float, p_max: float) -> np.ndarray:
-    ramp = np.clip((x - low) / (high - low), 0.0, 1.0)
+    ramp = ((x - low) / (high - low)).clip(0.0, 1.0)
     q = 1.0 - p_max * ramp
     return np.where(np.isfinite(x), q, 1.0)
 

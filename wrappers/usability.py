@@ -165,7 +165,7 @@ def usability_update(
     num = lik[:, 1] * p_prev
     den = num + lik[:, 0] * (1 - p_prev)
     post = np.where(den > 0, num / np.where(den > 0, den, 1.0), p_prev)
-    return np.clip(post, cfg.p_min, cfg.p_max)
+    return post.clip(cfg.p_min, cfg.p_max)
 
 
 def usability_gate(

@@ -181,7 +181,7 @@ class VisualField:
 
     def likelihoods(self, v_m: np.ndarray, p_body_moving: float) -> tuple[np.ndarray, np.ndarray]:
         """L0, L1 = P(V_M, B_M | S = 0 / 1) per node, marginalised over P(B_M) and the soft V_M."""
-        v = np.clip(np.asarray(v_m, dtype=np.float64), 0.0, 1.0)
+        v = np.asarray(v_m, dtype=np.float64).clip(0.0, 1.0)
         pb = float(p_body_moving)
         lik = self._l
         lb = (1 - pb) * lik[0] + pb * lik[1]  # (v, s)
@@ -229,7 +229,7 @@ class VisualField:
             a_out = pa_w * (eps * s_d + (1 - eps) * not_s)
         joint = l1 * a_self + l0 * a_out
         z = joint.sum(axis=0)
-        self.p_self = np.clip(l1 * a_self.sum(axis=0) / z, c.p_min, c.p_max)
+        self.p_self = (l1 * a_self.sum(axis=0) / z).clip(c.p_min, c.p_max)
         self.p_w = joint / z
         if c.printed_form:  # Eq. 8 as printed is not a distribution over d; normalise it
             self.p_w = self.p_w / self.p_w.sum(axis=0, keepdims=True)

@@ -272,7 +272,7 @@ class WorkingMemory:
         idx = np.maximum(n - 1, 0)
         rows = np.arange(c.n_slots)
         disp = rigid_shift(self._hist[:, 0], self._hist[rows, idx], self.ww, self.wh, c.border_one_edge) / self.px_scale
-        ramp = np.clip((disp - c.move_low) / (c.move_high - c.move_low), 0.0, 1.0)
+        ramp = ((disp - c.move_low) / (c.move_high - c.move_low)).clip(0.0, 1.0)
         if c.max_area_ratio < np.inf:  # (off by default: no ratio exceeds infinity)
             a0, a1 = self._hist_area[:, 0], self._hist_area[rows, idx]
             ratio = np.maximum(a0, a1) / np.maximum(np.minimum(a0, a1), 1.0)
