@@ -229,7 +229,7 @@ class PerceptionStack:
         labels = att.labels_work
         hw, ww = labels.shape
         check = self._check((hw, ww))
-        lab = _lab_at(image, (hw, ww))
+        lab = _lab_at(self.attention.segmentation.work_image, (hw, ww))  # this frame's working image, as resized
         # the arm is where the robot believes itself, and near its chain (or the line prior's core without it)
         p_self = cv2.resize(pix_td, (ww, hw), interpolation=cv2.INTER_AREA)
         chain = None

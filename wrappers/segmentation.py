@@ -89,9 +89,13 @@ class Segmentation:
         self._prev_grey: np.ndarray | None = None
         self._prev_seg: tuple[np.ndarray, ...] | None = None
         self._bg_lab = np.zeros((0, 3))
+        self._tables_of: np.ndarray | None = None  # the `_bg_lab` that `_tables` (`_near_background`) are of
+        self._tables = np.zeros((0, 3, 256), dtype=np.float32)
         self._static = np.zeros((self.wh, self.ww), dtype=np.int64)
         self._bg_age = np.zeros(0, dtype=np.int64)
         self._lab_id = np.zeros((self.wh, self.ww), dtype=np.uint8)
+        #: the last frame area-averaged to the working resolution (uint8 RGB, before the blur)
+        self.work_image = np.zeros((self.wh, self.ww, 3), dtype=np.uint8)
 
     # -- pixels --------------------------------------------------------------------------------
     def _motion(self, frame: np.ndarray) -> np.ndarray:
@@ -125,8 +129,10 @@ class Segmentation:
         float32 numbers as computing it on every pixel."""
         lim = self.config.mask_background_dist
         lim2 = np.float32(lim * lim)
-        d = self._levels - self._bg_lab.astype(np.float32)[:, :, None]
-        tables = d * d  # (n_colours, 3 channels, 256 levels)
+        if self._tables_of is not self._bg_lab:  # the tables of each remembered colour set, made once
+            d = self._levels - self._bg_lab.astype(np.float32)[:, :, None]
+            self._tables_of, self._tables = self._bg_lab, d * d  # (n_colours, 3 channels, 256 levels)
+        tables = self._tables
         chans = cv2.split(np.ascontiguousarray(lab))
         near = np.zeros(lab.shape[:-1], dtype=bool)
         for sq in tables:  # a few background colours at most
@@ -164,6 +170,7 @@ class Segmentation:
         c = self.config
         if self.ww != self.w:
             img = cv2.resize(img, (self.ww, self.wh), interpolation=cv2.INTER_AREA)
+        self.work_image = img
         sm = cv2.blur(img, (c.blur, c.blur)) if c.blur > 1 else img
         hsv = cv2.cvtColor(sm, cv2.COLOR_RGB2HSV)
         lab_id = self._colour_bins(hsv)
@@ -464,12 +471,18 @@ class Segmentation:
         keep = self._colour_bins(cv2.cvtColor(self._pixels(words), cv2.COLOR_RGB2HSV))[0] == seg_bin
         own_bg = None  # with refine_own_colour: gathered pixels whose own (unblurred) colour is a background one
         if len(self._bg_lab):
-            keep[keep] = ~self._near_background_words(words[keep])
+            blurred = words[keep]
             if self.config.refine_own_colour and self.config.blur > 1:
                 # the blur mixes an object's colour into the table pixels beside it (a rim of the
-                # object's bin); whether a pixel shows the table is read from the pixel itself
-                own_bg = self._near_background_of(np.ascontiguousarray(image[y0:y1, x0:x1]), on)
+                # object's bin); whether a pixel shows the table is read from the pixel itself. Both
+                # tests in one pass: each pixel is converted and tested on its own
+                own = self._gather(np.ascontiguousarray(image[y0:y1, x0:x1]), on)
+                near = self._near_background_words(np.concatenate([blurred, own]))
+                keep[keep] = ~near[: len(blurred)]
+                own_bg = near[len(blurred) :]
                 keep &= ~own_bg
+            else:
+                keep[keep] = ~self._near_background_words(blurred)
         # refining trims a mask, it must not erase it: a thin grey segment (a robot-coloured object's
         # shaded side) can lose every full-resolution pixel to the finer colour bins; such a segment
         # keeps its upsampled pixels, those that are not themselves of a background colour when they

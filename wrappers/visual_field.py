@@ -141,6 +141,14 @@ def padded_shift_index(shape: tuple[int, int], dirs: tuple[tuple[int, int], ...]
     return np.stack([(rows - dr + 1) * (w + 2) + (cols - dc + 1) for dr, dc in dirs])
 
 
+def _sq_dist(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Squared distance per pixel of two (h, w, 3) colour images: ``((a - b) ** 2).sum(axis=2)``, the
+    channels summed in np.sum's order without its slow reduction over a 3-long axis."""
+    sq = a - b
+    sq *= sq
+    return sq[..., 0] + sq[..., 1] + sq[..., 2]
+
+
 class VisualField:
     """The self grid of Eqs. 6-8 over a (Gh, Gw) node lattice."""
 
@@ -204,7 +212,7 @@ class VisualField:
                 raise ValueError(
                     f"VisualField.update expected colour of shape {(*self.grid_shape, 3)}, got {colour.shape}"
                 )
-            dist2 = ((colour - self.reference) ** 2).sum(axis=2)
+            dist2 = _sq_dist(colour, self.reference)
             match = self.has_reference & (dist2 < c.match_distance**2)
             l1 = np.where(match, l1 * c.l_match_self, l1)
             l0 = np.where(match, l0 * c.l_match_out, l0)
@@ -234,11 +242,11 @@ class VisualField:
         if c.printed_form:  # Eq. 8 as printed is not a distribution over d; normalise it
             self.p_w = self.p_w / self.p_w.sum(axis=0, keepdims=True)
         if colour is not None:
-            same = ((colour - self.candidate) ** 2).sum(axis=2) < c.match_distance**2
+            same = _sq_dist(colour, self.candidate) < c.match_distance**2
             self.held = np.where(same, self.held + 1, 0)
-            self.candidate[~same] = colour[~same]
+            np.copyto(self.candidate, colour, where=~same[..., None])  # (boolean-index assignment is slower)
             out = (self.p_self < c.reference_below) & (self.held >= c.reference_frames)
-            self.reference[out] = colour[out]
+            np.copyto(self.reference, colour, where=out[..., None])
             self.has_reference |= out
         return self.p_self
 
