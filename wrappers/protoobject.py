@@ -93,7 +93,7 @@ def mean_under_labels(labels: np.ndarray, values: np.ndarray, n_labels: int) -> 
     """(n_labels,) mean of ``values`` over the pixels of each label of ``labels`` (0 where none)."""
     flat = labels.ravel()
     cnt = np.bincount(flat, minlength=n_labels)
-    total = np.bincount(flat, weights=values.ravel().astype(np.float64), minlength=n_labels)
+    total = np.bincount(flat, weights=values.ravel(), minlength=n_labels)
     return total / np.maximum(cnt, 1)
 
 

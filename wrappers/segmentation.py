@@ -256,7 +256,7 @@ class Segmentation:
         wide = ((borders >= 3) | (area > c.max_area_frac * total)) & (static_frac > 0.9)
         keep &= ~self._background(mean_lab, area, wide, total)
         keep &= ~self._fringes(labels, n, keep)
-        seg_motion = np.bincount(flat, weights=motion.ravel().astype(np.float64), minlength=n) / safe_area
+        seg_motion = np.bincount(flat, weights=motion.ravel(), minlength=n) / safe_area
         static = self._static_saliency(mean_lab, area, total, self._surround_lab(sm, stats, mean_rgb, area))
         seg_ids = np.flatnonzero(keep)
         edges_all = np.empty((n, 4))  # x0, y0, x1, y1 from (left, top, width, height), filled (not np.stack-ed)
@@ -324,10 +324,9 @@ class Segmentation:
     @staticmethod
     def _mean_rgb(sm: np.ndarray, flat: np.ndarray, n: int, safe_area: np.ndarray) -> np.ndarray:
         """(n, 3) mean RGB colour of each segment."""
-        rgb_f = sm.reshape(-1, 3).astype(np.float64)
         mean_rgb = np.empty((n, 3))  # the channels' sums, filled (not np.stack-ed), then the means
-        for i in range(3):
-            mean_rgb[:, i] = np.bincount(flat, weights=rgb_f[:, i], minlength=n)
+        for i, channel in enumerate(cv2.split(sm)):  # contiguous planes (bincount reads its weights as float64)
+            mean_rgb[:, i] = np.bincount(flat, weights=channel.ravel(), minlength=n)
         mean_rgb /= safe_area[:, None]
         return mean_rgb
 
