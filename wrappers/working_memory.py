@@ -139,10 +139,7 @@ class WorkingMemory:
                     self.age[i] = -1
                 self._hist_n[i] = 0
                 new[i] = True
-            if j >= 0:
-                self._set_slot(segs, i, j)
-                self.missing[i] = 0
-            else:
+            if j < 0:
                 self.missing[i] += 1
                 if self.missing[i] > c.max_missing:
                     self._ior.append((self.centroid[i].copy(), c.ior_frames))
@@ -150,6 +147,11 @@ class WorkingMemory:
                     self.valid[i] = False
                     self.ids[i] = -1
             self.age[i] += 1
+        # the matched slots take their segments all at once (each slot's fields are its own, and the loop
+        # above reads only a slot's state from before its segment)
+        matched = np.flatnonzero(assigned >= 0)
+        self._set_slot(segs, matched, assigned[matched])
+        self.missing[matched] = 0
 
     def _candidates(self, segs: Segments, taken: np.ndarray) -> np.ndarray:
         """Salient unattended segments off inhibited places and attended boxes, most salient first."""
@@ -250,15 +252,16 @@ class WorkingMemory:
         cd = np.minimum(norm_rows(lab[:, None, :] - col[None], 2), norm_rows(lab[:, None, :] - col0[None], 2))
         return ((d < c.recall_dist) & (cd < c.match_max_colour)).any(axis=1)
 
-    def _set_slot(self, segs: Segments, i: int, j: int) -> None:
-        box = segs.box[j]
-        self.bbox[i] = box
+    def _set_slot(self, segs: Segments, i: int | np.ndarray, j: int | np.ndarray) -> None:
+        """Slot(s) ``i`` take segment(s) ``j`` (an index each, or arrays of distinct slots and their segments)."""
+        self.bbox[i] = segs.box[j]
         self.centroid[i] = segs.centroid[j]
         self.area[i] = segs.area[j]
         self.colour[i] = segs.lab[j]
         self.sal[i] = segs.seg_score[j]
         self._hist[i, 1:] = self._hist[i, :-1].copy()
-        self._hist[i, 0] = (box[0], box[1], box[0] + box[2], box[1] + box[3])
+        self._hist[i, 0, :2] = segs.box[j, :2]  # edges x0, y0, x1, y1
+        self._hist[i, 0, 2:] = segs.box[j, :2] + segs.box[j, 2:4]
         self._hist_area[i, 1:] = self._hist_area[i, :-1].copy()
         self._hist_area[i, 0] = segs.area[j]
         self._hist_n[i] += 1
