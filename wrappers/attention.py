@@ -123,11 +123,12 @@ class Attention:
     def _full_resolution(self, image: np.ndarray, segs: Segments, segment: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Labels (refined masks of the attended segments) and saliency map at the image's size."""
         labels = segs.labels
-        full = labels if self.ww == self.w else cv2.resize(labels, (self.w, self.h), interpolation=cv2.INTER_NEAREST)
-        sal_work = segs.score.clip(0.0, 1.0).astype(np.float32).take(labels)  # take: a faster gather
-        saliency = (
-            sal_work if self.ww == self.w else cv2.resize(sal_work, (self.w, self.h), interpolation=cv2.INTER_NEAREST)
+        full: np.ndarray = (
+            labels if self.ww == self.w else cv2.resize(labels, (self.w, self.h), interpolation=cv2.INTER_NEAREST)
         )
+        # each pixel's segment score, gathered through the upsampled labels (the nearest-neighbour upsampled
+        # working map; take: a faster gather)
+        saliency = segs.score.clip(0.0, 1.0).astype(np.float32).take(full)
         if self.config.refine_masks and self.ww != self.w:
             full = self.segmentation.refine(image, full, segment[segment > 0], segs.stats, segs.n)
         return full, saliency

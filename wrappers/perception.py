@@ -239,8 +239,9 @@ class PerceptionStack:
         else:
             line = self.grid.upsample(self.top_down.line(ee_uv), (hw, ww)) if ee_uv is not None else None
             arm = check.arm_region(p_self, line)
-        seen = att.seen.tolist()
-        masks = [labels == att.segment[i] if seen[i] else np.zeros(0, dtype=bool) for i in range(len(att.ids))]
+        # (Python ints compare with the int32 labels as int32, without a cast of the image)
+        segment, seen = att.segment.tolist(), att.seen.tolist()
+        masks = [labels == s if ok else np.zeros(0, dtype=bool) for s, ok in zip(segment, seen, strict=True)]
         on_arm = np.array([np.count_nonzero(m & arm) / (np.count_nonzero(m) or 1) if m.size else 0.0 for m in masks])
         ids = np.where(att.valid, att.ids, -1)
         readings = check.update(lab, arm, p_touch > 0.5, ids, masks, att.p_moving, self.p_self, chain)
