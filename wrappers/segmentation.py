@@ -219,8 +219,8 @@ class Segmentation:
         if not step.any():
             return step
         _, segs = cv2.connectedComponents((~edge).astype(np.uint8), connectivity=4)
-        n, cores, stats, _ = cv2.connectedComponentsWithStats((~(edge | step)).astype(np.uint8), connectivity=4)
-        big = stats[:, cv2.CC_STAT_AREA] >= c.min_area_frac * self.wh * self.ww
+        n, cores = cv2.connectedComponents((~(edge | step)).astype(np.uint8), connectivity=4)
+        big = np.bincount(cores.ravel(), minlength=n) >= c.min_area_frac * self.wh * self.ww  # the cores' areas
         big[0] = False
         core_seg = np.zeros(n, dtype=np.int64)
         core_seg[cores.ravel()] = segs.ravel()  # a core lies in one segment
