@@ -129,8 +129,9 @@ class BeliefStore:
 
 def _lab_at(image: np.ndarray, size: tuple[int, int]) -> np.ndarray:
     """CIE Lab (float32, L in 0-100) of an 8-bit RGB image area-averaged to ``size`` = (rows, cols): the
-    working image of the contact check, or one mean colour per visual-field node."""
-    small = cv2.resize(image, (size[1], size[0]), interpolation=cv2.INTER_AREA)
+    working image of the contact check, or one mean colour per visual-field node (an image already of
+    that size is its own average)."""
+    small = image if image.shape[:2] == size else cv2.resize(image, (size[1], size[0]), interpolation=cv2.INTER_AREA)
     rgb = small.astype(np.float32)
     rgb *= np.float32(1.0 / 255.0)  # in place: the product of small.astype(np.float32) * (1 / 255)
     return cv2.cvtColor(rgb, cv2.COLOR_RGB2Lab)

@@ -318,7 +318,7 @@ class Segmentation:
         if not thin.any() or not solid.any():
             return out
         kernel = np.ones((2 * reach + 1, 2 * reach + 1), np.uint8)
-        near = cv2.dilate(solid[labels].view(np.uint8), kernel).view(bool)
+        near = cv2.dilate(solid.take(labels).view(np.uint8), kernel).view(bool)
         return thin & (np.bincount(labels[near], minlength=n) > 0)
 
     @staticmethod
