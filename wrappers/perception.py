@@ -218,7 +218,6 @@ class PerceptionStack:
 
     def _readings(
         self,
-        image: np.ndarray,
         att: AttentionOutput,
         pix_td: np.ndarray,
         ee_uv: np.ndarray | None,
@@ -302,7 +301,7 @@ class PerceptionStack:
         recalled = [(int(i), *self.beliefs[int(att.ids[i])][2:]) for i in back]
         readings = on_arm = free = None
         if self.config.interaction.enabled:
-            readings, on_arm, free = self._readings(image, att, pix_td, ee_uv, arm_uv, p_touch_held)
+            readings, on_arm, free = self._readings(att, pix_td, ee_uv, arm_uv, p_touch_held)
         self.usability.update(
             seen,
             att.valid,

@@ -89,7 +89,9 @@ class Segmentation:
         self._prev_grey: np.ndarray | None = None
         self._prev_seg: tuple[np.ndarray, ...] | None = None
         self._bg_lab = np.zeros((0, 3))
-        self._tables_of: np.ndarray | None = None  # the `_bg_lab` that `_tables` (`_near_background`) are of
+        # the `_bg_lab` array that `_tables` (`_near_background`) are of: `_background` replaces `_bg_lab`
+        # with a new array every frame, after its in-place updates
+        self._tables_of: np.ndarray | None = None
         self._tables = np.zeros((0, 3, 256), dtype=np.float32)
         self._static = np.zeros((self.wh, self.ww), dtype=np.int64)
         self._bg_age = np.zeros(0, dtype=np.int64)
