@@ -129,8 +129,9 @@ class BeliefStore:
 
 def _lab_at(image: np.ndarray, size: tuple[int, int]) -> np.ndarray:
     """CIE Lab (float32, L in 0-100) of an 8-bit RGB image area-averaged to ``size`` = (rows, cols): the
-    working image of the contact check, or one mean colour per visual-field node."""
-    small = cv2.resize(image, (size[1], size[0]), interpolation=cv2.INTER_AREA)
+    working image of the contact check, or one mean colour per visual-field node (an image already of
+    that size is its own average)."""
+    small = image if image.shape[:2] == size else cv2.resize(image, (size[1], size[0]), interpolation=cv2.INTER_AREA)
     rgb = small.astype(np.float32)
     rgb *= np.float32(1.0 / 255.0)  # in place: the product of small.astype(np.float32) * (1 / 255)
     return cv2.cvtColor(rgb, cv2.COLOR_RGB2Lab)
@@ -217,7 +218,6 @@ class PerceptionStack:
 
     def _readings(
         self,
-        image: np.ndarray,
         att: AttentionOutput,
         pix_td: np.ndarray,
         ee_uv: np.ndarray | None,
@@ -229,7 +229,7 @@ class PerceptionStack:
         labels = att.labels_work
         hw, ww = labels.shape
         check = self._check((hw, ww))
-        lab = _lab_at(image, (hw, ww))
+        lab = _lab_at(self.attention.segmentation.work_image, (hw, ww))  # this frame's working image, as resized
         # the arm is where the robot believes itself, and near its chain (or the line prior's core without it)
         p_self = cv2.resize(pix_td, (ww, hw), interpolation=cv2.INTER_AREA)
         chain = None
@@ -239,8 +239,9 @@ class PerceptionStack:
         else:
             line = self.grid.upsample(self.top_down.line(ee_uv), (hw, ww)) if ee_uv is not None else None
             arm = check.arm_region(p_self, line)
-        seen = att.seen.tolist()
-        masks = [labels == att.segment[i] if seen[i] else np.zeros(0, dtype=bool) for i in range(len(att.ids))]
+        # (Python ints compare with the int32 labels as int32, without a cast of the image)
+        segment, seen = att.segment.tolist(), att.seen.tolist()
+        masks = [labels == s if ok else np.zeros(0, dtype=bool) for s, ok in zip(segment, seen, strict=True)]
         on_arm = np.array([np.count_nonzero(m & arm) / (np.count_nonzero(m) or 1) if m.size else 0.0 for m in masks])
         ids = np.where(att.valid, att.ids, -1)
         readings = check.update(lab, arm, p_touch > 0.5, ids, masks, att.p_moving, self.p_self, chain)
@@ -300,7 +301,7 @@ class PerceptionStack:
         recalled = [(int(i), *self.beliefs[int(att.ids[i])][2:]) for i in back]
         readings = on_arm = free = None
         if self.config.interaction.enabled:
-            readings, on_arm, free = self._readings(image, att, pix_td, ee_uv, arm_uv, p_touch_held)
+            readings, on_arm, free = self._readings(att, pix_td, ee_uv, arm_uv, p_touch_held)
         self.usability.update(
             seen,
             att.valid,

@@ -86,14 +86,14 @@ def protoobject_self_update(
     a_self = (1 - p_touch) * l_self * prior + p_touch * prior
     a_out = (1 - p_touch) * l_out * (1 - prior) + p_touch * (1 - prior)
     post = a_self / (a_self + a_out)
-    return np.clip(post, cfg.p_min, cfg.p_max)
+    return post.clip(cfg.p_min, cfg.p_max)
 
 
 def mean_under_labels(labels: np.ndarray, values: np.ndarray, n_labels: int) -> np.ndarray:
     """(n_labels,) mean of ``values`` over the pixels of each label of ``labels`` (0 where none)."""
     flat = labels.ravel()
     cnt = np.bincount(flat, minlength=n_labels)
-    total = np.bincount(flat, weights=values.ravel().astype(np.float64), minlength=n_labels)
+    total = np.bincount(flat, weights=values.ravel(), minlength=n_labels)
     return total / np.maximum(cnt, 1)
 
 
@@ -112,7 +112,7 @@ class ProtoobjectSelf:
         """Newly attended protoobjects start from the visual field under their mask (or the prior)."""
         cfg = self.config
         start = p_visual if cfg.start_from_visual_field else np.full_like(p_visual, cfg.prior)
-        self.p[new] = np.clip(start[new], cfg.p_min, cfg.p_max)
+        self.p[new] = start[new].clip(cfg.p_min, cfg.p_max)
 
     def update(
         self,

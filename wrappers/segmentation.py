@@ -96,9 +96,15 @@ class Segmentation:
         self._prev_grey: np.ndarray | None = None
         self._prev_seg: tuple[np.ndarray, ...] | None = None
         self._bg_lab = np.zeros((0, 3))
+        # the `_bg_lab` array that `_tables` (`_near_background`) are of: `_background` replaces `_bg_lab`
+        # with a new array every frame, after its in-place updates
+        self._tables_of: np.ndarray | None = None
+        self._tables = np.zeros((0, 3, 256), dtype=np.float32)
         self._static = np.zeros((self.wh, self.ww), dtype=np.int64)
         self._bg_age = np.zeros(0, dtype=np.int64)
         self._lab_id = np.zeros((self.wh, self.ww), dtype=np.uint8)
+        #: the last frame area-averaged to the working resolution (uint8 RGB, before the blur)
+        self.work_image = np.zeros((self.wh, self.ww, 3), dtype=np.uint8)
 
     # -- pixels --------------------------------------------------------------------------------
     def _motion(self, frame: np.ndarray) -> np.ndarray:
@@ -133,8 +139,10 @@ class Segmentation:
         float32 numbers as computing it on every pixel."""
         lim = self.config.mask_background_dist
         lim2 = np.float32(lim * lim)
-        d = self._levels - self._bg_lab.astype(np.float32)[:, :, None]
-        tables = d * d  # (n_colours, 3 channels, 256 levels)
+        if self._tables_of is not self._bg_lab:  # the tables of each remembered colour set, made once
+            d = self._levels - self._bg_lab.astype(np.float32)[:, :, None]
+            self._tables_of, self._tables = self._bg_lab, d * d  # (n_colours, 3 channels, 256 levels)
+        tables = self._tables
         chans = cv2.split(np.ascontiguousarray(lab))
         near = np.zeros(lab.shape[:-1], dtype=bool)
         for sq in tables:  # a few background colours at most
@@ -172,6 +180,7 @@ class Segmentation:
         c = self.config
         if self.ww != self.w:
             img = cv2.resize(img, (self.ww, self.wh), interpolation=cv2.INTER_AREA)
+        self.work_image = img
         sm = cv2.blur(img, (c.blur, c.blur)) if c.blur > 1 else img
         hsv = cv2.cvtColor(sm, cv2.COLOR_RGB2HSV)
         lab_id = self._colour_bins(hsv)
@@ -266,8 +275,8 @@ class Segmentation:
         if not step.any():
             return step
         _, segs = cv2.connectedComponents((~edge).astype(np.uint8), connectivity=4)
-        n, cores, stats, _ = cv2.connectedComponentsWithStats((~(edge | step)).astype(np.uint8), connectivity=4)
-        big = stats[:, cv2.CC_STAT_AREA] >= c.min_area_frac * self.wh * self.ww
+        n, cores = cv2.connectedComponents((~(edge | step)).astype(np.uint8), connectivity=4)
+        big = np.bincount(cores.ravel(), minlength=n) >= c.min_area_frac * self.wh * self.ww  # the cores' areas
         big[0] = False
         core_seg = np.zeros(n, dtype=np.int64)
         core_seg[cores.ravel()] = segs.ravel()  # a core lies in one segment
@@ -303,7 +312,7 @@ class Segmentation:
         wide = ((borders >= 3) | (area > c.max_area_frac * total)) & (static_frac > 0.9)
         keep &= ~self._background(mean_lab, area, wide, total)
         keep &= ~self._fringes(labels, n, keep)
-        seg_motion = np.bincount(flat, weights=motion.ravel().astype(np.float64), minlength=n) / safe_area
+        seg_motion = np.bincount(flat, weights=motion.ravel(), minlength=n) / safe_area
         static = self._static_saliency(mean_lab, area, total, self._surround_lab(sm, stats, mean_rgb, area))
         seg_ids = np.flatnonzero(keep)
         edges_all = np.empty((n, 4))  # x0, y0, x1, y1 from (left, top, width, height), filled (not np.stack-ed)
@@ -311,7 +320,7 @@ class Segmentation:
         edges_all[:, 2:] = stats[:, :2] + stats[:, 2:4]
         seg_move = np.zeros(n)
         seg_move[seg_ids] = self._segment_motion(edges_all[seg_ids], mean_lab[seg_ids], cents[seg_ids])
-        flow = np.maximum(np.clip(seg_motion * 3.0, 0, 1), seg_move)
+        flow = np.maximum((seg_motion * 3.0).clip(0, 1), seg_move)
         salient = keep & (static >= c.min_static_saliency)
         score = np.where(keep, static + c.w_motion * flow, 0.0)
         seg_move = np.where(salient, seg_move, 0.0)  # V_M: the motion of salient segments only
@@ -365,16 +374,15 @@ class Segmentation:
         if not thin.any() or not solid.any():
             return out
         kernel = np.ones((2 * reach + 1, 2 * reach + 1), np.uint8)
-        near = cv2.dilate(solid[labels].view(np.uint8), kernel).view(bool)
+        near = cv2.dilate(solid.take(labels).view(np.uint8), kernel).view(bool)
         return thin & (np.bincount(labels[near], minlength=n) > 0)
 
     @staticmethod
     def _mean_rgb(sm: np.ndarray, flat: np.ndarray, n: int, safe_area: np.ndarray) -> np.ndarray:
         """(n, 3) mean RGB colour of each segment."""
-        rgb_f = sm.reshape(-1, 3).astype(np.float64)
         mean_rgb = np.empty((n, 3))  # the channels' sums, filled (not np.stack-ed), then the means
-        for i in range(3):
-            mean_rgb[:, i] = np.bincount(flat, weights=rgb_f[:, i], minlength=n)
+        for i, channel in enumerate(cv2.split(sm)):  # contiguous planes (bincount reads its weights as float64)
+            mean_rgb[:, i] = np.bincount(flat, weights=channel.ravel(), minlength=n)
         mean_rgb /= safe_area[:, None]
         return mean_rgb
 
@@ -382,7 +390,7 @@ class Segmentation:
     def _to_lab(rgb: np.ndarray) -> np.ndarray:
         """Lab (8-bit OpenCV scale, float) of (n, 3) RGB colours: of each segment's mean colour, not of
         every pixel."""
-        lab = cv2.cvtColor(np.clip(rgb, 0, 255).astype(np.uint8)[None], cv2.COLOR_RGB2LAB)[0]
+        lab = cv2.cvtColor(rgb.clip(0, 255).astype(np.uint8)[None], cv2.COLOR_RGB2LAB)[0]
         return lab.astype(np.float64)
 
     def _surround_lab(
@@ -402,8 +410,8 @@ class Segmentation:
         w, h = stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_HEIGHT]
         mx = np.maximum(2, np.ceil(frac * w)).astype(np.int64)
         my = np.maximum(2, np.ceil(frac * h)).astype(np.int64)
-        xa, xb = np.clip(x0 - mx, 0, self.ww), np.clip(x0 + w + mx, 0, self.ww)
-        ya, yb = np.clip(y0 - my, 0, self.wh), np.clip(y0 + h + my, 0, self.wh)
+        xa, xb = (x0 - mx).clip(0, self.ww), (x0 + w + mx).clip(0, self.ww)
+        ya, yb = (y0 - my).clip(0, self.wh), (y0 + h + my).clip(0, self.wh)
         box = (ii[yb, xb] - ii[ya, xb] - ii[yb, xa] + ii[ya, xa]).astype(np.float64)  # the corners only
         ring = ((xb - xa) * (yb - ya)).astype(np.float64) - area
         has = ring > 0.5
@@ -427,13 +435,13 @@ class Segmentation:
             d = mean_lab - surround_lab
             colour = np.maximum(colour, np.hypot(d[:, 1], d[:, 2]))
             intensity = np.maximum(intensity, np.abs(d[:, 0]))
-        colour_contrast = np.clip(colour / 60.0, 0, 1)
-        intensity_contrast = np.clip(intensity / 100.0, 0, 1)
+        colour_contrast = (colour / 60.0).clip(0, 1)
+        intensity_contrast = (intensity / 100.0).clip(0, 1)
         if self._ref_lab is not None:
             d = norm_rows(mean_lab[:, None, :] - self._ref_lab[None], 2).min(axis=1)
             bias = np.exp(-((d / 30.0) ** 2))
         else:
-            bias = np.clip(np.hypot(mean_lab[:, 1] - 128.0, mean_lab[:, 2] - 128.0) / 60.0, 0, 1)
+            bias = (np.hypot(mean_lab[:, 1] - 128.0, mean_lab[:, 2] - 128.0) / 60.0).clip(0, 1)
         return c.w_colour * colour_contrast + c.w_intensity * intensity_contrast + c.w_bias * bias
 
     def _background(self, mean_lab: np.ndarray, area: np.ndarray, wide: np.ndarray, total: float) -> np.ndarray:
@@ -485,7 +493,7 @@ class Segmentation:
             disp = np.where(ok, rigid_shift(edges, two_ago, self.ww, self.wh, c.border_one_edge), 0.0)
             disp = disp / self.px_scale
         self._prev_seg = (edges, past, lab, cent)
-        return np.clip((disp - c.segment_move_low) / (c.segment_move_high - c.segment_move_low), 0.0, 1.0)
+        return ((disp - c.segment_move_low) / (c.segment_move_high - c.segment_move_low)).clip(0.0, 1.0)
 
     # -- full resolution -----------------------------------------------------------------------
     def refine(self, image: np.ndarray, full: np.ndarray, ids: np.ndarray, stats: np.ndarray, n: int) -> np.ndarray:
@@ -521,12 +529,18 @@ class Segmentation:
             keep |= self._colour_bins(hsv, offset=True)[0] == seg_bin
         own_bg = None  # with refine_own_colour: gathered pixels whose own (unblurred) colour is a background one
         if len(self._bg_lab):
-            keep[keep] = ~self._near_background_words(words[keep])
+            blurred = words[keep]
             if self.config.refine_own_colour and self.config.blur > 1:
                 # the blur mixes an object's colour into the table pixels beside it (a rim of the
-                # object's bin); whether a pixel shows the table is read from the pixel itself
-                own_bg = self._near_background_of(np.ascontiguousarray(image[y0:y1, x0:x1]), on)
+                # object's bin); whether a pixel shows the table is read from the pixel itself. Both
+                # tests in one pass: each pixel is converted and tested on its own
+                own = self._gather(np.ascontiguousarray(image[y0:y1, x0:x1]), on)
+                near = self._near_background_words(np.concatenate([blurred, own]))
+                keep[keep] = ~near[: len(blurred)]
+                own_bg = near[len(blurred) :]
                 keep &= ~own_bg
+            else:
+                keep[keep] = ~self._near_background_words(blurred)
         # refining trims a mask, it must not erase it: a thin grey segment (a robot-coloured object's
         # shaded side) can lose every full-resolution pixel to the finer colour bins; such a segment
         # keeps its upsampled pixels, those that are not themselves of a background colour when they

@@ -141,6 +141,14 @@ def padded_shift_index(shape: tuple[int, int], dirs: tuple[tuple[int, int], ...]
     return np.stack([(rows - dr + 1) * (w + 2) + (cols - dc + 1) for dr, dc in dirs])
 
 
+def _sq_dist(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Squared distance per pixel of two (h, w, 3) colour images: ``((a - b) ** 2).sum(axis=2)``, the
+    channels summed in np.sum's order without its slow reduction over a 3-long axis."""
+    sq = a - b
+    sq *= sq
+    return sq[..., 0] + sq[..., 1] + sq[..., 2]
+
+
 class VisualField:
     """The self grid of Eqs. 6-8 over a (Gh, Gw) node lattice."""
 
@@ -181,7 +189,7 @@ class VisualField:
 
     def likelihoods(self, v_m: np.ndarray, p_body_moving: float) -> tuple[np.ndarray, np.ndarray]:
         """L0, L1 = P(V_M, B_M | S = 0 / 1) per node, marginalised over P(B_M) and the soft V_M."""
-        v = np.clip(np.asarray(v_m, dtype=np.float64), 0.0, 1.0)
+        v = np.asarray(v_m, dtype=np.float64).clip(0.0, 1.0)
         pb = float(p_body_moving)
         lik = self._l
         lb = (1 - pb) * lik[0] + pb * lik[1]  # (v, s)
@@ -204,7 +212,7 @@ class VisualField:
                 raise ValueError(
                     f"VisualField.update expected colour of shape {(*self.grid_shape, 3)}, got {colour.shape}"
                 )
-            dist2 = ((colour - self.reference) ** 2).sum(axis=2)
+            dist2 = _sq_dist(colour, self.reference)
             match = self.has_reference & (dist2 < c.match_distance**2)
             l1 = np.where(match, l1 * c.l_match_self, l1)
             l0 = np.where(match, l0 * c.l_match_out, l0)
@@ -229,16 +237,16 @@ class VisualField:
             a_out = pa_w * (eps * s_d + (1 - eps) * not_s)
         joint = l1 * a_self + l0 * a_out
         z = joint.sum(axis=0)
-        self.p_self = np.clip(l1 * a_self.sum(axis=0) / z, c.p_min, c.p_max)
+        self.p_self = (l1 * a_self.sum(axis=0) / z).clip(c.p_min, c.p_max)
         self.p_w = joint / z
         if c.printed_form:  # Eq. 8 as printed is not a distribution over d; normalise it
             self.p_w = self.p_w / self.p_w.sum(axis=0, keepdims=True)
         if colour is not None:
-            same = ((colour - self.candidate) ** 2).sum(axis=2) < c.match_distance**2
+            same = _sq_dist(colour, self.candidate) < c.match_distance**2
             self.held = np.where(same, self.held + 1, 0)
-            self.candidate[~same] = colour[~same]
+            np.copyto(self.candidate, colour, where=~same[..., None])  # (boolean-index assignment is slower)
             out = (self.p_self < c.reference_below) & (self.held >= c.reference_frames)
-            self.reference[out] = colour[out]
+            np.copyto(self.reference, colour, where=out[..., None])
             self.has_reference |= out
         return self.p_self
 
