@@ -161,14 +161,6 @@ class Segmentation:
         """(1, n, 4) uint8 RGBA image of n gathered words (``cv2.cvtColor`` reads RGB and ignores A)."""
         return words.view(np.uint8).reshape(1, -1, 4)
 
-    def _near_background_of(self, rgb: np.ndarray, where: np.ndarray) -> np.ndarray:
-        """``_near_background`` of the Lab colour of the pixels of a uint8 RGB image where ``where``
-        (bool image) is true: (n,) bool in raster order.
-
-        ``cv2.cvtColor`` converts each pixel on its own, so the pixels are gathered (``_gather``) and
-        only those are converted to Lab."""
-        return self._near_background_words(self._gather(rgb, where))
-
     def _near_background_words(self, words: np.ndarray) -> np.ndarray:
         """``_near_background`` of the Lab colour of n gathered RGBA words (``_gather``): (n,) bool."""
         if not words.size:
