@@ -19,7 +19,9 @@ by frame waypoint following, stall detection included):
   (``ReachConfig.rest``), so that the arm reaches over pushed objects less often;
 - direction: sideways in the camera's view, away from the shoulder (-y) as the reach options push, so
   the arm stays on the object's far side from the camera; an object beyond ``ReachConfig.back_y``, or
-  whose -y push start the hand cannot reach, is pushed towards +y instead;
+  whose -y push start the hand cannot reach, is pushed towards +y instead; a push whose arm would come
+  down on a fixed object (the forearm on a tall post between the shoulder and the object: `arm_gap`, from
+  the ground-truth poses and sizes) goes the next way, then along +x or -x (`plan_push`);
 - one push: lift, travel above the start (``clearance`` before the hand meets the object's bounding
   circle), lower to ``push_height`` (a sticker: ``rub_height``, the hand's tip on the print), push on
   until the object has been moved ``shift`` (a sticker: rub across it; a fixed object: the push stalls
@@ -47,11 +49,23 @@ from gymnasium import spaces
 from selfdisc_gym.agents.policies.controllers import DrivenPolicy, Driver
 from selfdisc_gym.agents.policies.reach import ReachConfig, ReachOptions
 
-from selfdisc_gym.robot import hand_tip_fk
+from selfdisc_gym.robot import hand_down_ik, hand_tip_fk
 from selfdisc_gym.scene_checks import HAND_RADIUS, ik_reaches
+from selfdisc_gym.scene_geometry import arm_points, segment_distance
 from selfdisc_gym.scenes import TABLE_CENTER, TABLE_TOP
 
-__all__ = ["HOLD", "OracleConfig", "OracleExplorer", "OraclePushes", "Push", "ReadsGroundTruth", "reads_ground_truth"]
+__all__ = [
+    "ARM_HALF_WIDTH",
+    "HOLD",
+    "OracleConfig",
+    "OracleExplorer",
+    "OraclePushes",
+    "Push",
+    "ReadsGroundTruth",
+    "arm_gap",
+    "plan_push",
+    "reads_ground_truth",
+]
 
 
 @runtime_checkable
@@ -117,6 +131,41 @@ def _bounding_radius(obj: Mapping[str, Any]) -> float:
     return size[0] / math.cos(math.pi / 16)  # the footprint polygon's vertices (scene_geometry.footprint)
 
 
+def _height(obj: Mapping[str, Any]) -> float:
+    """Height (m) of a solid object's top above the table, from its ground-truth shape and size (``ObjectSpec.height``)."""
+    size = [float(v) for v in obj["size"]]
+    if obj["shape"] == "cylinder":
+        return size[1]
+    if obj["shape"] == "sphere":
+        return 2 * size[0]
+    return 2 * size[2]
+
+
+#: m, a push start keeps the hand's disc this far from the other solid objects' bounding circles
+START_GAP = 0.005
+#: m, the upper arm's and the forearm's half-thickness (9 and 8 cm square links) plus a margin
+ARM_HALF_WIDTH = 0.045
+
+
+def arm_gap(tip: Sequence[float] | np.ndarray, height: float, obstacles: Sequence[Mapping[str, Any]]) -> float:
+    """Least gap (m) between the upper arm and forearm and ``obstacles`` with the hand's tip at ``tip`` (x, y).
+
+    The arm is in its hand-down posture (``robot.hand_down_ik``) with the tip ``height`` above the table, each
+    link a capsule of radius ``ARM_HALF_WIDTH`` around its axis (``scene_geometry.arm_points``); an obstacle
+    (a ground-truth object) is a vertical capsule of its bounding radius from the table to its top. The hand
+    is left out (the push start's clearance is its own check). Inf without obstacles; < 0 where they meet.
+    """
+    x, y = float(tip[0]), float(tip[1])
+    points = arm_points(hand_down_ik(x, y, TABLE_TOP + height))
+    gap = math.inf
+    for obj in obstacles:
+        ox, oy = (float(v) for v in obj["xyz"][:2])
+        foot, top = (ox, oy, TABLE_TOP), (ox, oy, TABLE_TOP + _height(obj))
+        for a, b in zip(points[:2], points[1:3], strict=True):
+            gap = min(gap, segment_distance(a, b, foot, top) - _bounding_radius(obj) - ARM_HALF_WIDTH)
+    return gap
+
+
 class OraclePushes(ReachOptions):
     """The `Controller` of the oracle: a decision is a `Push` (or `HOLD`); the frames follow `ReachOptions`.
 
@@ -166,9 +215,6 @@ class OracleExplorer(DrivenPolicy):
     A `DrivenPolicy` and `ReadsGroundTruth`: call ``observe_ground_truth(info)`` after the reset and after
     every step; ``reset(seed)`` before each episode.
     """
-
-    #: m, a push start keeps the hand's disc this far from the other solid objects' bounding circles
-    START_GAP = 0.005
 
     def __init__(self, config: OracleConfig | None = None, *, dt: float) -> None:
         self.config = config or OracleConfig()
@@ -244,37 +290,60 @@ class OracleExplorer(DrivenPolicy):
         return Push((x, y), (x, y), height)
 
     def _push(self, obj: Mapping[str, Any]) -> Push:
-        """The push of ``obj`` from its current place: sideways, away from the shoulder where it can."""
-        c = self.config
-        r = c.reach
-        p = np.asarray(obj["xyz"][:2], dtype=np.float64)
-        reach = _bounding_radius(obj)
-        contact = reach + HAND_RADIUS  # the hand's centre where it meets the bounding circle
-        ahead = contact + c.clearance
-        sideways = [(0.0, -1.0), (0.0, 1.0)] if p[1] >= TABLE_CENTER[1] + r.back_y else [(0.0, 1.0), (0.0, -1.0)]
-        directions = [np.array(d) for d in (*sideways, (1.0, 0.0), (-1.0, 0.0))]
-        others = [
-            (np.asarray(o["xyz"][:2], dtype=np.float64), _bounding_radius(o))
-            for o in self._objects
-            if int(o["label"]) != int(obj["label"]) and o["kind"] != "sticker"
-        ]
+        return plan_push(obj, self._objects, self.config)
 
-        def reachable(d: np.ndarray) -> bool:
-            return ik_reaches(np.r_[p - d * ahead, TABLE_TOP + r.push_height])
 
-        def clear(d: np.ndarray) -> bool:
-            start = p - d * ahead
-            return all(float(np.hypot(*(start - q))) > HAND_RADIUS + rq + self.START_GAP for q, rq in others)
+def plan_push(obj: Mapping[str, Any], objects: Sequence[Mapping[str, Any]], config: OracleConfig) -> Push:
+    """The push of ``obj`` from its current place among ``objects`` (ground truth): sideways where it can.
 
-        d = next((d for d in directions if reachable(d) and clear(d)), None)
-        if d is None:
-            d = next((d for d in directions if reachable(d)), directions[0])
+    The directions, in order: sideways in the camera's view, away from the shoulder (-y; +y first for an
+    object beyond ``ReachConfig.back_y``), then the other way, then +x and -x. The push goes the first way
+    whose start the hand reaches, whose start keeps the hand ``START_GAP`` clear of the other solid
+    objects, and along which the upper arm and forearm stay clear of the other fixed objects (`arm_gap` > 0
+    at the push's start and where the push has done its work: a movable object moved ``min_moved``, else
+    the hand at the object; a tall post between the shoulder and the object otherwise holds the forearm
+    up, and the hand never gets there); failing that, the first whose start is reached and clear; failing
+    that, the first reached.
+    """
+    c = config
+    r = c.reach
+    label = int(obj["label"])
+    p = np.asarray(obj["xyz"][:2], dtype=np.float64)
+    reach = _bounding_radius(obj)
+    contact = reach + HAND_RADIUS  # the hand's centre where it meets the bounding circle
+    ahead = contact + c.clearance
+    height = c.rub_height if obj["kind"] == "sticker" else r.push_height
+    sideways = [(0.0, -1.0), (0.0, 1.0)] if p[1] >= TABLE_CENTER[1] + r.back_y else [(0.0, 1.0), (0.0, -1.0)]
+    directions = [np.array(d) for d in (*sideways, (1.0, 0.0), (-1.0, 0.0))]
+    others = [
+        (np.asarray(o["xyz"][:2], dtype=np.float64), _bounding_radius(o))
+        for o in objects
+        if int(o["label"]) != label and o["kind"] != "sticker"
+    ]
+    fixed = [o for o in objects if int(o["label"]) != label and o["kind"] == "fixed"]
+
+    def end_of(d: np.ndarray) -> np.ndarray:
         if obj["kind"] == "sticker":
-            end = p + d * reach  # rub across the whole print
-        elif obj["kind"] == "fixed":
-            end = p  # the push stalls at the contact and ends there
-        else:
-            end = p - d * contact + d * c.shift
+            return p + d * reach  # rub across the whole print
+        if obj["kind"] == "fixed":
+            return p  # the push stalls at the contact and ends there
+        return p - d * contact + d * c.shift
+
+    def reachable(d: np.ndarray) -> bool:
+        return ik_reaches(np.r_[p - d * ahead, TABLE_TOP + r.push_height])
+
+    def clear(d: np.ndarray) -> bool:
         start = p - d * ahead
-        height = c.rub_height if obj["kind"] == "sticker" else r.push_height
-        return Push((float(start[0]), float(start[1])), (float(end[0]), float(end[1])), height)
+        return all(float(np.hypot(*(start - q))) > HAND_RADIUS + rq + START_GAP for q, rq in others)
+
+    def arm_clear(d: np.ndarray) -> bool:
+        done = p - d * (contact - (c.min_moved if obj["kind"] == "movable" else 0.0))
+        return min(arm_gap(p - d * ahead, height, fixed), arm_gap(done, height, fixed)) > 0
+
+    d = next((d for d in directions if reachable(d) and clear(d) and arm_clear(d)), None)
+    if d is None:
+        d = next((d for d in directions if reachable(d) and clear(d)), None)
+    if d is None:
+        d = next((d for d in directions if reachable(d)), directions[0])
+    start, end = p - d * ahead, end_of(d)
+    return Push((float(start[0]), float(start[1])), (float(end[0]), float(end[1])), height)

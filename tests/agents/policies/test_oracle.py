@@ -15,6 +15,8 @@ from selfdisc_gym.agents.policies.oracle import (
     OracleExplorer,
     OraclePushes,
     Push,
+    arm_gap,
+    plan_push,
     reads_ground_truth,
 )
 from selfdisc_gym.agents.policies.reach import RandomReach
@@ -151,6 +153,34 @@ def test_a_push_and_a_hold_are_the_decisions() -> None:
     assert pushes.start(push, obs) is push and not pushes.done
     with pytest.raises(ValueError, match="a decision must be a Push or 'hold'"):
         pushes.start(3, obs)
+
+
+#: proc-train-89's blue ball and the tall post between it and the shoulder (world x, y; at the reset)
+BALL = {"label": 5, "kind": "movable", "shape": "sphere", "size": [0.032], "xyz": [0.590, 0.059, 0.732]}
+POST = {"label": 6, "kind": "fixed", "shape": "cylinder", "size": [0.021, 0.114], "xyz": [0.405, 0.182, 0.757]}
+
+
+def test_the_arm_gap_is_negative_only_where_a_link_passes_through_an_obstacle() -> None:
+    """The forearm runs from the shoulder's side to above the tip: a post on that line is hit, one aside is not."""
+    height = OracleConfig().reach.push_height
+    assert arm_gap((0.59, 0.162), height, [POST]) < 0  # the post lies under the forearm
+    assert arm_gap((0.59, -0.043), height, [POST]) > 0.02
+    assert arm_gap((0.59, 0.162), height, [{**POST, "xyz": [0.405, -0.25, 0.757]}]) > 0.1
+    assert arm_gap((0.59, 0.162), height, []) == np.inf
+
+
+def test_a_push_whose_forearm_would_rest_on_a_post_goes_the_other_way() -> None:
+    """proc-train-89: the ball's usual push (-y, from its +y side) lowers the forearm onto the post, so it is
+    pushed towards +y; without the post it is pushed the usual way."""
+    config = OracleConfig()
+    alone = plan_push(BALL, [BALL], config)
+    assert alone.start[1] > alone.end[1] > BALL["xyz"][1]  # the usual way: from the +y side towards -y
+    assert arm_gap(alone.start, alone.height, [POST]) < 0
+    push = plan_push(BALL, [BALL, POST], config)
+    assert push.start[1] < push.end[1] < BALL["xyz"][1] and push.start[0] == push.end[0] == BALL["xyz"][0]
+    assert min(arm_gap(push.start, push.height, [POST]), arm_gap(push.end, push.height, [POST])) > 0
+    # a movable neighbour in the same place gives way: it does not turn the push
+    assert plan_push(BALL, [BALL, {**POST, "kind": "movable"}], config) == alone
 
 
 @pytest.mark.parametrize(
