@@ -156,8 +156,14 @@ def test_a_push_and_a_hold_are_the_decisions() -> None:
 
 
 #: proc-train-89's blue ball and the tall post between it and the shoulder (world x, y; at the reset)
-BALL = {"label": 5, "kind": "movable", "shape": "sphere", "size": [0.032], "xyz": [0.590, 0.059, 0.732]}
-POST = {"label": 6, "kind": "fixed", "shape": "cylinder", "size": [0.021, 0.114], "xyz": [0.405, 0.182, 0.757]}
+BALL: dict[str, Any] = {"label": 5, "kind": "movable", "shape": "sphere", "size": [0.032], "xyz": [0.590, 0.059, 0.732]}
+POST: dict[str, Any] = {
+    "label": 6,
+    "kind": "fixed",
+    "shape": "cylinder",
+    "size": [0.021, 0.114],
+    "xyz": [0.405, 0.182, 0.757],
+}
 
 
 def test_the_arm_gap_is_negative_only_where_a_link_passes_through_an_obstacle() -> None:
