@@ -152,7 +152,11 @@ def test_random_valid_configs_construct(cls: Any, data: st.DataObject) -> None:
     kw = {name: data.draw(valid(name, rule), label=name) for name, rule in sorted(cls.RULES.items())}
     _put_in_order(cls, kw)
     if cls is AttentionConfig:
-        kw["value_bins"] = min(kw["value_bins"], 255 - kw["hue_bins"])  # the uint8 colour labels
+        # the uint8 colour labels: hue bins (twice with the offset bins), the background class, value bins
+        if 2 * kw["hue_bins"] + 1 > 254:
+            kw["offset_hue_bins"] = False
+        labels = 2 * kw["hue_bins"] + 1 if kw["offset_hue_bins"] else kw["hue_bins"]
+        kw["value_bins"] = min(kw["value_bins"], 255 - labels)
     config = cls(**kw)
     assert all(getattr(config, k) == v for k, v in kw.items())
 
@@ -165,8 +169,11 @@ def test_ordered_fields_and_colour_bins_name_both_fields() -> None:
     with pytest.raises(ValueError, match="force_low < force_high"):
         TouchConfig(force_low=1.5)
     with pytest.raises(ValueError, match="hue_bins \\+ value_bins <= 255.*hue_bins=180, value_bins=100"):
-        AttentionConfig(hue_bins=180, value_bins=100)
-    AttentionConfig(hue_bins=180, value_bins=75)  # the largest that fits
+        AttentionConfig(hue_bins=180, value_bins=100, offset_hue_bins=False)
+    AttentionConfig(hue_bins=180, value_bins=75, offset_hue_bins=False)  # the largest that fits
+    with pytest.raises(ValueError, match="2 \\* hue_bins \\+ value_bins \\+ 1 <= 255.*hue_bins=100, value_bins=55"):
+        AttentionConfig(hue_bins=100, value_bins=55)  # the offset bins take another 100 labels
+    AttentionConfig(hue_bins=100, value_bins=54)
 
 
 def test_the_issue_examples_are_rejected_with_the_field_and_value() -> None:
