@@ -226,10 +226,7 @@ class Segmentation:
         m, regions, region_stats, _ = cv2.connectedComponentsWithStats(inside.view(np.uint8), connectivity=4)
         area = region_stats[:, cv2.CC_STAT_AREA]
         share = np.bincount(regions.ravel(), weights=shattered.ravel(), minlength=m)
-        core = regions[1:-1, 1:-1]
-        inner = (core == regions[:-2, 1:-1]) & (core == regions[2:, 1:-1]) & (core == regions[1:-1, :-2])
-        inner &= core == regions[1:-1, 2:]
-        take = (area >= min_area) & (2 * share > area) & (np.bincount(core[inner], minlength=m) > 0)
+        take = (area >= min_area) & (2 * share > area) & _with_inner_pixel(regions, m)
         take[0] = False
         if not take.any():
             return None
@@ -356,10 +353,7 @@ class Segmentation:
         out = np.zeros(n, dtype=bool)
         if reach <= 0 or n < 2:
             return out
-        core = labels[1:-1, 1:-1]
-        inner = (core == labels[:-2, 1:-1]) & (core == labels[2:, 1:-1]) & (core == labels[1:-1, :-2])
-        inner &= core == labels[1:-1, 2:]
-        thick = np.bincount(core[inner], minlength=n) > 0
+        thick = _with_inner_pixel(labels, n)
         thin = keep & ~thick
         thin[0] = False
         solid = keep & thick
@@ -570,6 +564,14 @@ class Segmentation:
         px0, py0 = max(x0 - r, 0), max(y0 - r, 0)
         sm = cv2.blur(image[py0 : min(y1 + r, self.h), px0 : min(x1 + r, self.w)], (c.blur, c.blur))
         return sm[y0 - py0 : y1 - py0, x0 - px0 : x1 - px0]
+
+
+def _with_inner_pixel(labels: np.ndarray, n: int) -> np.ndarray:
+    """(n,) bool: the labels of a label image that have an inner pixel, one whose four neighbours carry its label."""
+    core = labels[1:-1, 1:-1]
+    inner = (core == labels[:-2, 1:-1]) & (core == labels[2:, 1:-1]) & (core == labels[1:-1, :-2])
+    inner &= core == labels[1:-1, 2:]
+    return np.bincount(core[inner], minlength=n) > 0
 
 
 def rigid_shift(now: np.ndarray, past: np.ndarray, width: float, height: float, one_edge: bool = True) -> np.ndarray:
