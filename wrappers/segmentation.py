@@ -220,8 +220,8 @@ class Segmentation:
         shattered = chromatic & small[labels]
         if np.count_nonzero(shattered) < min_area:
             return None
-        offset = self._colour_bins(hsv, offset=True)
-        np.copyto(offset, lab_id, where=~chromatic)  # the background class and the lightness bins stay
+        # the chromatic pixels' offset bins; the background class and the lightness bins stay
+        offset = np.where(chromatic, cv2.LUT(cv2.extractChannel(hsv, 0), self._offset_lut), lab_id)
         inside = ~self._edges(offset) & chromatic
         m, regions, region_stats, _ = cv2.connectedComponentsWithStats(inside.view(np.uint8), connectivity=4)
         area = region_stats[:, cv2.CC_STAT_AREA]
