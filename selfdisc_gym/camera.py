@@ -57,6 +57,9 @@ class Camera:
         self._noise_up = np.zeros(0, dtype=np.uint8)
         self._noise_down = np.zeros(0, dtype=np.uint8)
         self.background: np.ndarray | None = None
+        self.background_depth: np.ndarray | None = None
+        #: the depth (m, along the optical axis, float32 (H, W)) of the last `render_raw`
+        self.depth = np.zeros((config.height, config.width), dtype=np.float32)
 
     def randomize(self, rng: np.random.Generator) -> None:
         """Draw this episode's light and image-noise bank from the env's generator."""
@@ -83,17 +86,20 @@ class Camera:
         frame, and pixels where none of them is (segmentation -1) take the stage's pixel. Exact for
         everything standing on or above the table, which the stage never occludes from the head camera.
         """
-        self.background = None
+        self.background = self.background_depth = None
         self.background, _ = self.render_raw()
+        self.background_depth = self.depth
 
     def render_raw(self) -> tuple[np.ndarray, np.ndarray]:
         """One TinyRenderer call: RGB (H, W, 3) uint8 without noise and the raw body-id segmentation.
 
-        With a captured background, the pixels nobody drew (segmentation -1) show the stage.
+        With a captured background, the pixels nobody drew (segmentation -1) show the stage. The render's
+        depth buffer, linearised to metres along the optical axis (and composited alike), is left in
+        ``depth``.
         """
         c = self.config
         s = self.light_strength
-        _, _, rgba, _, seg = self.client.getCameraImage(
+        _, _, rgba, zbuf, seg = self.client.getCameraImage(
             c.width,
             c.height,
             self.view,
@@ -110,8 +116,14 @@ class Camera:
         )
         rgb = cv2.cvtColor(np.asarray(rgba, dtype=np.uint8).reshape(c.height, c.width, 4), cv2.COLOR_RGBA2RGB)
         seg = np.asarray(seg).reshape(c.height, c.width)
+        # OpenGL's depth buffer d in [0, 1] -> z = far near / (far - (far - near) d)
+        d = np.asarray(zbuf, dtype=np.float32).reshape(c.height, c.width)
+        self.depth = np.float32(c.far * c.near) / (np.float32(c.far) - np.float32(c.far - c.near) * d)
         if self.background is not None:
-            cv2.copyTo(self.background, (seg < 0).view(np.uint8), rgb)
+            stage = (seg < 0).view(np.uint8)
+            cv2.copyTo(self.background, stage, rgb)
+            if self.background_depth is not None:
+                cv2.copyTo(self.background_depth, stage, self.depth)
         return rgb, seg
 
     def add_noise(self, rgb: np.ndarray, rng: np.random.Generator) -> np.ndarray:

@@ -31,6 +31,9 @@ _FORCE_RANGE = 200.0
 _JOINT_SPEED_RANGE = 20.0
 _UV_RANGE = 10.0
 #: Upper bound of each noise argument and why.
+#: The depth observation's resolution (m): the render's depth, quantised as a depth camera's.
+DEPTH_STEP = 0.001
+
 _NOISE_LIMITS = {
     "accel_noise": (_ACCEL_RANGE, "std in m/s^2, at most the accelerometer's full scale"),
     "force_noise": (_FORCE_RANGE, "std in N, at most the force sensor's full scale"),
@@ -83,6 +86,7 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
     | `joint_vel` | (6,) float32 | joint speeds (rad/s), within +-20 |
     | `ee_uv` | (2,) float32 | the end effector's pixel (u column, v row) from the robot's kinematics and the camera's own matrices; may lie outside the image (bounded to 10 image sizes beyond it) |
     | `arm_uv` | (4, 2) float32 | the pixels of the arm's chain, shoulder, elbow, wrist and hand tip (the last is `ee_uv`), from the same kinematics and camera model; bounded as `ee_uv` |
+    | `depth` | (H, W) float32 | only with `depth=True`: the head camera's depth (m along its optical axis, in [0.02, 3]) from the same render, in 1 mm steps |
 
     Cells 0-11 are on the upper arm, 12-23 on the forearm, 24-32 on the hand (32 is the hand's tip).
 
@@ -127,6 +131,10 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
       and `light_variation` (0.15, at most 1): camera noise. All finite and >= 0.
     - `control_hz` (30.0, a real number in [1, 240]) and `substeps` (4, an integer in [1, 100], so
       physics at 120 Hz); the physics rate `control_hz * substeps` must be at least 60 Hz.
+    - `depth` (False): also observe `depth`, float32 (H, W), the head camera's depth in metres along its
+      optical axis (the render's depth buffer, linearised, in 1 mm steps; no sensor noise is modelled),
+      as a depth camera beside the colour one would give it. `SelfPerception` uses it when present
+      (`AttentionConfig.elevation`).
 
     Every argument is checked before pybullet is touched (`selfdisc_gym.validation`): a wrong type
     raises TypeError, a value out of range ValueError, naming the argument and what it expects.
@@ -160,10 +168,11 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
         light_variation: float = CameraConfig.light_variation,
         control_hz: float = PhysicsConfig.control_hz,
         substeps: int = PhysicsConfig.substeps,
+        depth: bool = False,
     ) -> None:
         EzPickle.__init__(
             self, render_mode, scene, image_size, accel_noise, force_noise, proximity_noise,
-            image_noise, light_variation, control_hz, substeps,
+            image_noise, light_variation, control_hz, substeps, depth,
         )  # fmt: skip
         self.render_mode = check.render_mode(render_mode, type(self).metadata["render_modes"])
         width, height = check.image_size(image_size)
@@ -178,6 +187,7 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
         hz = check.real("control_hz", control_hz, *check.CONTROL_HZ_RANGE, "Hz")
         n_sub = check.integer("substeps", substeps, *check.SUBSTEPS_RANGE, "physics steps per control step")
         check.physics_rate(hz, n_sub)
+        self.depth = check.flag("depth", depth)
         # per instance: the frame rate follows control_hz; "human" is listed only where a display exists
         modes = [m for m in type(self).metadata["render_modes"] if m != "human" or check.display_available()]
         self.metadata = {**type(self).metadata, "render_modes": modes, "render_fps": hz}
@@ -210,6 +220,11 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
                     np.tile(self._uv_lo, (n_arm, 1)), np.tile(self._uv_hi, (n_arm, 1)), dtype=np.float32
                 ),
             }
+            | (
+                {"depth": spaces.Box(self.camera_config.near, self.camera_config.far, (height, width), np.float32)}
+                if self.depth
+                else {}
+            )
         )
         self.robot: Robot | None = None
         self.specs: list[ObjectSpec] = []
@@ -365,6 +380,8 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
             "ee_uv": ee_uv,
             "arm_uv": arm_uv,
         }
+        if self.depth:  # metres along the optical axis, in steps of DEPTH_STEP (the render's, noise-free)
+            obs["depth"] = np.round(self.camera.depth / DEPTH_STEP).astype(np.float32) * np.float32(DEPTH_STEP)
         info = {
             "seg": seg,
             "objects": objects,

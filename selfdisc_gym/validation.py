@@ -15,6 +15,8 @@ import os
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+import numpy as np
+
 #: Bounds of ``image_size`` (pixels, each side): below 16 the objects vanish, above 1024 one frame's
 #: buffers (RGB, segmentation, the noise bank of four frames) pass 50 MB and rendering takes seconds.
 IMAGE_SIDE_RANGE = (16, 1024)
@@ -56,6 +58,13 @@ def integer(name: str, value: Any, lo: int, hi: int, why: str = "") -> int:
     if not lo <= v <= hi:
         raise ValueError(f"{name} must be an integer in [{lo}, {hi}]{reason}, got {v}")
     return v
+
+
+def flag(name: str, value: Any) -> bool:
+    """A bool (numpy's included), or TypeError."""
+    if not isinstance(value, bool | np.bool_):
+        raise TypeError(f"{name} must be True or False, got {_show(value)}")
+    return bool(value)
 
 
 def noise(name: str, value: Any, upper: float, why: str) -> float:

@@ -83,9 +83,10 @@ class Attention:
     def age(self) -> np.ndarray:
         return self.memory.age
 
-    def update(self, image: np.ndarray) -> AttentionOutput:
-        """Segment the frame, update the working memory and report both at full resolution."""
-        segs = self.segmentation.update(image)
+    def update(self, image: np.ndarray, depth: np.ndarray | None = None) -> AttentionOutput:
+        """Segment the frame (with its ``depth`` image when given), update the working memory and report
+        both at full resolution."""
+        segs = self.segmentation.update(image, depth)
         assigned, new, restored, p_moving = self.memory.update(segs)
         mem = self.memory
         seg_ids = segs.ids

@@ -102,6 +102,10 @@ class AttentionConfig:
     recall_beliefs: bool = False  # a re-identified protoobject also takes back P(self), P(usable); chosen, idem
     recall_dist: float = 0.1  # centroid distance (fraction of diagonal) to re-identify it; chosen
     recall_over_ior: bool = True  # a re-identified protoobject is exempt from inhibition of return; chosen
+    elevation: float = 0.0  # with a depth image: a pixel nearer than the support plane by this share of the
+    # plane's depth stands on it (an object, the arm) and is never background; 0: depth unused (segmentation.py)
+    w_elevation: float = 0.2  # saliency of a segment's standing share (with elevation > 0); chosen
+    elevation_refit: int = 30  # frames between fits of the support plane to the depth image; chosen
 
     RULES: ClassVar[dict[str, Rule]] = {
         "n_slots": Int(1, 64),
@@ -159,6 +163,9 @@ class AttentionConfig:
         "recall_beliefs": FLAG,
         "recall_dist": NON_NEGATIVE,
         "recall_over_ior": FLAG,
+        "elevation": Real(0.0, 1.0),
+        "w_elevation": NON_NEGATIVE,
+        "elevation_refit": FRAMES,
     }
 
     ORDER: ClassVar[tuple[tuple[str, str, bool], ...]] = (

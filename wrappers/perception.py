@@ -263,8 +263,10 @@ class PerceptionStack:
         proximity: np.ndarray | None,
         ee_uv: np.ndarray | None,
         arm_uv: np.ndarray | None = None,
+        depth: np.ndarray | None = None,
     ) -> Percept:
-        """One frame through every layer (``arm_uv``: the arm's chain in pixels, optional)."""
+        """One frame through every layer (``arm_uv``: the arm's chain in pixels, optional; ``depth``: the
+        camera's depth image in metres, optional, used with ``AttentionConfig.elevation`` > 0)."""
         tm: dict[str, float] = {}
         t0 = time.perf_counter()
         if self.motion is not None and motion is not None:
@@ -275,7 +277,7 @@ class PerceptionStack:
         t2 = time.perf_counter()
         tm["touch"] = t2 - t1
 
-        att = self.attention.update(image)
+        att = self.attention.update(image, depth)
         v_m = self.grid.pool(visual_motion(att))
         t3 = time.perf_counter()
         tm["attention"] = t3 - t2

@@ -26,6 +26,13 @@ map are returned at full resolution by ``attention.py``):
    remembered background colour (``refine_masks``), in the blurred image or in the pixel's own colour
    (``refine_own_colour``: the blur tints the table's pixels beside an object); a mask that would keep less than
    ``refine_min_kept`` of its upsampled pixels keeps them all (refining trims, it never erases).
+
+Beyond the paper, with a depth image (``elevation`` > 0): a pixel nearer to the camera than the
+support plane (the table) by ``elevation`` of the plane's depth *stands* on it (an object, the arm).
+A standing pixel is never of the background class nor dropped from a mask as a background colour, a
+segment that mostly stands is not a piece of the background, and a segment's standing share adds
+``w_elevation`` times itself to its saliency: an object coloured like the table (a tan box on the tan
+table) is cut from it by its height, as a printed sticker, flat on the table, is not.
 """
 
 from __future__ import annotations
@@ -38,7 +45,7 @@ import numpy as np
 
 from .attention_config import AttentionConfig
 
-__all__ = ["Segmentation", "Segments", "rigid_shift", "norm_rows"]
+__all__ = ["Segmentation", "Segments", "rigid_shift", "norm_rows", "support_plane"]
 
 
 @dataclass
@@ -103,6 +110,12 @@ class Segmentation:
         self._static = np.zeros((self.wh, self.ww), dtype=np.int64)
         self._bg_age = np.zeros(0, dtype=np.int64)
         self._lab_id = np.zeros((self.wh, self.ww), dtype=np.uint8)
+        self._plane: np.ndarray | None = None  # the support plane's inverse depth, (wh, ww) float32
+        self._plane_coef = np.zeros(3)  # 1/z = a u + b v + c in working pixels (centres)
+        self._plane_age = 0
+        self._depth: np.ndarray | None = None  # this frame's depth (m), full resolution
+        #: this frame's standing working pixels (bool, ``elevation``), or None without a depth image
+        self.standing: np.ndarray | None = None
         #: the last frame area-averaged to the working resolution (uint8 RGB, before the blur)
         self.work_image = np.zeros((self.wh, self.ww, 3), dtype=np.uint8)
 
@@ -167,8 +180,11 @@ class Segmentation:
             return np.zeros(0, dtype=bool)
         return self._near_background(cv2.cvtColor(self._pixels(words), cv2.COLOR_RGB2LAB))[0]
 
-    def _components(self, img: np.ndarray) -> tuple[np.ndarray, int, np.ndarray, np.ndarray, np.ndarray]:
-        """Connected regions of equal colour bin: labels, count, stats, centroids, smoothed image."""
+    def _components(
+        self, img: np.ndarray, standing: np.ndarray | None = None
+    ) -> tuple[np.ndarray, int, np.ndarray, np.ndarray, np.ndarray]:
+        """Connected regions of equal colour bin: labels, count, stats, centroids, smoothed image
+        (``standing`` pixels are never of the background class)."""
         c = self.config
         if self.ww != self.w:
             img = cv2.resize(img, (self.ww, self.wh), interpolation=cv2.INTER_AREA)
@@ -180,6 +196,8 @@ class Segmentation:
             # pixels of a remembered background colour form their own class, so an object of the
             # table's hue bin (a yellow brick on a brown table) is cut from the table
             near = self._near_background(cv2.cvtColor(sm, cv2.COLOR_RGB2LAB))
+            if standing is not None:
+                near &= ~standing
             np.putmask(lab_id, near, c.hue_bins + c.value_bins)
         chromatic = lab_id < c.hue_bins
         n, labels, stats, cents = self._regions(hsv, lab_id, chromatic)
@@ -281,11 +299,53 @@ class Segmentation:
             cut |= step & inside & (lo < hi)
         return cut
 
-    # -- segments ------------------------------------------------------------------------------
-    def update(self, image: np.ndarray) -> Segments:
-        """Segment one frame, score every segment and update the background memory."""
+    # -- depth ---------------------------------------------------------------------------------
+    def _standing(self, depth: np.ndarray | None) -> np.ndarray | None:
+        """(wh, ww) bool: the working pixels nearer than the support plane by ``elevation`` of its depth,
+        or None without a depth image (or with ``elevation`` 0).
+
+        Seen by a pinhole camera, a plane's inverse depth is affine in the pixel coordinates, so the
+        support plane is fitted to the working image's inverse depth (area-averaged) as 1/z = a u + b v + c
+        (`support_plane`), once every ``elevation_refit`` frames (the camera is fixed on the head). A
+        pixel stands when 1/z exceeds the plane's by more than ``elevation`` of it; a pixel of unknown
+        depth (NaN) or beyond the plane's horizon does not."""
         c = self.config
-        labels, n, stats, cents, sm = self._components(image)
+        self._depth = depth
+        if depth is None or c.elevation <= 0:
+            return None
+        inv = np.float32(1.0) / depth
+        if inv.shape != (self.wh, self.ww):
+            inv = cv2.resize(inv, (self.ww, self.wh), interpolation=cv2.INTER_AREA)
+        if self._plane is None or self._plane_age >= c.elevation_refit:
+            self._plane_coef = support_plane(inv)
+            a, b, k = self._plane_coef
+            u = np.arange(self.ww, dtype=np.float64)
+            v = np.arange(self.wh, dtype=np.float64)[:, None]
+            self._plane = (a * u + b * v + k).astype(np.float32)
+            self._plane_age = 0
+        self._plane_age += 1
+        plane = self._plane
+        return (inv > plane * np.float32(1.0 + c.elevation)) & (plane > 0)
+
+    def _standing_full(self, x0: int, y0: int, x1: int, y1: int) -> np.ndarray | None:
+        """`_standing` at full resolution on a box (bool), from this frame's depth and support plane."""
+        if self._depth is None or self.standing is None:
+            return None
+        a, b, k = self._plane_coef
+        sx, sy = self.ww / self.w, self.wh / self.h  # a full pixel's centre in working pixels
+        u = (np.arange(x0, x1, dtype=np.float64) + 0.5) * sx - 0.5
+        v = ((np.arange(y0, y1, dtype=np.float64) + 0.5) * sy - 0.5)[:, None]
+        plane = (a * u + b * v + k).astype(np.float32)
+        inv = np.float32(1.0) / self._depth[y0:y1, x0:x1]
+        return (inv > plane * np.float32(1.0 + self.config.elevation)) & (plane > 0)
+
+    # -- segments ------------------------------------------------------------------------------
+    def update(self, image: np.ndarray, depth: np.ndarray | None = None) -> Segments:
+        """Segment one frame (and its ``depth``, metres, when given), score every segment and update
+        the background memory."""
+        c = self.config
+        self.standing = standing = self._standing(depth)
+        labels, n, stats, cents, sm = self._components(image, standing)
         motion = self._motion(sm)
         flat = labels.ravel()
         area = stats[:, cv2.CC_STAT_AREA].astype(np.float64)
@@ -299,10 +359,16 @@ class Segmentation:
             np.bincount(flat, weights=(self._static >= c.background_static_frames).ravel(), minlength=n) / safe_area
         )
         wide = ((borders >= 3) | (area > c.max_area_frac * total)) & (static_frac > 0.9)
-        keep &= ~self._background(mean_lab, area, wide, total)
+        background = self._background(mean_lab, area, wide, total)
+        stand = None if standing is None else np.bincount(flat, weights=standing.ravel(), minlength=n) / safe_area
+        if stand is not None:
+            background &= stand <= 0.5  # a segment that mostly stands on the table is not a piece of it
+        keep &= ~background
         keep &= ~self._fringes(labels, n, keep)
         seg_motion = np.bincount(flat, weights=motion.ravel(), minlength=n) / safe_area
         static = self._static_saliency(mean_lab, area, total, self._surround_lab(sm, stats, mean_rgb, area))
+        if stand is not None:
+            static = static + c.w_elevation * stand
         seg_ids = np.flatnonzero(keep)
         edges_all = np.empty((n, 4))  # x0, y0, x1, y1 from (left, top, width, height), filled (not np.stack-ed)
         edges_all[:, :2] = stats[:, :2]
@@ -515,6 +581,8 @@ class Segmentation:
             keep |= self._colour_bins(hsv, offset=True)[0] == seg_bin
         own_bg = None  # with refine_own_colour: gathered pixels whose own (unblurred) colour is a background one
         if len(self._bg_lab):
+            standing = self._standing_full(x0, y0, x1, y1)
+            lift = None if standing is None else standing[on]  # gathered pixels that stand: no background colour
             blurred = words[keep]
             if self.config.refine_own_colour and self.config.blur > 1:
                 # the blur mixes an object's colour into the table pixels beside it (a rim of the
@@ -522,11 +590,15 @@ class Segmentation:
                 # tests in one pass: each pixel is converted and tested on its own
                 own = self._gather(np.ascontiguousarray(image[y0:y1, x0:x1]), on)
                 near = self._near_background_words(np.concatenate([blurred, own]))
-                keep[keep] = ~near[: len(blurred)]
                 own_bg = near[len(blurred) :]
+                if lift is not None:
+                    own_bg &= ~lift
+                    near[: len(blurred)] &= ~lift[keep]
+                keep[keep] = ~near[: len(blurred)]
                 keep &= ~own_bg
             else:
-                keep[keep] = ~self._near_background_words(blurred)
+                near = self._near_background_words(blurred)
+                keep[keep] = ~(near if lift is None else near & ~lift[keep])
         # refining trims a mask, it must not erase it: a thin grey segment (a robot-coloured object's
         # shaded side) can lose every full-resolution pixel to the finer colour bins; such a segment
         # keeps its upsampled pixels, those that are not themselves of a background colour when they
@@ -599,3 +671,29 @@ def norm_rows(x: np.ndarray, axis: int) -> np.ndarray:
     """``np.linalg.norm(x, axis=axis)`` of a real float array without its argument handling: the
     same square root of the same sum of squares (numpy's own code for this case)."""
     return np.sqrt(np.add.reduce(x * x, axis=axis))
+
+
+def support_plane(inv: np.ndarray, iterations: int = 8, spread: float = 2.5) -> np.ndarray:
+    """(a, b, c) of the largest plane in an inverse-depth image (h, w): 1/z = a u + b v + c, u and v the
+    pixel's column and row.
+
+    Least squares on every finite pixel, then again on those within ``spread`` robust deviations (1.4826
+    times the median absolute residual of the last inliers) of the fit, ``iterations`` times: the pixels
+    off the plane (objects and the arm above it, the floor beyond the table's edge) drop out, and on a
+    rendered depth image the fit ends on the plane's own pixels. Deterministic; (0, 0, 0) (no plane)
+    when fewer than three pixels are finite."""
+    h, w = inv.shape
+    v, u = np.mgrid[0:h, 0:w]
+    design = np.stack([u.ravel(), v.ravel(), np.ones(h * w)], axis=1).astype(np.float64)
+    target = inv.ravel().astype(np.float64)
+    use = np.isfinite(target)
+    coef = np.zeros(3)
+    for _ in range(iterations):
+        if np.count_nonzero(use) < 3:
+            break
+        coef = np.linalg.lstsq(design[use], target[use], rcond=None)[0]
+        residual = np.abs(target - design @ coef)
+        scale = 1.4826 * float(np.median(residual[use])) + 1e-9
+        use = np.isfinite(residual) & (residual < spread * scale)
+    return coef
+

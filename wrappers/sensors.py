@@ -1,7 +1,7 @@
 """Beyond the paper: where each signal is in an observation, and its checks at construction and per step.
 
-``SensorReader`` maps the six signals of the stack (``image``, ``motion``, ``force``, ``proximity``,
-``ee_uv``, ``arm_uv``) to observation keys or callables and reads them from each observation. What it does with a
+``SensorReader`` maps the seven signals of the stack (``image``, ``motion``, ``force``, ``proximity``,
+``ee_uv``, ``arm_uv``, ``depth``) to observation keys or callables and reads them from each observation. What it does with a
 bad observation, per signal (the rule of ``SelfPerception``'s docstring):
 
 | signal | rejected with ``ValueError`` | tolerated |
@@ -12,6 +12,7 @@ bad observation, per signal (the rule of ``SelfPerception``'s docstring):
 | force, proximity | a length other than the first one | a NaN / infinite cell: ignored (a dead cell, q = 1 in Eq. 2; warned once) |
 | ee_uv | not two numbers | NaN / infinity: no line prior this frame (the end effector's pixel is unknown) |
 | arm_uv | not n x 2 numbers (n >= 2) | NaN / infinity in a point: the segments through it are left out |
+| depth | not H x W numbers (the image's size) | NaN / infinity / <= 0: that pixel's depth is unknown (never elevated) |
 
 "The first one" is the size of the observation space's entry, or of the first observation for a
 callable. Nothing is modified: tolerated values are passed on and the layers ignore them.
@@ -39,10 +40,11 @@ DEFAULT_SENSORS: dict[str, Any] = {
     "proximity": "proximity",
     "ee_uv": "ee_uv",
     "arm_uv": "arm_uv",
+    "depth": "depth",
 }
-KNOWN = ("image", "motion", "force", "proximity", "ee_uv", "arm_uv")
+KNOWN = ("image", "motion", "force", "proximity", "ee_uv", "arm_uv", "depth")
 #: Signals a default sensor may miss from the observation (then left out, as if not given).
-OPTIONAL_DEFAULTS = ("arm_uv",)
+OPTIONAL_DEFAULTS = ("arm_uv", "depth")
 
 
 @dataclass
@@ -55,6 +57,7 @@ class Signals:
     proximity: np.ndarray | None
     ee_uv: np.ndarray | None  # (2,) float64
     arm_uv: np.ndarray | None = None  # (n, 2) float64, the arm's chain from the robot's kinematics
+    depth: np.ndarray | None = None  # (H, W) float32 metres along the optical axis (NaN: unknown)
 
 
 def _many(name: str, src: Any) -> bool:
@@ -166,7 +169,13 @@ class SensorReader:
         self._sized("motion", motion)
         self._warn_non_finite("motion", motion, "those samples are ignored on their channels")
         return Signals(
-            img, motion, self._cells(obs, "force"), self._cells(obs, "proximity"), self._ee_uv(obs), self._arm_uv(obs)
+            img,
+            motion,
+            self._cells(obs, "force"),
+            self._cells(obs, "proximity"),
+            self._ee_uv(obs),
+            self._arm_uv(obs),
+            self._depth(obs),
         )
 
     def _cells(self, obs: dict[str, Any], name: str) -> np.ndarray | None:
@@ -203,6 +212,20 @@ class SensorReader:
         if arm.ndim != 2 or arm.shape[1] != 2 or arm.shape[0] < 2:
             raise ValueError(f"sensor 'arm_uv' must give n x 2 numbers (n >= 2 points u, v), got shape {arm.shape}")
         return arm
+
+    def _depth(self, obs: dict[str, Any]) -> np.ndarray | None:
+        src = self.sensors.get("depth")
+        if src is None:
+            return None
+        val = self._get(obs, "depth", src)
+        if val is None:
+            return None
+        depth = np.asarray(self._numbers("depth", val), dtype=np.float32)
+        if depth.shape != self.image_shape:
+            raise ValueError(f"sensor 'depth' must give the image's {self.image_shape} depths, got shape {depth.shape}")
+        if not (np.isfinite(depth) & (depth > 0)).all():  # unknown pixels (a sensor's holes): NaN, never elevated
+            depth = np.where(np.isfinite(depth) & (depth > 0), depth, np.float32(np.nan))
+        return depth
 
 
 def check_image(img: np.ndarray) -> np.ndarray:

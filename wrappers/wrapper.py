@@ -142,7 +142,7 @@ class SelfPerception(gym.Wrapper, gym.utils.RecordConstructorArgs):
         sig = self.reader.read(obs)
         if self.stack is None:
             self.stack = PerceptionStack(self._image_shape, sig.motion.size, self.config)
-        return self.stack.step(sig.image, sig.motion, sig.force, sig.proximity, sig.ee_uv, sig.arm_uv)
+        return self.stack.step(sig.image, sig.motion, sig.force, sig.proximity, sig.ee_uv, sig.arm_uv, sig.depth)
 
     def _augment(self, obs: dict[str, Any], p: Percept) -> dict[str, Any]:
         h, w = self._image_shape
