@@ -104,7 +104,8 @@ class AttentionConfig:
     recall_over_ior: bool = True  # a re-identified protoobject is exempt from inhibition of return; chosen
     elevation: float = 0.0  # with a depth image: a pixel nearer than the support plane by this share of the
     # plane's depth stands on it (an object, the arm) and is never background; 0: depth unused (segmentation.py)
-    w_elevation: float = 0.2  # saliency of a segment's standing share (with elevation > 0); chosen
+    w_elevation: float = 0.2  # saliency weight of height contrast (a segment's standing share less its
+    # surround's; with elevation > 0); chosen
     elevation_refit: int = 30  # frames between fits of the support plane to the depth image; chosen
 
     RULES: ClassVar[dict[str, Rule]] = {

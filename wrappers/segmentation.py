@@ -30,9 +30,10 @@ map are returned at full resolution by ``attention.py``):
 Beyond the paper, with a depth image (``elevation`` > 0): a pixel nearer to the camera than the
 support plane (the table) by ``elevation`` of the plane's depth *stands* on it (an object, the arm).
 A standing pixel is never of the background class nor dropped from a mask as a background colour, a
-segment that mostly stands is not a piece of the background, and a segment's standing share adds
-``w_elevation`` times itself to its saliency: an object coloured like the table (a tan box on the tan
-table) is cut from it by its height, as a printed sticker, flat on the table, is not.
+segment that mostly stands is not a piece of the background, and a segment's height contrast (its
+standing share less its surround's) adds ``w_elevation`` times itself to its saliency: an object
+coloured like the table (a tan box on the tan table) is cut from it by its height, as a printed
+sticker, flat on the table, is not.
 """
 
 from __future__ import annotations
@@ -367,8 +368,8 @@ class Segmentation:
         keep &= ~self._fringes(labels, n, keep)
         seg_motion = np.bincount(flat, weights=motion.ravel(), minlength=n) / safe_area
         static = self._static_saliency(mean_lab, area, total, self._surround_lab(sm, stats, mean_rgb, area))
-        if stand is not None:
-            static = static + c.w_elevation * stand
+        if standing is not None and stand is not None:
+            static = static + c.w_elevation * self._height_contrast(standing, stats, stand, area)
         seg_ids = np.flatnonzero(keep)
         edges_all = np.empty((n, 4))  # x0, y0, x1, y1 from (left, top, width, height), filled (not np.stack-ed)
         edges_all[:, :2] = stats[:, :2]
@@ -445,31 +446,48 @@ class Segmentation:
         lab = cv2.cvtColor(rgb.clip(0, 255).astype(np.uint8)[None], cv2.COLOR_RGB2LAB)[0]
         return lab.astype(np.float64)
 
-    def _surround_lab(
-        self, sm: np.ndarray, stats: np.ndarray, mean_rgb: np.ndarray, area: np.ndarray
-    ) -> np.ndarray | None:
-        """(n, 3) Lab of each segment's surround, or None when ``surround`` is 0.
-
-        The surround is every pixel of the segment's bounding box grown by ``surround`` times its width
-        and height on each side (at least two working pixels, clipped to the image) that is not the
-        segment's: the table beside an object, not the whole image. Box sums come from one integral
-        image; a segment that fills its grown box (no surround) takes its own colour (no contrast)."""
+    def _surround_sums(self, img: np.ndarray, stats: np.ndarray, area: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Each segment's surround (``surround`` > 0): the sums of ``img`` (uint8, (h, w) or (h, w, 3)) over
+        its bounding box grown by ``surround`` times its width and height on each side (at least two
+        working pixels, clipped to the image), and the count of that box's pixels that are not the
+        segment's. From one integral image (exact: 80 x 60 x 255 fits int32), the boxes' corners only."""
         frac = self.config.surround
-        if frac <= 0:
-            return None
-        ii = cv2.integral(sm)  # (h + 1, w + 1, 3) int32: exact sums (80 x 60 x 255 fits)
+        ii = cv2.integral(img)
         x0, y0 = stats[:, cv2.CC_STAT_LEFT], stats[:, cv2.CC_STAT_TOP]
         w, h = stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_HEIGHT]
         mx = np.maximum(2, np.ceil(frac * w)).astype(np.int64)
         my = np.maximum(2, np.ceil(frac * h)).astype(np.int64)
         xa, xb = (x0 - mx).clip(0, self.ww), (x0 + w + mx).clip(0, self.ww)
         ya, yb = (y0 - my).clip(0, self.wh), (y0 + h + my).clip(0, self.wh)
-        box = (ii[yb, xb] - ii[ya, xb] - ii[yb, xa] + ii[ya, xa]).astype(np.float64)  # the corners only
-        ring = ((xb - xa) * (yb - ya)).astype(np.float64) - area
+        box = (ii[yb, xb] - ii[ya, xb] - ii[yb, xa] + ii[ya, xa]).astype(np.float64)
+        return box, ((xb - xa) * (yb - ya)).astype(np.float64) - area
+
+    def _surround_lab(
+        self, sm: np.ndarray, stats: np.ndarray, mean_rgb: np.ndarray, area: np.ndarray
+    ) -> np.ndarray | None:
+        """(n, 3) Lab of each segment's surround (`_surround_sums`), or None when ``surround`` is 0: the
+        table beside an object, not the whole image. A segment that fills its grown box (no surround)
+        takes its own colour (no contrast)."""
+        if self.config.surround <= 0:
+            return None
+        box, ring = self._surround_sums(sm, stats, area)
         has = ring > 0.5
         rgb = mean_rgb.copy()
         rgb[has] = (box[has] - mean_rgb[has] * area[has, None]) / ring[has, None]
         return self._to_lab(rgb)
+
+    def _height_contrast(self, standing: np.ndarray, stats: np.ndarray, stand: np.ndarray, area: np.ndarray) -> np.ndarray:
+        """(n,) how much more of each segment stands than of its surround (`_surround_sums`; the whole
+        image without one), at least 0: an object on the table stands in a surround that does not (1), a
+        face of a block beside its other faces, or a piece of the arm along the arm, much less."""
+        if self.config.surround <= 0:
+            around = np.full(len(stand), float(standing.mean()))
+        else:
+            box, ring = self._surround_sums(standing.view(np.uint8), stats, area)
+            has = ring > 0.5
+            around = stand.copy()  # no surround: no contrast
+            around[has] = (box[has] - stand[has] * area[has]) / ring[has]
+        return (stand - around).clip(0.0, 1.0)
 
     def _static_saliency(
         self, mean_lab: np.ndarray, area: np.ndarray, total: float, surround_lab: np.ndarray | None = None

@@ -64,6 +64,8 @@ BAD_ARGUMENTS = [
     ("render_mode", 1, TypeError, "rgb_array"),
     ("scene", 7, TypeError, "scene name"),
     ("scene", {"shape": "box"}, TypeError, "scene name"),
+    ("depth", 1, TypeError, "True or False"),
+    ("depth", "yes", TypeError, "True or False"),
 ]
 
 

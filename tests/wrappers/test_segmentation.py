@@ -6,7 +6,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 from selfdisc_gym.wrappers.attention_config import AttentionConfig
-from selfdisc_gym.wrappers.segmentation import Segmentation, norm_rows, rigid_shift
+from selfdisc_gym.wrappers.segmentation import Segmentation, norm_rows, rigid_shift, support_plane
 
 
 def _near_direct(lab: np.ndarray, bg: np.ndarray, lim: float) -> np.ndarray:
@@ -257,3 +257,63 @@ def test_offset_bins_leave_objects_inside_a_bin_as_they_are_and_refine_keeps_bot
         assert area_on[k] == area_off[k] > 40
     assert area_on["teal"] > 80 and area_off["teal"] < 20
     assert full_on["teal"] >= 0.9 * 4 * area_on["teal"]  # both first bins' full-resolution pixels kept
+
+
+def _plane_depth(shape: tuple[int, int] = (120, 160)) -> np.ndarray:
+    """Depth (m) of a table seen from above and ahead: inverse depth affine in the pixel, 0.5-1.2 m."""
+    v, u = np.mgrid[0 : shape[0], 0 : shape[1]].astype(np.float64)
+    return (1.0 / (0.83 + 0.0004 * u + 0.008 * v)).astype(np.float32)
+
+
+def test_support_plane_is_the_largest_plane_of_an_inverse_depth_image() -> None:
+    """Affine inverse depth with a block standing on it, a farther floor beyond its edge and unknown
+    pixels: the fit returns the table's own coefficients; with fewer than three known pixels, none."""
+    inv = 1.0 / _plane_depth((60, 80)).astype(np.float64)
+    inv[20:30, 30:42] *= 1.08  # a block, nearer
+    inv[:6] *= 0.7  # the floor beyond the table's far edge, farther
+    inv[40:44, 5:9] = np.nan
+    a, b, c = support_plane(inv)
+    np.testing.assert_allclose((a, b, c), (0.0004, 0.008, 0.83), rtol=0, atol=1e-7)  # float32 depths
+    assert (support_plane(np.full((4, 4), np.nan)) == 0).all()
+
+
+def _tan_on_tan(elevation: float, depth: bool = True) -> tuple[Segmentation, list[int], int]:
+    """A box of the table's own colour (WOOD) standing on it, after the table is remembered as background:
+    (segmentation, kept labels at the box's working pixels, refined full-resolution pixels of the box)."""
+    image = np.full((120, 160, 3), WOOD, np.uint8)
+    image[50:74, 70:94] = WOOD
+    z = _plane_depth()
+    z[50:74, 70:94] /= 1.05  # 5 % nearer than the table behind it (a box ~4 cm tall at 0.8 m)
+    seg = Segmentation((120, 160), AttentionConfig(elevation=elevation))
+    for _ in range(seg.config.background_static_frames + 2):
+        segs = seg.update(image, z if depth else None)
+    kept = [int(v) for v in np.unique(segs.labels[26:36, 36:46]) if v in set(segs.ids.tolist())]
+    up = cv2.resize(segs.labels, (160, 120), interpolation=cv2.INTER_NEAREST)
+    full = seg.refine(image, up, np.array(kept, dtype=np.int64), segs.stats, segs.n)
+    return seg, kept, int((full[50:74, 70:94] > 0).sum())
+
+
+def test_a_box_coloured_like_the_table_is_a_segment_by_its_height() -> None:
+    """proc-train-43's tan box on the tan table was the table's own segment. With the depth image and
+    ``elevation``, its pixels stand on the support plane: one kept segment covers it and its refined mask
+    keeps its pixels; without depth (or with elevation 0) nothing there is kept."""
+    seg, kept, full = _tan_on_tan(0.01)
+    assert len(kept) == 1 and seg.standing is not None
+    assert seg.standing[25:37, 35:47].all() and not seg.standing[:20].any()
+    assert full >= 22 * 22  # all but the outline (label boundaries belong to no segment), as for any object
+    assert _tan_on_tan(0.01, depth=False)[1] == [] and _tan_on_tan(0.0)[1] == []
+
+
+def test_a_flat_print_is_segmented_as_without_depth() -> None:
+    """A sticker lies on the table: nothing of it stands, so its segment's area and score are those of
+    the frame without a depth image."""
+    image = np.full((120, 160, 3), WOOD, np.uint8)
+    image[40:60, 40:60] = ORANGE
+    out = []
+    for depth in (_plane_depth(), None):
+        seg = Segmentation((120, 160), AttentionConfig(elevation=0.01))
+        for _ in range(seg.config.background_static_frames + 2):
+            segs = seg.update(image, depth)
+        out.append((segs.area.tolist(), segs.seg_score.tolist()))
+        assert depth is None or not seg.standing.any()
+    assert out[0] == out[1] and len(out[0][0]) == 1

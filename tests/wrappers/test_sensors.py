@@ -135,3 +135,32 @@ def test_a_non_finite_end_effector_means_no_line_prior() -> None:
     assert np.isfinite(unknown[-1]["self_map"]).all()
     # the line prior raises the self map on the line from the bottom-left corner to the end effector
     assert unknown[-1]["self_map"][0, 18, 3] < known[-1]["self_map"][0, 18, 3]
+
+
+def _with_depth(depth: Callable[[dict[str, Any]], Any]) -> list[dict[str, Any]]:
+    from dataclasses import replace
+
+    from selfdisc_gym.wrappers import PerceptionConfig
+
+    cfg = PerceptionConfig()
+    cfg = replace(cfg, attention=replace(cfg.attention, elevation=0.01))
+    env = SelfPerception(Spoiled(), sensors={**FULL, "depth": depth}, config=cfg)
+    out = [env.reset(seed=0)[0]]
+    for _ in range(6):
+        out.append(env.step(np.array([0.5, 0.2], np.float32))[0])
+    return out
+
+
+def test_a_depth_image_of_another_size_is_rejected_naming_the_image_size() -> None:
+    with pytest.raises(ValueError, match=r"'depth' must give the image's \(120, 160\) depths, got shape \(60, 80\)"):
+        _with_depth(lambda o: np.ones((60, 80), np.float32))
+
+
+def test_unknown_depths_stand_nowhere_and_perceive_as_no_depth_at_all() -> None:
+    """NaN, infinite and non-positive depths are unknown pixels (a depth camera's holes): no pixel stands,
+    and every output equals the run without a depth sensor."""
+    holes = _with_depth(lambda o: np.where(np.arange(W) % 2, np.nan, -1.0) * np.ones((H, 1), np.float32))
+    none = _play(lambda o: None)
+    for a, b in zip(none, holes, strict=True):
+        for key in ("self_map", "objects", "touching"):
+            np.testing.assert_array_equal(a[key], b[key], err_msg=key)
