@@ -1,7 +1,7 @@
 """Perception speed: median milliseconds per frame of the whole stack and of each layer.
 
-Runs SelfDiscover-v0 with the naive motion at 160x120 and 320x240, records the observations, then
-feeds them through ``PerceptionStack`` (the math of ``SelfPerception`` without the Gymnasium
+Runs SelfDiscover-v0 (with its depth image, as the evaluation does) with the naive motion at 160x120
+and 320x240, records the observations, then feeds them through ``PerceptionStack`` (the math of ``SelfPerception`` without the Gymnasium
 adapter) and prints, per image size, the median time per frame of the whole stack and of each layer
 beside the env's own median step time measured in the same run, and their ratio; and, as a reference
 measured in the same run on the same frames, the stack with the paper's per-frame O_M
@@ -10,9 +10,9 @@ Target: at most 2 ms per frame at 160x120.
 
 ``--against PATH`` measures a change: PATH is another checkout of this repository (for example
 ``git worktree add ../ref v0.8``), whose ``wrappers`` package is imported (its code runs) and whose
-default stack steps in lockstep with this one on every frame, so both see the same load; the script
-prints both medians, their ratio and the median of the per-frame ratios, and whether every output of
-every frame is equal (a speed-only change must keep them equal).
+default stack steps in lockstep with this one on every frame, so both see the same load (it gets the depth image when its
+``step`` takes one); the script prints both medians, their ratio and the median of the per-frame ratios,
+and whether every output of every frame is equal (a speed-only change must keep them equal).
 
     python benchmarks/perception_speed.py [--steps 300] [--repeats 5] [--sizes 160x120,320x240] [--against PATH]
 
@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import importlib.util
+import inspect
 import sys
 import time
 from dataclasses import replace
@@ -80,7 +81,7 @@ def same_percept(a: Any, b: Any) -> bool:
 def measure(
     width: int, height: int, steps: int, seed: int, repeats: int, against: ModuleType | None = None
 ) -> dict[str, float]:
-    env = gym.make("SelfDiscover-v0", image_size=(width, height))
+    env = gym.make("SelfDiscover-v0", image_size=(width, height), depth=True)
     policy = NaiveMotion(seed=seed, dt=env.get_wrapper_attr("dt"))
     obs, _ = env.reset(seed=seed, options={"scene": "paper-1"})
     frames, env_times = [obs], []
@@ -99,6 +100,8 @@ def measure(
     if against is not None:
         configs.append((against.PerceptionStack, against.PerceptionConfig()))
     times: list[list[float]] = [[] for _ in configs]  # per configuration, seconds per frame
+    # the depth image, to every stack whose step takes it (a checkout from before 0.14 does not)
+    deep = ["depth" in inspect.signature(kind.step).parameters for kind, _ in configs]
     equal = True
     for r in range(repeats):  # fresh beliefs each pass; the first frame (no history) is left out
         stacks = [kind((height, width), frames[0]["accel"].size, config) for kind, config in configs]
@@ -108,8 +111,9 @@ def measure(
             percepts: list[Any] = [None] * len(stacks)
             for k in np.roll(np.arange(len(stacks)), n):
                 t0 = time.perf_counter()
+                extra = {"depth": o["depth"]} if deep[k] else {}
                 percepts[k] = stacks[k].step(
-                    o["image"], o["accel"], o["force"], o["proximity"], o["ee_uv"], o["arm_uv"]
+                    o["image"], o["accel"], o["force"], o["proximity"], o["ee_uv"], o["arm_uv"], **extra
                 )
                 if n:
                     times[k].append(time.perf_counter() - t0)

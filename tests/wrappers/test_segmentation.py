@@ -317,3 +317,25 @@ def test_a_flat_print_is_segmented_as_without_depth() -> None:
         out.append((segs.area.tolist(), segs.seg_score.tolist()))
         assert depth is None or not seg.standing.any()
     assert out[0] == out[1] and len(out[0][0]) == 1
+
+
+def test_height_adds_saliency_by_contrast_to_the_surround_not_by_standing_alone() -> None:
+    """A box alone on the table stands in a surround that does not: its score rises by about
+    ``w_elevation``. A patch of another colour in the middle of a large block's top stands as much, but so
+    does all around it: its score rises by almost nothing (proc-train-33: a sliver of a fixed block's
+    face beside a pushed box, made salient by standing alone, was read displaced)."""
+    image = np.full((120, 160, 3), WOOD, np.uint8)
+    image[30:90, 20:80] = (200, 200, 205)  # a large pale block
+    image[54:66, 44:56] = (60, 60, 200)  # a blue patch on its top
+    image[40:64, 110:134] = ORANGE  # a box alone
+    z = _plane_depth()
+    z[30:90, 20:80] /= 1.05
+    z[40:64, 110:134] /= 1.05
+    scores = []
+    for depth in (z, None):
+        seg = Segmentation((120, 160), AttentionConfig(elevation=0.01))
+        segs = seg.update(image, depth)
+        scores.append({k: float(segs.score[segs.labels[p]]) for k, p in {"patch": (30, 25), "box": (26, 61)}.items()})
+    gain = {k: scores[0][k] - scores[1][k] for k in scores[0]}
+    assert gain["box"] >= 0.8 * AttentionConfig().w_elevation
+    assert gain["patch"] <= 0.25 * AttentionConfig().w_elevation
