@@ -88,7 +88,7 @@ class Watch:
 
 
 def survey(policy_name: str, scenes: list[str], seed: int, steps: int, iou: float) -> list[dict[str, Any]]:
-    env = SelfPerception(gym.make("SelfDiscover-v0", max_episode_steps=steps))
+    env = SelfPerception(gym.make("SelfDiscover-v0", max_episode_steps=steps, depth=True))
     policy = make_policy(policy_name, env, seed)
     out = []
     for scene in scenes:

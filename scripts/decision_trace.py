@@ -114,7 +114,7 @@ def classify(
 
 
 def trace(policy_name: str, scenes: list[str], seed: int, steps: int) -> dict[str, Any]:
-    env = SelfPerception(gym.make("SelfDiscover-v0", max_episode_steps=steps))
+    env = SelfPerception(gym.make("SelfDiscover-v0", max_episode_steps=steps, depth=True))
     policy = make_policy(policy_name, env, seed)
     if not isinstance(policy, DrivenPolicy):
         raise ValueError(f"decision_trace: {policy_name!r} does not decide on reach options")

@@ -138,7 +138,7 @@ def belief_store(steps: int) -> tuple[str, bool]:
 
     import selfdisc_gym  # noqa: F401
 
-    env = SelfPerception(gym.make("SelfDiscover-v0", scene="paper-9", max_episode_steps=steps))
+    env = SelfPerception(gym.make("SelfDiscover-v0", scene="paper-9", max_episode_steps=steps, depth=True))
     try:
         obs, _ = env.reset(seed=0)
         policy = make_policy("naive", env, 0)

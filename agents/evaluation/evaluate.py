@@ -132,13 +132,13 @@ def _command(args: EvalSettings) -> str:
 
 
 def make_env(steps: int) -> Any:
-    """The registered env (default noise) inside the perception wrapper."""
+    """The registered env (default noise, with its depth image) inside the perception wrapper."""
     import gymnasium as gym
     from selfdisc_gym.wrappers import SelfPerception
 
     import selfdisc_gym  # noqa: F401  (registration)
 
-    return SelfPerception(gym.make("SelfDiscover-v0", max_episode_steps=steps))
+    return SelfPerception(gym.make("SelfDiscover-v0", max_episode_steps=steps, depth=True))
 
 
 def policy_digest(spec: str) -> str | None:

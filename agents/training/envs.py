@@ -2,7 +2,7 @@
 
 Pipeline, inside each `SubprocVecEnv` worker (the env is built in the worker, never captured)::
 
-    gym.make("selfdisc_gym:SelfDiscover-v0", max_episode_steps=episode_steps)
+    gym.make("selfdisc_gym:SelfDiscover-v0", max_episode_steps=episode_steps, depth=True)
       -> SceneSampler (a training scene per episode) -> SelfPerception (config with the reward terms)
       -> DiscoveryLog (ground-truth discovery into info, for logs only)
       -> ControllerAction (one whole decision per step: a reach option (default), or a joint or hand
@@ -182,7 +182,7 @@ class SelfDiscoverFactory:
             "selfdisc_gym:SelfDiscover-v0",
             scene=self.scenes[0],
             max_episode_steps=self.episode_steps,
-            **dict(self.env_kwargs),
+            **{"depth": True, **dict(self.env_kwargs)},  # the depth image, as the evaluation's env has it
         )
         env = SceneSampler(env, self.scenes)
         return SelfPerception(env, config=self.perception, intrinsic_weight=self.intrinsic_weight)
