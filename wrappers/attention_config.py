@@ -102,7 +102,7 @@ class AttentionConfig:
     recall_beliefs: bool = False  # a re-identified protoobject also takes back P(self), P(usable); chosen, idem
     recall_dist: float = 0.1  # centroid distance (fraction of diagonal) to re-identify it; chosen
     recall_over_ior: bool = True  # a re-identified protoobject is exempt from inhibition of return; chosen
-    elevation: float = 0.0  # with a depth image: a pixel nearer than the support plane by this share of the
+    elevation: float = 0.01  # with a depth image: a pixel nearer than the support plane by this share of the
     # plane's depth stands on it (an object, the arm) and is never background; 0: depth unused (segmentation.py)
     w_elevation: float = 0.2  # saliency weight of height contrast (a segment's standing share less its
     # surround's; with elevation > 0); chosen

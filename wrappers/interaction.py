@@ -98,8 +98,6 @@ class InteractionConfig:
     candidate_margin: int = 3  # working pixels the area the arm reached while touching is widened by; chosen
     entry_radius: float = 0.12  # border this near (width fraction) the band's border pixels: the arm's entry; chosen
     others_cover: bool = True  # pixels another seen protoobject covers now count as covered (no change); 0.9
-    depth_change: float = 0.01  # with a depth image: a pixel whose inverse depth changed by this share of
-    # its value before changed place; a displacement needs over still_frac of the mask so (0: off); chosen
 
     RULES: ClassVar[dict[str, Rule]] = {
         "enabled": FLAG,
@@ -122,7 +120,6 @@ class InteractionConfig:
         "candidate_margin": Int(0, 50),
         "entry_radius": Real(0.0, 1.0),
         "others_cover": FLAG,
-        "depth_change": Real(0.0, 1.0),
     }
 
     ORDER: ClassVar[tuple[tuple[str, str, bool], ...]] = (
@@ -171,9 +168,6 @@ class InteractionCheck:
         h, w = self.shape
         self.memory = np.full((h, w, 3), np.nan, dtype=np.float32)
         self.before: np.ndarray | None = None
-        #: the inverse depth (1/m) last seen off the arm, and at touch onset (with a depth image)
-        self.depth_memory = np.full((h, w), np.nan, dtype=np.float32)
-        self.depth_before: np.ndarray | None = None
         self.touching = False
         self.window_left = 0
         self.reached = np.zeros((h, w), dtype=bool)  # where the arm was during the contact(s)
@@ -235,19 +229,6 @@ class InteractionCheck:
         was_own = d2.min(axis=1) <= c.change_threshold**2
         return float(np.count_nonzero(was_own)) / float(np.count_nonzero(region))
 
-    def _stands_anew(self, mask: np.ndarray, inverse_depth: np.ndarray | None) -> bool:
-        """Whether more than ``still_frac`` of ``mask`` is at a depth other than before the contact (its
-        inverse depth changed by more than ``depth_change`` of its value before); True without a depth
-        image (or with ``depth_change`` 0). A pixel unknown before or now does not count as changed."""
-        c = self.config
-        before = self.depth_before
-        if inverse_depth is None or before is None or c.depth_change <= 0:
-            return True
-        was, now = before[mask], inverse_depth[mask]
-        with np.errstate(invalid="ignore"):
-            changed = np.abs(now - was) > c.depth_change * was
-        return float(np.count_nonzero(changed)) > c.still_frac * max(int(mask.sum()), 1)
-
     def _before_seen(self) -> tuple[np.ndarray, np.ndarray]:
         """(h, w) bool, the pixels seen before the contact, and ``before`` with 0 where unseen
         (``np.nan_to_num``); derived once per frozen ``before``."""
@@ -283,7 +264,6 @@ class InteractionCheck:
         p_moving: np.ndarray,
         p_self: np.ndarray,
         chain: np.ndarray | None = None,
-        inverse_depth: np.ndarray | None = None,
     ) -> np.ndarray:
         """One frame; return the reading per slot (``DISPLACED``, ``STAYED`` or ``NO_READING``).
 
@@ -300,10 +280,6 @@ class InteractionCheck:
                 once, whatever its P(self): something that moves on its own away from the arm after a contact (a ball rolling
                 off) is not the arm, though the visual field, which sees it move while the body moves,
                 takes it for self. Its id joins ``moved_clear``.
-            inverse_depth: (h, w) float32 1/z at the working size (NaN unknown), or None. With it (and
-                ``depth_change`` > 0), a displaced protoobject must also stand where the depth was
-                another before the contact on more than ``still_frac`` of its mask: a fixed block's face
-                beside a box pushed against it changes colour around it, but its own depth stays.
         """
         c = self.config
         k = len(ids)
@@ -326,7 +302,6 @@ class InteractionCheck:
         if touching:  # no readings while touching
             if not self.touching and self.window_left <= 0:  # onset: freeze the scene as it was before
                 self.before = self.memory.copy()
-                self.depth_before = self.depth_memory.copy() if inverse_depth is not None else None
                 self.reached[:] = False
             self.touching = True
             self.reached |= dilate(arm, c.candidate_margin)
@@ -335,8 +310,6 @@ class InteractionCheck:
             self.touching = False
             self.window_left = c.window
         cv2.copyTo(lab, (~arm).view(np.uint8), self.memory)  # in place, off the arm (np.copyto's broadcast is slower)
-        if inverse_depth is not None:
-            cv2.copyTo(inverse_depth, (~arm).view(np.uint8), self.depth_memory)
         if self.window_left <= 0 or self.before is None:
             return out
         self.window_left -= 1
@@ -384,14 +357,10 @@ class InteractionCheck:
                 counted &= others <= masks[i]  # no mask but its own covers the pixel
             frac = float(counted.sum()) / n_region
             self.last_frac[i] = frac
-            if (
-                frac >= c.moved_frac
-                and (
-                    free
-                    or float((moved & masks[i]).sum()) / max(int(masks[i].sum()), 1) >= c.whole_frac
-                    or self._left_behind(lab, masks[i], region, moved) >= c.vacated_frac
-                )
-                and self._stands_anew(masks[i], inverse_depth)
+            if frac >= c.moved_frac and (
+                free
+                or float((moved & masks[i]).sum()) / max(int(masks[i].sum()), 1) >= c.whole_frac
+                or self._left_behind(lab, masks[i], region, moved) >= c.vacated_frac
             ):
                 out[i] = DISPLACED
                 if free:

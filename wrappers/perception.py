@@ -244,8 +244,7 @@ class PerceptionStack:
         masks = [labels == s if ok else np.zeros(0, dtype=bool) for s, ok in zip(segment, seen, strict=True)]
         on_arm = np.array([np.count_nonzero(m & arm) / (np.count_nonzero(m) or 1) if m.size else 0.0 for m in masks])
         ids = np.where(att.valid, att.ids, -1)
-        inverse_depth = self.attention.segmentation.inverse_depth  # None without a depth image
-        readings = check.update(lab, arm, p_touch > 0.5, ids, masks, att.p_moving, self.p_self, chain, inverse_depth)
+        readings = check.update(lab, arm, p_touch > 0.5, ids, masks, att.p_moving, self.p_self, chain)
         # a protoobject seen moving on its own clear of the arm's chain is no part of the arm (interaction.py)
         # and its share in the arm region is its share near the chain alone (the visual field's P(self)
         # follows it as it moves while the body moves)

@@ -117,8 +117,6 @@ class Segmentation:
         self._depth: np.ndarray | None = None  # this frame's depth (m), full resolution
         #: this frame's standing working pixels (bool, ``elevation``), or None without a depth image
         self.standing: np.ndarray | None = None
-        #: this frame's inverse depth (1/m, float32) at the working size, or None without a depth image
-        self.inverse_depth: np.ndarray | None = None
         #: the last frame area-averaged to the working resolution (uint8 RGB, before the blur)
         self.work_image = np.zeros((self.wh, self.ww, 3), dtype=np.uint8)
 
@@ -314,13 +312,11 @@ class Segmentation:
         depth (NaN) or beyond the plane's horizon does not."""
         c = self.config
         self._depth = depth
-        self.inverse_depth = None
         if depth is None or c.elevation <= 0:
             return None
         inv = np.float32(1.0) / depth
         if inv.shape != (self.wh, self.ww):
             inv = cv2.resize(inv, (self.ww, self.wh), interpolation=cv2.INTER_AREA)
-        self.inverse_depth = inv
         if self._plane is None or self._plane_age >= c.elevation_refit:
             self._plane_coef = support_plane(inv)
             a, b, k = self._plane_coef
