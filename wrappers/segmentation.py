@@ -307,7 +307,8 @@ class Segmentation:
 
         Seen by a pinhole camera, a plane's inverse depth is affine in the pixel coordinates, so the
         support plane is fitted to the working image's inverse depth (area-averaged) as 1/z = a u + b v + c
-        (`support_plane`), once every ``elevation_refit`` frames (the camera is fixed on the head). A
+        (`support_plane`, pixels within half of ``elevation`` on it; the last plane is a candidate), once
+        every ``elevation_refit`` frames (the camera is fixed on the head). A
         pixel stands when 1/z exceeds the plane's by more than ``elevation`` of it; a pixel of unknown
         depth (NaN) or beyond the plane's horizon does not."""
         c = self.config
@@ -318,7 +319,8 @@ class Segmentation:
         if inv.shape != (self.wh, self.ww):
             inv = cv2.resize(inv, (self.ww, self.wh), interpolation=cv2.INTER_AREA)
         if self._plane is None or self._plane_age >= c.elevation_refit:
-            self._plane_coef = support_plane(inv)
+            previous = self._plane_coef if self._plane is not None else None
+            self._plane_coef = support_plane(inv, 0.5 * c.elevation, previous)
             a, b, k = self._plane_coef
             u = np.arange(self.ww, dtype=np.float64)
             v = np.arange(self.wh, dtype=np.float64)[:, None]
@@ -691,27 +693,44 @@ def norm_rows(x: np.ndarray, axis: int) -> np.ndarray:
     return np.sqrt(np.add.reduce(x * x, axis=axis))
 
 
-def support_plane(inv: np.ndarray, iterations: int = 8, spread: float = 2.5) -> np.ndarray:
-    """(a, b, c) of the largest plane in an inverse-depth image (h, w): 1/z = a u + b v + c, u and v the
-    pixel's column and row.
+def support_plane(
+    inv: np.ndarray, tolerance: float, previous: np.ndarray | None = None, candidates: int = 64
+) -> np.ndarray:
+    """(a, b, c) of the plane most pixels of an inverse-depth image (h, w) lie on: 1/z = a u + b v + c, u
+    and v the pixel's column and row; (0, 0, 0) (no plane) when fewer than three pixels are known.
 
-    Least squares on every finite pixel, then again on those within ``spread`` robust deviations (1.4826
-    times the median absolute residual of the last inliers) of the fit, ``iterations`` times: the pixels
-    off the plane (objects and the arm above it, the floor beyond the table's edge) drop out, and on a
-    rendered depth image the fit ends on the plane's own pixels. Deterministic; (0, 0, 0) (no plane)
-    when fewer than three pixels are finite."""
+    A consensus fit: the candidates are the planes through ``candidates`` triples of known pixels (a
+    fixed pattern, the same on every call, so the fit is deterministic) and ``previous``; a pixel is on a
+    plane when its inverse depth is within ``tolerance`` of the plane's (a share of it). The candidate
+    with the most pixels on it is refitted by least squares on those pixels, twice. A least-squares start
+    on every pixel was pulled off the table by the arm when it covered a sixth of the image (proc-train-47);
+    the consensus is not, as long as the table is the largest plane in view."""
     h, w = inv.shape
     v, u = np.mgrid[0:h, 0:w]
     design = np.stack([u.ravel(), v.ravel(), np.ones(h * w)], axis=1).astype(np.float64)
     target = inv.ravel().astype(np.float64)
-    use = np.isfinite(target)
-    coef = np.zeros(3)
-    for _ in range(iterations):
-        if np.count_nonzero(use) < 3:
+    known = np.flatnonzero(np.isfinite(target) & (target > 0))
+    if known.size < 3:
+        return np.zeros(3)
+    picks = known[(_PLANE_PATTERN[:candidates] * known.size).astype(np.int64)]  # (k, 3) pixel indices
+    triples = design[picks]
+    solvable = np.abs(np.linalg.det(triples)) > 1e-6
+    planes = np.linalg.solve(triples[solvable], target[picks][solvable][..., None])[..., 0]  # (k', 3)
+    if previous is not None:
+        planes = np.vstack([np.asarray(previous, dtype=np.float64)[None], planes])
+    if not len(planes):
+        return np.zeros(3)
+    x, y = design[known], target[known]
+    fit = x @ planes.T  # (m, k')
+    on = np.abs(y[:, None] - fit) < tolerance * np.abs(fit)
+    coef = planes[int(np.argmax(on.sum(axis=0)))]
+    for _ in range(2):
+        inliers = np.abs(y - x @ coef) < tolerance * np.abs(x @ coef)
+        if np.count_nonzero(inliers) < 3:
             break
-        coef = np.linalg.lstsq(design[use], target[use], rcond=None)[0]
-        residual = np.abs(target - design @ coef)
-        scale = 1.4826 * float(np.median(residual[use])) + 1e-9
-        use = np.isfinite(residual) & (residual < spread * scale)
+        coef = np.linalg.lstsq(x[inliers], y[inliers], rcond=None)[0]
     return coef
 
+
+#: `support_plane`'s pixel triples: fractions of the known pixels' count (a fixed pattern, not a draw per call).
+_PLANE_PATTERN = np.random.default_rng(0).random((256, 3))

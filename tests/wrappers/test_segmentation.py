@@ -266,15 +266,21 @@ def _plane_depth(shape: tuple[int, int] = (120, 160)) -> np.ndarray:
 
 
 def test_support_plane_is_the_largest_plane_of_an_inverse_depth_image() -> None:
-    """Affine inverse depth with a block standing on it, a farther floor beyond its edge and unknown
-    pixels: the fit returns the table's own coefficients; with fewer than three known pixels, none."""
+    """Affine inverse depth with a block standing on it, an arm-like band across a sixth of the image
+    (nearer, at a slant), a farther floor beyond the table's edge and unknown pixels: the fit returns the
+    table's own coefficients, from scratch or from a wrong previous plane; with fewer than three known
+    pixels, none. (A least-squares start on every pixel was pulled off the table by the arm.)"""
     inv = 1.0 / _plane_depth((60, 80)).astype(np.float64)
+    v, u = np.mgrid[0:60, 0:80]
+    inv[np.abs(v - 60 + 0.75 * u) < 5] *= 1.3 + 0.004 * u[np.abs(v - 60 + 0.75 * u) < 5]  # the arm
     inv[20:30, 30:42] *= 1.08  # a block, nearer
     inv[:6] *= 0.7  # the floor beyond the table's far edge, farther
     inv[40:44, 5:9] = np.nan
-    a, b, c = support_plane(inv)
-    np.testing.assert_allclose((a, b, c), (0.0004, 0.008, 0.83), rtol=0, atol=1e-7)  # float32 depths
-    assert (support_plane(np.full((4, 4), np.nan)) == 0).all()
+    assert 0.15 < np.mean(np.abs(v - 60 + 0.75 * u) < 5) < 0.2
+    for previous in (None, np.array([-0.003, 0.012, 0.99])):
+        a, b, c = support_plane(inv, 0.005, previous)
+        np.testing.assert_allclose((a, b, c), (0.0004, 0.008, 0.83), rtol=0, atol=1e-7)  # float32 depths
+    assert (support_plane(np.full((4, 4), np.nan), 0.005) == 0).all()
 
 
 def _tan_on_tan(elevation: float, depth: bool = True) -> tuple[Segmentation, list[int], int]:
