@@ -29,8 +29,8 @@ map are returned at full resolution by ``attention.py``):
 
 Beyond the paper, with a depth image (``elevation`` > 0): a pixel nearer to the camera than the
 support plane (the table) by ``elevation`` of the plane's depth *stands* on it (an object, the arm).
-A standing pixel is never of the background class nor dropped from a mask as a background colour, a
-segment that mostly stands is not a piece of the background, and a segment's height contrast (its
+The outline of what stands is a segment boundary, as a colour bin's is; a standing pixel is never of
+the background class nor dropped from a mask as a background colour, a segment that mostly stands is not a piece of the background, and a segment's height contrast (its
 standing share less its surround's) adds ``w_elevation`` times itself to its saliency: an object
 coloured like the table (a tan box on the tan table) is cut from it by its height, as a printed
 sticker, flat on the table, is not.
@@ -201,21 +201,25 @@ class Segmentation:
                 near &= ~standing
             np.putmask(lab_id, near, c.hue_bins + c.value_bins)
         chromatic = lab_id < c.hue_bins
-        n, labels, stats, cents = self._regions(hsv, lab_id, chromatic)
+        n, labels, stats, cents = self._regions(hsv, lab_id, chromatic, standing)
         if c.offset_hue_bins:
             offset = self._offset_regions(hsv, lab_id, chromatic, labels, stats)
             if offset is not None:
                 lab_id = offset
-                n, labels, stats, cents = self._regions(hsv, lab_id, chromatic)
+                n, labels, stats, cents = self._regions(hsv, lab_id, chromatic, standing)
         self._lab_id = lab_id
         return labels, n, stats, cents, sm
 
     def _regions(
-        self, hsv: np.ndarray, lab_id: np.ndarray, chromatic: np.ndarray
+        self, hsv: np.ndarray, lab_id: np.ndarray, chromatic: np.ndarray, standing: np.ndarray | None = None
     ) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
-        """Connected regions of equal colour bin off the steps inside a bin: count, labels, stats, centroids."""
+        """Connected regions of equal colour bin off the steps inside a bin (and, with ``standing``, off
+        the outline of what stands: a box of the table's colour is cut from the table before the table
+        is a remembered background colour): count, labels, stats, centroids."""
         c = self.config
         edge = self._edges(lab_id)
+        if standing is not None:
+            edge |= self._edges(standing.view(np.uint8))
         if c.saturation_edge or c.hue_edge:
             edge |= self._chroma_cut(hsv, chromatic, edge)
         n, labels, stats, cents = cv2.connectedComponentsWithStats((~edge).astype(np.uint8), connectivity=4)

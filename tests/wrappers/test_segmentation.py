@@ -283,15 +283,16 @@ def test_support_plane_is_the_largest_plane_of_an_inverse_depth_image() -> None:
     assert (support_plane(np.full((4, 4), np.nan), 0.005) == 0).all()
 
 
-def _tan_on_tan(elevation: float, depth: bool = True) -> tuple[Segmentation, list[int], int]:
-    """A box of the table's own colour (WOOD) standing on it, after the table is remembered as background:
-    (segmentation, kept labels at the box's working pixels, refined full-resolution pixels of the box)."""
+def _tan_on_tan(elevation: float, depth: bool = True, frames: int = 0) -> tuple[Segmentation, list[int], int]:
+    """A box of the table's own colour (WOOD) standing on it, after ``frames`` frames (default: until the
+    table is remembered as background): (segmentation, kept labels at the box's working pixels, refined
+    full-resolution pixels of the box)."""
     image = np.full((120, 160, 3), WOOD, np.uint8)
     image[50:74, 70:94] = WOOD
     z = _plane_depth()
     z[50:74, 70:94] /= 1.05  # 5 % nearer than the table behind it (a box ~4 cm tall at 0.8 m)
     seg = Segmentation((120, 160), AttentionConfig(elevation=elevation))
-    for _ in range(seg.config.background_static_frames + 2):
+    for _ in range(frames or seg.config.background_static_frames + 2):
         segs = seg.update(image, z if depth else None)
     kept = [int(v) for v in np.unique(segs.labels[26:36, 36:46]) if v in set(segs.ids.tolist())]
     up = cv2.resize(segs.labels, (160, 120), interpolation=cv2.INTER_NEAREST)
@@ -308,6 +309,8 @@ def test_a_box_coloured_like_the_table_is_a_segment_by_its_height() -> None:
     assert seg.standing[25:37, 35:47].all() and not seg.standing[:20].any()
     assert full >= 22 * 22  # all but the outline (label boundaries belong to no segment), as for any object
     assert _tan_on_tan(0.01, depth=False)[1] == [] and _tan_on_tan(0.0)[1] == []
+    # on the first frame, before any background colour is remembered, its outline parts it from the table
+    assert len(_tan_on_tan(0.01, frames=1)[1]) == 1 and _tan_on_tan(0.01, depth=False, frames=1)[1] == []
 
 
 def test_a_flat_print_is_segmented_as_without_depth() -> None:
