@@ -62,13 +62,13 @@ from selfdisc_gym.scenes import OBJECT_AREA, validate_scene
 #: Split -> (number of scenes, seed offset). The seed ranges are disjoint by construction. proc-test was
 #: redrawn in 0.3 (offset 2,000,000 -> 3,000,000), in 0.4 (-> 4,000,000), in 0.5 (-> 5,000,000), in 0.7
 #: (-> 6,000,000), in 0.8 (-> 7,000,000), in 0.9 (-> 8,000,000), in 0.10 (-> 9,000,000), in 0.11
-#: (-> 10,000,000), in 0.12 (-> 11,000,000) and in 0.13 (-> 12,000,000): each time a change to the perception
+#: (-> 10,000,000), in 0.12 (-> 11,000,000), in 0.13 (-> 12,000,000) and in 0.14 (-> 13,000,000): each time a change to the perception
 #: came after the split's figures had been looked at, so they could no longer be held out (CHANGELOG,
 #: docs/METHOD.md "Held-out splits").
 SPLITS: dict[str, tuple[int, int]] = {
     "proc-train": (1000, 0),
     "proc-val": (100, 1_000_000),
-    "proc-test": (100, 12_000_000),
+    "proc-test": (100, 13_000_000),
 }
 #: Fixed root of every suite generator (with the scene's seed): changing it changes every suite.
 ROOT_ENTROPY = 0x5E1F_D15C

@@ -35,12 +35,13 @@ class SelfPerception(gym.Wrapper, gym.utils.RecordConstructorArgs):
 
     ## Arguments
     - ``env``: an env whose observation space is a ``spaces.Dict``.
-    - ``sensors``: where each signal is, ``{"image", "motion", "force", "proximity", "ee_uv", "arm_uv"}``
-      -> an observation key or a callable of the observation (``"motion"`` may be a list of keys whose
-      arrays are concatenated). ``None`` means the SelfDiscover-v0 keys (``arm_uv`` only if the env has
-      it). Missing ``force`` / ``proximity`` means no touch (P(T) = 0); missing ``ee_uv`` means no line
+    - ``sensors``: where each signal is, ``{"image", "motion", "force", "proximity", "ee_uv", "arm_uv",
+      "depth"}`` -> an observation key or a callable of the observation (``"motion"`` may be a list of keys
+      whose arrays are concatenated). ``None`` means the SelfDiscover-v0 keys (``arm_uv`` and ``depth``
+      only if the env has them: ``depth`` with ``gym.make("SelfDiscover-v0", depth=True)``). Missing ``force`` / ``proximity`` means no touch (P(T) = 0); missing ``ee_uv`` means no line
       prior; ``arm_uv`` (n x 2 pixels of the arm's chain from the robot's kinematics) makes the top-down
-      prior follow the arm and tells the interaction check (interaction.py) where the arm is.
+      prior follow the arm and tells the interaction check (interaction.py) where the arm is; ``depth``
+      (H x W metres) lets attention cut what stands on the table from it (``AttentionConfig.elevation``).
     - ``config``: a ``PerceptionConfig`` (frozen); ``None`` means the defaults.
     - ``intrinsic_weight``: returned reward = env reward + intrinsic_weight * intrinsic.
     - ``timings``: add the wall-clock seconds per layer to ``info["perception"]``.
