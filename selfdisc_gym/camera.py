@@ -59,7 +59,7 @@ class Camera:
         self.background: np.ndarray | None = None
         self.background_depth: np.ndarray | None = None
         #: the depth (m, along the optical axis, float32 (H, W)) of the last `render_raw`
-        self.depth = np.zeros((config.height, config.width), dtype=np.float32)
+        self.depth: np.ndarray = np.zeros((config.height, config.width), dtype=np.float32)
 
     def randomize(self, rng: np.random.Generator) -> None:
         """Draw this episode's light and image-noise bank from the env's generator."""

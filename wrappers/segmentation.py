@@ -482,7 +482,9 @@ class Segmentation:
         rgb[has] = (box[has] - mean_rgb[has] * area[has, None]) / ring[has, None]
         return self._to_lab(rgb)
 
-    def _height_contrast(self, standing: np.ndarray, stats: np.ndarray, stand: np.ndarray, area: np.ndarray) -> np.ndarray:
+    def _height_contrast(
+        self, standing: np.ndarray, stats: np.ndarray, stand: np.ndarray, area: np.ndarray
+    ) -> np.ndarray:
         """(n,) how much more of each segment stands than of its surround (`_surround_sums`; the whole
         image without one), at least 0: an object on the table stands in a surround that does not (1), a
         face of a block beside its other faces, or a piece of the arm along the arm, much less."""

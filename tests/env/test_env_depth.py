@@ -7,6 +7,7 @@ import warnings
 
 import gymnasium as gym
 import numpy as np
+from gymnasium import spaces
 from gymnasium.utils.env_checker import check_env
 
 import selfdisc_gym  # noqa: F401  (registers the env)
@@ -18,6 +19,7 @@ SCENE = "proc-train-13"  # two trucks, a cylinder, a tan box (the table's colour
 def test_depth_is_observed_only_when_asked_and_passes_the_env_checker() -> None:
     plain, deep = SelfDiscoverEnv(scene=SCENE), gym.make("SelfDiscover-v0", scene=SCENE, depth=True)
     try:
+        assert isinstance(plain.observation_space, spaces.Dict) and isinstance(deep.observation_space, spaces.Dict)
         assert "depth" not in plain.observation_space.spaces
         space = deep.observation_space["depth"]
         assert space.shape == (120, 160) and space.dtype == np.float32
