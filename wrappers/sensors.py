@@ -178,11 +178,13 @@ class SensorReader:
             self._depth(obs),
         )
 
-    def _cells(self, obs: dict[str, Any], name: str) -> np.ndarray | None:
+    def _optional(self, obs: dict[str, Any], name: str) -> Any:
+        """The raw value of an optional signal, or None when it is not among the sensors (or gives None)."""
         src = self.sensors.get(name)
-        if src is None:
-            return None
-        val = self._get(obs, name, src)
+        return None if src is None else self._get(obs, name, src)
+
+    def _cells(self, obs: dict[str, Any], name: str) -> np.ndarray | None:
+        val = self._optional(obs, name)
         if val is None:
             return None
         arr = self._sized(name, self._numbers(name, val))
@@ -190,10 +192,7 @@ class SensorReader:
         return arr
 
     def _ee_uv(self, obs: dict[str, Any]) -> np.ndarray | None:
-        src = self.sensors.get("ee_uv")
-        if src is None:
-            return None
-        val = self._get(obs, "ee_uv", src)
+        val = self._optional(obs, "ee_uv")
         if val is None:
             return None
         ee = np.asarray(self._numbers("ee_uv", val), dtype=np.float64).reshape(-1)
@@ -202,10 +201,7 @@ class SensorReader:
         return ee
 
     def _arm_uv(self, obs: dict[str, Any]) -> np.ndarray | None:
-        src = self.sensors.get("arm_uv")
-        if src is None:
-            return None
-        val = self._get(obs, "arm_uv", src)
+        val = self._optional(obs, "arm_uv")
         if val is None:
             return None
         arm = np.asarray(self._numbers("arm_uv", val), dtype=np.float64)
@@ -214,10 +210,7 @@ class SensorReader:
         return arm
 
     def _depth(self, obs: dict[str, Any]) -> np.ndarray | None:
-        src = self.sensors.get("depth")
-        if src is None:
-            return None
-        val = self._get(obs, "depth", src)
+        val = self._optional(obs, "depth")
         if val is None:
             return None
         depth = np.asarray(self._numbers("depth", val), dtype=np.float32)
