@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from gymnasium.envs.registration import register, registry
 
-__version__ = "0.14.0.dev0"
+__version__ = "0.15.0.dev0"
 
 #: Episode length of the registered env in control steps (30 Hz): 30 seconds of robot time.
 MAX_EPISODE_STEPS = 900
