@@ -78,7 +78,7 @@ class Percept:
     p_moving: np.ndarray  # (K,)
     saliency: np.ndarray  # (H, W) float32
     v_m: np.ndarray  # (Gh, Gw) visual motion evidence per node
-    timings: dict[str, float]  # seconds per stage (LAYERS)
+    timings: dict[str, float]  # CPU seconds of this thread per stage (LAYERS; time.thread_time)
 
 
 class BeliefStore:
@@ -268,36 +268,36 @@ class PerceptionStack:
         """One frame through every layer (``arm_uv``: the arm's chain in pixels, optional; ``depth``: the
         camera's depth image in metres, optional, used with ``AttentionConfig.elevation`` > 0)."""
         tm: dict[str, float] = {}
-        t0 = time.perf_counter()
+        t0 = time.thread_time()
         if self.motion is not None and motion is not None:
             self.p_body_moving = self.motion.update(motion)  # Eq. 1
-        t1 = time.perf_counter()
+        t1 = time.thread_time()
         tm["motion"] = t1 - t0
         p_touch, p_touch_held = self._touch(force, proximity)
-        t2 = time.perf_counter()
+        t2 = time.thread_time()
         tm["touch"] = t2 - t1
 
         att = self.attention.update(image, depth)
         v_m = self.grid.pool(visual_motion(att))
-        t3 = time.perf_counter()
+        t3 = time.thread_time()
         tm["attention"] = t3 - t2
 
         colour = _lab_at(image, self.grid_shape) if self.config.visual_field.background_match else None
         p_s = self.field.update(v_m, self.p_body_moving, colour)
         pix_vis = self.grid.upsample(p_s, (self.h, self.w))
-        t4 = time.perf_counter()
+        t4 = time.thread_time()
         tm["visual_field"] = t4 - t3
 
         seen = att.seen
         n_lab = int(att.labels_work.max()) + 1
         back = self._protoobjects(att, seen, n_lab, p_s, p_touch_held)
-        t5 = time.perf_counter()
+        t5 = time.thread_time()
         tm["protoobject"] = t5 - t4
 
         self_seg = seen & (self.p_self > self.config.top_down.kappa)
         p_e = self.top_down.prior(ee_uv, att.labels, att.segment[self_seg], n_lab, arm_uv)
         pix_td, self_map = self.top_down.combine(pix_vis, p_e)
-        t6 = time.perf_counter()
+        t6 = time.thread_time()
         tm["top_down"] = t6 - t5
 
         recalled = [(int(i), *self.beliefs[int(att.ids[i])][2:]) for i in back]
@@ -323,7 +323,7 @@ class PerceptionStack:
         self.beliefs.remember(
             att.ids, att.valid, self.p_self, self.p_usable, gate.outbody_frames, gate.self_motion, recallable
         )
-        tm["usability"] = time.perf_counter() - t6
+        tm["usability"] = time.thread_time() - t6
 
         return Percept(
             self_map=self_map,

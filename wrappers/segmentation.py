@@ -45,6 +45,7 @@ import cv2
 import numpy as np
 
 from .attention_config import AttentionConfig
+from .jit import kernel
 
 __all__ = ["Segmentation", "Segments", "rigid_shift", "norm_rows", "support_plane"]
 
@@ -138,31 +139,22 @@ class Segmentation:
         ``offset``, of the bins offset by half a bin), else lightness bin. (Look-up tables on the
         channels; the same numbers as the integer formulas in ``__init__``.)"""
         c = self.config
-        chroma = cv2.inRange(hsv, (0, c.min_saturation, c.min_value), (255, 255, 255))
-        bins = cv2.LUT(cv2.extractChannel(hsv, 2), self._val_lut)
         hue_lut = self._offset_lut if offset else self._hue_lut
-        cv2.copyTo(cv2.LUT(cv2.extractChannel(hsv, 0), hue_lut), chroma, bins)
-        return bins
+        return _colour_bins(hsv, hue_lut, self._val_lut, c.min_saturation, c.min_value)
 
     def _near_background(self, lab: np.ndarray) -> np.ndarray:
         """Pixels of a uint8 Lab image (any shape (..., 3)) within ``mask_background_dist`` of a
         remembered background colour.
 
         The test is on float32 squared distances summed in channel order; each channel's squared
-        distance to a background colour is read from a 256-entry table (``cv2.LUT``), the same
-        float32 numbers as computing it on every pixel."""
+        distance to a background colour is read from a 256-entry table, the same float32 numbers as
+        computing it on every pixel."""
         lim = self.config.mask_background_dist
-        lim2 = np.float32(lim * lim)
         if self._tables_of is not self._bg_lab:  # the tables of each remembered colour set, made once
             d = self._levels - self._bg_lab.astype(np.float32)[:, :, None]
             self._tables_of, self._tables = self._bg_lab, d * d  # (n_colours, 3 channels, 256 levels)
-        tables = self._tables
-        chans = cv2.split(np.ascontiguousarray(lab))
-        near = np.zeros(lab.shape[:-1], dtype=bool)
-        for sq in tables:  # a few background colours at most
-            d2 = cv2.LUT(chans[0], sq[0]) + cv2.LUT(chans[1], sq[1]) + cv2.LUT(chans[2], sq[2])
-            near |= d2.reshape(near.shape) < lim2
-        return near
+        flat = np.ascontiguousarray(lab).reshape(-1, 3)
+        return _near_colours(flat, self._tables, np.float32(lim * lim)).reshape(lab.shape[:-1])
 
     @staticmethod
     def _gather(rgb: np.ndarray, where: np.ndarray) -> np.ndarray:
@@ -259,11 +251,7 @@ class Segmentation:
     def _edges(img: np.ndarray, lim: int = 0, period: int = 0) -> np.ndarray:
         """Pixels that differ by more than ``lim`` from their left or upper neighbour (uint8 image; with a
         ``period``, the values are angles: 0 is next to ``period - 1``)."""
-        edge = np.zeros(img.shape, dtype=bool)
-        for now, before, out in ((img[:, 1:], img[:, :-1], edge[:, 1:]), (img[1:, :], img[:-1, :], edge[1:, :])):
-            d = cv2.absdiff(now, before)
-            out |= (np.minimum(d, period - d) if period else d) > lim
-        return edge
+        return _edges(img, lim, period)
 
     def _chroma_cut(self, hsv: np.ndarray, chromatic: np.ndarray, edge: np.ndarray) -> np.ndarray:
         """Pixels of a step of saturation or hue that part two regions of one segment (bool image).
@@ -354,25 +342,32 @@ class Segmentation:
         self.standing = standing = self._standing(depth)
         labels, n, stats, cents, sm = self._components(image, standing)
         motion = self._motion(sm)
-        flat = labels.ravel()
         area = stats[:, cv2.CC_STAT_AREA].astype(np.float64)
         total = float(self.wh * self.ww)
         keep, borders = self._size_filter(stats, area, total)
         safe_area = np.maximum(area, 1.0)
-        mean_rgb = self._mean_rgb(sm, flat, n, safe_area)
-        mean_lab = self._to_lab(mean_rgb)
-        self._static = np.where(motion > 0.1, 0, self._static + 1)
-        static_frac = (
-            np.bincount(flat, weights=(self._static >= c.background_static_frames).ravel(), minlength=n) / safe_area
+        # per label, in one pass: the colour sums, the pixels static long enough, standing, and the motion
+        sums = _label_sums(
+            labels,
+            n,
+            sm,
+            motion,
+            _STILL,
+            self._static,
+            c.background_static_frames,
+            _NO_PIXELS if standing is None else standing,
         )
+        mean_rgb = sums[:, :3] / safe_area[:, None]
+        mean_lab = self._to_lab(mean_rgb)
+        static_frac = sums[:, 3] / safe_area
         wide = ((borders >= 3) | (area > c.max_area_frac * total)) & (static_frac > 0.9)
         background = self._background(mean_lab, area, wide, total)
-        stand = None if standing is None else np.bincount(flat, weights=standing.ravel(), minlength=n) / safe_area
+        stand = None if standing is None else sums[:, 4] / safe_area
         if stand is not None:
             background &= stand <= 0.5  # a segment that mostly stands on the table is not a piece of it
         keep &= ~background
         keep &= ~self._fringes(labels, n, keep)
-        seg_motion = np.bincount(flat, weights=motion.ravel(), minlength=n) / safe_area
+        seg_motion = sums[:, 5] / safe_area
         static = self._static_saliency(mean_lab, area, total, self._surround_lab(sm, stats, mean_rgb, area))
         if standing is not None and stand is not None:
             static = static + c.w_elevation * self._height_contrast(standing, stats, stand, area)
@@ -435,15 +430,6 @@ class Segmentation:
         kernel = np.ones((2 * reach + 1, 2 * reach + 1), np.uint8)
         near = cv2.dilate(solid.take(labels).view(np.uint8), kernel).view(bool)
         return thin & (np.bincount(labels[near], minlength=n) > 0)
-
-    @staticmethod
-    def _mean_rgb(sm: np.ndarray, flat: np.ndarray, n: int, safe_area: np.ndarray) -> np.ndarray:
-        """(n, 3) mean RGB colour of each segment."""
-        mean_rgb = np.empty((n, 3))  # the channels' sums, filled (not np.stack-ed), then the means
-        for i, channel in enumerate(cv2.split(sm)):  # contiguous planes (bincount reads its weights as float64)
-            mean_rgb[:, i] = np.bincount(flat, weights=channel.ravel(), minlength=n)
-        mean_rgb /= safe_area[:, None]
-        return mean_rgb
 
     @staticmethod
     def _to_lab(rgb: np.ndarray) -> np.ndarray:
@@ -664,12 +650,116 @@ class Segmentation:
         return sm[y0 - py0 : y1 - py0, x0 - px0 : x1 - px0]
 
 
+#: frame-difference motion above which a working pixel is not static (float32, as the motion image)
+_STILL = np.float32(0.1)
+#: no standing image (an empty one, for the kernels)
+_NO_PIXELS = np.zeros((0, 0), dtype=bool)
+
+
+@kernel
+def _label_sums(
+    labels: np.ndarray,
+    n: int,
+    sm: np.ndarray,
+    motion: np.ndarray,
+    still: np.float32,
+    static: np.ndarray,
+    static_frames: int,
+    standing: np.ndarray,
+) -> np.ndarray:
+    """(n, 6) float64 per label: the sums of the smoothed image's R, G and B, the count of pixels static
+    for ``static_frames`` frames or more, of standing pixels (0 with an empty ``standing``) and the sum
+    of the motion; ``static`` (frames each pixel has been static: motion <= ``still``) is updated in
+    place first. One raster-order pass: the numbers of ``np.bincount(labels, weights=...)`` of each."""
+    out = np.zeros((n, 6))
+    has_standing = standing.size > 0
+    h, w = labels.shape
+    for y in range(h):
+        for x in range(w):
+            k = labels[y, x]
+            if motion[y, x] > still:
+                static[y, x] = 0
+            else:
+                static[y, x] += 1
+            out[k, 0] += sm[y, x, 0]
+            out[k, 1] += sm[y, x, 1]
+            out[k, 2] += sm[y, x, 2]
+            if static[y, x] >= static_frames:
+                out[k, 3] += 1.0
+            if has_standing and standing[y, x]:
+                out[k, 4] += 1.0
+            out[k, 5] += motion[y, x]
+    return out
+
+
+@kernel
+def _colour_bins(hsv: np.ndarray, hue_lut: np.ndarray, val_lut: np.ndarray, min_s: int, min_v: int) -> np.ndarray:
+    """``Segmentation._colour_bins`` of an (h, w, 3) uint8 HSV image: ``hue_lut`` of the hue where saturation
+    >= ``min_s`` and value >= ``min_v`` (chromatic), else ``val_lut`` of the value."""
+    h, w = hsv.shape[0], hsv.shape[1]
+    out = np.empty((h, w), dtype=np.uint8)
+    for y in range(h):
+        for x in range(w):
+            if hsv[y, x, 1] >= min_s and hsv[y, x, 2] >= min_v:
+                out[y, x] = hue_lut[hsv[y, x, 0]]
+            else:
+                out[y, x] = val_lut[hsv[y, x, 2]]
+    return out
+
+
+@kernel
+def _near_colours(lab: np.ndarray, tables: np.ndarray, lim2: np.float32) -> np.ndarray:
+    """(n,) bool: the uint8 Lab colours (n, 3) whose float32 squared distance to one of the colours
+    of ``tables`` (k, 3, 256: each channel's squared distance per level), summed in channel order, is
+    under ``lim2``."""
+    n = lab.shape[0]
+    out = np.zeros(n, dtype=np.bool_)
+    for i in range(n):
+        for t in range(tables.shape[0]):
+            d2 = tables[t, 0, lab[i, 0]] + tables[t, 1, lab[i, 1]]
+            d2 = d2 + tables[t, 2, lab[i, 2]]
+            if d2 < lim2:
+                out[i] = True
+                break
+    return out
+
+
+@kernel
+def _edges(img: np.ndarray, lim: int, period: int) -> np.ndarray:
+    """``Segmentation._edges``: a pixel is an edge when its value differs by more than ``lim`` from its left
+    or its upper neighbour's (with a ``period``, by the shorter way round)."""
+    h, w = img.shape
+    edge = np.zeros((h, w), dtype=np.bool_)
+    for y in range(h):
+        for x in range(w):
+            v = np.int64(img[y, x])
+            if x > 0 and _step(v, np.int64(img[y, x - 1]), period) > lim:
+                edge[y, x] = True
+            elif y > 0 and _step(v, np.int64(img[y - 1, x]), period) > lim:
+                edge[y, x] = True
+    return edge
+
+
+@kernel
+def _step(a: np.int64, b: np.int64, period: int) -> np.int64:
+    """|a - b|, or with a ``period`` the shorter way round."""
+    d = a - b if a >= b else b - a
+    if period > 0 and period - d < d:
+        return period - d
+    return d
+
+
+@kernel
 def _with_inner_pixel(labels: np.ndarray, n: int) -> np.ndarray:
     """(n,) bool: the labels of a label image that have an inner pixel, one whose four neighbours carry its label."""
-    core = labels[1:-1, 1:-1]
-    inner = (core == labels[:-2, 1:-1]) & (core == labels[2:, 1:-1]) & (core == labels[1:-1, :-2])
-    inner &= core == labels[1:-1, 2:]
-    return np.bincount(core[inner], minlength=n) > 0
+    h, w = labels.shape
+    out = np.zeros(n, dtype=np.bool_)
+    for y in range(1, h - 1):
+        for x in range(1, w - 1):
+            k = labels[y, x]
+            if labels[y - 1, x] == k and labels[y + 1, x] == k and labels[y, x - 1] == k and labels[y, x + 1] == k:
+                out[k] = True
+    return out
 
 
 def rigid_shift(now: np.ndarray, past: np.ndarray, width: float, height: float, one_edge: bool = True) -> np.ndarray:

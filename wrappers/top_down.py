@@ -16,12 +16,14 @@ effector pixel (missing or non-finite) the line term is 0 and P(E) is ``floor`` 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import ClassVar
 
 import cv2
 import numpy as np
 
+from .jit import kernel
 from .validation import FLAG, OPEN_PROBABILITY, POSITIVE, PROBABILITY, Custom, Rule, is_real, validate
 from .visual_field import NodeGrid
 
@@ -102,15 +104,29 @@ def chain_distance(points: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarr
     """Distance of the points (u, v) (arrays of one shape, pixels) to the polyline through ``points``
     (n, 2) pixels; segments with a non-finite end are skipped (inf where none is left)."""
     seg = _segments(points)
-    if not len(seg):
-        return np.full(np.shape(u), np.inf)
-    shape = (-1,) + (1,) * np.ndim(u)
-    u0, v0, u1, v1 = (seg[:, j].reshape(shape) for j in range(4))
-    du, dv = u1 - u0, v1 - v0
-    seg2 = du * du + dv * dv
-    uu, vv = u - u0, v - v0  # each point from each segment's start, read twice
-    t = ((uu * du + vv * dv) / np.where(seg2 > 0, seg2, 1.0)).clip(0.0, 1.0)
-    return np.hypot(uu - t * du, vv - t * dv).min(axis=0)
+    uf = np.ascontiguousarray(u, dtype=np.float64).ravel()
+    vf = np.ascontiguousarray(v, dtype=np.float64).ravel()
+    return _chain_distance(seg, uf, vf).reshape(np.shape(u))
+
+
+@kernel
+def _chain_distance(seg: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Each point's distance to the nearest of the segments (m, 4) rows (u0, v0, u1, v1), inf with none:
+    the projection onto each segment clipped to its ends, ``math.hypot`` of the rest."""
+    out = np.full(u.size, np.inf)
+    for j in range(seg.shape[0]):
+        u0, v0 = seg[j, 0], seg[j, 1]
+        du, dv = seg[j, 2] - u0, seg[j, 3] - v0
+        seg2 = du * du + dv * dv
+        if not seg2 > 0:
+            seg2 = 1.0
+        for i in range(u.size):
+            uu, vv = u[i] - u0, v[i] - v0
+            t = min(max((uu * du + vv * dv) / seg2, 0.0), 1.0)
+            d = math.hypot(uu - t * du, vv - t * dv)
+            if d < out[i]:
+                out[i] = d
+    return out
 
 
 def chain_mask(points: np.ndarray, shape: tuple[int, int], radius: float) -> np.ndarray:

@@ -44,7 +44,7 @@ class SelfPerception(gym.Wrapper, gym.utils.RecordConstructorArgs):
       (H x W metres) lets attention cut what stands on the table from it (``AttentionConfig.elevation``).
     - ``config``: a ``PerceptionConfig`` (frozen); ``None`` means the defaults.
     - ``intrinsic_weight``: returned reward = env reward + intrinsic_weight * intrinsic.
-    - ``timings``: add the wall-clock seconds per layer to ``info["perception"]``.
+    - ``timings``: add the CPU seconds of this thread per layer (``time.thread_time``) to ``info["perception"]``.
 
     ## Bad observations (checked at every ``reset`` and ``step``, sensors.py)
     Rejected with ``ValueError`` naming the signal: a missing key, a failing sensor callable, a
@@ -66,7 +66,7 @@ class SelfPerception(gym.Wrapper, gym.utils.RecordConstructorArgs):
       a list of dicts ``slot, id, mask (H, W) bool, visible, p_self, p_usable, p_moving, bbox (x, y, w,
       h)`` for the valid slots (``visible`` False: remembered, not seen this frame, mask all False);
       ``saliency`` (H, W) float32 in [0, 1]; ``v_m`` (Gh, Gw) motion evidence;
-      ``reward_terms`` the raw intrinsic terms; with ``timings=True`` also ``timings``, wall-clock
+      ``reward_terms`` the raw intrinsic terms; with ``timings=True`` also ``timings``, CPU
       seconds per layer (off by default: the same seed and actions then give the same info, as
       Gymnasium's ``check_env`` requires).
     - ``info["intrinsic_reward"]``: the intrinsic part of the returned reward.

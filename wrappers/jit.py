@@ -1,0 +1,25 @@
+"""Compiled kernels: numba's ``njit`` with the project's settings, in one place.
+
+Every kernel of the perception is a plain loop over the pixels (or nodes) of one frame, compiled once and
+cached on disk (``cache=True``: numba writes the machine code beside the module, in ``__pycache__``, or in
+``NUMBA_CACHE_DIR``; a second process loads it instead of compiling). No ``fastmath``: a kernel computes the
+same IEEE numbers, in the same order, as the numpy / OpenCV expression it replaces (each kernel says which),
+so the perception's outputs do not depend on whether a step is compiled. There is one implementation of
+each kernel, beside the layer that uses it; no pure-numpy copy is kept in step with it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any, TypeVar
+
+import numba
+
+__all__ = ["kernel"]
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def kernel(fn: F) -> F:
+    """``numba.njit(cache=True, nogil=True)``: compiled on its first call (per argument types), cached on disk."""
+    return numba.njit(cache=True, nogil=True)(fn)  # type: ignore[no-any-return]
