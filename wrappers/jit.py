@@ -21,5 +21,10 @@ F = TypeVar("F", bound=Callable[..., Any])
 
 
 def kernel(fn: F) -> F:
-    """``numba.njit(cache=True, nogil=True)``: compiled on its first call (per argument types), cached on disk."""
-    return numba.njit(cache=True, nogil=True)(fn)  # type: ignore[no-any-return]
+    """``numba.njit(cache=True, nogil=True)``: compiled on its first call (per argument types), cached on disk.
+
+    Cached only when the module is imported under its own name (``selfdisc_gym.wrappers.<module>``): a
+    cache entry names the module that wrote it, so a checkout's ``wrappers`` imported under another name
+    (``benchmarks/perception_speed.py --against``) compiles in memory and leaves the cache alone."""
+    cache = fn.__module__.startswith("selfdisc_gym.")
+    return numba.njit(cache=cache, nogil=True)(fn)  # type: ignore[no-any-return]

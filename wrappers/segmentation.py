@@ -90,6 +90,7 @@ class Segmentation:
         half = (2 * levels * c.hue_bins + 180) // 360 % c.hue_bins
         self._offset_lut = np.clip(self._offset_code + half, 0, 255).astype(np.uint8)
         self._levels = np.arange(256, dtype=np.float32)  # 8-bit levels, for the background tables
+        self._near_lim2 = np.float32(c.mask_background_dist * c.mask_background_dist)
         # frame-difference ramp of each 8-bit difference, in float32 as on a float32 difference image
         self._motion_lut = np.clip((self._levels - c.motion_low) / (c.motion_high - c.motion_low), 0.0, 1.0)
         refs = self.config.reference_colours
@@ -149,12 +150,16 @@ class Segmentation:
         The test is on float32 squared distances summed in channel order; each channel's squared
         distance to a background colour is read from a 256-entry table, the same float32 numbers as
         computing it on every pixel."""
-        lim = self.config.mask_background_dist
-        if self._tables_of is not self._bg_lab:  # the tables of each remembered colour set, made once
-            d = self._levels - self._bg_lab.astype(np.float32)[:, :, None]
-            self._tables_of, self._tables = self._bg_lab, d * d  # (n_colours, 3 channels, 256 levels)
         flat = np.ascontiguousarray(lab).reshape(-1, 3)
-        return _near_colours(flat, self._tables, np.float32(lim * lim)).reshape(lab.shape[:-1])
+        return _near_colours(flat, self._background_tables(), self._near_lim2).reshape(lab.shape[:-1])
+
+    def _background_tables(self) -> np.ndarray:
+        """(n_colours, 3, 256) float32: each channel's squared distance per 8-bit level to each remembered
+        background colour (made once per colour set)."""
+        if self._tables_of is not self._bg_lab:
+            d = self._levels - self._bg_lab.astype(np.float32)[:, :, None]
+            self._tables_of, self._tables = self._bg_lab, d * d
+        return self._tables
 
     @staticmethod
     def _gather(rgb: np.ndarray, where: np.ndarray) -> np.ndarray:
@@ -209,9 +214,7 @@ class Segmentation:
         the outline of what stands: a box of the table's colour is cut from the table before the table
         is a remembered background colour): count, labels, stats, centroids."""
         c = self.config
-        edge = self._edges(lab_id)
-        if standing is not None:
-            edge |= self._edges(standing.view(np.uint8))
+        edge = _region_edges(lab_id, _NO_PIXELS if standing is None else standing)
         if c.saturation_edge or c.hue_edge:
             edge |= self._chroma_cut(hsv, chromatic, edge)
         n, labels, stats, cents = cv2.connectedComponentsWithStats((~edge).astype(np.uint8), connectivity=4)
@@ -266,12 +269,7 @@ class Segmentation:
         only (the blurred rim where an object meets the table, which is another segment) is not, so an
         object alone loses no pixel to the rule."""
         c = self.config
-        step = np.zeros(edge.shape, dtype=bool)
-        if c.saturation_edge:
-            step |= self._edges(cv2.extractChannel(hsv, 1), c.saturation_edge)
-        if c.hue_edge:  # hue is an angle (0-179 in 8-bit HSV)
-            step |= self._edges(cv2.extractChannel(hsv, 0), c.hue_edge, period=180) & chromatic
-        step &= ~edge
+        step = _chroma_steps(hsv, chromatic, edge, c.saturation_edge, c.hue_edge)
         if not step.any():
             return step
         _, segs = cv2.connectedComponents((~edge).astype(np.uint8), connectivity=4)
@@ -576,58 +574,40 @@ class Segmentation:
         out = np.zeros((self.h, self.w), dtype=np.int32)
         if not len(ids):
             return out
+        c = self.config
         x0, y0, x1, y1 = self._refine_box(stats[ids])
         lut = np.zeros(n, dtype=np.int32)
         lut[ids] = ids
         crop = lut.take(full[y0:y1, x0:x1])  # attended labels only
-        on = crop > 0
-        words = self._gather(self._smoothed_crop(image, x0, y0, x1, y1), on)
-        if not words.size:
-            return out
-        label = crop[on]  # the label of each gathered pixel
+        sm = self._smoothed_crop(image, x0, y0, x1, y1)
         # a segment's pixels share one colour bin: its bin upsampled is the label's bin
-        seg_bin = cv2.resize(self._lab_id, (self.w, self.h), interpolation=cv2.INTER_NEAREST)[y0:y1, x0:x1][on]
-        hsv = cv2.cvtColor(self._pixels(words), cv2.COLOR_RGB2HSV)
-        keep = self._colour_bins(hsv)[0] == seg_bin
-        if self.config.offset_hue_bins and (seg_bin >= self._offset_code).any():  # offset-bin segments
-            keep |= self._colour_bins(hsv, offset=True)[0] == seg_bin
-        own_bg = None  # with refine_own_colour: gathered pixels whose own (unblurred) colour is a background one
+        seg_bin = cv2.resize(self._lab_id, (self.w, self.h), interpolation=cv2.INTER_NEAREST)[y0:y1, x0:x1]
+        tables, lab_sm, lab_own, lift = _NO_TABLES, _NO_COLOURS, _NO_COLOURS, _NO_PIXELS
+        own_colour = c.refine_own_colour and c.blur > 1
         if len(self._bg_lab):
+            tables = self._background_tables()
+            lab_sm = cv2.cvtColor(sm, cv2.COLOR_RGB2LAB)
+            if own_colour:
+                lab_own = cv2.cvtColor(np.ascontiguousarray(image[y0:y1, x0:x1]), cv2.COLOR_RGB2LAB)
             standing = self._standing_full(x0, y0, x1, y1)
-            lift = None if standing is None else standing[on]  # gathered pixels that stand: no background colour
-            blurred = words[keep]
-            if self.config.refine_own_colour and self.config.blur > 1:
-                # the blur mixes an object's colour into the table pixels beside it (a rim of the
-                # object's bin); whether a pixel shows the table is read from the pixel itself. Both
-                # tests in one pass: each pixel is converted and tested on its own
-                own = self._gather(np.ascontiguousarray(image[y0:y1, x0:x1]), on)
-                near = self._near_background_words(np.concatenate([blurred, own]))
-                own_bg = near[len(blurred) :]
-                if lift is not None:
-                    own_bg &= ~lift
-                    near[: len(blurred)] &= ~lift[keep]
-                keep[keep] = ~near[: len(blurred)]
-                keep &= ~own_bg
-            else:
-                near = self._near_background_words(blurred)
-                keep[keep] = ~(near if lift is None else near & ~lift[keep])
-        # refining trims a mask, it must not erase it: a thin grey segment (a robot-coloured object's
-        # shaded side) can lose every full-resolution pixel to the finer colour bins; such a segment
-        # keeps its upsampled pixels, those that are not themselves of a background colour when they
-        # are enough (a small shaded side keeps no table rim), else all of them
-        min_kept = self.config.refine_min_kept
-        kept = np.bincount(label[keep], minlength=n)
-        whole = np.bincount(label, minlength=n)
-        lost = (kept < min_kept * whole) & (whole > 0)
-        lost[0] = False
-        if lost.any():
-            restored = lost[label]
-            if own_bg is not None:
-                clean = restored & ~own_bg
-                enough = np.bincount(label[clean], minlength=n) >= min_kept * whole
-                restored = np.where(enough[label], clean, restored)
-            keep |= restored
-        out[y0:y1, x0:x1][on] = label * keep  # label where kept, else 0
+            lift = _NO_PIXELS if standing is None else standing
+        out[y0:y1, x0:x1] = _refine_pixels(
+            crop,
+            n,
+            seg_bin,
+            cv2.cvtColor(sm, cv2.COLOR_RGB2HSV),
+            self._hue_lut,
+            self._offset_lut if c.offset_hue_bins else self._hue_lut,
+            self._val_lut,
+            c.min_saturation,
+            c.min_value,
+            tables,
+            self._near_lim2,
+            lab_sm,
+            lab_own,
+            lift,
+            c.refine_min_kept,
+        )
         return out
 
     def _refine_box(self, box: np.ndarray) -> tuple[int, int, int, int]:
@@ -747,6 +727,140 @@ def _step(a: np.int64, b: np.int64, period: int) -> np.int64:
     if period > 0 and period - d < d:
         return period - d
     return d
+
+
+_NO_TABLES = np.zeros((0, 3, 256), dtype=np.float32)
+_NO_COLOURS = np.zeros((0, 0, 3), dtype=np.uint8)
+
+
+@kernel
+def _refine_pixels(
+    labels: np.ndarray,
+    n: int,
+    seg_bin: np.ndarray,
+    hsv: np.ndarray,
+    hue_lut: np.ndarray,
+    offset_lut: np.ndarray,
+    val_lut: np.ndarray,
+    min_s: int,
+    min_v: int,
+    tables: np.ndarray,
+    lim2: np.float32,
+    lab_sm: np.ndarray,
+    lab_own: np.ndarray,
+    lift: np.ndarray,
+    min_kept: float,
+) -> np.ndarray:
+    """``Segmentation.refine`` on a box: each labelled pixel (``labels`` > 0) is kept when its colour bin
+    (``hsv``, the blurred box; or its offset bin) is its segment's (``seg_bin``) and, with remembered
+    background colours (non-empty ``tables``), neither its blurred colour (``lab_sm``) nor, with a
+    non-empty ``lab_own``, its own colour is a background colour, unless it stands (``lift``). A label
+    that keeps less than ``min_kept`` of its pixels keeps them all, or those whose own colour is not a
+    background colour when they are enough. Returns the kept pixels' labels (0 elsewhere)."""
+    h, w = labels.shape
+    use_bg = tables.shape[0] > 0
+    use_own = use_bg and lab_own.size > 0
+    has_lift = lift.size > 0
+    keep = np.zeros((h, w), dtype=np.bool_)
+    own_bg = np.zeros((h, w), dtype=np.bool_)
+    kept = np.zeros(n, dtype=np.int64)
+    whole = np.zeros(n, dtype=np.int64)
+    for y in range(h):
+        for x in range(w):
+            k = labels[y, x]
+            if k <= 0:
+                continue
+            chroma = hsv[y, x, 1] >= min_s and hsv[y, x, 2] >= min_v
+            b = seg_bin[y, x]
+            ok = (hue_lut[hsv[y, x, 0]] if chroma else val_lut[hsv[y, x, 2]]) == b
+            ok = ok or (chroma and offset_lut[hsv[y, x, 0]] == b)
+            if use_bg:
+                up = has_lift and lift[y, x]
+                if ok and not up and _near_one(lab_sm[y, x], tables, lim2):
+                    ok = False
+                if use_own and not up and _near_one(lab_own[y, x], tables, lim2):
+                    own_bg[y, x] = True
+                    ok = False
+            keep[y, x] = ok
+            whole[k] += 1
+            if ok:
+                kept[k] += 1
+    lost = np.zeros(n, dtype=np.bool_)
+    any_lost = False
+    for k in range(1, n):
+        if whole[k] > 0 and kept[k] < min_kept * whole[k]:
+            lost[k] = True
+            any_lost = True
+    if any_lost and use_own:  # a lost label keeps its pixels of no background colour when they are enough
+        clean = np.zeros(n, dtype=np.int64)
+        for y in range(h):
+            for x in range(w):
+                k = labels[y, x]
+                if k > 0 and lost[k] and not own_bg[y, x]:
+                    clean[k] += 1
+    out = np.zeros((h, w), dtype=np.int32)
+    for y in range(h):
+        for x in range(w):
+            k = labels[y, x]
+            if k <= 0:
+                continue
+            ok = keep[y, x]
+            if not ok and lost[k]:
+                ok = not (use_own and clean[k] >= min_kept * whole[k] and own_bg[y, x])
+            if ok:
+                out[y, x] = k
+    return out
+
+
+@kernel
+def _near_one(lab: np.ndarray, tables: np.ndarray, lim2: np.float32) -> bool:
+    """One uint8 Lab colour (3,) within the distance of ``_near_colours`` of a background colour."""
+    for t in range(tables.shape[0]):
+        d2 = tables[t, 0, lab[0]] + tables[t, 1, lab[1]]
+        d2 = d2 + tables[t, 2, lab[2]]
+        if d2 < lim2:
+            return True
+    return False
+
+
+@kernel
+def _region_edges(bins: np.ndarray, standing: np.ndarray) -> np.ndarray:
+    """The boundaries of the regions of equal colour bin (``_edges`` of ``bins``), and of what stands
+    with a non-empty ``standing`` (``_edges`` of it): a pixel unlike its left or upper neighbour."""
+    h, w = bins.shape
+    has_standing = standing.size > 0
+    edge = np.zeros((h, w), dtype=np.bool_)
+    for y in range(h):
+        for x in range(w):
+            b = bins[y, x]
+            if x > 0 and (bins[y, x - 1] != b or has_standing and standing[y, x - 1] != standing[y, x]):
+                edge[y, x] = True
+            elif y > 0 and (bins[y - 1, x] != b or has_standing and standing[y - 1, x] != standing[y, x]):
+                edge[y, x] = True
+    return edge
+
+
+@kernel
+def _chroma_steps(hsv: np.ndarray, chromatic: np.ndarray, edge: np.ndarray, sat_lim: int, hue_lim: int) -> np.ndarray:
+    """``Segmentation._chroma_cut``'s steps: the pixels off ``edge`` whose saturation differs from their left
+    or upper neighbour's by more than ``sat_lim`` (when > 0), or, chromatic, whose hue (an angle, 0-179) by
+    more than ``hue_lim`` (when > 0)."""
+    h, w = edge.shape
+    step = np.zeros((h, w), dtype=np.bool_)
+    for y in range(h):
+        for x in range(w):
+            if edge[y, x]:
+                continue
+            s, hue = np.int64(hsv[y, x, 1]), np.int64(hsv[y, x, 0])
+            for k in range(2):
+                if k == 0 and x == 0 or k == 1 and y == 0:
+                    continue
+                yy, xx = (y, x - 1) if k == 0 else (y - 1, x)
+                if sat_lim > 0 and _step(s, np.int64(hsv[yy, xx, 1]), 0) > sat_lim:
+                    step[y, x] = True
+                if hue_lim > 0 and chromatic[y, x] and _step(hue, np.int64(hsv[yy, xx, 0]), 180) > hue_lim:
+                    step[y, x] = True
+    return step
 
 
 @kernel
