@@ -931,15 +931,28 @@ def support_plane(
     if not len(planes):
         return np.zeros(3)
     x, y = design[known], target[known]
-    fit = x @ planes.T  # (m, k')
-    on = np.abs(y[:, None] - fit) < tolerance * np.abs(fit)
-    coef = planes[int(np.argmax(on.sum(axis=0)))]
+    coef = planes[int(np.argmax(_plane_support(x, y, planes, tolerance)))]
     for _ in range(2):
         inliers = np.abs(y - x @ coef) < tolerance * np.abs(x @ coef)
         if np.count_nonzero(inliers) < 3:
             break
         coef = np.linalg.lstsq(x[inliers], y[inliers], rcond=None)[0]
     return coef
+
+
+@kernel
+def _plane_support(x: np.ndarray, y: np.ndarray, planes: np.ndarray, tolerance: float) -> np.ndarray:
+    """(k,) the number of pixels (rows of ``x``: u, v, 1; ``y``: their inverse depth) within ``tolerance``
+    of each plane's inverse depth (a share of it), without the (pixels, planes) matrix of fits."""
+    k = planes.shape[0]
+    count = np.zeros(k, dtype=np.int64)
+    for j in range(k):
+        a, b, c = planes[j, 0], planes[j, 1], planes[j, 2]
+        for i in range(x.shape[0]):
+            fit = x[i, 0] * a + x[i, 1] * b + x[i, 2] * c
+            if abs(y[i] - fit) < tolerance * abs(fit):
+                count[j] += 1
+    return count
 
 
 #: `support_plane`'s pixel triples: fractions of the known pixels' count (a fixed pattern, not a draw per call).

@@ -52,6 +52,7 @@ from typing import ClassVar
 import cv2
 import numpy as np
 
+from .jit import kernel
 from .validation import FLAG, PROBABILITY, Custom, Int, Real, Rule, is_real, validate
 
 __all__ = ["VisualFieldConfig", "VisualField", "NodeGrid", "padded_shift_index"]
@@ -171,12 +172,6 @@ class VisualField:
                 ],
             ]
         )
-        # T_d for all d by one take from grids padded with their fill (0.5 for P(S), uniform for P(W))
-        h, w = self.grid_shape
-        self._pad_s = np.full((h + 2, w + 2), 0.5)
-        self._pad_w = np.full((5, h + 2, w + 2), 0.2)
-        self._idx_s = padded_shift_index(self.grid_shape)
-        self._idx_w = self._idx_s + (np.arange(5) * (h + 2) * (w + 2))[:, None, None]  # P(W_d) moves by d
         self.reset()
 
     def reset(self) -> None:
@@ -216,31 +211,13 @@ class VisualField:
             match = self.has_reference & (dist2 < c.match_distance**2)
             l1 = np.where(match, l1 * c.l_match_self, l1)
             l0 = np.where(match, l0 * c.l_match_out, l0)
-        # velocity mixing, written into the padded buffer whose border is T_d's fill
-        np.add((1 - c.velocity_mixing) * self.p_w, c.velocity_mixing / 5.0, out=self._pad_w[:, 1:-1, 1:-1])
-        p_a = self._p_a
+        p_a = self._p_a[:, 0, 0]
         if c.body_gated_motion:
             g = c.motion_rate * float(p_body_moving)
-            p_a = g * p_a + (1.0 - g) * self._stay
-        self._pad_s[1:-1, 1:-1] = self.p_self
-        s_d = self._pad_s.take(self._idx_s)  # shift(P(S), d, 0.5) for each d
-        w_d = self._pad_w.take(self._idx_w)  # shift(P(W_d), d, 0.2)
-        eps = c.eps
-        if c.printed_form:
-            ws = w_d * s_d
-            a_self = (1 - eps) * p_a * ws + eps * p_a * (1 - ws)
-            a_out = eps * p_a * ws + (1 - eps) * p_a * (1 - ws)
-        else:
-            pa_w = p_a * w_d
-            not_s = 1 - s_d
-            a_self = pa_w * ((1 - eps) * s_d + eps * not_s)
-            a_out = pa_w * (eps * s_d + (1 - eps) * not_s)
-        joint = l1 * a_self + l0 * a_out
-        z = joint.sum(axis=0)
-        self.p_self = (l1 * a_self.sum(axis=0) / z).clip(c.p_min, c.p_max)
-        self.p_w = joint / z
-        if c.printed_form:  # Eq. 8 as printed is not a distribution over d; normalise it
-            self.p_w = self.p_w / self.p_w.sum(axis=0, keepdims=True)
+            p_a = g * p_a + (1.0 - g) * self._stay[:, 0, 0]
+        self.p_self, self.p_w = _field_step(
+            self.p_self, self.p_w, l0, l1, p_a, c.eps, c.velocity_mixing, c.p_min, c.p_max, c.printed_form
+        )
         if colour is not None:
             same = _sq_dist(colour, self.candidate) < c.match_distance**2
             self.held = np.where(same, self.held + 1, 0)
@@ -249,6 +226,66 @@ class VisualField:
             np.copyto(self.reference, colour, where=out[..., None])
             self.has_reference |= out
         return self.p_self
+
+
+@kernel
+def _field_step(
+    p_self: np.ndarray,
+    p_w: np.ndarray,
+    l0: np.ndarray,
+    l1: np.ndarray,
+    p_a: np.ndarray,
+    eps: float,
+    mixing: float,
+    p_min: float,
+    p_max: float,
+    printed: bool,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Eqs. 6-8 on every node: P(W) mixed with the uniform distribution (``mixing``), each hypothesis d
+    predicted from the neighbour it moves from (``_DIRS``; 0.5 for P(S) and 0.2 for P(W) beyond the
+    border), weighed by L0 / L1 and normalised; returns the new (P(S) clipped, P(W_d)). The numbers of the
+    array expressions in the module docstring, the five hypotheses summed in order."""
+    h, w = p_self.shape
+    keep = 1.0 - mixing
+    share = mixing / 5.0
+    not_eps = 1.0 - eps
+    new_s = np.empty((h, w))
+    new_w = np.empty((5, h, w))
+    joint = np.empty(5)
+    for r in range(h):
+        for q in range(w):
+            z = 0.0
+            a_sum = 0.0
+            for d in range(5):
+                rr, qq = r - _DR[d], q - _DC[d]
+                inside = 0 <= rr < h and 0 <= qq < w
+                s_d = p_self[rr, qq] if inside else 0.5
+                w_d = keep * p_w[d, rr, qq] + share if inside else 0.2
+                if printed:
+                    ws = w_d * s_d
+                    a_self = not_eps * p_a[d] * ws + eps * p_a[d] * (1 - ws)
+                    a_out = eps * p_a[d] * ws + not_eps * p_a[d] * (1 - ws)
+                else:
+                    pa_w = p_a[d] * w_d
+                    not_s = 1 - s_d
+                    a_self = pa_w * (not_eps * s_d + eps * not_s)
+                    a_out = pa_w * (eps * s_d + not_eps * not_s)
+                joint[d] = l1[r, q] * a_self + l0[r, q] * a_out
+                z = joint[d] if d == 0 else z + joint[d]
+                a_sum = a_self if d == 0 else a_sum + a_self
+            new_s[r, q] = min(max(l1[r, q] * a_sum / z, p_min), p_max)
+            total = 0.0
+            for d in range(5):
+                new_w[d, r, q] = joint[d] / z
+                total = new_w[d, r, q] if d == 0 else total + new_w[d, r, q]
+            if printed:  # Eq. 8 as printed is not a distribution over d; normalise it
+                for d in range(5):
+                    new_w[d, r, q] = new_w[d, r, q] / total
+    return new_s, new_w
+
+
+_DR = np.array([dr for dr, _ in _DIRS])
+_DC = np.array([dc for _, dc in _DIRS])
 
 
 class NodeGrid:
