@@ -1,20 +1,28 @@
-"""Perception speed: median milliseconds per frame of the whole stack and of each layer.
+"""Perception speed: median CPU milliseconds per frame of the whole stack and of each layer.
 
 Runs SelfDiscover-v0 (with its depth image, as the evaluation does) with the naive motion at 160x120
-and 320x240, records the observations, then feeds them through ``PerceptionStack`` (the math of ``SelfPerception`` without the Gymnasium
-adapter) and prints, per image size, the median time per frame of the whole stack and of each layer
-beside the env's own median step time measured in the same run, and their ratio; and, as a reference
+and 320x240, records the observations, then feeds them through ``PerceptionStack`` (the math of
+``SelfPerception`` without the Gymnasium adapter) and prints, per image size, the median CPU time
+(``time.thread_time``, so other processes' load moves it little) per frame of the whole stack and of each
+layer beside the env's own median step measured in the same run, and their ratio; and, as a reference
 measured in the same run on the same frames, the stack with the paper's per-frame O_M
-(``InteractionConfig(enabled=False)``, the default before the contact check of wrappers/interaction.py).
-Target: at most 2 ms per frame at 160x120.
+(``InteractionConfig(enabled=False)``). Target: at most 1.0 ms per frame at 160x120, at most 0.45x the env.
 
 ``--against PATH`` measures a change: PATH is another checkout of this repository (for example
-``git worktree add ../ref v0.8``), whose ``wrappers`` package is imported (its code runs) and whose
-default stack steps in lockstep with this one on every frame, so both see the same load (it gets the depth image when its
-``step`` takes one); the script prints both medians, their ratio and the median of the per-frame ratios,
-and whether every output of every frame is equal (a speed-only change must keep them equal).
+``git worktree add ../ref v0.14``), whose ``wrappers`` package is imported (its code runs) and whose
+default stack steps in lockstep with this one on every frame, so both see the same load (``step_stack``
+adapts to older ``step`` signatures: five signals in 0.1, the depth image from 0.14); the script prints
+both medians, their ratio and the median of the per-frame ratios, and whether every output of every frame
+is equal (a speed-only change must keep them equal).
+
+``--startup`` reports what a process pays before its first frame: the kernels compiled (numba, in a
+fresh cache folder) and then, in a second process, loaded from that cache.
+
+``--record-digests FILE`` writes the digests of one episode's observations and percepts (paper-8, seed
+0, ``--steps`` frames; of the ``--against`` stack when given) for tests/wrappers/test_equal_outputs.py.
 
     python benchmarks/perception_speed.py [--steps 300] [--repeats 5] [--sizes 160x120,320x240] [--against PATH]
+        [--startup] [--record-digests FILE]
 
 Timings on a shared machine are noisy; the script reports medians.
 """
@@ -23,9 +31,16 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
+import hashlib
 import importlib.util
 import inspect
+import json
+import os
+import re
+import subprocess
 import sys
+import tempfile
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -78,20 +93,107 @@ def same_percept(a: Any, b: Any) -> bool:
     return True
 
 
-def measure(
-    width: int, height: int, steps: int, seed: int, repeats: int, against: ModuleType | None = None
-) -> dict[str, float]:
+#: the observations a stack's ``step`` reads, in its positional order (``depth`` is passed by name)
+SIGNALS = ("image", "accel", "force", "proximity", "ee_uv", "arm_uv")
+
+
+def record_frames(
+    width: int, height: int, steps: int, seed: int, scene: str = "paper-1"
+) -> tuple[list[dict[str, Any]], list[float]]:
+    """The observations of one naive-motion episode (``steps`` + 1 frames, depth on) and the env's CPU
+    seconds per step (``time.thread_time``)."""
     env = gym.make("SelfDiscover-v0", image_size=(width, height), depth=True)
     policy = NaiveMotion(seed=seed, dt=env.get_wrapper_attr("dt"))
-    obs, _ = env.reset(seed=seed, options={"scene": "paper-1"})
+    obs, _ = env.reset(seed=seed, options={"scene": scene})
     frames, env_times = [obs], []
     for _ in range(steps):
         action = policy(obs)
-        t0 = time.perf_counter()
+        t0 = time.thread_time()
         obs, *_ = env.step(action)
-        env_times.append(time.perf_counter() - t0)
+        env_times.append(time.thread_time() - t0)
         frames.append(obs)
     env.close()
+    return frames, env_times
+
+
+@functools.cache
+def _step_form(kind: type) -> tuple[int, bool]:
+    """How many of ``SIGNALS`` a stack class's ``step`` takes by position (0.1's took five: no ``arm_uv``),
+    and whether it takes ``depth`` (0.14 on)."""
+    params = list(inspect.signature(kind.step).parameters.values())[1:]  # without self
+    positional = [p for p in params if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD) and p.name != "depth"]
+    return min(len(positional), len(SIGNALS)), any(p.name == "depth" for p in params)
+
+
+def step_stack(stack: Any, obs: dict[str, Any]) -> Any:
+    """One frame through a stack of any version (the adapter of ``_step_form``)."""
+    n, deep = _step_form(type(stack))
+    args = [obs[k] for k in SIGNALS[:n]]
+    return stack.step(*args, depth=obs["depth"]) if deep else stack.step(*args)
+
+
+def digest(x: Any) -> str:
+    """SHA-256 (16 hex digits) of a percept's fields or of an observation (arrays: dtype, shape and bytes)."""
+    h = hashlib.sha256()
+    if dataclasses.is_dataclass(x):
+        x = {f.name: getattr(x, f.name) for f in dataclasses.fields(x) if f.name != "timings"}
+    for key in sorted(x):
+        for a in x[key] if isinstance(x[key], list) else [x[key]]:
+            a = np.ascontiguousarray(a)
+            h.update(f"{key}:{a.dtype.str}:{a.shape}".encode())
+            h.update(a.tobytes())
+    return h.hexdigest()[:16]
+
+
+def version_of(root: str | None) -> str:
+    """The version a checkout's pyproject.toml declares (this one's without ``root``)."""
+    text = (Path(root) if root else Path(__file__).resolve().parents[1]).joinpath("pyproject.toml").read_text()
+    found = re.search(r'^version = "([^"]+)"', text, re.MULTILINE)
+    return found.group(1) if found else "unknown"
+
+
+def record_digests(path: str, stacks: ModuleType, steps: int, seed: int, scene: str, version: str) -> None:
+    """Write the digests of an episode's observations and of a stack's percepts (``stacks``: a ``wrappers``
+    package) to the JSON file ``path``: the record that tests/wrappers/test_equal_outputs.py replays."""
+    frames, _ = record_frames(160, 120, steps, seed, scene)
+    stack = stacks.PerceptionStack((120, 160), frames[0]["accel"].size, stacks.PerceptionConfig())
+    outputs = [digest(step_stack(stack, o)) for o in frames]
+    record = {"scene": scene, "seed": seed, "steps": steps, "size": [160, 120], "stack": version}
+    record |= {"observations": [digest(o) for o in frames], "percepts": outputs}
+    Path(path).write_text(json.dumps(record, indent=1) + "\n")
+
+
+STARTUP = """
+import time
+import numpy as np
+from selfdisc_gym.wrappers import PerceptionStack
+rng = np.random.default_rng(0)
+stack = PerceptionStack((120, 160), 99)
+t0 = time.process_time()
+for _ in range(3):
+    stack.step(rng.integers(0, 256, (120, 160, 3), dtype=np.uint8), rng.normal(size=99), np.zeros(33),
+               np.zeros(33), np.array([80.0, 60.0]), np.array([[10.0, 110.0], [80.0, 60.0]]),
+               depth=np.full((120, 160), 1.0, np.float32))
+print(time.process_time() - t0)
+"""
+
+
+def startup() -> tuple[float, float]:
+    """CPU seconds of a new process's first three frames: with a fresh kernel cache (compiling), then again
+    (loading the cache the first wrote)."""
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        runs = [subprocess.run([sys.executable, "-c", STARTUP], env=env, capture_output=True, text=True, check=True)]
+        runs.append(
+            subprocess.run([sys.executable, "-c", STARTUP], env=env, capture_output=True, text=True, check=True)
+        )
+    return float(runs[0].stdout.split()[-1]), float(runs[1].stdout.split()[-1])
+
+
+def measure(
+    width: int, height: int, steps: int, seed: int, repeats: int, against: ModuleType | None = None
+) -> dict[str, float]:
+    frames, env_times = record_frames(width, height, steps, seed)
     # the defaults, and the per-frame O_M as a reference, stepped in lockstep so both see the same load
     default = PerceptionConfig()
     per_frame = replace(default, interaction=replace(default.interaction, enabled=False))
@@ -100,8 +202,6 @@ def measure(
     if against is not None:
         configs.append((against.PerceptionStack, against.PerceptionConfig()))
     times: list[list[float]] = [[] for _ in configs]  # per configuration, seconds per frame
-    # the depth image, to every stack whose step takes it (a checkout from before 0.14 does not)
-    deep = ["depth" in inspect.signature(kind.step).parameters for kind, _ in configs]
     equal = True
     for r in range(repeats):  # fresh beliefs each pass; the first frame (no history) is left out
         stacks = [kind((height, width), frames[0]["accel"].size, config) for kind, config in configs]
@@ -110,13 +210,10 @@ def measure(
             # every configuration sees the same load and none always runs first on a fresh frame
             percepts: list[Any] = [None] * len(stacks)
             for k in np.roll(np.arange(len(stacks)), n):
-                t0 = time.perf_counter()
-                extra = {"depth": o["depth"]} if deep[k] else {}
-                percepts[k] = stacks[k].step(
-                    o["image"], o["accel"], o["force"], o["proximity"], o["ee_uv"], o["arm_uv"], **extra
-                )
+                t0 = time.thread_time()
+                percepts[k] = step_stack(stacks[k], o)
                 if n:
-                    times[k].append(time.perf_counter() - t0)
+                    times[k].append(time.thread_time() - t0)
             if n:
                 for name in LAYERS:
                     layers[name].append(percepts[0].timings[name])
@@ -147,11 +244,21 @@ def main(argv: list[str] | None = None) -> None:
         help="another checkout of this repository (its wrappers/ code is imported and run): its default "
         "stack is timed in lockstep with this one on the same frames, and the outputs compared",
     )
+    ap.add_argument("--startup", action="store_true", help="time the kernels' compilation and their cache")
+    ap.add_argument("--record-digests", metavar="FILE", help="write an episode's observation and percept digests")
     args = ap.parse_args(argv)
     for name, value in (("--steps", args.steps), ("--repeats", args.repeats)):
         if value < 1:
             ap.error(f"{name} must be a positive integer, got {value}")
     against = load_against(args.against) if args.against else None
+    if args.record_digests:
+        stacks = against or importlib.import_module("selfdisc_gym.wrappers")
+        record_digests(args.record_digests, stacks, args.steps, args.seed, "paper-8", version_of(args.against))
+        print(f"wrote {args.record_digests}: {args.steps + 1} frames of paper-8, seed {args.seed}")
+        return
+    if args.startup:
+        compiled, cached = startup()
+        print(f"startup: first frame {compiled:.2f} s of CPU compiling the kernels, {cached:.2f} s from the cache")
     for size in args.sizes.split(","):
         try:
             w, h = (int(x) for x in size.lower().split("x"))

@@ -1,7 +1,7 @@
 """The core install: ``pip install selfdisc-gym`` (no extra) runs the env and the wrapper without torch.
 
 Builds the wheel of this checkout (``pip wheel --no-build-isolation``, with the suite's own setuptools),
-installs it into a fresh virtual environment (pip resolves the four core dependencies, from its cache
+installs it into a fresh virtual environment (pip resolves the five core dependencies, from its cache
 when it has them: about 25 s), then, in that environment: steps ``SelfPerception(gym.make(...))``, checks
 that torch, Stable-Baselines3 and matplotlib are absent, and that the commands needing an extra say
 which one. The wheel's metadata must list exactly the core dependencies and the extras of pyproject.toml.
@@ -24,7 +24,7 @@ import selfdisc_gym
 
 ROOT = Path(__file__).resolve().parents[1]
 
-CORE = {"gymnasium", "pybullet", "numpy", "opencv-python-headless"}
+CORE = {"gymnasium", "pybullet", "numpy", "opencv-python-headless", "numba"}
 EXTRAS = {"train", "video", "ray", "all", "test"}
 
 PROBE = """

@@ -1,4 +1,5 @@
-"""The perception stack (``selfdisc_gym.wrappers``): pure numpy / OpenCV, no pybullet, no env import.
+"""The perception stack (``selfdisc_gym.wrappers``): numpy, OpenCV and compiled numba kernels (``jit.py``),
+no pybullet, no env import.
 
 ``SelfPerception`` wraps any Gymnasium env with a camera image and proprioception; each layer of the
 paper's hierarchical model is one module with its own frozen parameter dataclass, gathered in
