@@ -31,6 +31,7 @@ MODULES = (
     "wrapper",
     "sensors",
     "validation",
+    "jit",
     "equations",
 )
 

@@ -1,4 +1,4 @@
-"""Compiled kernels: numba's ``njit`` with the project's settings, in one place.
+"""Beyond the paper: the compiled kernels' decorator (numba's ``njit`` with the project's settings).
 
 Every kernel of the perception is a plain loop over the pixels (or nodes) of one frame, compiled once and
 cached on disk (``cache=True``: numba writes the machine code beside the module, in ``__pycache__``, or in

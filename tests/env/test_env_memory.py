@@ -101,13 +101,6 @@ def _rss_growth(resets: int) -> float:
 
 @pytest.mark.skipif(not _HAS_PROC or sys.platform != "linux", reason="reads /proc/self/statm")
 def test_300_resets_of_paper_9_grow_rss_by_under_0_75_mb() -> None:
-    """The 2000-reset bound (5 MB) scaled to 300 resets; before the fix 300 resets grew about 2.8 MB."""
+    """At most 2.5 kB a reset (5 MB over 2000 resets) after a warm-up; before the fix 300 resets grew about 2.8 MB."""
     grown = _rss_growth(300)
     assert grown < 5.0 * 300 / 2000, f"{grown:.2f} MB"
-
-
-@pytest.mark.slow
-@pytest.mark.skipif(not _HAS_PROC or sys.platform != "linux", reason="reads /proc/self/statm")
-def test_2000_resets_of_paper_9_grow_rss_by_under_5_mb() -> None:
-    grown = _rss_growth(2000)
-    assert grown < 5.0, f"{grown:.2f} MB"

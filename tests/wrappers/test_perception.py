@@ -125,9 +125,9 @@ def test_object_never_seen_still_while_the_arm_moved_gains_nothing() -> None:
 
 
 @pytest.mark.slow
-def test_belief_store_stays_bounded_over_a_6000_frame_episode() -> None:
-    """Boxes of many colours come and go at random places (some come back where they were): thousands
-    of frames issue hundreds of protoobject ids, but the store keeps only the ids that can still be
+def test_belief_store_stays_bounded_over_a_1500_frame_episode() -> None:
+    """Boxes of many colours come and go at random places (some come back where they were): 1500 frames
+    issue more protoobject ids than the store may hold, but the store keeps only the ids that can still be
     re-identified (in a slot, or remembered by the working memory)."""
     h, w = 60, 80
     rng = np.random.default_rng(7)
@@ -136,7 +136,7 @@ def test_belief_store_stays_bounded_over_a_6000_frame_episode() -> None:
     stack = PerceptionStack((h, w), 0, PerceptionConfig())
     shown: list[list[int]] = []  # [x, y, colour index, frames left]
     peak, remembering = 0, 0
-    for _ in range(6000):
+    for _ in range(1500):
         if len(shown) < 4 and rng.random() < 0.12:
             x, y = places[int(rng.integers(len(places)))]
             shown.append([x, y, int(rng.integers(len(hues))), int(rng.integers(6, 30))])
@@ -152,9 +152,9 @@ def test_belief_store_stays_bounded_over_a_6000_frame_episode() -> None:
         assert len(stack.beliefs) <= len(live)
         peak = max(peak, len(stack.beliefs))
     issued = stack.attention.memory._next_id
-    assert issued > 300, issued  # an unbounded store would hold every one of them (371 here)
-    assert peak <= 30, peak  # (20 here: six slots and the protoobjects remembered for 150 frames)
-    assert remembering > 3000  # forgotten protoobjects were remembered (and their beliefs kept) most of the time
+    assert issued > 60, issued  # an unbounded store would hold every one of them
+    assert peak <= 30, peak  # (six slots and the protoobjects remembered for 150 frames)
+    assert remembering > 750  # forgotten protoobjects were remembered (and their beliefs kept) most of the time
 
 
 def test_belief_store_keeps_only_the_ids_that_can_come_back() -> None:

@@ -174,7 +174,8 @@ def test_surround_colours_from_the_integral_image_match_the_pixels_around_each_s
     seg = Segmentation((60, 80), AttentionConfig(blur=1, surround=0.5))
     labels, n, stats, _, sm = seg._components(image)
     area = stats[:, cv2.CC_STAT_AREA].astype(np.float64)
-    mean_rgb = seg._mean_rgb(sm, labels.ravel(), n, np.maximum(area, 1.0))
+    sums = [np.bincount(labels.ravel(), weights=sm[..., c].ravel(), minlength=n) for c in range(3)]
+    mean_rgb = np.stack(sums, axis=1) / np.maximum(area, 1.0)[:, None]
     got = seg._surround_lab(sm, stats, mean_rgb, area)
     assert got is not None and n > 6
     want = np.empty((n, 3))

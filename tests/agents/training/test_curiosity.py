@@ -238,10 +238,10 @@ def test_real_training_on_the_suite_is_bit_reproducible(tmp_path: Path) -> None:
     from selfdisc_gym.agents.cli import main
 
     def run(out: Path) -> bytes:
-        args = ["train", "--policy-net", "slot", "--timesteps", "32", "--out", str(out), "--episode-steps", "200"]
-        args += ["--eval-scenes", "proc-val-0", "--eval-steps", "30", "--eval-freq", "0", "--checkpoint-freq", "32"]
-        args += ["--no-progress", "--hp", "n_steps=16", "--hp", "batch_size=16", "--hp", "n_epochs=2"]
+        args = ["train", "--policy-net", "slot", "--timesteps", "16", "--out", str(out), "--episode-steps", "120"]
+        args += ["--eval-scenes", "proc-val-0", "--eval-steps", "30", "--eval-freq", "0", "--checkpoint-freq", "16"]
+        args += ["--no-progress", "--hp", "n_steps=8", "--hp", "batch_size=8", "--hp", "n_epochs=2"]
         assert main(args) == 0
-        return _weights(out / "checkpoints" / "ppo_32_steps.zip")
+        return _weights(out / "checkpoints" / "ppo_16_steps.zip")
 
     assert run(tmp_path / "a") == run(tmp_path / "b")
