@@ -1,8 +1,8 @@
 """Scenes from JSON files: ``load_scene_file("my_scenes.json")`` -> {scene name: [object spec dicts]}.
 
 A scene file is data, read with ``json`` only (no code, no includes, no other file is opened, the path
-is used as given: no ``~`` or variable expansion), at most ``MAX_FILE_BYTES`` (1 MB), UTF-8. It holds
-either
+is used as given: no ``~`` or variable expansion) by ``selfdisc_gym.files``: a regular file of at most
+``MAX_FILE_BYTES`` (1 MB), UTF-8, nested at most 64 levels. It holds either
 
 - a list of object specs: one scene, named after the file's stem (``two_boxes.json`` -> ``"two_boxes"``)::
 
@@ -32,13 +32,12 @@ movable object) in the file's order, ready for ``SelfDiscoverEnv(scene=specs)`` 
 
 from __future__ import annotations
 
-import json
 import os
 import re
-import stat
 from pathlib import Path
 from typing import Any
 
+from selfdisc_gym.files import read_json
 from selfdisc_gym.scenes import is_scene_name, scene_specs, validate_scene
 
 #: Largest scene file read (bytes).
@@ -46,51 +45,6 @@ MAX_FILE_BYTES = 1_000_000
 #: Most objects in one scene (as ``scenes.validate_scene``).
 MAX_OBJECTS = 20
 _SCENE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9 _.+-]{0,63}")
-
-
-def _reject_constant(value: str) -> Any:
-    raise ValueError(f"{value} is not a number JSON allows")
-
-
-def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for key, value in pairs:
-        if key in out:
-            raise ValueError(f"duplicate key {key!r}")
-        out[key] = value
-    return out
-
-
-def _read_json(path: Any, label: str) -> Any:
-    try:
-        info = os.stat(path)
-    except FileNotFoundError:
-        raise ValueError(f"{label}: no such file") from None
-    except OSError as err:
-        raise ValueError(f"{label}: cannot read it ({err.strerror})") from None
-    if not stat.S_ISREG(info.st_mode):
-        raise ValueError(f"{label}: not a regular file")
-    if info.st_size > MAX_FILE_BYTES:
-        raise ValueError(f"{label}: {info.st_size} bytes; a scene file holds at most {MAX_FILE_BYTES} bytes")
-    try:
-        with open(path, "rb") as f:
-            data = f.read(MAX_FILE_BYTES + 1)
-    except OSError as err:
-        raise ValueError(f"{label}: cannot read it ({err.strerror})") from None
-    if len(data) > MAX_FILE_BYTES:
-        raise ValueError(f"{label}: a scene file holds at most {MAX_FILE_BYTES} bytes")
-    try:
-        text = data.decode("utf-8-sig")
-    except UnicodeDecodeError as err:
-        raise ValueError(f"{label}: not UTF-8 text (byte {err.start})") from None
-    try:
-        return json.loads(text, parse_constant=_reject_constant, object_pairs_hook=_no_duplicates)
-    except json.JSONDecodeError as err:
-        raise ValueError(f"{label}: not valid JSON: {err.msg} at line {err.lineno}, column {err.colno}") from None
-    except RecursionError:
-        raise ValueError(f"{label}: not valid JSON: nested too deeply") from None
-    except ValueError as err:  # from the hooks: NaN / Infinity, a duplicate key
-        raise ValueError(f"{label}: not valid JSON: {err}") from None
 
 
 def _check_name(name: Any, label: str) -> str:
@@ -135,7 +89,7 @@ def load_scene_file(path: str | os.PathLike[str]) -> dict[str, list[dict[str, An
     label = os.fspath(path)
     if isinstance(label, bytes):
         raise ValueError("a scene file path must be text, not bytes")
-    data = _read_json(label, label)
+    data = read_json(label, MAX_FILE_BYTES, label)
     if isinstance(data, list):
         stem = Path(label).stem
         _check_name(stem, f"{label}: (a list of specs is one scene named after the file)")

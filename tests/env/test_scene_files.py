@@ -69,7 +69,7 @@ def test_a_dict_maps_names_to_specs_or_known_scenes(tmp_path: Path) -> None:
         ('{"a": [1], "a": [2]}', "not valid JSON: duplicate key 'a'"),
         ('{"a": [{"shape": "box", "size": [NaN, 1, 1]}]}', "not valid JSON: NaN is not a number JSON allows"),
         ('{"a": [', "my_scenes.json: not valid JSON: Expecting value at line 1"),
-        ("[" * 100_000 + "]" * 100_000, "not valid JSON: nested too deeply"),
+        ("[" * 100_000 + "]" * 100_000, "nested 100000 levels deep, at most 64 allowed"),
     ],
 )  # fmt: skip
 def test_errors_name_the_file_the_scene_and_the_object(
