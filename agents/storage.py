@@ -12,6 +12,10 @@ leaves the old target untouched.
 - `inside(directory, name, what)`: ``directory / name`` after checking that ``name`` stays inside
   ``directory`` (no absolute path, no ``..`` out of it, no symlink escape); raises ValueError naming
   ``what`` (the option) otherwise.
+- `owned(directory, what)`: a context manager holding ``directory`` for this process alone (a lock
+  file, ``.selfdisc.lock``); another process that asks for it meanwhile is refused with this one's pid.
+- `remove_stale(directory)`: removes the temporary files that a killed write left in ``directory``
+  (safe only while the folder is `owned`: no other writer is at work there).
 """
 
 from __future__ import annotations
@@ -20,6 +24,8 @@ import contextlib
 import io
 import json
 import os
+import re
+import stat
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
@@ -142,3 +148,64 @@ def inside(directory: StrPath, name: StrPath, what: str) -> Path:
             f"{what}: {text!r} leaves the output directory {os.fspath(directory)!r}; expected a name inside it"
         )
     return Path(directory) / text
+
+
+#: The lock file of a folder `owned` by one process.
+LOCK_NAME = ".selfdisc.lock"
+#: The names `atomic_path` gives its temporary files: ``.<target>.<8 random characters>.tmp<suffix>``.
+_TEMPORARY = re.compile(r"\..+\.[a-z0-9_]{8}\.tmp(\.[^./]*)?")
+
+
+@contextlib.contextmanager
+def owned(directory: StrPath, what: str) -> Iterator[Path]:
+    """Hold ``directory`` (made if missing) for this process while the block runs; yields its path.
+
+    The lock is the kernel's (``flock``) on ``directory/.selfdisc.lock``, which holds the owner's pid:
+    it ends with the process however the process ends, so a lock file left by a killed process is
+    simply taken over. Where the platform has no ``flock`` the folder is not locked.
+
+    Raises:
+        ValueError: another process holds ``directory``; the message names ``what`` (the option) and
+            that process's pid.
+    """
+    folder = Path(directory)
+    folder.mkdir(parents=True, exist_ok=True)
+    try:
+        import fcntl
+    except ImportError:  # no flock (Windows): nothing to hold
+        yield folder
+        return
+    try:
+        fd = os.open(folder / LOCK_NAME, os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0), 0o644)
+    except OSError as error:
+        raise ValueError(f"{what}: cannot lock {os.fspath(directory)!r} ({error.strerror or error})") from None
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.read(fd, 32).decode("ascii", "replace").strip() or "unknown"
+            raise ValueError(
+                f"{what}: {os.fspath(directory)!r} is in use by another process (pid {holder}); "
+                f"wait for it to end or choose another {what}"
+            ) from None
+        os.ftruncate(fd, 0)
+        os.write(fd, f"{os.getpid()}\n".encode())
+        yield folder
+    finally:
+        os.close(fd)  # the lock ends with the file's last descriptor; the file stays (removing it would race)
+
+
+def remove_stale(directory: StrPath) -> list[str]:
+    """Remove the temporary files of interrupted `atomic_path` writes in ``directory`` (not below it);
+    returns their names. Only regular files of that name pattern are removed, never a symlink."""
+    removed: list[str] = []
+    try:
+        entries = list(os.scandir(directory))
+    except OSError:
+        return removed
+    for entry in entries:
+        if _TEMPORARY.fullmatch(entry.name) and stat.S_ISREG(entry.stat(follow_symlinks=False).st_mode):
+            with contextlib.suppress(OSError):
+                os.unlink(entry.path)
+                removed.append(entry.name)
+    return sorted(removed)

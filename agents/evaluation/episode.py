@@ -9,7 +9,10 @@ second and the discovery moments) of the runs that make the pictures; nothing is
 
 from __future__ import annotations
 
+import io
 import time
+import zipfile
+import zlib
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
@@ -28,6 +31,8 @@ from selfdisc_gym.agents.evaluation.metrics import (
 from selfdisc_gym.agents.policies.controllers import control_period
 from selfdisc_gym.agents.policies.oracle import reads_ground_truth
 from selfdisc_gym.agents.storage import write_npz
+
+from selfdisc_gym.files import read_bytes
 
 #: an extension level: the protoobject level with unattended pixels filled from the top-down map
 FILLED = "protoobject_filled"
@@ -227,44 +232,131 @@ class Snapshots:
         )
 
 
-def load_snapshots(path: str) -> list[dict[str, Any]]:
-    """The frames saved by ``Snapshots.save``, in the same dict layout as ``info['perception']``."""
-    with np.load(path) as z:
-        w = int(z["width"])
-        masks = np.unpackbits(z["masks"], axis=-1, count=w).astype(bool)
-        frames = []
-        for i, step in enumerate(z["step"]):
-            pos = []
-            for j in range(z["table"].shape[1]):
-                row = z["table"][i, j]
-                if not row[9] == 1.0:
-                    continue
-                pos.append(
-                    {
-                        "slot": int(row[0]),
-                        "id": int(row[1]),
-                        "p_self": float(row[2]),
-                        "p_usable": float(row[3]),
-                        "p_moving": float(row[4]),
-                        "bbox": tuple(float(v) for v in row[5:9]),
-                        "mask": masks[i, j],
-                    }
+#: Largest ``.frames.npz`` read, on disk and in all its arrays (a 900-step run's is about 2 MB and 7 MB).
+MAX_FRAMES_BYTES = 64 << 20
+#: The arrays of a ``.frames.npz`` (`Snapshots.save`): name -> (dtype kinds, dimensions).
+FRAME_ARRAYS = {
+    "step": ("iu", 1),
+    "image": ("u", 4),
+    "pixel_self": ("f", 3),
+    "pixel_self_visual": ("f", 3),
+    "saliency": ("f", 3),
+    "masks": ("u", 4),
+    "width": ("iu", 0),
+    "table": ("f", 3),
+    "scalars": ("f", 2),
+}
+
+
+def _frame_arrays(path: str) -> dict[str, np.ndarray]:
+    """The arrays of the ``.frames.npz`` at ``path``, each checked against its declared size before it is
+    read (a regular file of at most `MAX_FRAMES_BYTES`, as many again uncompressed)."""
+    raw = read_bytes(path, MAX_FRAMES_BYTES, path)
+    arrays: dict[str, np.ndarray] = {}
+    try:
+        with zipfile.ZipFile(io.BytesIO(raw)) as archive:
+            members = {info.filename: info for info in archive.infolist()}
+            missing = [f"{n}.npy" for n in FRAME_ARRAYS if f"{n}.npy" not in members]
+            if missing:
+                raise ValueError(f"{path}: {missing} missing")
+            declared = sum(members[f"{n}.npy"].file_size for n in FRAME_ARRAYS)
+            if declared > MAX_FRAMES_BYTES:
+                raise ValueError(f"{path}: declares {declared} bytes of arrays, at most {MAX_FRAMES_BYTES}")
+            for name, (kinds, ndim) in FRAME_ARRAYS.items():
+                info = members[f"{name}.npy"]
+                if info.flag_bits & 0x1 or info.compress_type not in (zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED):
+                    raise ValueError(f"{path}: {name} is encrypted or compressed with method {info.compress_type}")
+                stream = io.BytesIO(archive.read(info))
+                version = np.lib.format.read_magic(stream)
+                header = (
+                    np.lib.format.read_array_header_1_0 if version == (1, 0) else np.lib.format.read_array_header_2_0
                 )
-            pb, pt, moving, event = z["scalars"][i]
-            frames.append(
+                shape, fortran, dtype = header(stream)
+                size = int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
+                if dtype.kind not in kinds or len(shape) != ndim or fortran:
+                    kind = {"iu": "integers", "u": "unsigned integers", "f": "floats"}[kinds]
+                    raise ValueError(f"{path}: {name} is {dtype} of shape {shape}, expected a {ndim}-d array of {kind}")
+                if size != len(stream.getbuffer()) - stream.tell():
+                    raise ValueError(
+                        f"{path}: {name} declares {size} bytes, holds {len(stream.getbuffer()) - stream.tell()}"
+                    )
+                arrays[name] = np.frombuffer(stream.getbuffer()[stream.tell() :], dtype).reshape(shape).copy()
+    except (zipfile.BadZipFile, EOFError, OSError, zlib.error, NotImplementedError, RuntimeError) as error:
+        raise ValueError(f"{path}: {type(error).__name__}: {_first_line(error)}") from None
+    except ValueError as error:
+        raise ValueError(str(error) if str(error).startswith(path) else f"{path}: {_first_line(error)}") from None
+    return arrays
+
+
+def _first_line(error: BaseException) -> str:
+    return str(error).strip().splitlines()[0] if str(error).strip() else "unreadable"
+
+
+def load_snapshots(path: str, max_step: int | None = None) -> list[dict[str, Any]]:
+    """The frames saved by ``Snapshots.save``, in the same dict layout as ``info['perception']``.
+
+    Raises:
+        ValueError: naming ``path``: not a whole frames file, an array of another kind or size than
+            declared, arrays of different frame counts or image sizes, or a step outside
+            ``1..max_step`` (when given).
+    """
+    z = _frame_arrays(path)
+    n = len(z["step"])
+    h, w = z["image"].shape[1:3]
+    k = z["table"].shape[1]
+    shapes = {
+        "image": (n, h, w, 3),
+        "pixel_self": (n, h, w),
+        "pixel_self_visual": (n, h, w),
+        "saliency": (n, h, w),
+        "masks": (n, k, h, (w + 7) // 8),
+        "table": (n, k, 10),
+        "scalars": (n, 4),
+    }
+    for name, shape in shapes.items():
+        if z[name].shape != shape:
+            raise ValueError(f"{path}: {name} of shape {z[name].shape}, expected {shape} (the frames' sizes)")
+    if int(z["width"]) != w:
+        raise ValueError(f"{path}: width {int(z['width'])}, the images are {w} wide")
+    if n and (z["step"].min() < 1 or (max_step is not None and z["step"].max() > max_step)):
+        raise ValueError(f"{path}: a step outside 1..{max_step if max_step is not None else 'the run'}")
+    valid = z["table"][..., 9] == 1.0
+    if not np.isfinite(z["table"][valid][:, :9]).all() or not np.isfinite(z["scalars"]).all():
+        raise ValueError(f"{path}: non-finite values in its protoobject table or scalars")
+    masks = np.unpackbits(z["masks"], axis=-1, count=w).astype(bool)
+    frames = []
+    for i, step in enumerate(z["step"]):
+        pos = []
+        for j in range(k):
+            row = z["table"][i, j]
+            if not valid[i, j]:
+                continue
+            pos.append(
                 {
-                    "step": int(step),
-                    "image": z["image"][i],
-                    "pixel_self": z["pixel_self"][i].astype(np.float32),
-                    "pixel_self_visual": z["pixel_self_visual"][i].astype(np.float32),
-                    "saliency": z["saliency"][i].astype(np.float32),
-                    "protoobjects": pos,
-                    "p_body_moving": float(pb),
-                    "p_touch": float(pt),
-                    "arm_moving": bool(moving),
-                    "event": bool(event),
+                    "slot": int(row[0]),
+                    "id": int(row[1]),
+                    "p_self": float(row[2]),
+                    "p_usable": float(row[3]),
+                    "p_moving": float(row[4]),
+                    "bbox": tuple(float(v) for v in row[5:9]),
+                    "mask": masks[i, j],
                 }
             )
+        pb, pt, moving, event = z["scalars"][i]
+        frames.append(
+            {
+                "step": int(step),
+                "image": z["image"][i],
+                "pixel_self": z["pixel_self"][i].astype(np.float32),
+                "pixel_self_visual": z["pixel_self_visual"][i].astype(np.float32),
+                "saliency": z["saliency"][i].astype(np.float32),
+                "protoobjects": pos,
+                "p_body_moving": float(pb),
+                "p_touch": float(pt),
+                "arm_moving": bool(moving),
+                "event": bool(event),
+            }
+        )
     return frames
 
 

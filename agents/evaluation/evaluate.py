@@ -36,9 +36,13 @@ from selfdisc_gym.agents.evaluation.plan import DEFAULT_SCENES, PAPER, expand_ra
 from selfdisc_gym.agents.fields import option
 from selfdisc_gym.agents.policies import BUILTIN, model_path, policy_name
 
+from selfdisc_gym.files import read_text
+
 __all__ = ["DEFAULT_SCENES", "EvalSettings", "evaluate", "parse_policies", "parse_scenes", "parse_seeds"]
 
 ILLUSION = "illusion"
+#: Largest ``--notes`` file read (bytes).
+MAX_NOTES_BYTES = 1 << 20
 
 
 @dataclass(frozen=True)
@@ -164,21 +168,32 @@ def evaluate(args: EvalSettings, draw: Draw | None = None) -> int:
     ``draw`` makes the figures (the command line passes `selfdisc_gym.agents.pictures.plots.make_all`);
     None draws none. The evaluation itself imports neither the pictures nor the training.
     """
-    from selfdisc_gym.agents.evaluation import report
-    from selfdisc_gym.agents.evaluation.markdown import markdown
-
     t_start = time.perf_counter()
     notes = ""
     if args.notes:
-        if not os.path.isfile(args.notes):
-            raise ValueError(f"--notes: expected an existing Markdown file, got {args.notes!r}")
-        with open(args.notes) as f:
-            notes = f.read()
+        notes = read_text(args.notes, MAX_NOTES_BYTES, f"--notes {args.notes}")
     checks.integer(args.steps, "--steps", 1, checks.MAX_STEPS)
     report_path = storage.inside(args.out, args.report_name, "--report-name")
     planned = plan_scenes(args.scenes, args.suite, args.limit, args.seeds)  # every scene checked before a run
     policies = parse_policies(args.policy)
     on_suites = _suite_policies(args, policies)
+    with storage.owned(args.out, "--out"):  # one evaluation at a time writes into --out
+        return _evaluate(args, draw, t_start, notes, report_path, planned, policies, on_suites)
+
+
+def _evaluate(
+    args: EvalSettings,
+    draw: Draw | None,
+    t_start: float,
+    notes: str,
+    report_path: Any,
+    planned: list[Any],
+    policies: list[tuple[str, str]],
+    on_suites: set[str],
+) -> int:
+    from selfdisc_gym.agents.evaluation import report
+    from selfdisc_gym.agents.evaluation.markdown import markdown
+
     by_name = {p.name: p for p in planned}
     # the main scenes make the paper's sections (layers, discovery, policies): those of --scenes, else all
     named = None if args.scenes is None else {p.name for p in plan_scenes(args.scenes)}
@@ -188,6 +203,9 @@ def evaluate(args: EvalSettings, draw: Draw | None = None) -> int:
     runs_dir = os.path.join(args.out, "runs")
     fig_dir = os.path.join(args.out, "figures")
     os.makedirs(runs_dir, exist_ok=True)
+    stale = [n for d in (args.out, runs_dir, fig_dir) for n in storage.remove_stale(d)]
+    if stale:
+        print(f"removed {len(stale)} temporary files of an interrupted write: {', '.join(stale[:3])}")
 
     plan: list[tuple[str, int, str, str, bool]] = []  # scene, seed, name, spec, keep frames
     runs_on = {

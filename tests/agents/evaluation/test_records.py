@@ -56,9 +56,10 @@ def test_whole_record_loads(saved: Path) -> None:
         warnings.simplefilter("error")
         loaded = load_record(str(path), _expect(rec), need_frames=True)
     assert loaded == rec and rec["frames_saved"] >= 1
-    other = {**_expect(rec), "steps_requested": STEPS + 1}  # another run: no warning, not reused
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
+    other = {**_expect(rec), "steps_requested": STEPS + 1}  # another run's settings: named, not reused
+    with pytest.warns(
+        RecordWarning, match=rf"{path.name}: made with steps_requested = {STEPS}, this evaluation has {STEPS + 1}"
+    ):
         assert load_record(str(path), other, need_frames=True) is None
 
 
@@ -73,7 +74,8 @@ def test_resume_keys_a_saved_run_to_the_model_file_that_made_it(saved: Path, tmp
     run.write_text(json.dumps(rec))
     assert load_record(str(run), _expect(rec), False) == rec
     model.write_bytes(b"another model, same path")
-    assert load_record(str(run), {**_expect(rec), "policy_digest": policy_digest(str(model))}, False) is None
+    with pytest.warns(RecordWarning, match="made with policy_digest = "):
+        assert load_record(str(run), {**_expect(rec), "policy_digest": policy_digest(str(model))}, False) is None
     assert policy_digest("naive") is None
 
 
@@ -129,3 +131,65 @@ def test_resume_reruns_what_is_broken(saved: Path, tmp_path: Path) -> None:
         warnings.simplefilter("error", RecordWarning)
         assert _eval(out, "--resume") == 0
     assert json.loads((out / "results.json").read_text())["settings"]["resumed_runs"] == 2
+
+
+def test_made_up_numbers_are_named_and_not_used(saved: Path, tmp_path: Path) -> None:
+    """Well-formed JSON whose counts the run could not have made: "discovered 999 of 1", -5 false, ..."""
+    rec = json.loads((saved / "runs" / "paper-1__s0__naive.json").read_text())
+    for name, (content, what) in hostile.made_up_records(rec).items():
+        path = tmp_path / f"{name}.json"
+        path.write_bytes(content)
+        with pytest.warns(RecordWarning, match=rf"{path.name}: .*running it again"):
+            assert load_record(str(path), _expect(rec), need_frames=False) is None, what
+
+
+def test_only_regular_files_are_read(saved: Path, tmp_path: Path) -> None:
+    """A FIFO, /dev/zero, a folder, a 1 GB file: refused at once, by name, nothing read."""
+    rec = json.loads((saved / "runs" / "paper-1__s0__naive.json").read_text())
+    for name, (path, _what) in hostile.special_files(tmp_path).items():
+        with pytest.warns(RecordWarning, match=rf"{path.name}: not a readable JSON record"):
+            assert load_record(str(path), _expect(rec), need_frames=False) is None, name
+
+
+def test_frames_are_read_within_their_declared_sizes(
+    saved: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from selfdisc_gym.agents.evaluation import episode
+
+    monkeypatch.setattr(episode, "MAX_FRAMES_BYTES", 2 << 20)  # the bomb inflates past it: 3 MB, not 300
+    good = saved / "runs" / "paper-1__s0__naive.json"
+    rec = json.loads(good.read_text())
+    for name, (content, what) in hostile.broken_frames(Path(frames_path(str(good))), 3 << 20).items():
+        path = tmp_path / f"{name}.json"
+        shutil.copy(good, path)
+        Path(frames_path(str(path))).write_bytes(content)
+        with pytest.warns(RecordWarning, match=rf"{name}.frames.npz: "):
+            assert load_record(str(path), _expect(rec), need_frames=True) is None, what
+
+
+def test_a_second_evaluation_into_one_out_is_refused_with_the_first_ones_pid(tmp_path: Path) -> None:
+    import os
+
+    from selfdisc_gym.agents import storage
+
+    with storage.owned(tmp_path, "--out"):
+        with pytest.raises(ValueError, match=rf"--out: .* is in use by another process \(pid {os.getpid()}\)"):
+            _eval(tmp_path)
+    assert not (tmp_path / "runs").exists()  # refused before any run
+    with storage.owned(tmp_path, "--out"):  # released at the end: the next one may take it
+        pass
+
+
+def test_stale_temporaries_of_a_killed_write_are_removed(saved: Path, tmp_path: Path) -> None:
+    from selfdisc_gym.agents.evaluation.evaluate import EvalSettings, evaluate
+
+    out = tmp_path / "out"
+    shutil.copytree(saved, out)
+    stale = [out / ".results.json.k1ll3d_x.tmp.json", out / "runs" / ".paper-1__s0__naive.frames.npz.abcd1234.tmp.npz"]
+    for path in stale:
+        path.write_bytes(b"half a write")
+    kept = out / "runs" / ".notes.tmp"  # not a name a write gives its temporary: left alone
+    kept.write_bytes(b"mine")
+    settings = EvalSettings(out=str(out), scenes="paper-1", seeds="0,1", steps=STEPS, resume=True, no_illusion=True)
+    assert evaluate(settings) == 0
+    assert not any(p.exists() for p in stale) and kept.exists()
