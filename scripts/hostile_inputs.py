@@ -224,22 +224,20 @@ def _zip_edit(source: Path, target: Path, edit: Callable[[dict[str, bytes]], Non
     edit(members)
     with zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as archive:
         for name, raw in members.items():
-            zi = zipfile.ZipInfo(name)
-            zi.compress_type = zipfile.ZIP_DEFLATED
-            zi.flag_bits |= info.get("flag_bits", {}).get(name, 0)
-            archive.writestr(zi, raw)
-    methods = info.get("methods", {})
-    if methods:
+            archive.writestr(name, raw)
+    patches = [(name, 6, 8, bits) for name, bits in info.get("flag_bits", {}).items()]
+    patches += [(name, 8, 10, method) for name, method in info.get("methods", {}).items()]
+    if patches:  # zipfile writes neither flags nor methods it cannot honour: patch both headers
         raw = bytearray(target.read_bytes())
         with zipfile.ZipFile(target) as archive:
-            infos = {i.filename: i for i in archive.infolist()}
-        for name, method in methods.items():
-            struct.pack_into("<H", raw, infos[name].header_offset + 8, method)
+            offsets = {i.filename: i.header_offset for i in archive.infolist()}
+        for name, local, central, value in patches:
+            struct.pack_into("<H", raw, offsets[name] + local, value)
             at = raw.find(b"PK\x01\x02")
             while at != -1:
                 length = struct.unpack_from("<H", raw, at + 28)[0]
                 if raw[at + 46 : at + 46 + length].decode() == name:
-                    struct.pack_into("<H", raw, at + 10, method)
+                    struct.pack_into("<H", raw, at + central, value)
                 at = raw.find(b"PK\x01\x02", at + 4)
         target.write_bytes(bytes(raw))
     return target

@@ -13,6 +13,7 @@ model records of the controller (``selfdisc train``), so that `policies/learned.
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -41,13 +42,41 @@ def controller_config(action: str, config: Any = None) -> dict[str, Any] | None:
 
 
 def config_from(action: str, fields: Mapping[str, Any] | None) -> Any:
-    """``action``'s controller config from recorded fields (lists become tuples; ``dt`` is the env's now)."""
+    """``action``'s controller config from recorded fields (lists become tuples; ``dt`` is the env's now).
+
+    Raises:
+        TypeError: a field the config does not have.
+        ValueError: a field's value is not of its default's kind: a finite number (an integer where the
+            default is one), or as many finite numbers as the default holds.
+    """
     _check(action)
     cls = CONFIGS[action]
     if cls is None:
         return None
     kept = {k: tuple(v) if isinstance(v, list) else v for k, v in (fields or {}).items() if k not in _FROM_ENV}
+    defaults = {f.name: f.default for f in dataclasses.fields(cls)}
+    for name, value in kept.items():
+        default = defaults.get(name)
+        if default is None:
+            continue  # an unknown field: the constructor's TypeError names it
+        values = value if isinstance(value, tuple) else (value,)
+        shape = len(default) if isinstance(default, tuple) else None
+        ok = (shape is None) != isinstance(value, tuple) and (shape is None or len(values) == shape)
+        ok = ok and all(_finite(v, integer=isinstance(default, int)) for v in values)
+        if not ok:
+            kind = (
+                f"{shape} finite numbers"
+                if shape
+                else ("an integer" if isinstance(default, int) else "a finite number")
+            )
+            raise ValueError(f"{cls.__name__}.{name} must be {kind}, got {value!r:.80}")
     return cls(**kept)
+
+
+def _finite(value: Any, integer: bool) -> bool:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return False
+    return isinstance(value, int) if integer else math.isfinite(value)
 
 
 def make_controller(

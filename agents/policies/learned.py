@@ -124,8 +124,10 @@ def load_policy(path: str | Path, env: gym.Env) -> LearnedPolicy:
         raise ValueError(f"load_policy: {path}: action_repeat must be an integer >= 1, got {repeat!r}")
     try:
         config = config_from(action, meta.get(action))
-    except TypeError as error:  # a recorded field the controller's config does not have
-        raise ValueError(f"load_policy: {path}: its {action} controller config does not fit ({error})") from error
+    except (TypeError, ValueError) as error:  # a field the config does not have, or a value out of its range
+        raise ValueError(
+            f"load_policy: {path}: selfdisc.{action}: its controller config does not fit ({error})"
+        ) from None
     controller = make_controller(action, env, repeat, config)
     model = build_model(file, observation.observation_space, controller.decision_space)
     memory, ids = (PushMemory(), perception_ids(env)) if remembers else (None, None)

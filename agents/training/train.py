@@ -60,6 +60,12 @@ RUN_FIELDS = ("timesteps", "out", "progress_bar", "verbose", "torch_threads")
 def resumable(path: str | Path, settings: TrainSettings) -> Any:
     """The checkpoint at ``path`` read safely (`model_file.ModelFile`), if it was made with ``settings``.
 
+    The file's own numbers are checked as it is read (``model_file.read_model_file``: finite, step
+    counters integers in range); here they are checked against the run: fewer steps than
+    ``settings.timesteps`` and at most one episode per step, the same frames per decision, controller
+    config and observed keys as this run builds, and the same plain hyperparameters (``learning_rate``,
+    ``n_steps``, ...) where the file records them.
+
     Raises:
         ValueError: the file is not a model, or was trained with other settings (the first differing
             field named, with both values), or already holds ``settings.timesteps`` steps.
@@ -87,7 +93,37 @@ def resumable(path: str | Path, settings: TrainSettings) -> Any:
             f"--resume-from {path}: the checkpoint already holds {done} steps; --timesteps counts them too, "
             f"so ask for more than {done}, got {settings.timesteps}"
         )
+    if int(file.data.get("_episode_num", 0)) > done:
+        raise ValueError(
+            f"--resume-from {path}: _episode_num {file.data['_episode_num']} is more episodes than its {done} steps"
+        )
+    _same(
+        path,
+        "selfdisc.action_repeat",
+        file.meta.get("action_repeat"),
+        frames_per_action(settings.action, settings.action_repeat),
+    )
+    _same(path, "selfdisc.observation_keys", file.meta.get("observation_keys"), list(policy_keys(settings)))
+    built = controller_config(settings.action)
+    kept = file.meta.get(settings.action)
+    if built is not None and isinstance(kept, dict):
+        for name, value in built.items():
+            _same(path, f"selfdisc.{settings.action}.{name}", kept.get(name), value)
+    for name, value in hyperparams_for(settings).items():
+        number = (int, float)
+        saved = file.data.get(name)
+        if isinstance(value, number) and isinstance(saved, number) and not isinstance(value, bool):
+            _same(path, name, saved, value)
     return file
+
+
+def _same(path: str | Path, field: str, saved: Any, value: Any) -> None:
+    """Refuse a checkpoint whose ``field`` (when it records one) differs from this run's ``value``."""
+    if saved is not None and saved != value:
+        raise ValueError(
+            f"--resume-from {path}: it was trained with {field} = {saved!r:.80}, this run has {value!r:.80}; "
+            "a run continues with the same settings"
+        )
 
 
 def train(

@@ -147,7 +147,7 @@ def test_refusals_name_the_problem(tmp_path: Path, env: Any) -> None:
             "not one this project trains",
         ),
         "kwargs": (data_edit(lambda d: d.update(policy_kwargs=evil_class)), "'policy_kwargs' is a pickled"),
-        "pth": (lambda m: m.update({"policy.pth": pickle.dumps(hostile._Payload("1"))}), "not a file of tensors only"),
+        "pth": (lambda m: m.update({"policy.pth": pickle.dumps(hostile._Payload("1"))}), "not a file of tensors"),
         "no data": (lambda m: m.pop("data"), "not a Stable-Baselines3 model zip"),
         "data list": (lambda m: m.update(data=b"[]"), "must be a JSON object"),
         "weights": (
@@ -178,3 +178,58 @@ def test_class_reference_reads_opcodes_only() -> None:
     file = read_model_file(SHIPPED)
     assert file.policy == ("stable_baselines3.common.policies", "MultiInputActorCriticPolicy")
     assert file.algo == "ppo" and "observation_space" not in file.data
+
+
+def test_every_malformed_model_is_one_line_naming_the_file_and_the_field(
+    tmp_path: Path, env: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The cases of ``hostile_inputs.broken_models``: a zip bomb (six members of zeros; the cap is lowered
+    so that 6 x 1 MB passes it, not 6 x 250 MB), huge or negative layer widths, a ``data`` nested 200,000
+    deep, an encrypted or method-99 member, bad step counts, payloads and NaN inside ``selfdisc.reach``."""
+    from selfdisc_gym.agents.policies import model_file
+
+    monkeypatch.setattr(model_file, "MAX_MODEL_BYTES", 4 << 20)
+    marker = tmp_path / "ran"
+    fields = {
+        "net-arch-40000": "at most 4000000",
+        "net-arch-3000": "at most 4000000",
+        "net-arch-negative": "policy_kwargs.net_arch: layer widths must be >= 1",
+        "net-arch-text": "policy_kwargs.net_arch must be a list of layer widths",
+        "timesteps-inf": "'num_timesteps' must be a finite number",
+        "timesteps-list": "num_timesteps must be an integer",
+        "timesteps-negative": "num_timesteps must be an integer",
+        "payload-in-reach": "'selfdisc.reach' is a pickled object",
+        "payload-deeper": "'selfdisc.reach.rest[0]' is a pickled object",
+        "travel-speed-nan": "'selfdisc.reach.travel_speed' must be a finite number",
+        "travel-speed-text": "ReachConfig.travel_speed must be a finite number",
+        "rest-short": "ReachConfig.rest must be 3 finite numbers",
+        "repeat-zero": "action_repeat must be an integer >= 1",
+        "keys-text": "selfdisc.observation_keys must be a list",
+        "meta-list": "'selfdisc' must be a JSON object",
+        "data-deep": "data: not valid JSON here: nested 200001 levels deep",
+        "data-not-utf8": "data: not UTF-8",
+        "pth-legacy": "policy.pth is not a file of tensors saved by torch",
+        "encrypted": "data is encrypted",
+        "method-99": "data uses compression method 99",
+        "bomb": "declare 7",
+        "garbage": "not a Stable-Baselines3 model zip",
+    }
+    cases = hostile.broken_models(SHIPPED, tmp_path, marker, bomb_bytes=1 << 20)
+    assert set(cases) == set(fields)
+    for name, (path, what) in cases.items():
+        with pytest.raises(ValueError) as error:
+            load_policy(path, env)
+        message = str(error.value)
+        assert fields[name] in message and str(path) in message and "\n" not in message, (what, message)
+    assert not marker.exists()
+
+
+def test_parameter_count_is_the_networks_before_it_is_built(env: Any) -> None:
+    from selfdisc_gym.agents.policies.model_file import parameter_count, policy_kwargs
+
+    policy = load_policy(SHIPPED, env)
+    built = sum(p.numel() for p in policy.model.policy.parameters())
+    counted = parameter_count(
+        policy_kwargs(read_model_file(SHIPPED)), policy.model.observation_space, policy.model.action_space
+    )
+    assert built <= counted <= 1.05 * built

@@ -15,6 +15,7 @@ from selfdisc_gym.agents.training.settings import TrainSettings
 from selfdisc_gym.agents.training.train import resumable, train
 
 _TESTS = Path(__file__).resolve().parent / "test_train.py"
+_SCRIPT = Path(__file__).resolve().parents[3] / "scripts" / "hostile_inputs.py"
 
 
 def _synthetic() -> Any:
@@ -26,6 +27,17 @@ def _synthetic() -> Any:
 
 
 synthetic_factory = _synthetic()
+
+
+def _hostile() -> Any:
+    spec = importlib.util.spec_from_file_location("hostile_inputs", _SCRIPT)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+hostile = _hostile()
 
 
 def _settings(out: Path, timesteps: int, **changes: Any) -> TrainSettings:
@@ -88,3 +100,46 @@ def test_resume_refuses_other_settings_and_no_more_steps(tmp_path: Path) -> None
     with pytest.raises(ValueError, match="no model file"):
         resumable(out / "missing.zip", _settings(out, 128))
     assert resumable(checkpoint, _settings(tmp_path / "elsewhere", 128)).data["num_timesteps"] == 64
+
+
+def _recorded_settings(path: Path, **changes: Any) -> TrainSettings:
+    """The `TrainSettings` a checkpoint records (lists back to tuples), with ``changes``."""
+
+    def tuples(value: Any) -> Any:
+        return tuple(tuples(v) for v in value) if isinstance(value, list) else value
+
+    recorded = read_model_file(path).meta["settings"]
+    names = {f.name for f in dataclasses.fields(TrainSettings)}
+    return dataclasses.replace(TrainSettings(**{k: tuples(v) for k, v in recorded.items() if k in names}), **changes)
+
+
+def test_a_checkpoints_numbers_are_checked_against_the_run(tmp_path: Path) -> None:
+    """Negative, infinite or 10^30 steps, more episodes than steps, another learning rate, frames per decision,
+    observed keys or reach option: refused, one line naming the file and the field (the shipped slot-clone
+    model, a checkpoint of a recorded run, stands for any)."""
+    from selfdisc_gym.agents.policies import shipped_model
+
+    source = Path(shipped_model("slot-clone"))
+    settings = _recorded_settings(source, timesteps=2000)
+    assert resumable(source, settings).data["num_timesteps"] == 0  # the genuine file resumes
+    fields = {
+        "timesteps-negative": "num_timesteps must be an integer in 0..",
+        "timesteps-float": "num_timesteps must be an integer in 0..",
+        "timesteps-inf": "'num_timesteps' must be a finite number",
+        "timesteps-huge": "num_timesteps must be an integer in 0..",
+        "episodes-over": "_episode_num 1 is more episodes than its 0 steps",
+        "n-updates-text": "_n_updates must be an integer",
+        "learning-rate": "trained with learning_rate = 0.5, this run has 0.0003",
+        "learning-rate-nan": "'learning_rate' must be a finite number",
+        "repeat-other": "trained with selfdisc.action_repeat = 8, this run has 1",
+        "keys-other": "trained with selfdisc.observation_keys = ['objects']",
+        "config-other": "trained with selfdisc.reach.max_frames = 7, this run has 180",
+        "config-nan": "'selfdisc.reach.max_frames' must be a finite number",
+    }
+    cases = hostile.broken_checkpoints(source, tmp_path)
+    assert set(cases) == set(fields)
+    for name, (path, what) in cases.items():
+        with pytest.raises(ValueError) as error:
+            resumable(path, settings)
+        message = str(error.value)
+        assert fields[name] in message and str(path) in message and "\n" not in message, (what, message)
