@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import cv2
@@ -68,8 +69,8 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
 
     `Box(-1, 1, (6,), float32)`: joint velocity commands for shoulder pan, shoulder lift, elbow, wrist 1,
     wrist 2, wrist 3, each scaled by the joint's velocity limit (1.5, 1.5, 2.0, 2.5, 2.5, 2.5 rad/s).
-    Finite values outside [-1, 1] are clipped to [-1, 1]; NaN or infinite values, or a wrong shape, raise
-    ValueError. A command that would carry a joint past its limit within one control step is cut at the
+    Finite values outside [-1, 1] are clipped to [-1, 1]; NaN or infinite values, values that are not
+    real numbers (text, complex numbers, booleans, objects), or a wrong shape, raise ValueError. A command that would carry a joint past its limit within one control step is cut at the
     limit. The motors' torque limits (60, 60, 40, 10, 10, 10 N m) let obstacles stop the arm.
 
     ## Observation Space
@@ -111,7 +112,9 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
 
     ## Episode End
 
-    No termination; registered with a time limit of 900 steps (30 s at 30 Hz).
+    No termination; registered with a time limit of 900 steps (30 s at 30 Hz). An object whose state
+    turns non-finite (the physics lost it) ends the episode with a ValueError naming the scene and the
+    object; `step` then refuses until the next `reset`.
 
     ## Arguments
 
@@ -138,6 +141,10 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
 
     Every argument is checked before pybullet is touched (`selfdisc_gym.validation`): a wrong type
     raises TypeError, a value out of range ValueError, naming the argument and what it expects.
+
+    One env is one pybullet physics server and is not thread-safe: use each env from one thread (one
+    env per thread or process, as a vector env does). After `close()`, `reset` and `step` raise
+    RuntimeError.
 
     Read-only properties for agents (through wrappers: `env.get_wrapper_attr(name)`): `dt`, the control
     period (1 / `control_hz` s); `camera_model`, the robot's own camera model (`camera.Camera`:
@@ -271,6 +278,8 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        if not self.world.is_connected():
+            raise RuntimeError("reset() after close(): this env is closed; make a new one")
         seed = check.seed(seed)
         options = check.reset_options(options, ("scene",))
         saved = self._np_random, self._np_random_seed
@@ -301,11 +310,18 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
     # ------------------------------------------------------------------ stepping
     def step(self, action: Any) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
         if self.robot is None:
+            if not self.world.is_connected():
+                raise RuntimeError("step() after close(): this env is closed; make a new one")
             raise RuntimeError("call reset() before step()")
         try:
-            a = np.asarray(action, dtype=np.float64)
+            raw = np.asarray(action)
+            if raw.dtype.kind not in "iuf":  # text, complex, bool and objects are no joint velocities
+                raise TypeError
+            a = raw.astype(np.float64)
         except (TypeError, ValueError):
-            raise ValueError(f"action must be an array of {N_JOINTS} floats, got {action!r}") from None
+            raise ValueError(
+                f"action must be an array of {N_JOINTS} real numbers, got {str(action)[:80]} ({type(action).__name__})"
+            ) from None
         if a.shape != (N_JOINTS,):
             raise ValueError(f"action must have shape ({N_JOINTS},), got {a.shape}")
         if not np.all(np.isfinite(a)):
@@ -355,6 +371,8 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
             zip(self.object_uids, self._objects_info, self._start_xyz, strict=True)
         ):
             x, y, z = get_pose(uid)[0]
+            if not math.isfinite(x + y + z):
+                self._lost(i, (x, y, z))
             if not self._moved[i] and (x - x0) ** 2 + (y - y0) ** 2 + (z - z0) ** 2 > _MOVED_DISTANCE**2:
                 self._moved[i] = True
             objects.append({**o, "xyz": [x, y, z], "moved": self._moved[i]})
@@ -389,6 +407,16 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
             "touching": touching,
         }
         return obs, info
+
+    def _lost(self, index: int, xyz: tuple[float, float, float]) -> None:
+        """End the episode: object ``index`` has left the simulation (its position is not finite)."""
+        scene = repr(self._scene) if isinstance(self._scene, str) else "of the given object specs"
+        spec = self.specs[index]
+        self.robot = None  # step() refuses until the next reset()
+        raise ValueError(
+            f"scene {scene}: object {index} ({spec.name!r}, {spec.kind}, mass {spec.mass} kg) left the simulation: "
+            f"its position is {list(xyz)}; the episode ends (reset to go on)"
+        )
 
     # ------------------------------------------------------------------ agents' view of the robot
     @property

@@ -2,9 +2,11 @@
 
 An object spec is a dict: ``shape`` ("box", "cylinder", "sphere", or the composite "truck"), ``size``
 (box half-extents [x, y, z]; cylinder [radius, height]; sphere [radius]; truck the half-extents of its
-bounding box; each in [0.005, 0.15] m), ``rgba`` (four numbers in [0, 1]), ``xy`` (metres on the table,
-origin at its centre, x away from the robot), ``kind`` ("movable", "fixed", "sticker"), optional
-``mass`` (kg, in (0, 5], movable objects only: giving it to a fixed object or a sticker is an error),
+bounding box; each in [0.005, 0.15] m: from a 1 cm bead to a 30 cm box),
+``rgba`` (four numbers in [0, 1]), ``xy`` (metres on the table, origin at its centre, x away from
+the robot), ``kind`` ("movable", "fixed", "sticker"), optional ``mass`` (kg, in [0.001, 5]: from a
+paper clip to what the arm's motors can still push; a mass of 5e-324 kg turns the object's position
+NaN in one physics step; movable objects only: giving it to a fixed object or a sticker is an error),
 ``yaw`` (rad) and ``name`` (1 to 80 printable characters). Numbers must be numbers (not strings or
 bools). A "sticker" is printed flat on the table: a box sticker is the perspective drawing of that box
 as the head camera would see it (three faces in three shades), so it looks three-dimensional from the
@@ -56,6 +58,7 @@ _KEYS = {"shape", "size", "rgba", "xy", "kind", "mass", "yaw", "name"}
 DEFAULT_MASS = 0.15
 _MAX_SIZE = 0.15  # m, largest half-extent / radius / height accepted
 _MAX_MASS = 5.0  # kg, heaviest movable object accepted (the arm's motors could not push more)
+_MIN_MASS = 0.001  # kg, lightest movable object accepted (a gram: 5e-324 kg turns the object's position NaN)
 _MAX_YAW = 100.0  # rad, |yaw| accepted (any angle, written in a sane way)
 _MAX_NAME = 80  # characters of an object's name
 #: Footprints of two objects may overlap by this much (m) before a scene is refused; touching is fine.
@@ -163,8 +166,8 @@ def validate_spec(spec: Any, index: int = 0) -> ObjectSpec:
         if kind != "movable":
             raise ValueError(f"object {index}: 'mass' is for movable objects only; a {kind} object has none")
         (mass,) = _floats(spec["mass"], 1, "mass", index, scalar=True)
-        if not 0.0 < mass <= _MAX_MASS:
-            raise ValueError(f"object {index}: 'mass' must lie in (0, {_MAX_MASS}] kg, got {mass}")
+        if not _MIN_MASS <= mass <= _MAX_MASS:
+            raise ValueError(f"object {index}: 'mass' must lie in [{_MIN_MASS}, {_MAX_MASS}] kg, got {mass}")
     yaw = 0.0
     if "yaw" in spec:
         (yaw,) = _floats(spec["yaw"], 1, "yaw", index, scalar=True)

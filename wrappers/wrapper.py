@@ -25,6 +25,22 @@ __all__ = ["SelfPerception", "DEFAULT_SENSORS", "OBJECT_COLUMNS"]
 OBJECT_COLUMNS: tuple[str, ...] = ("valid", "cx", "cy", "w", "h", "p_self", "p_usable", "p_moving")
 
 
+def _check_image_size(h: int, w: int, config: PerceptionConfig) -> None:
+    """Refuse an image the stack cannot work on: each side at least one visual-field node
+    (``visual_field.decimation`` pixels), and the attention's working image (``attention.work_width``
+    wide at most) at least two of its thinnest segments (``attention.min_thickness``) on each side."""
+    d = config.visual_field.decimation
+    thin = 2 * config.attention.min_thickness
+    ww = min(w, config.attention.work_width)
+    wh = round(h * ww / w) if w else 0
+    if min(h, w) < d or min(ww, wh) < thin:
+        raise ValueError(
+            f"sensor 'image' of {w}x{h} pixels is smaller than the perception can use: each side must be at "
+            f"least {d} pixels (one visual-field node, visual_field.decimation) and the working image at least "
+            f"{thin} pixels (two attention.min_thickness), got a {ww}x{wh} working image"
+        )
+
+
 class SelfPerception(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """Self-detection and object discovery from multisensory cues (Lanillos et al.), as a wrapper.
 
@@ -45,6 +61,10 @@ class SelfPerception(gym.Wrapper, gym.utils.RecordConstructorArgs):
     - ``config``: a ``PerceptionConfig`` (frozen); ``None`` means the defaults.
     - ``intrinsic_weight``: returned reward = env reward + intrinsic_weight * intrinsic.
     - ``timings``: add the wall-clock seconds per layer to ``info["perception"]``.
+
+    An image too small for the stack (a side under ``visual_field.decimation`` pixels, 5 by default, or
+    a working image under ``2 * attention.min_thickness`` pixels a side) is refused with ``ValueError``
+    when the wrapper is made.
 
     ## Bad observations (checked at every ``reset`` and ``step``, sensors.py)
     Rejected with ``ValueError`` naming the signal: a missing key, a failing sensor callable, a
@@ -120,6 +140,7 @@ class SelfPerception(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self._image_shape = self.reader.image_shape
         self._n_motion = self.reader.n_motion
         h, w = self._image_shape
+        _check_image_size(h, w, self.config)
         self.stack: PerceptionStack | None = None
         if self._n_motion is not None:
             self.stack = PerceptionStack((h, w), self._n_motion, self.config)

@@ -303,13 +303,33 @@ def imitation(settings: TrainSettings) -> str | None:
     return settings.imitate
 
 
+#: Keyword arguments of the algorithm that `train` gives itself, never through ``--hp``.
+SET_BY_TRAIN = ("self", "policy", "env", "seed", "tensorboard_log", "verbose", "device", "_init_setup_model")
+
+
+def hyperparam_names(algo: str) -> list[str]:
+    """The names ``--hp`` may set for ``algo``: its Stable-Baselines3 constructor's keyword arguments."""
+    import inspect
+
+    from stable_baselines3 import PPO, SAC
+
+    cls = {"ppo": PPO, "sac": SAC}[algo]
+    return sorted(n for n in inspect.signature(cls).parameters if n not in SET_BY_TRAIN)
+
+
 def hyperparams_for(settings: TrainSettings) -> dict[str, Any]:
+    """The algorithm's keyword arguments: `HYPERPARAMS`, the action's, then ``--hp``'s (each name checked)."""
     if settings.algo not in HYPERPARAMS:
         raise ValueError(f"algo must be one of {sorted(HYPERPARAMS)}, got {settings.algo!r}")
     params = json.loads(json.dumps(HYPERPARAMS[settings.algo]))  # deep copy
     if settings.algo == "ppo":
         params.update(json.loads(json.dumps(ACTION_HYPERPARAMS.get(settings.action, {}))))
+    valid = hyperparam_names(settings.algo) if settings.hyperparams else []
     for name, value in settings.hyperparams:
+        if name not in valid:
+            raise ValueError(
+                f"--hp: {name!r} is not a hyperparameter of {settings.algo.upper()}; valid: {', '.join(valid)}"
+            )
         params[name] = value
     return params
 

@@ -170,3 +170,41 @@ def test_numpy_integer_seed_equals_the_python_int(env: SelfDiscoverEnv) -> None:
     a, _ = env.reset(seed=cast(Any, np.int64(7)))  # a numpy integer on purpose
     b, _ = env.reset(seed=7)
     assert all(np.array_equal(a[k], b[k]) for k in a)
+
+
+@pytest.mark.parametrize(
+    "action",
+    [["0.5"] * 6, np.full(6, 0.5 + 1j), [True] * 6, np.array([object()] * 6), "000000"],
+    ids=["text", "complex", "bool", "objects", "string"],
+)
+def test_an_action_of_anything_but_real_numbers_is_refused(env: SelfDiscoverEnv, action: object) -> None:
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="action must be an array of 6 real numbers"):
+        env.step(action)
+
+
+def test_reset_and_step_after_close_are_clear_errors() -> None:
+    e = SelfDiscoverEnv()
+    e.reset(seed=0)
+    e.close()
+    with pytest.raises(RuntimeError, match=r"reset\(\) after close\(\): this env is closed"):
+        e.reset(seed=0)
+    with pytest.raises(RuntimeError, match=r"step\(\) after close\(\): this env is closed"):
+        e.step(np.zeros(6, np.float32))
+
+
+def test_an_object_the_physics_loses_ends_the_episode_naming_scene_and_object(
+    env: SelfDiscoverEnv, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """5e-324 kg is refused by the spec check; let it through to see the guard behind it."""
+    import selfdisc_gym.scenes as scenes
+
+    monkeypatch.setattr(scenes, "_MIN_MASS", 0.0)
+    specs = [dict(s) for s in scenes.scene_specs("paper-1")]
+    specs[0]["mass"] = 5e-324
+    env.reset(seed=0, options={"scene": specs})
+    with pytest.raises(ValueError, match=r"scene of the given object specs: object 0 \('red box'.*left the simulation"):
+        env.step(np.zeros(6, np.float32))
+    with pytest.raises(RuntimeError, match=r"call reset\(\) before step\(\)"):  # the episode has ended
+        env.step(np.zeros(6, np.float32))
+    env.reset(seed=0, options={"scene": "paper-1"})

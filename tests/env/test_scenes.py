@@ -33,7 +33,7 @@ BAD_VALUES = [
     ("size", [[0.03, 0.03, 0.03]]), ("size", np.full((1, 3), 0.03)), ("size", [0.03, float("inf"), 0.03]),
     ("rgba", [1.0, 0.0, 0.0]), ("rgba", [1.5, 0.0, 0.0, 1.0]), ("rgba", "red"), ("rgba", [1, 0, 0, None]),
     ("xy", [2.0, 0.0]), ("xy", "centre"), ("xy", [0.0]), ("xy", [0.0, float("nan")]), ("xy", 0.0),
-    ("mass", -1.0), ("mass", 0.0), ("mass", 6.0), ("mass", "0.1"), ("mass", True), ("mass", [0.1]), ("mass", float("nan")),
+    ("mass", -1.0), ("mass", 0.0), ("mass", 5e-324), ("mass", 6.0), ("mass", "0.1"), ("mass", True), ("mass", [0.1]), ("mass", float("nan")),
     ("yaw", float("nan")), ("yaw", "0.3"), ("yaw", [0.3]), ("yaw", 1e9), ("yaw", None),
     ("name", 5), ("name", ""), ("name", "x" * 81), ("name", "a\nb"), ("name", ["a"]),
 ]  # fmt: skip

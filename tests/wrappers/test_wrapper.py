@@ -244,3 +244,13 @@ def test_non_dict_observation_and_unknown_sensor_are_rejected() -> None:
         SelfPerception(gym.make("CartPole-v1"))
     with pytest.raises(ValueError, match="unknown sensors"):
         SelfPerception(BarArmEnv(), sensors={**SENSORS, "sonar": "image"})
+
+
+@pytest.mark.parametrize(("height", "width"), [(0, 0), (1, 1), (4, 40), (5, 200)])
+def test_an_image_too_small_for_the_perception_is_refused_by_name(height: int, width: int) -> None:
+    env = BarArmEnv()
+    env.observation_space = spaces.Dict(
+        {**env.observation_space.spaces, "image": spaces.Box(0, 255, (height, width, 3), np.uint8)}
+    )
+    with pytest.raises(ValueError, match=rf"sensor 'image' of {width}x{height} pixels is smaller than the perception"):
+        SelfPerception(env, sensors=SENSORS)

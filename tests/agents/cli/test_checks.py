@@ -101,3 +101,9 @@ def test_ctrl_c_ends_in_one_line_and_keeps_finished_runs(tmp_path: Path) -> None
     rec = json.loads(first.read_text())
     assert load_record(str(first), {k: rec[k] for k in RESUME_KEYS}, need_frames=True) == rec
     assert not (tmp_path / "runs" / "paper-2__s0__naive.json").exists()
+
+
+def test_train_names_an_unknown_hyperparameter_and_lists_the_valid_ones(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match=r"--hp: 'bogus_key' is not a hyperparameter of PPO; valid: .*learning_rate"):
+        cli.main(["train", "--out", str(tmp_path), "--hp", "bogus_key=1", "--no-progress"])
+    assert not (tmp_path / "model.zip").exists()
