@@ -319,8 +319,9 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
                 raise TypeError
             a = raw.astype(np.float64)
         except (TypeError, ValueError):
+            shown = " ".join(str(action).split())[:80]
             raise ValueError(
-                f"action must be an array of {N_JOINTS} real numbers, got {str(action)[:80]} ({type(action).__name__})"
+                f"action must be an array of {N_JOINTS} real numbers, got {shown} ({type(action).__name__})"
             ) from None
         if a.shape != (N_JOINTS,):
             raise ValueError(f"action must have shape ({N_JOINTS},), got {a.shape}")

@@ -36,7 +36,7 @@ from selfdisc_gym.agents.evaluation.plan import DEFAULT_SCENES, PAPER, expand_ra
 from selfdisc_gym.agents.fields import option
 from selfdisc_gym.agents.policies import BUILTIN, model_path, policy_name
 
-from selfdisc_gym.files import read_text
+from selfdisc_gym.files import read_bytes, read_text
 
 __all__ = ["DEFAULT_SCENES", "EvalSettings", "evaluate", "parse_policies", "parse_scenes", "parse_seeds"]
 
@@ -151,10 +151,9 @@ def policy_digest(spec: str) -> str | None:
     path = None if spec in BUILTIN else model_path(spec)
     if path is None:
         return None
-    digest = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            digest.update(block)
+    from selfdisc_gym.agents.policies.model_file import MAX_MODEL_BYTES
+
+    digest = hashlib.sha256(read_bytes(path, MAX_MODEL_BYTES, f"--policy {spec}"))
     return digest.hexdigest()
 
 

@@ -193,3 +193,15 @@ def test_stale_temporaries_of_a_killed_write_are_removed(saved: Path, tmp_path: 
     settings = EvalSettings(out=str(out), scenes="paper-1", seeds="0,1", steps=STEPS, resume=True, no_illusion=True)
     assert evaluate(settings) == 0
     assert not any(p.exists() for p in stale) and kept.exists()
+
+
+def test_the_hostile_inputs_harness_finds_nothing_on_a_fast_subset(saved: Path, tmp_path: Path) -> None:
+    """``scripts/hostile_inputs.py``'s cases of the records and friends, 3 random variations each (those of
+    model files and checkpoints are ``policies/test_model_file.py``'s and ``training/test_resume.py``'s):
+    each refused by name or taken whole."""
+    kinds = ("run record", "frames file", "scene file", "notes", "wrapper image")
+    cases = hostile.build_cases(tmp_path, saved, 3, 0, 1 << 20, kinds)
+    assert {c.kind for c in cases} == set(kinds)
+    outcomes = {(c.kind, c.name): hostile.try_case(c) for c in cases}
+    bad = {k: v for k, v in outcomes.items() if v[0] not in ("refused", "accepted")}
+    assert not bad
