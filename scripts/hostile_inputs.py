@@ -207,7 +207,7 @@ def broken_frames(source: Path, bomb_bytes: int = 300 << 20) -> dict[str, tuple[
                         f.write(bytes(1 << 20))
             else:
                 out.writestr(n, src.read(n))
-    n = len(arrays["step"])
+    frames = len(arrays["step"])
     nan_table = np.full_like(arrays["table"], np.nan)
     nan_table[..., 9] = 1.0
     return {
@@ -224,13 +224,13 @@ def broken_frames(source: Path, bomb_bytes: int = 300 << 20) -> dict[str, tuple[
         "bomb": (bomb.getvalue(), f"a member inflating to {bomb_bytes >> 20} MB"),
         "shape-mismatch": (edit(image=arrays["image"][:, :-1]), "images of another size than the maps"),
         "nan-table": (edit(table=nan_table), "NaN protoobject rows marked valid"),
-        "step-zero": (edit(step=np.zeros(n, np.int64)), "frames of step 0"),
-        "step-beyond": (edit(step=np.full(n, 10**9)), "frames of steps beyond the run"),
+        "step-zero": (edit(step=np.zeros(frames, np.int64)), "frames of step 0"),
+        "step-beyond": (edit(step=np.full(frames, 10**9)), "frames of steps beyond the run"),
         "frames-missing": (edit(**{k: v[:0] if v.ndim else v for k, v in arrays.items()}), "no frames at all"),
     }
 
 
-def _zip_edit(source: Path, target: Path, edit: Callable[[dict[str, bytes]], None], **info: Any) -> Path:
+def _zip_edit(source: Path, target: Path, edit: Callable[[dict[str, bytes]], Any], **info: Any) -> Path:
     with zipfile.ZipFile(source) as archive:
         members = {name: archive.read(name) for name in archive.namelist()}
     edit(members)
@@ -240,18 +240,18 @@ def _zip_edit(source: Path, target: Path, edit: Callable[[dict[str, bytes]], Non
     patches = [(name, 6, 8, bits) for name, bits in info.get("flag_bits", {}).items()]
     patches += [(name, 8, 10, method) for name, method in info.get("methods", {}).items()]
     if patches:  # zipfile writes neither flags nor methods it cannot honour: patch both headers
-        raw = bytearray(target.read_bytes())
+        patched = bytearray(target.read_bytes())
         with zipfile.ZipFile(target) as archive:
             offsets = {i.filename: i.header_offset for i in archive.infolist()}
         for name, local, central, value in patches:
-            struct.pack_into("<H", raw, offsets[name] + local, value)
-            at = raw.find(b"PK\x01\x02")
+            struct.pack_into("<H", patched, offsets[name] + local, value)
+            at = patched.find(b"PK\x01\x02")
             while at != -1:
-                length = struct.unpack_from("<H", raw, at + 28)[0]
-                if raw[at + 46 : at + 46 + length].decode() == name:
-                    struct.pack_into("<H", raw, at + central, value)
-                at = raw.find(b"PK\x01\x02", at + 4)
-        target.write_bytes(bytes(raw))
+                length = struct.unpack_from("<H", patched, at + 28)[0]
+                if patched[at + 46 : at + 46 + length].decode() == name:
+                    struct.pack_into("<H", patched, at + central, value)
+                at = patched.find(b"PK\x01\x02", at + 4)
+        target.write_bytes(bytes(patched))
     return target
 
 
@@ -260,6 +260,13 @@ def _data_edit(change: Callable[[dict[str, Any]], None], allow_nan: bool = True)
         data = json.loads(members["data"])
         change(data)
         members["data"] = json.dumps(data, allow_nan=allow_nan).encode()
+
+    return edit
+
+
+def _replace_data(data: dict[str, Any]) -> Callable[[dict[str, bytes]], None]:
+    def edit(members: dict[str, bytes]) -> None:
+        members["data"] = json.dumps(data, allow_nan=True).encode()
 
     return edit
 
@@ -614,7 +621,7 @@ def build_cases(
                 path.write_bytes(flip_bytes(shipped.read_bytes(), rng))
             else:
                 changed = {**data, **mutate_json(plain, rng)}
-                _zip_edit(shipped, path, lambda m, c=changed: m.update(data=json.dumps(c, allow_nan=True).encode()))
+                _zip_edit(shipped, path, _replace_data(changed))
             cases.append(Case("model file", f"random-{i}", model(path, act=True), broken=False))
 
     if wanted("checkpoint"):
@@ -657,7 +664,7 @@ def build_cases(
                 if isinstance(changed.get("selfdisc"), dict)
                 else changed.get("selfdisc")
             )
-            _zip_edit(checkpoint, path, lambda m, c=changed: m.update(data=json.dumps(c, allow_nan=True).encode()))
+            _zip_edit(checkpoint, path, _replace_data(changed))
             cases.append(Case("checkpoint", f"random-{i}", resume(path), broken=False))
 
     if wanted("scene file"):

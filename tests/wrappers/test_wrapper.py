@@ -249,8 +249,8 @@ def test_non_dict_observation_and_unknown_sensor_are_rejected() -> None:
 @pytest.mark.parametrize(("height", "width"), [(0, 0), (1, 1), (4, 40), (5, 200)])
 def test_an_image_too_small_for_the_perception_is_refused_by_name(height: int, width: int) -> None:
     env = BarArmEnv()
-    env.observation_space = spaces.Dict(
-        {**env.observation_space.spaces, "image": spaces.Box(0, 255, (height, width, 3), np.uint8)}
-    )
+    wide = env.observation_space
+    assert isinstance(wide, spaces.Dict)
+    env.observation_space = spaces.Dict({**wide.spaces, "image": spaces.Box(0, 255, (height, width, 3), np.uint8)})
     with pytest.raises(ValueError, match=rf"sensor 'image' of {width}x{height} pixels is smaller than the perception"):
         SelfPerception(env, sensors=SENSORS)
