@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import functools
 import hashlib
 import importlib.util
 import inspect
@@ -116,13 +115,17 @@ def record_frames(
     return frames, env_times
 
 
-@functools.cache
-def _step_form(kind: type) -> tuple[int, bool]:
+_FORMS: dict[Any, tuple[int, bool]] = {}
+
+
+def _step_form(kind: Any) -> tuple[int, bool]:
     """How many of ``SIGNALS`` a stack class's ``step`` takes by position (0.1's took five: no ``arm_uv``),
     and whether it takes ``depth`` (0.14 on)."""
-    params = list(inspect.signature(kind.step).parameters.values())[1:]  # without self
-    positional = [p for p in params if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD) and p.name != "depth"]
-    return min(len(positional), len(SIGNALS)), any(p.name == "depth" for p in params)
+    if kind not in _FORMS:
+        params = list(inspect.signature(kind.step).parameters.values())[1:]  # without self
+        positional = [p for p in params if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD) and p.name != "depth"]
+        _FORMS[kind] = min(len(positional), len(SIGNALS)), any(p.name == "depth" for p in params)
+    return _FORMS[kind]
 
 
 def step_stack(stack: Any, obs: dict[str, Any]) -> Any:

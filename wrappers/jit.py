@@ -27,4 +27,4 @@ def kernel(fn: F) -> F:
     cache entry names the module that wrote it, so a checkout's ``wrappers`` imported under another name
     (``benchmarks/perception_speed.py --against``) compiles in memory and leaves the cache alone."""
     cache = fn.__module__.startswith("selfdisc_gym.")
-    return numba.njit(cache=cache, nogil=True)(fn)  # type: ignore[no-any-return]
+    return numba.njit(cache=cache, nogil=True)(fn)  # type: ignore[return-value]

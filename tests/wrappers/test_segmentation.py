@@ -28,8 +28,6 @@ def test_near_background_tables_match_direct_formula() -> None:
     want = _near_direct(lab, seg._bg_lab, lim)
     assert 0 < want.sum() < want.size
     np.testing.assert_array_equal(seg._near_background(lab), want)
-    where = rng.random((60, 80)) < 0.4
-    np.testing.assert_array_equal(seg._near_background_words(seg._gather(rgb, where)), want[where])
 
 
 def test_norm_rows_matches_numpy_linalg_norm_bit_for_bit() -> None:

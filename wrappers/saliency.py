@@ -1,0 +1,156 @@
+"""Section III-B: the saliency cues of a segment: colour and intensity contrast, colour bias, height and motion.
+
+Contrast is to the image's mean colour and, with a surround (``surround`` > 0), the larger of that and
+the contrast to the segment's own surround (its box grown by ``surround``, from one integral image);
+colour bias is the similarity to ``reference_colours`` (chroma without them); height contrast is how much
+more of a segment stands on the support plane than of its surround; motion is each kept segment's rigid
+shift over two frames (``rigid_shift``), matched to its nearest previous segment of similar colour.
+``Segmentation`` (segmentation.py) weighs them into each segment's score.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from .attention_config import AttentionConfig
+
+__all__ = ["SaliencyCues", "rigid_shift", "norm_rows"]
+
+
+class SaliencyCues:
+    """The saliency cues of ``Segmentation`` (a mixin: the segmentation's geometry and memory are its own)."""
+
+    config: AttentionConfig
+    wh: int
+    ww: int
+    diag: float
+    px_scale: float
+    _ref_lab: np.ndarray | None
+    _prev_seg: tuple[np.ndarray, ...] | None
+
+    @staticmethod
+    def _to_lab(rgb: np.ndarray) -> np.ndarray:
+        """Lab (8-bit OpenCV scale, float) of (n, 3) RGB colours: of each segment's mean colour, not of
+        every pixel."""
+        lab = cv2.cvtColor(rgb.clip(0, 255).astype(np.uint8)[None], cv2.COLOR_RGB2LAB)[0]
+        return lab.astype(np.float64)
+
+    def _surround_sums(self, img: np.ndarray, stats: np.ndarray, area: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Each segment's surround (``surround`` > 0): the sums of ``img`` (uint8, (h, w) or (h, w, 3)) over
+        its bounding box grown by ``surround`` times its width and height on each side (at least two
+        working pixels, clipped to the image), and the count of that box's pixels that are not the
+        segment's. From one integral image (exact: 80 x 60 x 255 fits int32), the boxes' corners only."""
+        frac = self.config.surround
+        ii = cv2.integral(img)
+        x0, y0 = stats[:, cv2.CC_STAT_LEFT], stats[:, cv2.CC_STAT_TOP]
+        w, h = stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_HEIGHT]
+        mx = np.maximum(2, np.ceil(frac * w)).astype(np.int64)
+        my = np.maximum(2, np.ceil(frac * h)).astype(np.int64)
+        xa, xb = (x0 - mx).clip(0, self.ww), (x0 + w + mx).clip(0, self.ww)
+        ya, yb = (y0 - my).clip(0, self.wh), (y0 + h + my).clip(0, self.wh)
+        box = (ii[yb, xb] - ii[ya, xb] - ii[yb, xa] + ii[ya, xa]).astype(np.float64)
+        return box, ((xb - xa) * (yb - ya)).astype(np.float64) - area
+
+    def _surround_lab(
+        self, sm: np.ndarray, stats: np.ndarray, mean_rgb: np.ndarray, area: np.ndarray
+    ) -> np.ndarray | None:
+        """(n, 3) Lab of each segment's surround (`_surround_sums`), or None when ``surround`` is 0: the
+        table beside an object, not the whole image. A segment that fills its grown box (no surround)
+        takes its own colour (no contrast)."""
+        if self.config.surround <= 0:
+            return None
+        box, ring = self._surround_sums(sm, stats, area)
+        has = ring > 0.5
+        rgb = mean_rgb.copy()
+        rgb[has] = (box[has] - mean_rgb[has] * area[has, None]) / ring[has, None]
+        return self._to_lab(rgb)
+
+    def _height_contrast(
+        self, standing: np.ndarray, stats: np.ndarray, stand: np.ndarray, area: np.ndarray
+    ) -> np.ndarray:
+        """(n,) how much more of each segment stands than of its surround (`_surround_sums`; the whole
+        image without one), at least 0: an object on the table stands in a surround that does not (1), a
+        face of a block beside its other faces, or a piece of the arm along the arm, much less."""
+        if self.config.surround <= 0:
+            around = np.full(len(stand), float(standing.mean()))
+        else:
+            box, ring = self._surround_sums(standing.view(np.uint8), stats, area)
+            has = ring > 0.5
+            around = stand.copy()  # no surround: no contrast
+            around[has] = (box[has] - stand[has] * area[has]) / ring[has]
+        return (stand - around).clip(0.0, 1.0)
+
+    def _static_saliency(
+        self, mean_lab: np.ndarray, area: np.ndarray, total: float, surround_lab: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Colour contrast, intensity contrast and colour bias of every segment, weighted.
+
+        Contrast is to the image's mean colour and, with a surround (``surround`` > 0), the larger of
+        that and the contrast to the segment's own surround: a slate box on a tan table differs little
+        from a mean that the table, the floor and the robot set, and much from the table around it."""
+        c = self.config
+        g = mean_lab.T @ area / total
+        colour = np.hypot(mean_lab[:, 1] - g[1], mean_lab[:, 2] - g[2])
+        intensity = np.abs(mean_lab[:, 0] - g[0])
+        if surround_lab is not None:
+            d = mean_lab - surround_lab
+            colour = np.maximum(colour, np.hypot(d[:, 1], d[:, 2]))
+            intensity = np.maximum(intensity, np.abs(d[:, 0]))
+        colour_contrast = (colour / 60.0).clip(0, 1)
+        intensity_contrast = (intensity / 100.0).clip(0, 1)
+        if self._ref_lab is not None:
+            d = norm_rows(mean_lab[:, None, :] - self._ref_lab[None], 2).min(axis=1)
+            bias = np.exp(-((d / 30.0) ** 2))
+        else:
+            bias = (np.hypot(mean_lab[:, 1] - 128.0, mean_lab[:, 2] - 128.0) / 60.0).clip(0, 1)
+        return c.w_colour * colour_contrast + c.w_intensity * intensity_contrast + c.w_bias * bias
+
+    def _segment_motion(self, edges: np.ndarray, lab: np.ndarray, cent: np.ndarray) -> np.ndarray:
+        """Rigid shift of every kept segment over two frames, each matched to its nearest previous
+        segment of similar colour (pixels at 160 wide); 0 for segments with no match."""
+        c = self.config
+        m = len(edges)
+        disp = np.zeros(m)
+        past = edges.copy()
+        if self._prev_seg is not None and m and len(self._prev_seg[0]):
+            p_edges, p_past, p_lab, p_cent = self._prev_seg
+            dist = norm_rows(cent[:, None, :] - p_cent[None], 2) / self.diag
+            cdist = norm_rows(lab[:, None, :] - p_lab[None], 2)
+            cost = dist / c.match_max_dist + cdist / c.match_max_colour
+            cost = np.where((dist < c.match_max_dist) & (cdist < c.match_max_colour), cost, np.inf)
+            j = np.argmin(cost, axis=1)
+            ok = np.isfinite(cost.min(axis=1))  # the cost at j
+            past = np.where(ok[:, None], p_edges[j], edges)
+            two_ago = np.where(ok[:, None], p_past[j], edges)
+            disp = np.where(ok, rigid_shift(edges, two_ago, self.ww, self.wh, c.border_one_edge), 0.0)
+            disp = disp / self.px_scale
+        self._prev_seg = (edges, past, lab, cent)
+        return ((disp - c.segment_move_low) / (c.segment_move_high - c.segment_move_low)).clip(0.0, 1.0)
+
+
+def rigid_shift(now: np.ndarray, past: np.ndarray, width: float, height: float, one_edge: bool = True) -> np.ndarray:
+    """Rigid translation (pixels) of boxes given as edges (x0, y0, x1, y1), (n, 4) each.
+
+    An edge counts only if it is off the image border in both frames; the translation along an
+    axis is the smaller shift of its two edges when both move the same way (0 when they disagree,
+    as when the arm covers or uncovers one side of a still object), or, with ``one_edge``, the one
+    valid edge's shift (a region cut by the image border cannot be told from background that the
+    arm covers or uncovers, so ``one_edge=False`` leaves such an axis at 0)."""
+    # an edge is on the border when it is there in either frame: the lower edges' smaller value,
+    # the upper edges' larger one
+    ok_lo = np.minimum(now[:, :2], past[:, :2]) > 1.0  # x0, y0 off the border in both frames
+    ok_hi = np.maximum(now[:, 2:], past[:, 2:]) < np.array([width - 1.0, height - 1.0])  # x1, y1
+    d = now - past
+    d_lo, d_hi = d[:, :2], d[:, 2:]  # both axes at once: columns x, y
+    sign_lo = np.sign(d_lo)
+    two = np.where(sign_lo == np.sign(d_hi), sign_lo * np.minimum(np.abs(d_lo), np.abs(d_hi)), 0.0)
+    one = np.where(ok_lo, d_lo, np.where(ok_hi, d_hi, 0.0)) if one_edge else 0.0
+    shift_xy = np.where(ok_lo & ok_hi, two, one)
+    return np.hypot(shift_xy[:, 0], shift_xy[:, 1])
+
+
+def norm_rows(x: np.ndarray, axis: int) -> np.ndarray:
+    """``np.linalg.norm(x, axis=axis)`` of a real float array without its argument handling: the
+    same square root of the same sum of squares (numpy's own code for this case)."""
+    return np.sqrt(np.add.reduce(x * x, axis=axis))
