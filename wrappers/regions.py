@@ -124,16 +124,14 @@ class ColourRegions:
         min_area = self.config.min_area_frac * self.wh * self.ww
         small = stats[:, cv2.CC_STAT_AREA] < min_area
         small[0] = True  # label 0: the edges
-        shattered = chromatic & small[labels]
-        if np.count_nonzero(shattered) < min_area:
+        # the chromatic pixels' offset bins (the background class and the lightness bins stay), the
+        # shattered pixels, and the regions of one offset bin among the chromatic pixels
+        offset, shattered, inside, count = _offset_bins(hsv, lab_id, chromatic, labels, small, self._offset_lut)
+        if count < min_area:
             return None
-        # the chromatic pixels' offset bins; the background class and the lightness bins stay
-        offset = np.where(chromatic, cv2.LUT(cv2.extractChannel(hsv, 0), self._offset_lut), lab_id)
-        inside = ~self._edges(offset) & chromatic
         m, regions, region_stats, _ = cv2.connectedComponentsWithStats(inside.view(np.uint8), connectivity=4)
         area = region_stats[:, cv2.CC_STAT_AREA]
-        share = np.bincount(regions.ravel(), weights=shattered.ravel(), minlength=m)
-        take = (area >= min_area) & (2 * share > area) & _with_inner_pixel(regions, m)
+        take = (area >= min_area) & _mostly(regions, m, shattered, area) & _with_inner_pixel(regions, m)
         take[0] = False
         if not take.any():
             return None
@@ -163,21 +161,7 @@ class ColourRegions:
             return step
         _, segs = cv2.connectedComponents((~edge).astype(np.uint8), connectivity=4)
         n, cores = cv2.connectedComponents((~(edge | step)).astype(np.uint8), connectivity=4)
-        big = np.bincount(cores.ravel(), minlength=n) >= c.min_area_frac * self.wh * self.ww  # the cores' areas
-        big[0] = False
-        core_seg = np.zeros(n, dtype=np.int64)
-        core_seg[cores.ravel()] = segs.ravel()  # a core lies in one segment
-        split = np.flatnonzero(np.bincount(core_seg[big], minlength=int(segs.max()) + 1) >= 2)
-        cut = np.zeros(step.shape, dtype=bool)
-        kernel = np.ones((5, 5), np.uint8)
-        for s in split:  # the few segments with two cores or more
-            inside = segs == s
-            own = inside & big[cores]
-            f = np.where(own, cores, 0).astype(np.float32)
-            hi = cv2.dilate(f, kernel)  # the largest and the smallest core id within two pixels
-            lo = cv2.erode(np.where(own, f, np.float32(np.inf)), kernel)
-            cut |= step & inside & (lo < hi)
-        return cut
+        return _core_cut(segs, cores, n, step, c.min_area_frac * self.wh * self.ww)
 
 
 @kernel
@@ -275,6 +259,80 @@ def _chroma_steps(hsv: np.ndarray, chromatic: np.ndarray, edge: np.ndarray, sat_
                 if hue_lim > 0 and chromatic[y, x] and _step(hue, np.int64(hsv[yy, xx, 0]), 180) > hue_lim:
                     step[y, x] = True
     return step
+
+
+@kernel
+def _core_cut(segs: np.ndarray, cores: np.ndarray, n_cores: int, step: np.ndarray, min_area: float) -> np.ndarray:
+    """``_chroma_cut``'s cut: the step pixels with two different cores of their own segment within two
+    pixels (a 5 x 5 window clipped to the image), each core at least ``min_area`` pixels (core 0, the
+    edges and steps, is none)."""
+    h, w = step.shape
+    area = np.zeros(n_cores, dtype=np.int64)
+    for y in range(h):
+        for x in range(w):
+            area[cores[y, x]] += 1
+    cut = np.zeros((h, w), dtype=np.bool_)
+    for y in range(h):
+        for x in range(w):
+            if not step[y, x]:
+                continue
+            s = segs[y, x]
+            first = -1
+            for yy in range(max(y - 2, 0), min(y + 3, h)):
+                for xx in range(max(x - 2, 0), min(x + 3, w)):
+                    k = cores[yy, xx]
+                    if k == 0 or segs[yy, xx] != s or area[k] < min_area:
+                        continue
+                    if first < 0:
+                        first = k
+                    elif k != first:
+                        cut[y, x] = True
+            # (the window's two cores part the segment: the step between them is a boundary)
+    return cut
+
+
+@kernel
+def _offset_bins(
+    hsv: np.ndarray, bins: np.ndarray, chromatic: np.ndarray, labels: np.ndarray, small: np.ndarray, lut: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """``_offset_regions``' pixels: the offset bin of each chromatic pixel (``lut`` of its hue; others keep
+    ``bins``), the chromatic pixels of a ``small`` label (shattered), the chromatic pixels off the offset
+    bins' boundaries (``_region_edges`` of the offset bins), and the count of shattered pixels."""
+    h, w = bins.shape
+    offset = np.empty((h, w), dtype=np.uint8)
+    shattered = np.zeros((h, w), dtype=np.bool_)
+    count = 0
+    for y in range(h):
+        for x in range(w):
+            if chromatic[y, x]:
+                offset[y, x] = lut[hsv[y, x, 0]]
+                if small[labels[y, x]]:
+                    shattered[y, x] = True
+                    count += 1
+            else:
+                offset[y, x] = bins[y, x]
+    inside = np.zeros((h, w), dtype=np.bool_)
+    for y in range(h):
+        for x in range(w):
+            v = offset[y, x]
+            on_edge = x > 0 and offset[y, x - 1] != v or y > 0 and offset[y - 1, x] != v
+            inside[y, x] = chromatic[y, x] and not on_edge
+    return offset, shattered, inside, count
+
+
+@kernel
+def _mostly(labels: np.ndarray, n: int, mask: np.ndarray, area: np.ndarray) -> np.ndarray:
+    """(n,) bool: the labels of which more than half of the pixels (``area`` each) are in ``mask``."""
+    h, w = labels.shape
+    count = np.zeros(n, dtype=np.int64)
+    for y in range(h):
+        for x in range(w):
+            if mask[y, x]:
+                count[labels[y, x]] += 1
+    out = np.zeros(n, dtype=np.bool_)
+    for k in range(n):
+        out[k] = 2 * count[k] > area[k]
+    return out
 
 
 @kernel
