@@ -10,10 +10,13 @@ shift over two frames (``rigid_shift``), matched to its nearest previous segment
 
 from __future__ import annotations
 
+import math
+
 import cv2
 import numpy as np
 
 from .attention_config import AttentionConfig
+from .jit import kernel
 
 __all__ = ["SaliencyCues", "rigid_shift", "norm_rows"]
 
@@ -41,16 +44,9 @@ class SaliencyCues:
         its bounding box grown by ``surround`` times its width and height on each side (at least two
         working pixels, clipped to the image), and the count of that box's pixels that are not the
         segment's. From one integral image (exact: 80 x 60 x 255 fits int32), the boxes' corners only."""
-        frac = self.config.surround
-        ii = cv2.integral(img)
-        x0, y0 = stats[:, cv2.CC_STAT_LEFT], stats[:, cv2.CC_STAT_TOP]
-        w, h = stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_HEIGHT]
-        mx = np.maximum(2, np.ceil(frac * w)).astype(np.int64)
-        my = np.maximum(2, np.ceil(frac * h)).astype(np.int64)
-        xa, xb = (x0 - mx).clip(0, self.ww), (x0 + w + mx).clip(0, self.ww)
-        ya, yb = (y0 - my).clip(0, self.wh), (y0 + h + my).clip(0, self.wh)
-        box = (ii[yb, xb] - ii[ya, xb] - ii[yb, xa] + ii[ya, xa]).astype(np.float64)
-        return box, ((xb - xa) * (yb - ya)).astype(np.float64) - area
+        planes = img if img.ndim == 3 else img[:, :, None]
+        box, size = _box_sums(np.ascontiguousarray(planes), stats, float(self.config.surround))
+        return (box if img.ndim == 3 else box[:, 0]), size - area
 
     def _surround_lab(
         self, sm: np.ndarray, stats: np.ndarray, mean_rgb: np.ndarray, area: np.ndarray
@@ -154,3 +150,29 @@ def norm_rows(x: np.ndarray, axis: int) -> np.ndarray:
     """``np.linalg.norm(x, axis=axis)`` of a real float array without its argument handling: the
     same square root of the same sum of squares (numpy's own code for this case)."""
     return np.sqrt(np.add.reduce(x * x, axis=axis))
+
+
+@kernel
+def _box_sums(img: np.ndarray, stats: np.ndarray, frac: float) -> tuple[np.ndarray, np.ndarray]:
+    """``SaliencyCues._surround_sums``: each label's box (``stats`` rows: left, top, width, height) grown by
+    ``frac`` of its width and height on each side, at least two pixels, clipped to the image; the sums of
+    each channel of ``img`` (h, w, c) over it (float64 of exact integer sums, from one integral image) and
+    its pixel count."""
+    h, w, nc = img.shape
+    ii = np.zeros((h + 1, w + 1, nc), dtype=np.int64)
+    for y in range(h):
+        for x in range(w):
+            for ch in range(nc):
+                ii[y + 1, x + 1, ch] = img[y, x, ch] + ii[y, x + 1, ch] + ii[y + 1, x, ch] - ii[y, x, ch]
+    n = stats.shape[0]
+    box = np.zeros((n, nc))
+    size = np.zeros(n)
+    for k in range(n):
+        x0, y0, bw, bh = stats[k, 0], stats[k, 1], stats[k, 2], stats[k, 3]
+        mx, my = max(2, math.ceil(frac * bw)), max(2, math.ceil(frac * bh))
+        xa, xb = min(max(x0 - mx, 0), w), min(max(x0 + bw + mx, 0), w)
+        ya, yb = min(max(y0 - my, 0), h), min(max(y0 + bh + my, 0), h)
+        for ch in range(nc):
+            box[k, ch] = ii[yb, xb, ch] - ii[ya, xb, ch] - ii[yb, xa, ch] + ii[ya, xa, ch]
+        size[k] = (xb - xa) * (yb - ya)
+    return box, size
