@@ -1,0 +1,253 @@
+"""SelfPerception on panda-gym's PandaPush-v3: a Franka arm, a cube and a table it was not built for.
+
+DOCSTRING TODO
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import panda_gym  # noqa: F401  (registers PandaPush-v3)
+from gymnasium.wrappers import AddRenderObservation
+from selfdisc_gym.agents.evaluation.metrics import DiscoveryTracker, classify, confusion_counts, matching_e
+from selfdisc_gym.wrappers import MotionConfig, PerceptionConfig, SelfPerception
+
+WIDTH, HEIGHT = 160, 120
+#: panda-gym's render settings: the camera looks down at the table from the robot's left, the arm entering
+#: from the bottom-left corner (where the line prior starts), the cube's 4 cm about 6 pixels wide
+CAMERA: dict[str, Any] = {
+    "render_target_position": np.array([-0.2, 0.0, 0.2]),
+    "render_distance": 1.0,
+    "render_yaw": 15.0,
+    "render_pitch": -25.0,
+}
+#: the example's perception settings (every other value is the project's default)
+CONFIG = PerceptionConfig(
+    # three velocity channels instead of a skin's 99 accelerometer axes: each alarm must say more
+    motion=MotionConfig(p_change_moving=0.3, p_change_still=0.01, hold=3, min_variance=1e-6),
+)
+#: what the perception reads; the signals panda-gym lacks are derived by PandaSignals
+SENSOR_NAMES = ("image", "motion", "ee_uv", "force", "proximity")
+OPTIONAL = ("ee_uv", "force", "proximity")
+
+#: ground-truth labels of the score (metrics.py's convention: 0 the background, 1 the robot)
+ROBOT, TABLE, CUBE, TARGET = 1, 2, 3, 4
+OBJECTS = [
+    {"label": TABLE, "name": "table", "kind": "fixed", "usable": False},
+    {"label": CUBE, "name": "cube", "kind": "movable", "usable": True},
+    {"label": TARGET, "name": "target marker", "kind": "marker", "usable": False},
+]
+
+
+class PandaSignals:
+    """The signals panda-gym's observation lacks, read from its pybullet client after each step."""
+
+    def __init__(self, env: gym.Env) -> None:
+        u: Any = env.unwrapped
+        self.client = pc = u.sim.physics_client
+        ids = u.sim._bodies_idx  # panda-gym's body ids by name
+        self.panda, self.cube = ids["panda"], ids["object"]
+        self.fingers = [int(i) for i in u.robot.fingers_indices]
+        # the matrices of panda-gym's own PyBullet.render, from the env's render settings
+        self.view = pc.computeViewMatrixFromYawPitchRoll(
+            cameraTargetPosition=u.render_target_position,
+            distance=u.render_distance,
+            yaw=u.render_yaw,
+            pitch=u.render_pitch,
+            roll=u.render_roll,
+            upAxisIndex=2,
+        )
+        self.proj = pc.computeProjectionMatrixFOV(fov=60, aspect=WIDTH / HEIGHT, nearVal=0.1, farVal=100.0)
+        # pybullet's matrices are column-major
+        self._clip = np.reshape(self.proj, (4, 4)).T @ np.reshape(self.view, (4, 4)).T
+        self._labels = np.zeros(max(ids.values()) + 2, dtype=np.int64)  # body id + 1 -> label (-1: none)
+        for name, label in (("panda", ROBOT), ("table", TABLE), ("object", CUBE), ("target", TARGET)):
+            self._labels[ids[name] + 1] = label
+
+    def pixel(self, xyz: np.ndarray) -> np.ndarray:
+        """(u, v): a world point's pixel in the camera image."""
+        x, y, _, w = self._clip @ np.append(np.asarray(xyz, dtype=np.float64), 1.0)
+        return np.array([(1.0 + x / w) * 0.5 * WIDTH, (1.0 - y / w) * 0.5 * HEIGHT])
+
+    def shoulder_uv(self) -> np.ndarray:
+        """The pixel of the arm's shoulder (its second joint), where the arm enters the image."""
+        return self.pixel(self.client.getLinkState(self.panda, 1)[4])
+
+    def ee_uv(self, obs: dict[str, Any]) -> np.ndarray:
+        """The end effector's pixel (its position is the observation's first three numbers)."""
+        return self.pixel(obs["observation"][:3])
+
+    def _contacts(self) -> list[list[Any]]:
+        return [self.client.getContactPoints(bodyA=self.panda, bodyB=self.cube, linkIndexA=f) for f in self.fingers]
+
+    def force(self, obs: dict[str, Any]) -> np.ndarray:
+        """One cell per finger: the summed normal force (N) of its contact points with the cube."""
+        return np.array([sum(c[9] for c in points) for points in self._contacts()])
+
+    def proximity(self, obs: dict[str, Any]) -> np.ndarray:
+        """One cell per finger: 1 while it has a contact point with the cube (within pybullet's contact
+        margin), else 0."""
+        return np.array([1.0 if points else 0.0 for points in self._contacts()])
+
+    def truth(self) -> np.ndarray:
+        """(H, W) labels of the camera's pixels from pybullet's segmentation mask (for the score only)."""
+        seg = self.client.getCameraImage(WIDTH, HEIGHT, self.view, self.proj, shadow=False)[4]
+        return self._labels[np.reshape(seg, (HEIGHT, WIDTH)).astype(np.int64) + 1]
+
+
+def _ease(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
+    s = 0.5 - 0.5 * np.cos(np.linspace(0.0, np.pi, n + 1)[1:])
+    return a + (b - a) * s[:, None]
+
+
+def scripted_path(ee: np.ndarray, cube: np.ndarray, sweep: int, rest: int, settle: int) -> tuple[np.ndarray, list[str]]:
+    """The end effector's target per frame and the phase of each frame: a sweep above the table (``sweep``
+    frames), a rest, a push of the cube 5 cm towards the table's middle line, a withdrawal and a rest."""
+    home = np.array([0.0, 0.0, 0.2])
+    t = np.arange(sweep) / 50.0 * 2.0 * np.pi  # one loop in 2 s, in the camera's image plane (x, z)
+    swept = home + np.stack([0.15 * np.sin(t), 0.05 * np.sin(t / 2), 0.1 * (1.0 - np.cos(t))], axis=1)
+    d = np.array([0.0, -1.0 if cube[1] > 0 else 1.0, 0.0])  # across, towards y = 0: the cube stays on the table
+    above, behind, end = cube - 0.07 * d + [0, 0, 0.12], cube - 0.07 * d, cube + 0.05 * d
+    lifted, away = end - 0.03 * d + [0, 0, 0.15], np.array([-0.25, 0.0, 0.3])
+    parts = [
+        ("sweep", _ease(ee, swept[0], 10)),
+        ("sweep", swept),
+        ("rest", np.repeat(swept[-1:], rest, axis=0)),
+        ("push", _ease(swept[-1], above, 25)),
+        ("push", _ease(above, behind, 20)),
+        ("push", _ease(behind, end, 30)),
+        ("withdraw", _ease(end, lifted, 20)),
+        ("withdraw", _ease(lifted, away, 25)),
+        ("settle", np.repeat(away[None], settle, axis=0)),
+    ]
+    return np.concatenate([p for _, p in parts]), [name for name, p in parts for _ in range(len(p))]
+
+
+@dataclass
+class Result:
+    """One episode's figures against the segmentation mask."""
+
+    seed: int
+    frames: int = 0
+    counts: dict[str, np.ndarray] = field(default_factory=dict)  # level -> (2, 3) counts on moving frames
+    p_on: dict[str, dict[int, list[float]]] = field(default_factory=dict)  # level -> label -> mean P(self)
+    discovered: int | None = None  # step the cube was discovered
+    false: dict[str, int] = field(default_factory=dict)  # what was falsely discovered -> step
+    cube_moved: float = 0.0  # metres
+    wall: float = 0.0  # seconds, the whole episode
+    perception: float = 0.0  # seconds in the perception's layers
+    truth: float = 0.0  # seconds in the ground truth's render
+
+    def iou(self, level: str) -> float:
+        e = matching_e(self.counts[level])
+        return float("nan") if e is None else e
+
+    def mean_p(self, level: str, label: int) -> float:
+        values = self.p_on[level][label]
+        return float(np.mean(values)) if values else float("nan")
+
+
+LEVELS = ("pixel_self_visual", "pixel_self")
+
+
+def run(
+    seed: int,
+    *,
+    sweep: int = 100,
+    rest: int = 30,
+    settle: int = 60,
+    without: tuple[str, ...] = (),
+    config: PerceptionConfig = CONFIG,
+    verbose: bool = False,
+) -> Result:
+    """One scored episode."""
+    t_start = time.perf_counter()
+    panda = gym.make(
+        "PandaPush-v3",
+        render_mode="rgb_array",
+        render_width=WIDTH,
+        render_height=HEIGHT,
+        max_episode_steps=None,
+        **CAMERA,
+    )
+    signals = PandaSignals(panda)
+    start = tuple(float(x) for x in np.clip(signals.shoulder_uv() / (WIDTH, HEIGHT), 0.0, 1.0))
+    config = replace(config, top_down=replace(config.top_down, line_start=start))  # the line prior from the shoulder
+    sensors: dict[str, Any] = {
+        "image": "pixels",
+        "motion": lambda obs: obs["observation"][3:6],  # the end effector's velocity (m/s)
+        "ee_uv": signals.ee_uv,
+        "force": signals.force,
+        "proximity": signals.proximity,
+    }
+    env = SelfPerception(
+        AddRenderObservation(panda, render_only=False),
+        sensors={k: v for k, v in sensors.items() if k not in without},
+        config=config,
+        timings=True,
+    )
+    obs, info = env.reset(seed=seed)
+    cube0 = np.asarray(obs["observation"][6:9], dtype=np.float64)
+    path, phases = scripted_path(np.asarray(obs["observation"][:3], dtype=np.float64), cube0, sweep, rest, settle)
+    res = Result(seed)
+    res.counts = {lv: np.zeros((2, 3), dtype=np.int64) for lv in LEVELS}
+    res.p_on = {lv: {CUBE: [], TABLE: []} for lv in LEVELS}
+    tracker = DiscoveryTracker(OBJECTS)
+    for step, (target, phase) in enumerate(zip(path, phases, strict=True), 1):
+        ee = np.asarray(obs["observation"][:3], dtype=np.float64)
+        action = np.clip((target - ee) / 0.05, -1.0, 1.0).astype(np.float32)  # panda-gym moves 5 cm per unit
+        obs, _, _, _, info = env.step(action)
+        p = info["perception"]
+        res.perception += sum(p["timings"].values())
+        t0 = time.perf_counter()
+        seg = signals.truth()
+        res.truth += time.perf_counter() - t0
+        moving = float(np.linalg.norm(obs["observation"][3:6])) > 0.02
+        for lv in LEVELS:
+            if moving:
+                res.counts[lv] += confusion_counts(classify(p[lv]), seg == ROBOT)
+            for label in (CUBE, TABLE):
+                on = seg == label
+                if on.any():
+                    res.p_on[lv][label].append(float(p[lv][on].mean()))
+        for kind, label, pid in tracker.update(step, p["protoobjects"], seg):
+            if verbose:
+                print(f"step {step} ({phase}): {kind} {tracker.describe(label)}, protoobject {pid}")
+        if verbose and step % 10 == 0:
+            protos = [(po["id"], round(po["p_self"], 2), round(po["p_usable"], 2)) for po in p["protoobjects"]]
+            print(f"{step:4d} {phase:8s} P(B_M)={p['p_body_moving']:.2f} P(T)={p['p_touch']:.2f} {protos}")
+        res.frames = step
+    env.close()
+    res.discovered = tracker.discovered[CUBE][0] if CUBE in tracker.discovered else None
+    res.false = {tracker.describe(label): s for label, (s, _) in tracker.false.items()}
+    res.cube_moved = float(np.linalg.norm(np.asarray(obs["observation"][6:8]) - cube0[:2]))
+    res.wall = time.perf_counter() - t_start
+    return res
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    ap.add_argument("--without", nargs="*", default=[], choices=OPTIONAL)
+    ap.add_argument("--verbose", action="store_true")
+    args = ap.parse_args(argv)
+    for seed in args.seeds:
+        r = run(seed, without=tuple(args.without), verbose=args.verbose)
+        print(
+            f"seed {seed}: {r.frames} frames, self IoU moving {r.iou('pixel_self_visual'):.2f} (visual field) "
+            f"{r.iou('pixel_self'):.2f} (top-down); P(self) cube {r.mean_p('pixel_self_visual', CUBE):.2f} / "
+            f"{r.mean_p('pixel_self', CUBE):.2f}, table {r.mean_p('pixel_self_visual', TABLE):.2f} / "
+            f"{r.mean_p('pixel_self', TABLE):.2f}; cube discovered at {r.discovered}, false {r.false}; "
+            f"moved {r.cube_moved:.3f} m; wall {r.wall:.1f} s, perception {r.perception:.1f} s, truth {r.truth:.1f} s"
+        )
+        sys.stdout.flush()
+
+
+if __name__ == "__main__":
+    main()
