@@ -16,11 +16,11 @@ import numpy as np
 import panda_gym  # noqa: F401  (registers PandaPush-v3)
 from gymnasium.wrappers import AddRenderObservation
 from selfdisc_gym.agents.evaluation.metrics import DiscoveryTracker, classify, confusion_counts, matching_e
-from selfdisc_gym.wrappers import MotionConfig, PerceptionConfig, SelfPerception
+from selfdisc_gym.wrappers import AttentionConfig, MotionConfig, PerceptionConfig, SelfPerception
 
 WIDTH, HEIGHT = 160, 120
-#: panda-gym's render settings: the camera looks down at the table from the robot's left, the arm entering
-#: from the bottom-left corner (where the line prior starts), the cube's 4 cm about 6 pixels wide
+#: panda-gym's render settings: the camera looks at the arm from its right, over the table, the arm mostly
+#: against the dark floor, the cube's 4 cm about 5 pixels wide
 CAMERA: dict[str, Any] = {
     "render_target_position": np.array([-0.2, 0.0, 0.2]),
     "render_distance": 1.0,
@@ -31,10 +31,13 @@ CAMERA: dict[str, Any] = {
 CONFIG = PerceptionConfig(
     # three velocity channels instead of a skin's 99 accelerometer axes: each alarm must say more
     motion=MotionConfig(p_change_moving=0.3, p_change_still=0.01, hold=3, min_variance=1e-6),
+    # the cube is about 5 pixels wide: segmented at the image's full width, not at the default half width
+    attention=AttentionConfig(work_width=WIDTH),
 )
 #: what the perception reads; the signals panda-gym lacks are derived by PandaSignals
-SENSOR_NAMES = ("image", "motion", "ee_uv", "force", "proximity")
-OPTIONAL = ("ee_uv", "force", "proximity")
+OPTIONAL = ("ee_uv", "arm_uv", "force", "proximity")
+#: the Panda's links whose frames make its chain in arm_uv (panda-gym's ee_link is 11)
+CHAIN_LINKS = (0, 1, 3, 5, 7, 11)
 
 #: ground-truth labels of the score (metrics.py's convention: 0 the background, 1 the robot)
 ROBOT, TABLE, CUBE, TARGET = 1, 2, 3, 4
@@ -78,6 +81,11 @@ class PandaSignals:
     def shoulder_uv(self) -> np.ndarray:
         """The pixel of the arm's shoulder (its second joint), where the arm enters the image."""
         return self.pixel(self.client.getLinkState(self.panda, 1)[4])
+
+    def arm_uv(self, obs: dict[str, Any]) -> np.ndarray:
+        """(6, 2): the pixels of the arm's chain (base, shoulder, elbow, forearm, wrist, end effector) from
+        pybullet's link frames."""
+        return np.array([self.pixel(self.client.getLinkState(self.panda, link)[4]) for link in CHAIN_LINKS])
 
     def ee_uv(self, obs: dict[str, Any]) -> np.ndarray:
         """The end effector's pixel (its position is the observation's first three numbers)."""
@@ -183,6 +191,7 @@ def run(
         "image": "pixels",
         "motion": lambda obs: obs["observation"][3:6],  # the end effector's velocity (m/s)
         "ee_uv": signals.ee_uv,
+        "arm_uv": signals.arm_uv,
         "force": signals.force,
         "proximity": signals.proximity,
     }
