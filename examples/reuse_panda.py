@@ -6,7 +6,6 @@ DOCSTRING TODO
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -36,6 +35,8 @@ CONFIG = PerceptionConfig(
 )
 #: what the perception reads; the signals panda-gym lacks are derived by PandaSignals
 OPTIONAL = ("ee_uv", "arm_uv", "force", "proximity")
+#: metres: a finger's proximity cell reads 0 at this distance from the cube and 1 in contact
+PROXIMITY_RANGE = 0.05
 #: the Panda's links whose frames make its chain in arm_uv (panda-gym's ee_link is 11)
 CHAIN_LINKS = (0, 1, 3, 5, 7, 11)
 
@@ -99,9 +100,10 @@ class PandaSignals:
         return np.array([sum(c[9] for c in points) for points in self._contacts()])
 
     def proximity(self, obs: dict[str, Any]) -> np.ndarray:
-        """One cell per finger: 1 while it has a contact point with the cube (within pybullet's contact
-        margin), else 0."""
-        return np.array([1.0 if points else 0.0 for points in self._contacts()])
+        """One cell per finger: 1 - d / 5 cm, with d its closest distance to the cube (0 when farther)."""
+        near = [self.client.getClosestPoints(self.panda, self.cube, PROXIMITY_RANGE, f) for f in self.fingers]
+        d = np.array([min((c[8] for c in points), default=PROXIMITY_RANGE) for points in near])
+        return np.clip(1.0 - d / PROXIMITY_RANGE, 0.0, 1.0)
 
     def truth(self) -> np.ndarray:
         """(H, W) labels of the camera's pixels from pybullet's segmentation mask (for the score only)."""
@@ -114,9 +116,12 @@ def _ease(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
     return a + (b - a) * s[:, None]
 
 
-def scripted_path(ee: np.ndarray, cube: np.ndarray, sweep: int, rest: int, settle: int) -> tuple[np.ndarray, list[str]]:
-    """The end effector's target per frame and the phase of each frame: a sweep above the table (``sweep``
-    frames), a rest, a push of the cube 5 cm towards the table's middle line, a withdrawal and a rest."""
+def scripted_path(
+    ee: np.ndarray, cube: np.ndarray, sweep: int, rest: int, move: int, settle: int
+) -> tuple[np.ndarray, list[str]]:
+    """The end effector's target per frame and each frame's phase: loops above the table (``sweep`` frames),
+    a rest, a push of the cube across the table, 12 cm towards its middle line (each leg of the push and of
+    the withdrawal about ``move`` frames), a withdrawal to above the robot's base and a rest."""
     home = np.array([0.0, 0.0, 0.2])
     t = np.arange(sweep) / 50.0 * 2.0 * np.pi  # one loop in 2 s, in the camera's image plane (x, z)
     swept = home + np.stack([0.15 * np.sin(t), 0.05 * np.sin(t / 2), 0.1 * (1.0 - np.cos(t))], axis=1)
@@ -127,11 +132,11 @@ def scripted_path(ee: np.ndarray, cube: np.ndarray, sweep: int, rest: int, settl
         ("sweep", _ease(ee, swept[0], 10)),
         ("sweep", swept),
         ("rest", np.repeat(swept[-1:], rest, axis=0)),
-        ("push", _ease(swept[-1], above, 25)),
-        ("push", _ease(above, behind, 20)),
-        ("push", _ease(behind, end, 30)),
-        ("withdraw", _ease(end, lifted, 20)),
-        ("withdraw", _ease(lifted, away, 25)),
+        ("push", _ease(swept[-1], above, move)),
+        ("push", _ease(above, behind, move * 4 // 5)),
+        ("push", _ease(behind, end, move * 6 // 5)),
+        ("withdraw", _ease(end, lifted, move * 4 // 5)),
+        ("withdraw", _ease(lifted, away, move)),
         ("settle", np.repeat(away[None], settle, axis=0)),
     ]
     return np.concatenate([p for _, p in parts]), [name for name, p in parts for _ in range(len(p))]
@@ -151,6 +156,10 @@ class Result:
     wall: float = 0.0  # seconds, the whole episode
     perception: float = 0.0  # seconds in the perception's layers
     truth: float = 0.0  # seconds in the ground truth's render
+    phases: list[str] = field(default_factory=list)  # per frame
+    p_body_moving: list[float] = field(default_factory=list)  # per frame
+    p_touch: list[float] = field(default_factory=list)  # per frame
+    ee_on_robot: list[bool] = field(default_factory=list)  # per scored frame: ee_uv within 2 px of the Panda
 
     def iou(self, level: str) -> float:
         e = matching_e(self.counts[level])
@@ -169,12 +178,15 @@ def run(
     *,
     sweep: int = 100,
     rest: int = 30,
+    move: int = 25,
     settle: int = 60,
+    score_every: int = 1,
     without: tuple[str, ...] = (),
     config: PerceptionConfig = CONFIG,
     verbose: bool = False,
 ) -> Result:
-    """One scored episode."""
+    """One scored episode. The segmentation mask is rendered every ``score_every`` frames and on every frame
+    where a protoobject's P(usable) exceeds 0.5 (so that no discovery, true or false, goes unmatched)."""
     t_start = time.perf_counter()
     panda = gym.make(
         "PandaPush-v3",
@@ -203,7 +215,7 @@ def run(
     )
     obs, info = env.reset(seed=seed)
     cube0 = np.asarray(obs["observation"][6:9], dtype=np.float64)
-    path, phases = scripted_path(np.asarray(obs["observation"][:3], dtype=np.float64), cube0, sweep, rest, settle)
+    path, phases = scripted_path(np.asarray(obs["observation"][:3], dtype=np.float64), cube0, sweep, rest, move, settle)
     res = Result(seed)
     res.counts = {lv: np.zeros((2, 3), dtype=np.int64) for lv in LEVELS}
     res.p_on = {lv: {CUBE: [], TABLE: []} for lv in LEVELS}
@@ -214,9 +226,17 @@ def run(
         obs, _, _, _, info = env.step(action)
         p = info["perception"]
         res.perception += sum(p["timings"].values())
+        res.phases.append(phase)
+        res.p_body_moving.append(p["p_body_moving"])
+        res.p_touch.append(p["p_touch"])
+        res.frames = step
+        if step % score_every and all(po["p_usable"] <= 0.5 for po in p["protoobjects"]):
+            continue
         t0 = time.perf_counter()
         seg = signals.truth()
         res.truth += time.perf_counter() - t0
+        u, v = np.clip(np.round(signals.ee_uv(obs)).astype(int), 0, (WIDTH - 1, HEIGHT - 1))
+        res.ee_on_robot.append(bool((seg[max(v - 2, 0) : v + 3, max(u - 2, 0) : u + 3] == ROBOT).any()))
         moving = float(np.linalg.norm(obs["observation"][3:6])) > 0.02
         for lv in LEVELS:
             if moving:
@@ -231,7 +251,6 @@ def run(
         if verbose and step % 10 == 0:
             protos = [(po["id"], round(po["p_self"], 2), round(po["p_usable"], 2)) for po in p["protoobjects"]]
             print(f"{step:4d} {phase:8s} P(B_M)={p['p_body_moving']:.2f} P(T)={p['p_touch']:.2f} {protos}")
-        res.frames = step
     env.close()
     res.discovered = tracker.discovered[CUBE][0] if CUBE in tracker.discovered else None
     res.false = {tracker.describe(label): s for label, (s, _) in tracker.false.items()}
@@ -240,22 +259,33 @@ def run(
     return res
 
 
+#: the test's short episode: one loop, a quicker push, the mask every 4th frame
+SHORT: dict[str, int] = {"sweep": 50, "rest": 15, "move": 12, "settle": 12, "score_every": 4}
+
+
+def report(r: Result) -> str:
+    """One line of an episode's figures."""
+    vis, td = "pixel_self_visual", "pixel_self"
+    return (
+        f"seed {r.seed}: self IoU while moving {r.iou(vis):.2f} (visual field) / {r.iou(td):.2f} (top-down); "
+        f"P(self) on the cube {r.mean_p(vis, CUBE):.2f} / {r.mean_p(td, CUBE):.2f}, on the table "
+        f"{r.mean_p(vis, TABLE):.2f} / {r.mean_p(td, TABLE):.2f}; cube (moved {100 * r.cube_moved:.0f} cm) "
+        f"discovered at step {r.discovered}; false discoveries {r.false or 'none'}; {r.frames} frames in "
+        f"{r.wall:.1f} s, perception {r.perception:.1f} s ({100 * r.perception / r.wall:.0f} %), "
+        f"ground truth {r.truth:.1f} s"
+    )
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
-    ap.add_argument("--without", nargs="*", default=[], choices=OPTIONAL)
-    ap.add_argument("--verbose", action="store_true")
+    ap.add_argument("--without", nargs="+", default=[], choices=OPTIONAL, help="leave these sensors out")
+    ap.add_argument("--short", action="store_true", help="the test's short episode")
+    ap.add_argument("--verbose", action="store_true", help="beliefs every 10 frames and each discovery")
     args = ap.parse_args(argv)
     for seed in args.seeds:
-        r = run(seed, without=tuple(args.without), verbose=args.verbose)
-        print(
-            f"seed {seed}: {r.frames} frames, self IoU moving {r.iou('pixel_self_visual'):.2f} (visual field) "
-            f"{r.iou('pixel_self'):.2f} (top-down); P(self) cube {r.mean_p('pixel_self_visual', CUBE):.2f} / "
-            f"{r.mean_p('pixel_self', CUBE):.2f}, table {r.mean_p('pixel_self_visual', TABLE):.2f} / "
-            f"{r.mean_p('pixel_self', TABLE):.2f}; cube discovered at {r.discovered}, false {r.false}; "
-            f"moved {r.cube_moved:.3f} m; wall {r.wall:.1f} s, perception {r.perception:.1f} s, truth {r.truth:.1f} s"
-        )
-        sys.stdout.flush()
+        r = run(seed, without=tuple(args.without), verbose=args.verbose, **(SHORT if args.short else {}))
+        print(report(r), flush=True)
 
 
 if __name__ == "__main__":
