@@ -1,6 +1,52 @@
 """SelfPerception on panda-gym's PandaPush-v3: a Franka arm, a cube and a table it was not built for.
 
-DOCSTRING TODO
+    python examples/reuse_panda.py [--seeds 0 1 2] [--without ee_uv arm_uv force proximity] [--short]
+
+panda-gym (a test dependency: ``pip install panda-gym``) renders its scene with ``render_mode="rgb_array"``;
+``AddRenderObservation(render_only=False)`` puts the 160x120 frame beside panda-gym's own observation,
+and the camera (``CAMERA``, panda-gym's render settings) looks at the arm from its right, over the table.
+The perception reads (``run``; the ones panda-gym does not observe come from its pybullet client, in
+``PandaSignals``):
+
+- ``image``: the rendered frame;
+- ``motion``: the end effector's velocity, ``observation[3:6]`` (three CUSUM channels, Eq. 1);
+- ``ee_uv``: the end effector's position ``observation[:3]`` projected through the view and projection
+  matrices of panda-gym's own ``PyBullet.render``, rebuilt from the env's render settings;
+- ``arm_uv``: the same projection of six link frames of the Panda (base to end effector);
+- ``force``: per finger, the summed normal force of pybullet's contact points with the cube;
+- ``proximity``: per finger, 1 - d / 5 cm with d its closest distance to the cube (pybullet's closest
+  points). Contact points exist only at the last of panda-gym's 20 physics substeps of a step; a push
+  knocks the cube ahead and the finger catches up, so most frames of a push show none, and force alone
+  missed every contact of the short episode.
+
+The scripted motion loops the end effector above the table in the camera's image plane, rests, pushes the
+cube 12 cm across the table, withdraws above the robot's base and rests (``scripted_path``). Ground truth,
+for the score only: pybullet's segmentation mask from the same camera, the Panda's pixels self, the cube
+usable, the table and panda-gym's target marker not. The example's settings (``CONFIG``; every other value
+is the project's default): the CUSUM's per-channel likelihoods and variance floor (three noiseless
+velocity channels instead of a skin's 99 accelerometer axes), segmentation at the full 160 pixels (at the
+default 80 the 5-pixel cube is never attended), and the line prior from the shoulder's pixel.
+
+Measured (``python examples/reuse_panda.py``, seeds 0, 1, 2; visual field / top-down level):
+
+| seed | self IoU while moving | P(self) cube | P(self) table | cube discovered | false discoveries |
+|---|---|---|---|---|---|
+| 0 | 0.10 / 0.37 | 0.02 / 0.38 | 0.02 / 0.26 | step 257 | none |
+| 1 | 0.10 / 0.34 | 0.02 / 0.36 | 0.02 / 0.26 | step 249 | none |
+| 2 | 0.10 / 0.35 | 0.02 / 0.36 | 0.02 / 0.26 | no | the target marker, step 253 |
+
+320 frames took 299-322 s on a shared machine, the perception's layers 6-7 % of it; panda-gym's render
+(TinyRenderer with shadows, about 60 ms a frame) and the ground truth's render take the rest.
+
+What is not reached, traced frame by frame: (1) the self IoU of 0.5: the Panda's white and grey links and
+panda-gym's table (RGB 210, 210, 210) fall into one lightness bin, so the arm is not segmented from the
+table and is attended only in pieces; the visual field sees motion only on the arm's outline and its
+moving pieces (a fifth to a third of its pixels change per frame), and the top-down level follows
+``arm_uv``'s chain; (2) P(self) on the cube at the top-down level: the body prior P(E) is raised there
+whenever the hand is near (its mean on the cube is about 0.45 against its floor of 0.3; the visual
+field's P(self) there is 0.02); (3) seed 2: the cube is never attended, and panda-gym's target marker,
+drawn by TinyRenderer in the cube's own green (the renderer ignores its alpha), reads displaced after the
+push, which leaves the cube 5 cm from it.
 """
 
 from __future__ import annotations
