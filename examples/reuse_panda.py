@@ -35,7 +35,8 @@ Measured (``python examples/reuse_panda.py``, seeds 0, 1, 2; visual field / top-
 | 1 | 0.10 / 0.34 | 0.02 / 0.36 | 0.02 / 0.26 | step 249 | none |
 | 2 | 0.10 / 0.35 | 0.02 / 0.36 | 0.02 / 0.26 | no | the target marker, step 253 |
 
-320 frames took 299-322 s on a shared machine, the perception's layers 6-7 % of it; panda-gym's render
+320 frames took 299-322 s on a shared two-core machine running six such episodes at once (125-160 s with
+three), the perception's layers 6-7 % of it; panda-gym's render
 (TinyRenderer with shadows, about 60 ms a frame) and the ground truth's render take the rest.
 
 What is not reached, traced frame by frame: (1) the self IoU of 0.5: the Panda's white and grey links and
