@@ -1,0 +1,339 @@
+"""SelfPerception on panda-gym's PandaPush-v3: a Franka arm, a cube and a table it was not built for.
+
+    python examples/reuse_panda.py [--seeds 0 1 2] [--without ee_uv arm_uv force proximity] [--short]
+
+panda-gym (a test dependency: ``pip install panda-gym``) renders its scene with ``render_mode="rgb_array"``;
+``AddRenderObservation(render_only=False)`` puts the 160x120 frame beside panda-gym's own observation,
+and the camera (``CAMERA``, panda-gym's render settings) looks at the arm from its right, over the table.
+The perception reads (``run``; the ones panda-gym does not observe come from its pybullet client, in
+``PandaSignals``):
+
+- ``image``: the rendered frame;
+- ``motion``: the end effector's velocity, ``observation[3:6]`` (three CUSUM channels, Eq. 1);
+- ``ee_uv``: the end effector's position ``observation[:3]`` projected through the view and projection
+  matrices of panda-gym's own ``PyBullet.render``, rebuilt from the env's render settings;
+- ``arm_uv``: the same projection of six link frames of the Panda (base to end effector);
+- ``force``: per finger, the summed normal force of pybullet's contact points with the cube;
+- ``proximity``: per finger, 1 - d / 5 cm with d its closest distance to the cube (pybullet's closest
+  points). Contact points exist only at the last of panda-gym's 20 physics substeps of a step; a push
+  knocks the cube ahead and the finger catches up, so most frames of a push show none, and force alone
+  missed every contact of the short episode.
+
+The scripted motion loops the end effector above the table in the camera's image plane, rests, pushes the
+cube 12 cm across the table, withdraws above the robot's base and rests (``scripted_path``). Ground truth,
+for the score only: pybullet's segmentation mask from the same camera, the Panda's pixels self, the cube
+usable, the table and panda-gym's target marker not. The example's settings (``CONFIG``; every other value
+is the project's default): the CUSUM's per-channel likelihoods and variance floor (three noiseless
+velocity channels instead of a skin's 99 accelerometer axes), segmentation at the full 160 pixels (at the
+default 80 the 5-pixel cube is never attended), and the line prior from the shoulder's pixel.
+
+Measured (``python examples/reuse_panda.py``, seeds 0, 1, 2; visual field / top-down level):
+
+| seed | self IoU while moving | P(self) cube | P(self) table | cube discovered | false discoveries |
+|---|---|---|---|---|---|
+| 0 | 0.10 / 0.37 | 0.02 / 0.38 | 0.02 / 0.26 | step 257 | none |
+| 1 | 0.10 / 0.34 | 0.02 / 0.36 | 0.02 / 0.26 | step 249 | none |
+| 2 | 0.10 / 0.35 | 0.02 / 0.36 | 0.02 / 0.26 | no | the target marker, step 253 |
+
+320 frames took 299-322 s on a shared two-core machine running six such episodes at once (125-160 s with
+three), the perception's layers 6-7 % of it; panda-gym's render
+(TinyRenderer with shadows, about 60 ms a frame) and the ground truth's render take the rest.
+
+What is not reached, traced frame by frame: (1) the self IoU of 0.5: the Panda's white and grey links and
+panda-gym's table (RGB 210, 210, 210) fall into one lightness bin, so the arm is not segmented from the
+table and is attended only in pieces; the visual field sees motion only on the arm's outline and its
+moving pieces (a fifth to a third of its pixels change per frame), and the top-down level follows
+``arm_uv``'s chain; (2) P(self) on the cube at the top-down level: the body prior P(E) is raised there
+whenever the hand is near (its mean on the cube is about 0.45 against its floor of 0.3; the visual
+field's P(self) there is 0.02); (3) seed 2: the cube is never attended, and panda-gym's target marker,
+drawn by TinyRenderer in the cube's own green (the renderer ignores its alpha), reads displaced after the
+push, which leaves the cube 5 cm from it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import panda_gym  # noqa: F401  (registers PandaPush-v3)
+from gymnasium.wrappers import AddRenderObservation
+from selfdisc_gym.agents.evaluation.metrics import DiscoveryTracker, classify, confusion_counts, matching_e
+from selfdisc_gym.wrappers import AttentionConfig, MotionConfig, PerceptionConfig, SelfPerception
+
+WIDTH, HEIGHT = 160, 120
+#: panda-gym's render settings: the camera looks at the arm from its right, over the table, the arm mostly
+#: against the dark floor, the cube's 4 cm about 5 pixels wide
+CAMERA: dict[str, Any] = {
+    "render_target_position": np.array([-0.2, 0.0, 0.2]),
+    "render_distance": 1.0,
+    "render_yaw": 15.0,
+    "render_pitch": -25.0,
+}
+#: the example's perception settings (every other value is the project's default)
+CONFIG = PerceptionConfig(
+    # three velocity channels instead of a skin's 99 accelerometer axes: each alarm must say more
+    motion=MotionConfig(p_change_moving=0.3, p_change_still=0.01, hold=3, min_variance=1e-6),
+    # the cube is about 5 pixels wide: segmented at the image's full width, not at the default half width
+    attention=AttentionConfig(work_width=WIDTH),
+)
+#: what the perception reads; the signals panda-gym lacks are derived by PandaSignals
+OPTIONAL = ("ee_uv", "arm_uv", "force", "proximity")
+#: metres: a finger's proximity cell reads 0 at this distance from the cube and 1 in contact
+PROXIMITY_RANGE = 0.05
+#: the Panda's links whose frames make its chain in arm_uv (panda-gym's ee_link is 11)
+CHAIN_LINKS = (0, 1, 3, 5, 7, 11)
+
+#: ground-truth labels of the score (metrics.py's convention: 0 the background, 1 the robot)
+ROBOT, TABLE, CUBE, TARGET = 1, 2, 3, 4
+OBJECTS = [
+    {"label": TABLE, "name": "table", "kind": "fixed", "usable": False},
+    {"label": CUBE, "name": "cube", "kind": "movable", "usable": True},
+    {"label": TARGET, "name": "target marker", "kind": "marker", "usable": False},
+]
+
+
+class PandaSignals:
+    """The signals panda-gym's observation lacks, read from its pybullet client after each step."""
+
+    def __init__(self, env: gym.Env) -> None:
+        u: Any = env.unwrapped
+        self.client = pc = u.sim.physics_client
+        ids = u.sim._bodies_idx  # panda-gym's body ids by name
+        self.panda, self.cube = ids["panda"], ids["object"]
+        self.fingers = [int(i) for i in u.robot.fingers_indices]
+        # the matrices of panda-gym's own PyBullet.render, from the env's render settings
+        self.view = pc.computeViewMatrixFromYawPitchRoll(
+            cameraTargetPosition=u.render_target_position,
+            distance=u.render_distance,
+            yaw=u.render_yaw,
+            pitch=u.render_pitch,
+            roll=u.render_roll,
+            upAxisIndex=2,
+        )
+        self.proj = pc.computeProjectionMatrixFOV(fov=60, aspect=WIDTH / HEIGHT, nearVal=0.1, farVal=100.0)
+        # pybullet's matrices are column-major
+        self._clip = np.reshape(self.proj, (4, 4)).T @ np.reshape(self.view, (4, 4)).T
+        self._labels = np.zeros(max(ids.values()) + 2, dtype=np.int64)  # body id + 1 -> label (-1: none)
+        for name, label in (("panda", ROBOT), ("table", TABLE), ("object", CUBE), ("target", TARGET)):
+            self._labels[ids[name] + 1] = label
+
+    def pixel(self, xyz: np.ndarray) -> np.ndarray:
+        """(u, v): a world point's pixel in the camera image."""
+        x, y, _, w = self._clip @ np.append(np.asarray(xyz, dtype=np.float64), 1.0)
+        return np.array([(1.0 + x / w) * 0.5 * WIDTH, (1.0 - y / w) * 0.5 * HEIGHT])
+
+    def shoulder_uv(self) -> np.ndarray:
+        """The pixel of the arm's shoulder (its second joint), where the arm enters the image."""
+        return self.pixel(self.client.getLinkState(self.panda, 1)[4])
+
+    def arm_uv(self, obs: dict[str, Any]) -> np.ndarray:
+        """(6, 2): the pixels of the arm's chain (base, shoulder, elbow, forearm, wrist, end effector) from
+        pybullet's link frames."""
+        return np.array([self.pixel(self.client.getLinkState(self.panda, link)[4]) for link in CHAIN_LINKS])
+
+    def ee_uv(self, obs: dict[str, Any]) -> np.ndarray:
+        """The end effector's pixel (its position is the observation's first three numbers)."""
+        return self.pixel(obs["observation"][:3])
+
+    def _contacts(self) -> list[list[Any]]:
+        return [self.client.getContactPoints(bodyA=self.panda, bodyB=self.cube, linkIndexA=f) for f in self.fingers]
+
+    def force(self, obs: dict[str, Any]) -> np.ndarray:
+        """One cell per finger: the summed normal force (N) of its contact points with the cube."""
+        return np.array([sum(c[9] for c in points) for points in self._contacts()])
+
+    def proximity(self, obs: dict[str, Any]) -> np.ndarray:
+        """One cell per finger: 1 - d / 5 cm, with d its closest distance to the cube (0 when farther)."""
+        near = [self.client.getClosestPoints(self.panda, self.cube, PROXIMITY_RANGE, f) for f in self.fingers]
+        d = np.array([min((c[8] for c in points), default=PROXIMITY_RANGE) for points in near])
+        return np.clip(1.0 - d / PROXIMITY_RANGE, 0.0, 1.0)
+
+    def truth(self) -> np.ndarray:
+        """(H, W) labels of the camera's pixels from pybullet's segmentation mask (for the score only)."""
+        seg = self.client.getCameraImage(WIDTH, HEIGHT, self.view, self.proj, shadow=False)[4]
+        return self._labels[np.reshape(seg, (HEIGHT, WIDTH)).astype(np.int64) + 1]
+
+
+def _ease(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
+    s = 0.5 - 0.5 * np.cos(np.linspace(0.0, np.pi, n + 1)[1:])
+    return a + (b - a) * s[:, None]
+
+
+def scripted_path(
+    ee: np.ndarray, cube: np.ndarray, sweep: int, rest: int, move: int, settle: int
+) -> tuple[np.ndarray, list[str]]:
+    """The end effector's target per frame and each frame's phase: loops above the table (``sweep`` frames),
+    a rest, a push of the cube across the table, 12 cm towards its middle line (each leg of the push and of
+    the withdrawal about ``move`` frames), a withdrawal to above the robot's base and a rest."""
+    home = np.array([0.0, 0.0, 0.2])
+    t = np.arange(sweep) / 50.0 * 2.0 * np.pi  # one loop in 2 s, in the camera's image plane (x, z)
+    swept = home + np.stack([0.15 * np.sin(t), 0.05 * np.sin(t / 2), 0.1 * (1.0 - np.cos(t))], axis=1)
+    d = np.array([0.0, -1.0 if cube[1] > 0 else 1.0, 0.0])  # across, towards y = 0: the cube stays on the table
+    above, behind, end = cube - 0.07 * d + [0, 0, 0.12], cube - 0.07 * d, cube + 0.05 * d
+    lifted, away = end - 0.03 * d + [0, 0, 0.15], np.array([-0.25, 0.0, 0.3])
+    parts = [
+        ("sweep", _ease(ee, swept[0], 10)),
+        ("sweep", swept),
+        ("rest", np.repeat(swept[-1:], rest, axis=0)),
+        ("push", _ease(swept[-1], above, move)),
+        ("push", _ease(above, behind, move * 4 // 5)),
+        ("push", _ease(behind, end, move * 6 // 5)),
+        ("withdraw", _ease(end, lifted, move * 4 // 5)),
+        ("withdraw", _ease(lifted, away, move)),
+        ("settle", np.repeat(away[None], settle, axis=0)),
+    ]
+    return np.concatenate([p for _, p in parts]), [name for name, p in parts for _ in range(len(p))]
+
+
+@dataclass
+class Result:
+    """One episode's figures against the segmentation mask."""
+
+    seed: int
+    frames: int = 0
+    counts: dict[str, np.ndarray] = field(default_factory=dict)  # level -> (2, 3) counts on moving frames
+    p_on: dict[str, dict[int, list[float]]] = field(default_factory=dict)  # level -> label -> mean P(self)
+    discovered: int | None = None  # step the cube was discovered
+    false: dict[str, int] = field(default_factory=dict)  # what was falsely discovered -> step
+    cube_moved: float = 0.0  # metres
+    wall: float = 0.0  # seconds, the whole episode
+    perception: float = 0.0  # seconds in the perception's layers
+    truth: float = 0.0  # seconds in the ground truth's render
+    phases: list[str] = field(default_factory=list)  # per frame
+    p_body_moving: list[float] = field(default_factory=list)  # per frame
+    p_touch: list[float] = field(default_factory=list)  # per frame
+    ee_on_robot: list[bool] = field(default_factory=list)  # per scored frame: ee_uv within 2 px of the Panda
+
+    def iou(self, level: str) -> float:
+        e = matching_e(self.counts[level])
+        return float("nan") if e is None else e
+
+    def mean_p(self, level: str, label: int) -> float:
+        values = self.p_on[level][label]
+        return float(np.mean(values)) if values else float("nan")
+
+
+LEVELS = ("pixel_self_visual", "pixel_self")
+
+
+def run(
+    seed: int,
+    *,
+    sweep: int = 100,
+    rest: int = 30,
+    move: int = 25,
+    settle: int = 60,
+    score_every: int = 1,
+    without: tuple[str, ...] = (),
+    config: PerceptionConfig = CONFIG,
+    verbose: bool = False,
+) -> Result:
+    """One scored episode. The segmentation mask is rendered every ``score_every`` frames and on every frame
+    where a protoobject's P(usable) exceeds 0.5 (so that no discovery, true or false, goes unmatched)."""
+    t_start = time.perf_counter()
+    panda = gym.make(
+        "PandaPush-v3",
+        render_mode="rgb_array",
+        render_width=WIDTH,
+        render_height=HEIGHT,
+        max_episode_steps=None,
+        **CAMERA,
+    )
+    signals = PandaSignals(panda)
+    start = tuple(float(x) for x in np.clip(signals.shoulder_uv() / (WIDTH, HEIGHT), 0.0, 1.0))
+    config = replace(config, top_down=replace(config.top_down, line_start=start))  # the line prior from the shoulder
+    sensors: dict[str, Any] = {
+        "image": "pixels",
+        "motion": lambda obs: obs["observation"][3:6],  # the end effector's velocity (m/s)
+        "ee_uv": signals.ee_uv,
+        "arm_uv": signals.arm_uv,
+        "force": signals.force,
+        "proximity": signals.proximity,
+    }
+    env = SelfPerception(
+        AddRenderObservation(panda, render_only=False),
+        sensors={k: v for k, v in sensors.items() if k not in without},
+        config=config,
+        timings=True,
+    )
+    obs, info = env.reset(seed=seed)
+    cube0 = np.asarray(obs["observation"][6:9], dtype=np.float64)
+    path, phases = scripted_path(np.asarray(obs["observation"][:3], dtype=np.float64), cube0, sweep, rest, move, settle)
+    res = Result(seed)
+    res.counts = {lv: np.zeros((2, 3), dtype=np.int64) for lv in LEVELS}
+    res.p_on = {lv: {CUBE: [], TABLE: []} for lv in LEVELS}
+    tracker = DiscoveryTracker(OBJECTS)
+    for step, (target, phase) in enumerate(zip(path, phases, strict=True), 1):
+        ee = np.asarray(obs["observation"][:3], dtype=np.float64)
+        action = np.clip((target - ee) / 0.05, -1.0, 1.0).astype(np.float32)  # panda-gym moves 5 cm per unit
+        obs, _, _, _, info = env.step(action)
+        p = info["perception"]
+        res.perception += sum(p["timings"].values())
+        res.phases.append(phase)
+        res.p_body_moving.append(p["p_body_moving"])
+        res.p_touch.append(p["p_touch"])
+        res.frames = step
+        if step % score_every and all(po["p_usable"] <= 0.5 for po in p["protoobjects"]):
+            continue
+        t0 = time.perf_counter()
+        seg = signals.truth()
+        res.truth += time.perf_counter() - t0
+        u, v = np.clip(np.round(signals.ee_uv(obs)).astype(int), 0, (WIDTH - 1, HEIGHT - 1))
+        res.ee_on_robot.append(bool((seg[max(v - 2, 0) : v + 3, max(u - 2, 0) : u + 3] == ROBOT).any()))
+        moving = float(np.linalg.norm(obs["observation"][3:6])) > 0.02
+        for lv in LEVELS:
+            if moving:
+                res.counts[lv] += confusion_counts(classify(p[lv]), seg == ROBOT)
+            for label in (CUBE, TABLE):
+                on = seg == label
+                if on.any():
+                    res.p_on[lv][label].append(float(p[lv][on].mean()))
+        for kind, label, pid in tracker.update(step, p["protoobjects"], seg):
+            if verbose:
+                print(f"step {step} ({phase}): {kind} {tracker.describe(label)}, protoobject {pid}")
+        if verbose and step % 10 == 0:
+            protos = [(po["id"], round(po["p_self"], 2), round(po["p_usable"], 2)) for po in p["protoobjects"]]
+            print(f"{step:4d} {phase:8s} P(B_M)={p['p_body_moving']:.2f} P(T)={p['p_touch']:.2f} {protos}")
+    env.close()
+    res.discovered = tracker.discovered[CUBE][0] if CUBE in tracker.discovered else None
+    res.false = {tracker.describe(label): s for label, (s, _) in tracker.false.items()}
+    res.cube_moved = float(np.linalg.norm(np.asarray(obs["observation"][6:8]) - cube0[:2]))
+    res.wall = time.perf_counter() - t_start
+    return res
+
+
+#: the test's short episode: one loop, a quicker push, the mask every 4th frame
+SHORT: dict[str, int] = {"sweep": 50, "rest": 15, "move": 12, "settle": 12, "score_every": 4}
+
+
+def report(r: Result) -> str:
+    """One line of an episode's figures."""
+    vis, td = "pixel_self_visual", "pixel_self"
+    return (
+        f"seed {r.seed}: self IoU while moving {r.iou(vis):.2f} (visual field) / {r.iou(td):.2f} (top-down); "
+        f"P(self) on the cube {r.mean_p(vis, CUBE):.2f} / {r.mean_p(td, CUBE):.2f}, on the table "
+        f"{r.mean_p(vis, TABLE):.2f} / {r.mean_p(td, TABLE):.2f}; cube (moved {100 * r.cube_moved:.0f} cm) "
+        f"discovered at step {r.discovered}; false discoveries {r.false or 'none'}; {r.frames} frames in "
+        f"{r.wall:.1f} s, perception {r.perception:.1f} s ({100 * r.perception / r.wall:.0f} %), "
+        f"ground truth {r.truth:.1f} s"
+    )
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    ap.add_argument("--without", nargs="+", default=[], choices=OPTIONAL, help="leave these sensors out")
+    ap.add_argument("--short", action="store_true", help="the test's short episode")
+    ap.add_argument("--verbose", action="store_true", help="beliefs every 10 frames and each discovery")
+    args = ap.parse_args(argv)
+    for seed in args.seeds:
+        r = run(seed, without=tuple(args.without), verbose=args.verbose, **(SHORT if args.short else {}))
+        print(report(r), flush=True)
+
+
+if __name__ == "__main__":
+    main()
