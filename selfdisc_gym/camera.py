@@ -39,7 +39,7 @@ class CameraConfig:
 class Camera:
     """Renders the head camera of one pybullet world."""
 
-    def __init__(self, client: Any, config: CameraConfig) -> None:
+    def __init__(self, client: Any, config: CameraConfig, depth: bool = True) -> None:
         if config.width < 8 or config.height < 8:
             raise ValueError(f"image_size must be at least (8, 8), got ({config.width}, {config.height})")
         self.client = client
@@ -58,7 +58,9 @@ class Camera:
         self._noise_down = np.zeros(0, dtype=np.uint8)
         self.background: np.ndarray | None = None
         self.background_depth: np.ndarray | None = None
-        #: the depth (m, along the optical axis, float32 (H, W)) of the last `render_raw`
+        #: whether `render_raw` linearises the depth buffer (the env asks for it only when it observes depth)
+        self.with_depth = bool(depth)
+        #: the depth (m, along the optical axis, float32 (H, W)) of the last `render_raw` (zeros without it)
         self.depth: np.ndarray = np.zeros((config.height, config.width), dtype=np.float32)
 
     def randomize(self, rng: np.random.Generator) -> None:
@@ -95,7 +97,7 @@ class Camera:
 
         With a captured background, the pixels nobody drew (segmentation -1) show the stage. The render's
         depth buffer, linearised to metres along the optical axis (and composited alike), is left in
-        ``depth``.
+        ``depth`` (when ``with_depth``; the render's own work does not change).
         """
         c = self.config
         s = self.light_strength
@@ -116,13 +118,13 @@ class Camera:
         )
         rgb = cv2.cvtColor(np.asarray(rgba, dtype=np.uint8).reshape(c.height, c.width, 4), cv2.COLOR_RGBA2RGB)
         seg = np.asarray(seg).reshape(c.height, c.width)
-        # OpenGL's depth buffer d in [0, 1] -> z = far near / (far - (far - near) d)
-        d = np.asarray(zbuf, dtype=np.float32).reshape(c.height, c.width)
-        self.depth = np.float32(c.far * c.near) / (np.float32(c.far) - np.float32(c.far - c.near) * d)
+        if self.with_depth:  # OpenGL's depth buffer d in [0, 1] -> z = far near / (far - (far - near) d)
+            d = np.asarray(zbuf, dtype=np.float32).reshape(c.height, c.width)
+            self.depth = np.float32(c.far * c.near) / (np.float32(c.far) - np.float32(c.far - c.near) * d)
         if self.background is not None:
             stage = (seg < 0).view(np.uint8)
             cv2.copyTo(self.background, stage, rgb)
-            if self.background_depth is not None:
+            if self.with_depth and self.background_depth is not None:
                 cv2.copyTo(self.background_depth, stage, self.depth)
         return rgb, seg
 

@@ -208,7 +208,7 @@ class SelfDiscoverEnv(gym.Env, EzPickle):
         )
         self.world = World(self.physics, gui=render_mode == "human")
         self.skin = Skin(self.skin_config, self.physics.gravity, self.world.dt_control)
-        self.camera = Camera(self.world.client, self.camera_config)
+        self.camera = Camera(self.world.client, self.camera_config, depth=self.depth)
         n, n_arm = self.skin.n_cells, len(ARM_POINTS)
         self.n_cells = n
         self.action_space = spaces.Box(-1.0, 1.0, (N_JOINTS,), np.float32)
