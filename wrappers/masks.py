@@ -53,22 +53,25 @@ class MaskRefiner(ColourRegions):
         sm = self._smoothed_crop(image, x0, y0, x1, y1)
         # a segment's pixels share one colour bin: its bin upsampled is the label's bin
         seg_bin = cv2.resize(self._lab_id, (self.w, self.h), interpolation=cv2.INTER_NEAREST)[y0:y1, x0:x1]
-        tables, lift = _NO_TABLES, NO_PIXELS
-        lab_sm: np.ndarray = _NO_COLOURS
-        lab_own: np.ndarray = _NO_COLOURS
-        own_colour = c.refine_own_colour and c.blur > 1
+        tables, lift, own = _NO_TABLES, NO_PIXELS, _NO_COLOURS
         if len(self._bg_lab):
             tables = self._background_tables()
-            lab_sm = cv2.cvtColor(sm, cv2.COLOR_RGB2LAB)
-            if own_colour:
-                lab_own = cv2.cvtColor(np.ascontiguousarray(image[y0:y1, x0:x1]), cv2.COLOR_RGB2LAB)
+            if c.refine_own_colour and c.blur > 1:
+                own = np.ascontiguousarray(image[y0:y1, x0:x1])
             standing = self.support.standing_full(x0, y0, x1, y1)
             lift = NO_PIXELS if standing is None else standing
-        out[y0:y1, x0:x1] = _refine_pixels(
-            crop,
+        # each test reads a pixel on its own: the attended pixels are gathered in raster order and only
+        # they are converted (HSV; Lab with background colours) and tested
+        where, labels, bins, sm_px, own_px, lift_px = _gather(crop, seg_bin, sm, own, lift)
+        if not len(where):
+            return out
+        lab_sm = cv2.cvtColor(sm_px, cv2.COLOR_RGB2LAB) if len(tables) else _NO_COLOURS
+        lab_own = cv2.cvtColor(own_px, cv2.COLOR_RGB2LAB) if own_px.size else _NO_COLOURS
+        kept = _refine_pixels(
+            labels,
             n,
-            seg_bin,
-            cv2.cvtColor(sm, cv2.COLOR_RGB2HSV),
+            bins,
+            cv2.cvtColor(sm_px, cv2.COLOR_RGB2HSV),
             self._hue_lut,
             self._offset_lut if c.offset_hue_bins else self._hue_lut,
             self._val_lut,
@@ -78,9 +81,12 @@ class MaskRefiner(ColourRegions):
             self._near_lim2,
             lab_sm,
             lab_own,
-            lift,
+            lift_px,
             c.refine_min_kept,
         )
+        box = np.zeros(crop.shape, dtype=np.int32)
+        box.ravel()[where] = kept[0]  # (box is contiguous: its ravel is a view)
+        out[y0:y1, x0:x1] = box
         return out
 
     def _refine_box(self, box: np.ndarray) -> tuple[int, int, int, int]:
@@ -186,6 +192,43 @@ def _refine_pixels(
             if ok:
                 out[y, x] = k
     return out
+
+
+@kernel
+def _gather(
+    labels: np.ndarray, bins: np.ndarray, sm: np.ndarray, own: np.ndarray, lift: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The pixels of a box with a label > 0, in raster order: their flat indices, and as (1, n) images their
+    labels, bins, smoothed colours, own colours (with a non-empty ``own``) and standing (with a non-empty
+    ``lift``)."""
+    h, w = labels.shape
+    n = 0
+    for y in range(h):
+        for x in range(w):
+            if labels[y, x] > 0:
+                n += 1
+    where = np.empty(n, dtype=np.int64)
+    lab1 = np.empty((1, n), dtype=labels.dtype)
+    bin1 = np.empty((1, n), dtype=bins.dtype)
+    sm1 = np.empty((1, n, 3), dtype=np.uint8)
+    own1 = np.empty((1, n if own.size else 0, 3), dtype=np.uint8)
+    lift1 = np.zeros((1, n if lift.size else 0), dtype=np.bool_)
+    i = 0
+    for y in range(h):
+        for x in range(w):
+            if labels[y, x] > 0:
+                where[i] = y * w + x
+                lab1[0, i] = labels[y, x]
+                bin1[0, i] = bins[y, x]
+                for ch in range(3):
+                    sm1[0, i, ch] = sm[y, x, ch]
+                if own.size:
+                    for ch in range(3):
+                        own1[0, i, ch] = own[y, x, ch]
+                if lift.size:
+                    lift1[0, i] = lift[y, x]
+                i += 1
+    return where, lab1, bin1, sm1, own1, lift1
 
 
 @kernel
