@@ -34,7 +34,7 @@ test: $(VENV)/.installed
 	$(VENV)/bin/ruff check $(CHECKED)
 	$(VENV)/bin/ruff format --check $(CHECKED)
 	$(VENV)/bin/mypy $(CHECKED)
-	$(PY) -m pytest -q -n 2
+	$(PY) -m pytest -q -n 2 --dist worksteal
 
 eval: $(VENV)/.installed  # --ray needs the [ray] extra
 	$(VENV)/bin/selfdisc eval --out docs --scenes paper-1..paper-10 --suite proc-test \

@@ -21,8 +21,8 @@ fresh cache folder) and then, in a second process, loaded from that cache.
 ``--record-digests FILE`` writes the digests of one episode's observations and percepts (paper-8, seed
 0, ``--steps`` frames; of the ``--against`` stack when given) for tests/wrappers/test_equal_outputs.py.
 
-    python benchmarks/perception_speed.py [--steps 300] [--repeats 5] [--sizes 160x120,320x240] [--against PATH]
-        [--startup] [--record-digests FILE]
+    python benchmarks/perception_speed.py [--steps 300] [--repeats 5] [--sizes 160x120,320x240] [--scenes paper-1]
+        [--against PATH] [--startup] [--record-digests FILE]
 
 Timings on a shared machine are noisy; the script reports medians.
 """
@@ -194,9 +194,18 @@ def startup() -> tuple[float, float]:
 
 
 def measure(
-    width: int, height: int, steps: int, seed: int, repeats: int, against: ModuleType | None = None
+    width: int,
+    height: int,
+    steps: int,
+    seed: int,
+    repeats: int,
+    against: ModuleType | None = None,
+    scenes: tuple[str, ...] = ("paper-1",),
 ) -> dict[str, float]:
-    frames, env_times = record_frames(width, height, steps, seed)
+    """Medians (ms) of every configuration over the frames of one naive-motion episode per scene (each
+    stack starts fresh on each scene), the frames compared with ``against``'s percepts on the first pass."""
+    episodes = [record_frames(width, height, steps, seed, scene) for scene in scenes]
+    env_times = [t for _, times in episodes for t in times]
     # the defaults, and the per-frame O_M as a reference, stepped in lockstep so both see the same load
     default = PerceptionConfig()
     per_frame = replace(default, interaction=replace(default.interaction, enabled=False))
@@ -205,23 +214,25 @@ def measure(
     if against is not None:
         configs.append((against.PerceptionStack, against.PerceptionConfig()))
     times: list[list[float]] = [[] for _ in configs]  # per configuration, seconds per frame
-    equal = True
+    equal, compared = True, 0
     for r in range(repeats):  # fresh beliefs each pass; the first frame (no history) is left out
-        stacks = [kind((height, width), frames[0]["accel"].size, config) for kind, config in configs]
-        for n, o in enumerate(frames):
-            # the stacks step in lockstep on each frame, in an order that turns each frame, so that
-            # every configuration sees the same load and none always runs first on a fresh frame
-            percepts: list[Any] = [None] * len(stacks)
-            for k in np.roll(np.arange(len(stacks)), n):
-                t0 = time.thread_time()
-                percepts[k] = step_stack(stacks[k], o)
+        for frames, _ in episodes:
+            stacks = [kind((height, width), frames[0]["accel"].size, config) for kind, config in configs]
+            for n, o in enumerate(frames):
+                # the stacks step in lockstep on each frame, in an order that turns each frame, so that
+                # every configuration sees the same load and none always runs first on a fresh frame
+                percepts: list[Any] = [None] * len(stacks)
+                for k in np.roll(np.arange(len(stacks)), n):
+                    t0 = time.thread_time()
+                    percepts[k] = step_stack(stacks[k], o)
+                    if n:
+                        times[k].append(time.thread_time() - t0)
                 if n:
-                    times[k].append(time.thread_time() - t0)
-            if n:
-                for name in LAYERS:
-                    layers[name].append(percepts[0].timings[name])
-            if r == 0 and against is not None and equal:
-                equal = same_percept(percepts[0], percepts[2])
+                    for name in LAYERS:
+                        layers[name].append(percepts[0].timings[name])
+                if r == 0 and against is not None:
+                    equal = equal and same_percept(percepts[0], percepts[2])
+                    compared += 1
     out = {
         "env_step": float(np.median(env_times)) * 1e3,
         "perception": float(np.median(times[0])) * 1e3,
@@ -231,6 +242,7 @@ def measure(
         out["against"] = float(np.median(times[2])) * 1e3
         out["against_ratio"] = float(np.median(np.asarray(times[0]) / np.asarray(times[2])))
         out["against_equal"] = float(equal)
+        out["compared"] = float(compared)
     out.update({name: float(np.median(v)) * 1e3 for name, v in layers.items()})
     return out
 
@@ -246,6 +258,9 @@ def main(argv: list[str] | None = None) -> None:
         metavar="PATH",
         help="another checkout of this repository (its wrappers/ code is imported and run): its default "
         "stack is timed in lockstep with this one on the same frames, and the outputs compared",
+    )
+    ap.add_argument(
+        "--scenes", default="paper-1", help="comma-separated scenes, one naive-motion episode each (default paper-1)"
     )
     ap.add_argument("--startup", action="store_true", help="time the kernels' compilation and their cache")
     ap.add_argument("--record-digests", metavar="FILE", help="write an episode's observation and percept digests")
@@ -267,9 +282,9 @@ def main(argv: list[str] | None = None) -> None:
             w, h = (int(x) for x in size.lower().split("x"))
         except ValueError:
             ap.error(f"--sizes: {size!r} is not WxH (e.g. 160x120)")
-        r = measure(w, h, args.steps, args.seed, args.repeats, against)
+        r = measure(w, h, args.steps, args.seed, args.repeats, against, tuple(args.scenes.split(",")))
         print(
-            f"{w}x{h}: perception {r['perception']:.3f} ms/frame (median of {args.repeats} x {args.steps}), "
+            f"{w}x{h}: perception {r['perception']:.3f} ms/frame (median of {args.repeats} x {args.steps} x {args.scenes}), "
             f"env step {r['env_step']:.3f} ms, perception/env = {r['perception'] / r['env_step']:.2f}, "
             f"wrapped env ~{1e3 / (r['perception'] + r['env_step']):.0f} steps/s; per-frame O_M "
             f"{r['per_frame']:.3f} ms (defaults / per-frame = {r['perception'] / r['per_frame']:.2f})"
@@ -278,7 +293,11 @@ def main(argv: list[str] | None = None) -> None:
             print(
                 f"    against {args.against}: {r['against']:.3f} ms/frame (this / against = "
                 f"{r['perception'] / r['against']:.2f}, median of the frames' ratios {r['against_ratio']:.2f}); outputs "
-                + ("equal on every frame" if r["against_equal"] else "DIFFER (not a speed-only change)")
+                + (
+                    f"equal on every frame ({r['compared']:.0f})"
+                    if r["against_equal"]
+                    else "DIFFER (not a speed-only change)"
+                )
             )
         for name in LAYERS:
             print(f"    {name:13s} {r[name]:.3f} ms")

@@ -35,7 +35,7 @@ def test_against_itself_the_outputs_are_equal_and_a_changed_default_is_caught(
     )
     assert line is not None, out
     assert float(line.group(1)) > 0 and float(line.group(2)) > 0 and float(line.group(3)) > 0
-    assert line.group(4) == "equal on every frame"
+    assert line.group(4).startswith("equal on every frame (")
     # a checkout whose segmentation has three more hue bins: its outputs differ
     shutil.copytree(ROOT / "wrappers", tmp_path / "wrappers", ignore=shutil.ignore_patterns("__pycache__"))
     source = tmp_path / "wrappers" / "attention_config.py"

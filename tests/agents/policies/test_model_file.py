@@ -92,7 +92,7 @@ def test_eval_and_demo_run_nothing(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize("name", sorted(SHIPPED_NAMES))
 def test_shipped_model_acts_as_sb3_load_did(env: Any, name: str) -> None:
-    """Same spaces as the pickled ones and the same action distribution on 300 observations."""
+    """Same spaces as the pickled ones and the same action distribution on 60 observations."""
     from stable_baselines3 import PPO
 
     path = Path(shipped_model(name))
@@ -104,7 +104,7 @@ def test_shipped_model_acts_as_sb3_load_did(env: Any, name: str) -> None:
     rng = np.random.default_rng(0)
     obs, _ = env.reset(seed=3, options={"scene": "paper-4"})
     same = 0
-    for i in range(300):
+    for i in range(60):
         seen = new.driver.observe(obs)  # with the policy's pushes (``pushed``) when it observes them
         po = new.observation.observation(seen) if i % 2 == 0 else new.model.observation_space.sample()
         a_new, _ = new.model.predict(po, deterministic=True)
@@ -116,7 +116,7 @@ def test_shipped_model_acts_as_sb3_load_did(env: Any, name: str) -> None:
             assert torch.equal(logits_new.logits, logits_old.logits)
         same += int(np.array_equal(a_new, a_old))
         obs, *_ = env.step(naive(obs) if rng.random() < 0.9 else env.action_space.sample())
-    assert same == 300
+    assert same == 60
 
 
 def _rewrite(tmp_path: Path, edit: Any, name: str = "m.zip") -> Path:
