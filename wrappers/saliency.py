@@ -133,17 +133,36 @@ def rigid_shift(now: np.ndarray, past: np.ndarray, width: float, height: float, 
     as when the arm covers or uncovers one side of a still object), or, with ``one_edge``, the one
     valid edge's shift (a region cut by the image border cannot be told from background that the
     arm covers or uncovers, so ``one_edge=False`` leaves such an axis at 0)."""
-    # an edge is on the border when it is there in either frame: the lower edges' smaller value,
-    # the upper edges' larger one
-    ok_lo = np.minimum(now[:, :2], past[:, :2]) > 1.0  # x0, y0 off the border in both frames
-    ok_hi = np.maximum(now[:, 2:], past[:, 2:]) < np.array([width - 1.0, height - 1.0])  # x1, y1
-    d = now - past
-    d_lo, d_hi = d[:, :2], d[:, 2:]  # both axes at once: columns x, y
-    sign_lo = np.sign(d_lo)
-    two = np.where(sign_lo == np.sign(d_hi), sign_lo * np.minimum(np.abs(d_lo), np.abs(d_hi)), 0.0)
-    one = np.where(ok_lo, d_lo, np.where(ok_hi, d_hi, 0.0)) if one_edge else 0.0
-    shift_xy = np.where(ok_lo & ok_hi, two, one)
-    return np.hypot(shift_xy[:, 0], shift_xy[:, 1])
+    return _rigid_shift(
+        np.ascontiguousarray(now, dtype=np.float64),
+        np.ascontiguousarray(past, dtype=np.float64),
+        float(width),
+        float(height),
+        bool(one_edge),
+    )
+
+
+@kernel
+def _rigid_shift(now: np.ndarray, past: np.ndarray, width: float, height: float, one_edge: bool) -> np.ndarray:
+    """``rigid_shift`` row by row: per axis, the smaller shift of the two edges when both move the same way
+    and both are off the border, else the one edge's (``one_edge``) or 0; ``math.hypot`` of the two axes."""
+    n = now.shape[0]
+    out = np.empty(n)
+    limit = (width - 1.0, height - 1.0)
+    for i in range(n):
+        shift = [0.0, 0.0]
+        for ax in range(2):
+            ok_lo = min(now[i, ax], past[i, ax]) > 1.0
+            ok_hi = max(now[i, ax + 2], past[i, ax + 2]) < limit[ax]
+            d_lo, d_hi = now[i, ax] - past[i, ax], now[i, ax + 2] - past[i, ax + 2]
+            if ok_lo and ok_hi:
+                s_lo = 1.0 if d_lo > 0 else (-1.0 if d_lo < 0 else 0.0)
+                s_hi = 1.0 if d_hi > 0 else (-1.0 if d_hi < 0 else 0.0)
+                shift[ax] = s_lo * min(abs(d_lo), abs(d_hi)) if s_lo == s_hi else 0.0
+            elif one_edge:
+                shift[ax] = d_lo if ok_lo else (d_hi if ok_hi else 0.0)
+        out[i] = math.hypot(shift[0], shift[1])
+    return out
 
 
 def norm_rows(x: np.ndarray, axis: int) -> np.ndarray:

@@ -26,6 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 from .attention_config import AttentionConfig
+from .jit import kernel
 from .segmentation import Segments, norm_rows, rigid_shift
 
 __all__ = ["WorkingMemory", "box_iou"]
@@ -285,14 +286,20 @@ class WorkingMemory:
         return np.where(seen, ramp, 0.0)
 
 
+@kernel
 def box_iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """IoU of boxes (x, y, w, h): a (n, 4), b (m, 4) -> (n, m)."""
-    ax0, ay0 = a[:, 0:1], a[:, 1:2]
-    ax1, ay1 = ax0 + a[:, 2:3], ay0 + a[:, 3:4]
-    bx0, by0 = b[None, :, 0], b[None, :, 1]
-    bx1, by1 = bx0 + b[None, :, 2], by0 + b[None, :, 3]
-    iw = np.maximum(np.minimum(ax1, bx1) - np.maximum(ax0, bx0), 0)  # what np.clip(x, 0, None) calls
-    ih = np.maximum(np.minimum(ay1, by1) - np.maximum(ay0, by0), 0)
-    inter = iw * ih
-    union = a[:, 2:3] * a[:, 3:4] + b[None, :, 2] * b[None, :, 3] - inter
-    return inter / np.maximum(union, 1e-9)
+    """IoU of boxes (x, y, w, h): a (n, 4), b (m, 4) -> (n, m) (the union at least 1e-9)."""
+    n, m = a.shape[0], b.shape[0]
+    out = np.empty((n, m))
+    for i in range(n):
+        ax0, ay0 = a[i, 0], a[i, 1]
+        ax1, ay1 = ax0 + a[i, 2], ay0 + a[i, 3]
+        for j in range(m):
+            bx0, by0 = b[j, 0], b[j, 1]
+            bx1, by1 = bx0 + b[j, 2], by0 + b[j, 3]
+            iw = max(min(ax1, bx1) - max(ax0, bx0), 0.0)
+            ih = max(min(ay1, by1) - max(ay0, by0), 0.0)
+            inter = iw * ih
+            union = a[i, 2] * a[i, 3] + b[j, 2] * b[j, 3] - inter
+            out[i, j] = inter / max(union, 1e-9)
+    return out
