@@ -11,6 +11,8 @@ extra                 what it adds
 ``[video]``           imageio, imageio-ffmpeg, matplotlib: ``selfdisc demo`` (MP4 or GIF, summary)
 ``[ray]``             Ray Tune and RLlib (with ``[train]``): ``selfdisc eval --ray``, ``selfdisc
                       train --seeds`` sweeps, ``examples/rllib_reach.py``
+``[zoo]``             rl_zoo3, requests, moviepy (with ``[train,video]``): rl-zoo3's train, enjoy
+                      and record_video on ``SelfDiscoverReach-v0`` (``training/zoo.py``)
 ``[all]``             all of the above
 ====================  ===========================================================================
 """
@@ -25,6 +27,7 @@ EXTRAS: dict[str, tuple[str, ...]] = {
     "train": ("torch", "stable_baselines3", "tensorboard", "tqdm", "rich", "matplotlib"),
     "video": ("imageio", "imageio_ffmpeg", "matplotlib"),
     "ray": ("ray", "ray.tune"),
+    "zoo": ("rl_zoo3", "requests", "moviepy"),
 }
 
 

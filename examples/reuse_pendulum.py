@@ -24,8 +24,12 @@ from gymnasium.wrappers import AddRenderObservation
 from selfdisc_gym.wrappers import SelfPerception
 
 
-class OpenCVRender(gym.Wrapper):
+class OpenCVRender(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """``render()`` for Pendulum-v1 drawn with OpenCV (RGB, 120x160), no pygame needed."""
+
+    def __init__(self, env: gym.Env) -> None:
+        gym.utils.RecordConstructorArgs.__init__(self)
+        super().__init__(env)
 
     def render(self) -> np.ndarray:  # type: ignore[override, unused-ignore]  # gymnasium < 1.3 types it a TypeVar
         theta = float(self.env.unwrapped.state[0])  # type: ignore[attr-defined]  # Pendulum-v1's state

@@ -77,10 +77,11 @@ def tolerated(call: Callable[[], Any], expect: str) -> tuple[str, bool]:
     return text, bool(said) and finite
 
 
-class _Broken(gym.Wrapper):
+class _Broken(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """Breaks the step observation: ``edit(obs)`` is applied to every step's observation."""
 
     def __init__(self, env: gym.Env, edit: Callable[[dict], None]) -> None:
+        gym.utils.RecordConstructorArgs.__init__(self, edit=edit)
         super().__init__(env)
         self.edit = edit
 

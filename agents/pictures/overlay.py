@@ -4,14 +4,20 @@ Self magenta, outbody yellow, unknown grey (the camera image in greyscale), usab
 visual-field overlay classifies pixels by P(self) with the thresholds of ``metrics.MetricsConfig``;
 the protoobject overlay colours each working-memory mask by its P(usable) (green above 0.5) or else
 its P(self). Only the frames that are saved are drawn; nothing here runs per step in the evaluation.
+
+`OverlayRender` is the render of a perception-wrapped env: `frame_panel` of its last frame, and with
+``video`` every frame's panel written to a file as the env is stepped (``SelfDiscoverReach-v0``'s
+``render_mode`` and ``video``, ``agents/training/zoo.py``).
 """
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Any, SupportsFloat
 
 import cv2
+import gymnasium as gym
 import numpy as np
 from selfdisc_gym.agents.evaluation.metrics import DEFAULT, OUT, SELF, UNKNOWN, MetricsConfig, classify
 
@@ -116,3 +122,108 @@ def frame_panel(
     ]
     row = np.concatenate([label(v, name) for name, v in views], axis=1)
     return label(row, caption, height=18) if caption else row
+
+
+#: The render modes of `OverlayRender` ("human": the frames go to ``video`` only, no window).
+RENDER_MODES = ("rgb_array", "human")
+#: Video formats of `OverlayRender`, by the file's extension.
+VIDEO_EXTENSIONS = (".mp4", ".gif")
+
+
+def check_render(render_mode: Any, video: Any) -> None:
+    """Refuse a ``render_mode`` or ``video`` that `OverlayRender` cannot honour (the message names the field).
+
+    Raises:
+        ValueError: ``render_mode`` is not None or one of ``RENDER_MODES``; ``video`` is not None or a
+            path ending in one of ``VIDEO_EXTENSIONS``; ``"human"`` without ``video``.
+    """
+    if render_mode is not None and render_mode not in RENDER_MODES:
+        raise ValueError(f"render_mode: expected None or one of {list(RENDER_MODES)}, got {render_mode!r}")
+    if video is not None and (not isinstance(video, str) or os.path.splitext(video)[1] not in VIDEO_EXTENSIONS):
+        raise ValueError(f"video: expected a file name ending in {' or '.join(VIDEO_EXTENSIONS)}, got {video!r}")
+    if render_mode == "human" and video is None:
+        raise ValueError(
+            "render_mode: 'human' writes every frame's overlay to a video file and opens no window; "
+            "expected video=PATH (.mp4 or .gif) with it, got none"
+        )
+
+
+class OverlayRender(gym.Wrapper, gym.utils.RecordConstructorArgs):
+    """Render a `SelfPerception` env as the overlay panel of its last frame (`frame_panel`, scale ``scale``).
+
+    It sits directly on `SelfPerception` and keeps each frame's ``image`` and ``info["perception"]``;
+    observations, rewards and infos pass unchanged.
+
+    Args:
+        env: a `SelfPerception`-wrapped env (its observation has ``image``, its info ``perception``).
+        render_mode: None, ``"rgb_array"`` (`render` returns the panel (H, W, 3) uint8 of the last frame)
+            or ``"human"`` (`render` returns None; the panels go to ``video``, no display needed).
+        video: a file name ending in ``.mp4`` (the ``[video]`` extra's ffmpeg) or ``.gif``: every frame's
+            panel from the first reset on, at the env's ``render_fps``, finished by `close` (written under
+            a temporary name and renamed, so the file is whole or absent). One env per file.
+        scale: the panels' enlargement of the camera image.
+
+    Raises:
+        ValueError: see `check_render`; ``scale`` not a positive integer.
+    """
+
+    def __init__(self, env: gym.Env, render_mode: str | None = "rgb_array", video: str | None = None, scale: int = 2):
+        gym.utils.RecordConstructorArgs.__init__(self, render_mode=render_mode, video=video, scale=scale)
+        super().__init__(env)
+        check_render(render_mode, video)
+        if not isinstance(scale, int) or isinstance(scale, bool) or scale < 1:
+            raise ValueError(f"scale: expected a positive integer, got {scale!r}")
+        self._render_mode, self.video, self.scale = render_mode, video, scale
+        modes = ["rgb_array", "human"] if video is not None else ["rgb_array"]
+        self.metadata = {**env.metadata, "render_modes": modes}
+        self._writer: Any = None
+        if video is not None:
+            from selfdisc_gym.agents.pictures.video import VideoWriter, resolve_format
+
+            _, backend = resolve_format(os.path.splitext(video)[1][1:])
+            self._writer = VideoWriter(video, backend, fps=float(env.metadata.get("render_fps", 30)))
+        self._last: tuple[np.ndarray, Mapping[str, Any]] | None = None
+        self._frame = 0
+
+    @property
+    def render_mode(self) -> str | None:  # type: ignore[override]
+        return self._render_mode
+
+    def _keep(self, obs: Any, info: dict) -> None:
+        if "perception" not in info or "image" not in obs:
+            raise ValueError("OverlayRender: expected SelfPerception's obs['image'] and info['perception'] below it")
+        self._last = (np.asarray(obs["image"]), info["perception"])
+        if self._writer is not None:
+            self._writer.write(self._panel())
+
+    def _panel(self) -> np.ndarray:
+        assert self._last is not None
+        image, perception = self._last
+        return frame_panel(image, perception, f"frame {self._frame}", scale=self.scale)
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict]:
+        obs, info = self.env.reset(seed=seed, options=options)
+        self._frame = 0
+        self._keep(obs, info)
+        return obs, info
+
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict]:
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        self._frame += 1
+        self._keep(obs, info)
+        return obs, reward, terminated, truncated, info
+
+    def render(self) -> np.ndarray | None:  # type: ignore[override]
+        """The panel of the last frame in ``"rgb_array"`` mode, else None."""
+        if self._render_mode != "rgb_array":
+            return None
+        if self._last is None:
+            raise RuntimeError("OverlayRender: call reset() before render()")
+        return self._panel()
+
+    def close(self) -> None:
+        """Finish the video (if any), then close the env."""
+        if self._writer is not None:
+            self._writer.close()
+            self._writer = None
+        super().close()

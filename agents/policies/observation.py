@@ -130,7 +130,7 @@ class ObservationMap:
         return out
 
 
-class PolicyObservation(gym.ObservationWrapper):
+class PolicyObservation(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
     """Reduce the `SelfPerception` observation to the policy's input (a Dict of float32 Boxes).
 
     Args:
@@ -146,6 +146,7 @@ class PolicyObservation(gym.ObservationWrapper):
     """
 
     def __init__(self, env: gym.Env, keys: tuple[str, ...] | list[str] = POLICY_KEYS, map_pool: int = MAP_POOL) -> None:
+        gym.utils.RecordConstructorArgs.__init__(self, keys=keys, map_pool=map_pool)
         super().__init__(env)
         self.map = ObservationMap(env.observation_space, keys, map_pool)
         self.keys, self.map_pool = self.map.keys, self.map.map_pool

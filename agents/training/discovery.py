@@ -26,7 +26,7 @@ from selfdisc_gym.agents.evaluation.metrics import DiscoveryTracker
 _HEAVY_INFO_KEYS = ("perception", "seg")
 
 
-class DiscoveryLog(gym.Wrapper):
+class DiscoveryLog(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """Add ``info["discovery"]`` = {discovered, total, rate, false, steps_to_all, steps} every step.
 
     ``steps_to_all`` is the number of steps taken when the last usable object was discovered (None until
@@ -38,6 +38,7 @@ class DiscoveryLog(gym.Wrapper):
     """
 
     def __init__(self, env: gym.Env, slim: bool = True) -> None:
+        gym.utils.RecordConstructorArgs.__init__(self, slim=slim)
         super().__init__(env)
         self.slim = slim
         self.tracker = DiscoveryTracker([])

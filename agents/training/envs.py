@@ -2,7 +2,7 @@
 
 Pipeline, inside each `SubprocVecEnv` worker (the env is built in the worker, never captured)::
 
-    gym.make("selfdisc_gym:SelfDiscover-v0", max_episode_steps=episode_steps, depth=True)
+    gym.make("selfdisc_gym:SelfDiscover-v0", depth=True) -> FrameLimit(episode_steps frames)
       -> SceneSampler (a training scene per episode) -> SelfPerception (config with the reward terms)
       -> DiscoveryLog (ground-truth discovery into info, for logs only)
       -> ControllerAction (one whole decision per step: a reach option (default), or a joint or hand
@@ -20,6 +20,8 @@ from typing import Any, SupportsFloat
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.envs.registration import EnvSpec
+from gymnasium.wrappers import TimeLimit
 from selfdisc_gym.agents.policies.actions import make_controller
 from selfdisc_gym.agents.policies.controllers import (
     Controller,
@@ -70,8 +72,27 @@ class RewardParts:
         return info
 
 
-class ControllerAction(gym.Wrapper):
+class FrameLimit(TimeLimit):
+    """`TimeLimit` on the frames of an env whose steps a decision wrapper above it groups.
+
+    It truncates exactly as `TimeLimit`, but enters the spec as one of its wrappers (with
+    ``max_episode_steps``) instead of setting the spec's own ``max_episode_steps``, which counts the
+    outer env's steps: ``gym.make(env.spec)`` then rebuilds the limit on frames, where it was, and adds
+    no `TimeLimit` counting decisions.
+    """
+
+    @property
+    def spec(self) -> EnvSpec | None:  # type: ignore[override]
+        return super(TimeLimit, self).spec  # gym.Wrapper's: this wrapper and its kwargs appended
+
+
+class ControllerAction(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """Make the action a decision of ``controller``; each `step` runs the whole decision, frame by frame.
+
+    ``controller`` is a `Controller`, or the name of an action space of ``policies/actions.py``
+    (``"joint"``, ``"hand"``, ``"reach"``; ``action_repeat`` frames per joint or hand decision), built by
+    `make_controller` for ``env`` with its default config: by name, the recorded constructor arguments
+    rebuild the same wrapper (``env.spec``).
 
     The returned reward and the reward parts in ``info`` (``intrinsic_reward`` and the dicts of terms)
     are summed over the decision's frames, so that logged parts still add up to the returned reward;
@@ -86,9 +107,23 @@ class ControllerAction(gym.Wrapper):
     """
 
     def __init__(
-        self, env: gym.Env, controller: Controller, remember_pushes: bool = False, novelty_weight: float = 0.0
+        self,
+        env: gym.Env,
+        controller: Controller | str,
+        remember_pushes: bool = False,
+        novelty_weight: float = 0.0,
+        action_repeat: int = 1,
     ) -> None:
+        gym.utils.RecordConstructorArgs.__init__(
+            self,
+            controller=controller,
+            remember_pushes=remember_pushes,
+            novelty_weight=novelty_weight,
+            action_repeat=action_repeat,
+        )
         super().__init__(env)
+        if isinstance(controller, str):
+            controller = make_controller(controller, env, action_repeat)
         novelty_weight = float(novelty_weight)
         if not np.isfinite(novelty_weight) or novelty_weight < 0:
             raise ValueError(f"ControllerAction: novelty_weight must be a finite number >= 0, got {novelty_weight}")
@@ -158,10 +193,7 @@ def controlled(env: gym.Env, action: str = "reach", action_repeat: int = 1, nove
     so that rl-zoo3's ``env_wrapper`` list can name it (``hyperparams/ppo.yml``)."""
     reach = action == "reach"
     return ControllerAction(
-        env,
-        make_controller(action, env, action_repeat),
-        remember_pushes=reach,
-        novelty_weight=novelty_weight if reach else 0.0,
+        env, action, remember_pushes=reach, novelty_weight=novelty_weight if reach else 0.0, action_repeat=action_repeat
     )
 
 
@@ -181,10 +213,10 @@ class SelfDiscoverFactory:
         env = gym.make(
             "selfdisc_gym:SelfDiscover-v0",
             scene=self.scenes[0],
-            max_episode_steps=self.episode_steps,
+            max_episode_steps=-1,  # no registered limit: FrameLimit's
             **{"depth": True, **dict(self.env_kwargs)},  # the depth image, as the evaluation's env has it
         )
-        env = SceneSampler(env, self.scenes)
+        env = SceneSampler(FrameLimit(env, self.episode_steps), self.scenes)
         return SelfPerception(env, config=self.perception, intrinsic_weight=self.intrinsic_weight)
 
 

@@ -25,7 +25,7 @@ def expand_suites(scenes: list[str] | tuple[str, ...]) -> tuple[str, ...]:
     return tuple(dict.fromkeys(out))
 
 
-class SceneSampler(gym.Wrapper):
+class SceneSampler(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """Reset the wrapped env into a scene drawn uniformly from ``scenes`` (unless options name one); a
     suite's name stands for its scenes (`expand_suites`).
 
@@ -34,6 +34,7 @@ class SceneSampler(gym.Wrapper):
     """
 
     def __init__(self, env: gym.Env, scenes: list[str] | tuple[str, ...]) -> None:
+        gym.utils.RecordConstructorArgs.__init__(self, scenes=scenes)
         super().__init__(env)
         scenes = tuple(scenes)
         if not scenes or not all(isinstance(s, str) and s for s in scenes):

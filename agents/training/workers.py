@@ -42,10 +42,11 @@ def _report(path: str, error: BaseException) -> None:
     os._exit(1)  # quietly: the learner raises the error with this cause
 
 
-class _Reporting(gym.Wrapper):
+class _Reporting(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """Report an exception of ``reset`` or ``step`` to ``path``, then let it end the worker."""
 
     def __init__(self, env: gym.Env, path: str) -> None:
+        gym.utils.RecordConstructorArgs.__init__(self, path=path)
         super().__init__(env)
         self._path = path
 

@@ -19,7 +19,7 @@ def test_require_names_the_missing_modules_and_the_extra() -> None:
     ]
     with pytest.raises(ValueError, match="extra: expected one of .*'gpu'"):
         require("gpu", "x")
-    assert set(EXTRAS) == {"train", "video", "ray"}
+    assert set(EXTRAS) == {"train", "video", "ray", "zoo"}
 
 
 def test_cli_reports_a_missing_extra_as_a_usage_error(

@@ -1,7 +1,10 @@
-"""rl-zoo3 (hyperparams/ppo.yml, `SelfDiscoverReach-v0`): the same agent as `selfdisc train`, and it runs.
+"""rl-zoo3 (agents/hyperparams/ppo.yml, `SelfDiscoverReach-v0`): the same agent as `selfdisc train`, and it runs.
 
-The last test trains a few decisions with ``python -m rl_zoo3.train --eval-freq`` (it must finish and log
-episode statistics: the monitor file has rows) and replays the model with ``python -m rl_zoo3.enjoy``.
+The env renders the camera with the perception's overlay, passes Gymnasium's and SB3's checks and comes
+back from its spec unchanged. The last test runs rl-zoo3's loop with the hyperparameters read from the
+package: ``python -m rl_zoo3.train`` for a few decisions with ``--eval-freq`` and ``-tb`` (it must finish
+and log episode statistics: the monitor file has rows), ``python -m rl_zoo3.enjoy`` rendering every
+frame to a video, and ``python -m selfdisc_gym.agents.training.zoo record`` (rl_zoo3.record_video).
 """
 
 from __future__ import annotations
@@ -10,6 +13,7 @@ import csv
 import os
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -31,13 +35,15 @@ from selfdisc_gym.agents.training.settings import (
 
 #: the repository's root (tests/agents/training/ is three levels below it)
 ROOT = Path(__file__).resolve().parents[3]
-YML = ROOT / "hyperparams" / "ppo.yml"
+YML = ROOT / "agents" / "hyperparams" / "ppo.yml"
 
 
 def _conf() -> dict[str, Any]:
     yaml = pytest.importorskip("yaml")
     conf = yaml.safe_load(YML.read_text())
     assert list(conf) == [zoo.ENV_ID]
+    # the package's hyperparameters (rl-zoo3's --conf-file selfdisc_gym.agents.training.zoo) are the yml's
+    assert zoo.hyperparams == conf and zoo.hyperparams is not zoo.hyperparams
     return dict(conf[zoo.ENV_ID])
 
 
@@ -94,8 +100,97 @@ def test_registered_env_rejects_bad_keywords_naming_them() -> None:
         zoo.make_training_env(reward_terms="usable_info")
 
 
+def test_registered_env_renders_the_overlay_and_writes_every_frame_to_a_video(tmp_path: Path) -> None:
+    iio = pytest.importorskip("imageio.v3", reason="the [video] extra")
+    video = tmp_path / "frames.gif"
+    env = gym.make(zoo.ENV_ID, render_mode="rgb_array", video=str(video), episode_steps=40, action="joint")
+    try:
+        assert env.render_mode == "rgb_array" and env.metadata["render_modes"] == ["rgb_array", "human"]
+        env.reset(seed=0)
+        first: Any = env.render()
+        _, _, _, _, info = env.step(env.action_space.sample())
+        frame: Any = env.render()
+        # camera | visual field | with top-down | protoobjects, each 320 x 240 under a caption, and the title
+        assert isinstance(frame, np.ndarray) and frame.shape == (18 + 14 + 240, 4 * 320, 3) and frame.dtype == np.uint8
+        assert isinstance(first, np.ndarray) and not np.array_equal(first, frame)  # the title counts the frames
+        frames = 1 + info["option_frames"]  # the reset's and the decision's
+    finally:
+        env.close()
+    written = iio.imread(video, index=None)
+    assert written.shape[:3] == (frames, *frame.shape[:2])  # a GIF's palette: the pixels are OverlayRender's test's
+    with pytest.raises(ValueError, match="render_mode: 'human' .*expected video=PATH"):
+        zoo.make_training_env(render_mode="human")
+    with pytest.raises(ValueError, match="render_mode: expected None or one of"):
+        zoo.make_training_env(render_mode="ansi")
+    with pytest.raises(ValueError, match=r"video: expected a file name ending in \.mp4 or \.gif, got 'v\.avi'"):
+        zoo.make_training_env(video="v.avi")
+
+
+def _registered() -> dict[str, dict[str, Any]]:
+    """Every env this package registers, with keywords that keep its episodes short."""
+    ours = {name for name, spec in gym.registry.items() if str(spec.entry_point).startswith("selfdisc_gym")}
+    kwargs: dict[str, dict[str, Any]] = {"SelfDiscover-v0": {"max_episode_steps": 5}, zoo.ENV_ID: {"episode_steps": 60}}
+    assert ours == set(kwargs)
+    return kwargs
+
+
+@pytest.mark.parametrize("env_id", sorted(_registered()))
+def test_every_registered_env_comes_back_from_its_spec_with_its_frame_limit(env_id: str) -> None:
+    env = gym.make(env_id, **_registered()[env_id], render_mode="rgb_array")
+    spec = env.spec
+    assert spec is not None
+    again = gym.make(spec)
+    try:
+        assert again.spec == spec and str(again) == str(env)  # the same wrappers, none added outside
+        if env_id == zoo.ENV_ID:  # the limit is on frames, inside; none counts decisions
+            assert spec.max_episode_steps is None and spec.additional_wrappers[0].name == "FrameLimit"
+            assert spec.additional_wrappers[0].kwargs == {"max_episode_steps": 60}
+        a, _ = env.reset(seed=2)
+        b, _ = again.reset(seed=2)
+        action = env.action_space.sample()
+        step_a, step_b = env.step(action), again.step(action)
+        for key in a:
+            assert np.array_equal(a[key], b[key]) and np.array_equal(step_a[0][key], step_b[0][key]), key
+        assert np.array_equal(np.asarray(env.render()), np.asarray(again.render()))
+    finally:
+        env.close()
+        again.close()
+
+
+#: The warnings the checkers give on this stack that the project cannot avoid: Gymnasium's, on any env made
+#: with wrappers (``gym.make`` adds its own); SB3's, on the policy observation's (K, 8) object table and
+#: (1, Gh, Gw) self map, which `SlotPolicy` and the shipped models read in those shapes (SB3's
+#: MultiInputPolicy flattens them itself; a float map is not taken for an image).
+UNAVOIDABLE = (
+    "is different from the unwrapped version",
+    "Your observation objects has an unconventional shape",
+    "your observation self_map is an image but its `dtype` is (float32)",
+    "your observation space self_map is an image but the upper and lower bounds",
+    "The minimal resolution for an image is 36x36",
+)
+
+
+def test_gymnasium_and_sb3_check_env_pass_on_the_training_stack_with_its_render() -> None:
+    from gymnasium.utils.env_checker import check_env
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    # one frame per decision keeps the checks' steps cheap; the stack's wrappers are the reach agent's
+    env = gym.make(zoo.ENV_ID, episode_steps=30, action="joint", render_mode="rgb_array")
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            check_env(env)  # render check included: rebuilt from the spec in every advertised mode
+            sb3_check_env(env, warn=True)
+    finally:
+        env.close()
+    left = [str(w.message) for w in caught if not any(known in str(w.message) for known in UNAVOIDABLE)]
+    assert left == []
+
+
 def _zoo(module: str, *args: str, cwd: Path) -> str:
-    cmd = [sys.executable, "-m", module, "--algo", "ppo", "--gym-packages", zoo.__name__, "--env", zoo.ENV_ID, *args]
+    """``python -m module`` of rl-zoo3 on the env (``--gym-packages`` registers it, or the record wrapper)."""
+    command = ["record"] if module == zoo.__name__ else ["--gym-packages", zoo.__name__]
+    cmd = [sys.executable, "-m", module, *command, "--algo", "ppo", "--env", zoo.ENV_ID, *args]
     env = dict(os.environ, PYTHONWARNINGS="ignore")
     done = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=240)
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-4000:]
@@ -103,18 +198,19 @@ def _zoo(module: str, *args: str, cwd: Path) -> str:
 
 
 def test_rl_zoo3_trains_with_evaluation_logs_episodes_and_replays(tmp_path: Path) -> None:
-    pytest.importorskip("rl_zoo3", reason="rl_zoo3 is a test dependency (pip install -e '.[test]')")
-    logs = tmp_path / "logs"
+    pytest.importorskip("rl_zoo3", reason="the [zoo] extra")
+    logs, tb = tmp_path / "logs", tmp_path / "tb"
     out = _zoo(
         "rl_zoo3.train",
-        *("--conf-file", str(YML), "--vec-env", "dummy", "--seed", "0", "-n", "16", "-f", str(logs)),
-        *("--eval-freq", "8", "--eval-episodes", "1", "--verbose", "1", "--log-interval", "1"),
+        *("--conf-file", zoo.__name__, "--vec-env", "dummy", "--seed", "0", "-n", "16", "-f", str(logs)),
+        *("--eval-freq", "8", "--eval-episodes", "1", "--verbose", "1", "--log-interval", "1", "-tb", str(tb)),
         *("--hyperparams", "n_envs:1", "n_steps:8", "batch_size:8", "n_epochs:1"),
         *("--env-kwargs", "episode_steps:60"),  # two decisions or less per episode
         cwd=tmp_path,
     )
     run = logs / "ppo" / f"{zoo.ENV_ID}_1"
     assert "ep_rew_mean" in out and "Eval num_timesteps=16" in out
+    assert list(tb.glob(f"{zoo.ENV_ID}/PPO_1/events.out.tfevents.*"))
     with open(run / "0.monitor.csv") as f:
         rows = list(csv.DictReader(line for line in f if not line.startswith("#")))
     # every decision is counted once, in finished episodes of at most 60 frames' worth of decisions
@@ -125,6 +221,26 @@ def test_rl_zoo3_trains_with_evaluation_logs_episodes_and_replays(tmp_path: Path
         assert list(ev["timesteps"]) == [8, 16]
     assert (run / f"{zoo.ENV_ID}.zip").stat().st_size > 10_000
 
-    pytest.importorskip("requests", reason="rl_zoo3.enjoy imports requests (undeclared by rl_zoo3)")
-    replay = _zoo("rl_zoo3.enjoy", "-f", str(logs), "--exp-id", "1", "-n", "6", "--no-render", cwd=tmp_path)
+    # enjoy renders (render_mode "human"): every frame's overlay goes to the video, no display needed
+    video = tmp_path / "enjoy.mp4"
+    replay = _zoo(
+        "rl_zoo3.enjoy",
+        "-f",
+        str(logs),
+        "--exp-id",
+        "1",
+        "-n",
+        "2",
+        "--env-kwargs",
+        f"video:{str(video)!r}",
+        cwd=tmp_path,
+    )
     assert "Loading" in replay and "Episode Reward" in replay
+    from selfdisc_gym.agents.pictures.video import probe
+
+    assert probe(str(video)) == {"codec": "h264", "pixel_format": "yuv420p", "width": 1280, "height": 272}
+
+    # rl_zoo3.record_video has no --gym-packages: the package's wrapper registers the env first
+    _zoo(zoo.__name__, "-f", str(logs), "--exp-id", "1", "-n", "2", "-o", str(tmp_path / "videos"), cwd=tmp_path)
+    (recorded,) = (tmp_path / "videos").glob("*.mp4")
+    assert probe(str(recorded))["width"] == 1280
