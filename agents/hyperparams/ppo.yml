@@ -1,15 +1,16 @@
 # rl-zoo3 hyperparameters for selfdisc-gym: the same pipeline and PPO settings as `selfdisc train`
-# (defaults: reach options), so that
+# (defaults: reach options). Shipped in the package and read through the env's module, so that
 #
 #   python -m rl_zoo3.train --algo ppo --gym-packages selfdisc_gym.agents.training.zoo \
-#       --env SelfDiscoverReach-v0 --conf-file hyperparams/ppo.yml --vec-env subproc --seed 0
+#       --env SelfDiscoverReach-v0 --conf-file selfdisc_gym.agents.training.zoo --vec-env subproc --seed 0
 #
-# trains the same agent (rl_zoo3 is a test dependency of selfdisc-gym, not a runtime one), and
+# trains the same agent from an install, with no checkout (a checkout may also name this file,
+# --conf-file agents/hyperparams/ppo.yml; rl_zoo3 comes with the [zoo] extra), and
 #
 #   python -m rl_zoo3.enjoy --algo ppo --gym-packages selfdisc_gym.agents.training.zoo \
-#       --env SelfDiscoverReach-v0 -f logs --no-render -n 200
+#       --env SelfDiscoverReach-v0 -f logs -n 20 --env-kwargs video:"'enjoy.mp4'"
 #
-# replays it. SelfDiscoverReach-v0 (selfdisc_gym.agents.training.zoo) is the whole training stack as one
+# replays it, every frame of the camera and the perception overlay into enjoy.mp4. SelfDiscoverReach-v0 (selfdisc_gym.agents.training.zoo) is the whole training stack as one
 # registered env, so that rl-zoo3's Monitor wraps it from outside and sees every episode end (an
 # env_wrapper list would be applied on top of Monitor). Inside, first innermost:
 #   SelfDiscover-v0         limited to episode_steps frames (450 per training episode; the evaluation
