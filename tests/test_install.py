@@ -1,17 +1,24 @@
-"""The core install: ``pip install selfdisc-gym`` (no extra) runs the env and the wrapper without torch.
+"""The release and the core install: the sdist and wheel an index would get, and the wheel without extras.
 
-Builds the wheel of this checkout (``pip wheel --no-build-isolation``, with the suite's own setuptools),
-installs it into a fresh virtual environment (pip resolves the four core dependencies, from its cache
-when it has them: about 25 s), then, in that environment: steps ``SelfPerception(gym.make(...))``, checks
-that torch, Stable-Baselines3 and matplotlib are absent, and that the commands needing an extra say
-which one. The wheel's metadata must list exactly the core dependencies and the extras of pyproject.toml.
+Builds the release once (``python -m build --no-isolation``, with the suite's own setuptools: the sdist,
+then the wheel from the unpacked sdist, as an index's users build it), has ``twine check --strict`` read
+both as an index would, and installs the wheel into a fresh virtual environment (pip resolves the four
+core dependencies, from its cache when it has them: about 25 s). In that environment it steps
+``SelfPerception(gym.make(...))``, checks that torch, Stable-Baselines3 and matplotlib are absent, and that
+the commands needing an extra say which one. The wheel's metadata must list exactly the core
+dependencies and the extras of pyproject.toml, classifiers true to ``Requires-Python`` and the project's
+URLs; the README's links must survive an index page.
 """
 
 from __future__ import annotations
 
 import json
+import os
+import re
+import shutil
 import subprocess
 import sys
+import tarfile
 import venv
 import zipfile
 from collections.abc import Iterator
@@ -25,7 +32,7 @@ import selfdisc_gym
 ROOT = Path(__file__).resolve().parents[1]
 
 CORE = {"gymnasium", "pybullet", "numpy", "opencv-python-headless"}
-EXTRAS = {"train", "video", "ray", "all", "test"}
+EXTRAS = {"train", "video", "ray", "zoo", "all", "test"}
 
 PROBE = """
 import importlib.util, json, sys
@@ -48,13 +55,30 @@ def _run(args: list[str], **kwargs: object) -> subprocess.CompletedProcess[str]:
 
 
 @pytest.fixture(scope="module")
-def wheel(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    dist = tmp_path_factory.mktemp("dist")
-    done = _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-w", str(dist), str(ROOT)])
-    assert done.returncode == 0, done.stderr[-3000:]
-    assert "would be ignored" not in done.stderr and "BuildBackendWarning" not in done.stderr, done.stderr
+def dist(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The folder of the release: ``python -m build``'s sdist and the wheel built from it."""
+    pytest.importorskip("build", reason="the [test] extra")
+    out = tmp_path_factory.mktemp("dist")
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}  # its "skipping" warnings
+    done = _run([sys.executable, "-m", "build", "--no-isolation", "--outdir", str(out), str(ROOT)], env=env)
+    shutil.rmtree(ROOT / "selfdisc_gym.egg-info", ignore_errors=True)
+    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+    assert "warning" not in (done.stdout + done.stderr).lower(), done.stdout + done.stderr
+    return out
+
+
+@pytest.fixture(scope="module")
+def wheel(dist: Path) -> Path:
     (path,) = dist.glob("selfdisc_gym-*.whl")
     return path
+
+
+def test_twine_accepts_the_sdist_and_the_wheel(dist: Path) -> None:
+    pytest.importorskip("twine", reason="the [test] extra")
+    files = sorted(str(p) for p in dist.iterdir())
+    assert sorted(Path(f).suffix for f in files) == [".gz", ".whl"]
+    done = _run([sys.executable, "-m", "twine", "check", "--strict", *files])
+    assert done.returncode == 0 and done.stdout.count("PASSED") == 2, done.stdout + done.stderr
 
 
 @pytest.fixture(scope="module")
@@ -82,10 +106,18 @@ def test_wheel_metadata_has_the_core_and_the_extras(wheel: Path) -> None:
     assert set(meta.get_all("Provides-Extra") or []) == EXTRAS
     torch_extras = {r.split("extra ==")[1].strip(" '\"") for r in requires if r.startswith("torch")}
     assert torch_extras == {"train"}  # torch comes only with [train] (and what includes it)
-    assert "selfdisc_gym/agents/models/ppo_reach_seed1.zip" in names
-    assert "selfdisc_gym/agents/models/slot_clone_seed0.zip" in names
+    for model in ("ppo_reach_seed1", "slot_clone_seed0"):  # each shipped model with its card
+        assert {f"selfdisc_gym/agents/models/{model}.zip", f"selfdisc_gym/agents/models/{model}.md"} <= set(names)
     assert "selfdisc_gym/assets/humanoid_left_arm.urdf" in names
-    assert meta.get_all("Classifier")
+    assert "selfdisc_gym/agents/hyperparams/ppo.yml" in names  # rl-zoo3's, read from the install
+    # a classifier for each Python release Requires-Python admits, and for no other
+    from packaging.specifiers import SpecifierSet
+
+    admitted = SpecifierSet(meta["Requires-Python"])
+    listed = {c.rsplit(" ", 1)[1] for c in meta.get_all("Classifier") or [] if re.fullmatch(r".* :: 3\.\d+", c)}
+    assert listed == {f"3.{minor}" for minor in range(6, 20) if f"3.{minor}" in admitted}, listed
+    urls = dict(u.split(", ", 1) for u in meta.get_all("Project-URL") or [])
+    assert {"Homepage", "Repository", "Documentation", "Issues", "Changelog"} <= set(urls), urls
     # the package says the version its metadata says (pyproject.toml's, the CHANGELOG's latest)
     assert meta["Version"] == selfdisc_gym.__version__, (meta["Version"], selfdisc_gym.__version__)
 
@@ -113,7 +145,8 @@ def test_core_install_names_the_extra_a_command_needs(core_env: Path, tmp_path: 
 
 #: what the sdist must hold besides the packages (MANIFEST.in), whether or not git is at hand
 SDIST_MUST_HOLD = (
-    "hyperparams/ppo.yml",
+    "agents/hyperparams/ppo.yml",
+    "agents/models/ppo_reach_seed1.md",
     "examples/reuse_pendulum.py",
     "benchmarks/env_speed.py",
     "docs/ARCHITECTURE.md",
@@ -129,16 +162,8 @@ SDIST_MUST_HOLD = (
 )
 
 
-def test_sdist_holds_every_tracked_file_and_builds_without_warnings(tmp_path: Path) -> None:
-    import shutil
-    import tarfile
-
-    build = f"from setuptools import build_meta; print(build_meta.build_sdist({str(tmp_path)!r}))"
-    done = _run([sys.executable, "-c", build], cwd=ROOT)
-    shutil.rmtree(ROOT / "selfdisc_gym.egg-info", ignore_errors=True)
-    assert done.returncode == 0, done.stderr[-3000:]
-    assert "warning" not in (done.stdout + done.stderr).lower(), done.stdout + done.stderr
-    (archive,) = tmp_path.glob("selfdisc_gym-*.tar.gz")
+def test_sdist_holds_every_tracked_file(dist: Path) -> None:
+    (archive,) = dist.glob("selfdisc_gym-*.tar.gz")
     with tarfile.open(archive) as tar:
         held = {n.split("/", 1)[1] for n in tar.getnames() if "/" in n}
     assert set(SDIST_MUST_HOLD) <= held, sorted(set(SDIST_MUST_HOLD) - held)
@@ -146,3 +171,22 @@ def test_sdist_holds_every_tracked_file_and_builds_without_warnings(tmp_path: Pa
         listed = _run(["git", "ls-files"], cwd=ROOT)
         tracked = set(listed.stdout.split()) - {".gitignore"}
         assert listed.returncode == 0 and tracked <= held, sorted(tracked - held)
+
+
+def test_readme_links_survive_an_index_page(wheel: Path) -> None:
+    """No relative link (an index page has no files beside it); every link into the repository names a
+    file of this checkout, under the wheel's Repository URL."""
+    with zipfile.ZipFile(wheel) as z:
+        name = next(n for n in z.namelist() if n.endswith(".dist-info/METADATA"))
+        meta = Parser().parsestr(z.read(name).decode())
+    repo = dict(u.split(", ", 1) for u in meta.get_all("Project-URL") or [])["Repository"]
+    owner_name = repo.removeprefix("https://github.com/")
+    text = (ROOT / "README.md").read_text()
+    targets = re.findall(r"\]\(([^)\s]+)\)", text)
+    assert targets and [t for t in targets if not t.startswith(("https://", "#"))] == []
+    prefixes = (f"{repo}/blob/main/", f"{repo}/tree/main/", f"https://raw.githubusercontent.com/{owner_name}/main/")
+    into_repo = [t for t in targets if t.startswith(prefixes)]
+    assert into_repo, targets
+    for target in into_repo:
+        path = next(target.removeprefix(p) for p in prefixes if target.startswith(p))
+        assert (ROOT / path).exists(), target
