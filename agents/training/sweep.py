@@ -6,7 +6,9 @@ values as ``--hp`` overrides, into ``OUT/<trial>/`` (``seed0``, ``seed1_n_epochs
 ``selfdisc train --seed S --hp name=value --out OUT/<trial>`` writes there. Each trial asks Tune for
 ``--trial-cpus`` CPUs (default: ``--n-envs``, one per worker), so trials run side by side as far as the
 cluster allows. Ray is a local cluster on this machine, or the cluster ``RAY_ADDRESS`` names (there
-``OUT`` must be a folder every node can write). Tune keeps its own state in ``OUT/tune/``; at the end
+``OUT`` must be a folder every node can write). Tune keeps its own state in ``OUT/tune/`` (CSV and JSON
+results; no TensorBoard files of its own, whose hint would name Ray's session folder: the sweep prints
+``tensorboard --logdir OUT``, where every trial's training writes ``OUT/<trial>/tb/``); at the end
 ``OUT/sweep.json`` holds every trial's settings, command and held-out discovery, and a table is printed.
 """
 
@@ -14,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,6 +26,8 @@ from selfdisc_gym.agents.fields import integers, literal_pair, option
 from selfdisc_gym.agents.storage import write_json
 from selfdisc_gym.agents.training.settings import TrainSettings, command_for, jsonable
 
+#: Ray Tune's switch for the loggers it adds by itself (CSV, JSON, TensorBoard).
+_NO_AUTO_LOGGERS = "TUNE_DISABLE_AUTO_CALLBACK_LOGGERS"
 #: What each trial reports to Tune (from the training's final held-out evaluation).
 METRICS = ("discovered", "total", "false", "median_steps_to_all", "timesteps", "wall_seconds")
 
@@ -118,6 +123,7 @@ def run_sweep(base: TrainSettings, sweep: SweepSettings) -> list[dict[str, Any]]
     check(base, sweep)
     import ray
     from ray import tune
+    from ray.tune.logger import CSVLoggerCallback, JsonLoggerCallback
     from selfdisc_gym.agents.evaluation.parallel import connect
 
     out = Path(base.out).absolute()
@@ -128,16 +134,28 @@ def run_sweep(base: TrainSettings, sweep: SweepSettings) -> list[dict[str, Any]]
         space["hp"] = {name: tune.grid_search(list(values)) for name, values in sweep.grid}
     cpus = sweep.trial_cpus or max(1, base.n_envs)
     started = connect()
+    print(f"TensorBoard: tensorboard --logdir {out} (each trial's training in {out}/<trial>/tb)")
+    auto_loggers = os.environ.get(_NO_AUTO_LOGGERS)
+    os.environ[_NO_AUTO_LOGGERS] = "1"  # Tune's own loggers are the two given: no TensorBoard files, no hint
     try:
         trainable = tune.with_resources(tune.with_parameters(_trainable, base=base), {"cpu": cpus})
         tuner = tune.Tuner(
             trainable,
             param_space=space,
             tune_config=tune.TuneConfig(num_samples=1),
-            run_config=tune.RunConfig(name="sweep", storage_path=str(out / "tune"), verbose=1),
+            run_config=tune.RunConfig(
+                name="sweep",
+                storage_path=str(out / "tune"),
+                verbose=1,
+                callbacks=[CSVLoggerCallback(), JsonLoggerCallback()],
+            ),
         )
         results = tuner.fit()
     finally:
+        if auto_loggers is None:
+            os.environ.pop(_NO_AUTO_LOGGERS, None)
+        else:
+            os.environ[_NO_AUTO_LOGGERS] = auto_loggers
         if started:
             ray.shutdown()
     trials = []

@@ -6,6 +6,8 @@ one of them directly and compares the learned weights.
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import zipfile
 from collections.abc import Iterator
@@ -55,7 +57,15 @@ def sweep_out(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
 
     started = connect(num_cpus=2)
     out = tmp_path_factory.mktemp("sweep")
-    assert cli.main(["train", *TINY, "--seeds", "0,1", "--grid", "n_epochs=1|2", "--out", str(out)]) == 0
+    printed = io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        assert cli.main(["train", *TINY, "--seeds", "0,1", "--grid", "n_epochs=1|2", "--out", str(out)]) == 0
+    # the one TensorBoard hint names OUT, where every trial's training logs (none into Ray's session folder)
+    hints = [line for line in printed.getvalue().splitlines() if "--logdir" in line]
+    assert hints == [
+        f"TensorBoard: tensorboard --logdir {out.absolute()} (each trial's training in {out.absolute()}/<trial>/tb)"
+    ]
+    assert not list((out / "tune").rglob("events.out.tfevents.*")) and list(out.glob("seed0_*/tb/*/events.out.*"))
     yield out
     if started:
         ray.shutdown()
