@@ -132,11 +132,13 @@ def make_training_env(
 if ENV_ID not in registry:  # idempotent; the time limit is inside, on frames (episode_steps)
     register(id=ENV_ID, entry_point=ENTRY_POINT, max_episode_steps=None)
 
+#: This module's name (``__name__`` is ``__main__`` under ``python -m``).
+MODULE = "selfdisc_gym.agents.training.zoo"
 #: ``python -m selfdisc_gym.agents.training.zoo``'s usage (`main`).
-USAGE = f"""usage: python -m {__name__} record [rl_zoo3.record_video's options]
+USAGE = f"""usage: python -m {MODULE} record [rl_zoo3.record_video's options]
 
 Runs rl_zoo3.record_video with {ENV_ID} registered (record_video has no --gym-packages), e.g.
-  python -m {__name__} record --algo ppo --env {ENV_ID} -f logs -n 200 -o videos"""
+  python -m {MODULE} record --algo ppo --env {ENV_ID} -f logs -n 20 -o videos"""
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -146,11 +148,16 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     args = list(sys.argv[1:] if argv is None else argv)
     if not args or args[0] != "record":
-        print(USAGE, file=sys.stderr)
-        return 0 if args[:1] in (["-h"], ["--help"]) else 2
-    from selfdisc_gym.agents.extras import require
+        asked = args[:1] in (["-h"], ["--help"])
+        print(USAGE, file=sys.stdout if asked else sys.stderr)
+        return 0 if asked else 2
+    from selfdisc_gym.agents.extras import MissingExtra, require
 
-    require("zoo", f"python -m {__name__} record")
+    try:
+        require("zoo", f"python -m {MODULE} record")
+    except MissingExtra as error:
+        print(f"{MODULE}: error: {error}", file=sys.stderr)
+        return 2
     saved = sys.argv
     sys.argv = ["rl_zoo3.record_video", *args[1:]]
     try:

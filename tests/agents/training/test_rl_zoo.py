@@ -91,6 +91,12 @@ def test_registered_env_is_the_selfdisc_train_stack_step_for_step() -> None:
         theirs.close()
 
 
+def test_the_record_wrapper_wants_its_subcommand(capsys: pytest.CaptureFixture[str]) -> None:
+    assert zoo.main([]) == 2 and zoo.main(["enjoy"]) == 2
+    assert capsys.readouterr().err.count(f"usage: python -m {zoo.__name__} record") == 2
+    assert zoo.main(["--help"]) == 0 and "rl_zoo3.record_video" in capsys.readouterr().out
+
+
 def test_registered_env_rejects_bad_keywords_naming_them() -> None:
     with pytest.raises(ValueError, match="episode_steps"):
         zoo.make_training_env(episode_steps=0)
