@@ -132,6 +132,25 @@ def test_registered_env_renders_the_overlay_and_writes_every_frame_to_a_video(tm
         zoo.make_training_env(video="v.avi")
 
 
+def test_every_wrapper_of_the_package_records_its_constructor_arguments() -> None:
+    """So that a spec names every wrapper with its keywords, and ``gym.make(spec)`` can rebuild it."""
+    import importlib
+    import inspect
+    import pkgutil
+
+    names = set()
+    for top in ("selfdisc_gym", "selfdisc_gym.wrappers", "selfdisc_gym.agents"):  # three source folders
+        names |= {m.name for m in pkgutil.walk_packages(importlib.import_module(top).__path__, top + ".")}
+    wrappers = [
+        cls
+        for name in sorted(names - {"selfdisc_gym.__main__"})
+        for _, cls in inspect.getmembers(importlib.import_module(name), inspect.isclass)
+        if cls.__module__ == name and issubclass(cls, gym.Wrapper)
+    ]
+    assert {"SceneSampler", "DiscoveryLog", "ControllerAction", "PolicyObservation"} <= {c.__name__ for c in wrappers}
+    assert [c.__name__ for c in wrappers if not issubclass(c, gym.utils.RecordConstructorArgs)] == []
+
+
 def _registered() -> dict[str, dict[str, Any]]:
     """Every env this package registers, with keywords that keep its episodes short."""
     ours = {name for name, spec in gym.registry.items() if str(spec.entry_point).startswith("selfdisc_gym")}
