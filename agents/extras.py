@@ -1,6 +1,6 @@
 """The optional parts of selfdisc-gym and the install extra each needs (pyproject.toml's extras).
 
-``pip install selfdisc-gym`` is the environment and the perception wrapper only (gymnasium, pybullet,
+selfdisc-gym without an extra is the environment and the perception wrapper only (gymnasium, pybullet,
 numpy, OpenCV). The agents' commands need more, and say which extra when it is missing:
 
 ====================  ===========================================================================
