@@ -190,7 +190,7 @@ class ControllerAction(gym.Wrapper, gym.utils.RecordConstructorArgs):
 def controlled(env: gym.Env, action: str = "reach", action_repeat: int = 1, novelty_weight: float = 0.0) -> gym.Env:
     """``env`` with `ControllerAction` for ``action`` (default controller config); reach options remember
     their pushes (and pay ``novelty_weight`` * push novelty). A plain function of the env and keywords,
-    so that rl-zoo3's ``env_wrapper`` list can name it (``hyperparams/ppo.yml``)."""
+    so that an rl-zoo3 ``env_wrapper`` list can name it."""
     reach = action == "reach"
     return ControllerAction(
         env, action, remember_pushes=reach, novelty_weight=novelty_weight if reach else 0.0, action_repeat=action_repeat

@@ -69,8 +69,8 @@ def perception_with_reward(
 ) -> Any:
     """`SelfPerception` around ``env`` with the reward terms switched and weighted (default perception).
 
-    A plain function of the env and keyword arguments, so that rl-zoo3's ``env_wrapper`` list can name it
-    with its options (``hyperparams/ppo.yml``).
+    A plain function of the env and keyword arguments, so that an rl-zoo3 ``env_wrapper`` list can name it
+    with its options.
     """
     from selfdisc_gym.wrappers import PerceptionConfig, SelfPerception
 
