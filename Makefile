@@ -1,4 +1,5 @@
-# Two commands: `make demo` (the main job) and `make test` (lint, format and type checks, then the suite).
+# Two commands: `make demo` (the main job) and `make test` (lint, format and type checks, the perception's
+# kernels compiled once into numba's cache, then the suite on two workers).
 # Each creates and fills the virtual environment when it is missing.
 PYTHON ?= python3
 VENV   ?= .venv
@@ -34,6 +35,7 @@ test: $(VENV)/.installed
 	$(VENV)/bin/ruff check $(CHECKED)
 	$(VENV)/bin/ruff format --check $(CHECKED)
 	$(VENV)/bin/mypy $(CHECKED)
+	$(PY) -c "from selfdisc_gym.wrappers.jit import warm_up; print(f'perception kernels: {warm_up():.1f} s of CPU')"
 	$(PY) -m pytest -q -n 2 --dist worksteal
 
 eval: $(VENV)/.installed  # --ray needs the [ray] extra

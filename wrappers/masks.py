@@ -62,7 +62,9 @@ class MaskRefiner(ColourRegions):
             lift = NO_PIXELS if standing is None else standing
         # each test reads a pixel on its own: the attended pixels are gathered in raster order and only
         # they are converted (HSV; Lab with background colours) and tested
-        where, labels, bins, sm_px, own_px, lift_px = _gather(crop, seg_bin, sm, own, lift)
+        where, labels, bins, sm_px, own_px, lift_px = _gather(
+            crop, np.ascontiguousarray(seg_bin), np.ascontiguousarray(sm), own, lift
+        )
         if not len(where):
             return out
         lab_sm = cv2.cvtColor(sm_px, cv2.COLOR_RGB2LAB) if len(tables) else _NO_COLOURS

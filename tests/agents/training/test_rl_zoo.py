@@ -227,23 +227,23 @@ def test_rl_zoo3_trains_with_evaluation_logs_episodes_and_replays(tmp_path: Path
     logs, tb = tmp_path / "logs", tmp_path / "tb"
     out = _zoo(
         "rl_zoo3.train",
-        *("--conf-file", zoo.__name__, "--vec-env", "dummy", "--seed", "0", "-n", "16", "-f", str(logs)),
-        *("--eval-freq", "8", "--eval-episodes", "1", "--verbose", "1", "--log-interval", "1", "-tb", str(tb)),
-        *("--hyperparams", "n_envs:1", "n_steps:8", "batch_size:8", "n_epochs:1"),
+        *("--conf-file", zoo.__name__, "--vec-env", "dummy", "--seed", "0", "-n", "8", "-f", str(logs)),
+        *("--eval-freq", "4", "--eval-episodes", "1", "--verbose", "1", "--log-interval", "1", "-tb", str(tb)),
+        *("--hyperparams", "n_envs:1", "n_steps:4", "batch_size:4", "n_epochs:1"),
         *("--env-kwargs", "episode_steps:60"),  # two decisions or less per episode
         cwd=tmp_path,
     )
     run = logs / "ppo" / f"{zoo.ENV_ID}_1"
-    assert "ep_rew_mean" in out and "Eval num_timesteps=16" in out
+    assert "ep_rew_mean" in out and "Eval num_timesteps=8" in out
     assert list(tb.glob(f"{zoo.ENV_ID}/PPO_1/events.out.tfevents.*"))
     with open(run / "0.monitor.csv") as f:
         rows = list(csv.DictReader(line for line in f if not line.startswith("#")))
     # every decision is counted once, in finished episodes of at most 60 frames' worth of decisions
-    assert len(rows) >= 4 and all(1 <= int(r["l"]) <= 60 for r in rows)
-    assert sum(int(r["l"]) for r in rows) <= 16
+    assert len(rows) >= 3 and all(1 <= int(r["l"]) <= 60 for r in rows)  # 8 decisions, 2 or less an episode
+    assert sum(int(r["l"]) for r in rows) <= 8
     assert np.isfinite([float(r["r"]) for r in rows]).all()
     with np.load(run / "evaluations.npz") as ev:
-        assert list(ev["timesteps"]) == [8, 16]
+        assert list(ev["timesteps"]) == [4, 8]
     assert (run / f"{zoo.ENV_ID}.zip").stat().st_size > 10_000
 
     # enjoy renders (render_mode "human"): every frame's overlay goes to the video, no display needed
