@@ -1,6 +1,6 @@
 """SelfPerception on panda-gym's PandaPush-v3: a Franka arm, a cube and a table it was not built for.
 
-    python examples/reuse_panda.py [--seeds 0 1 2] [--without ee_uv arm_uv force proximity] [--short]
+    python examples/reuse_panda.py [--seeds 0 1 2] [--without ee_uv arm_uv force proximity depth] [--short]
 
 panda-gym (a test dependency: ``pip install panda-gym``) renders its scene with ``render_mode="rgb_array"``;
 ``AddRenderObservation(render_only=False)`` puts the 160x120 frame beside panda-gym's own observation,
@@ -65,23 +65,27 @@ from selfdisc_gym.agents.evaluation.metrics import DiscoveryTracker, classify, c
 from selfdisc_gym.wrappers import AttentionConfig, MotionConfig, PerceptionConfig, SelfPerception
 
 WIDTH, HEIGHT = 160, 120
-#: panda-gym's render settings: the camera looks at the arm from its right, over the table, the arm mostly
-#: against the dark floor, the cube's 4 cm about 5 pixels wide
+#: panda-gym's render settings: the camera looks down on the arm from its right at 50 degrees, steep enough
+#: that the arm is seen against the dark floor and the table, never against the white sky above the
+#: horizon, close enough that the cube's 4 cm are about 5 pixels wide
 CAMERA: dict[str, Any] = {
-    "render_target_position": np.array([-0.2, 0.0, 0.2]),
-    "render_distance": 1.0,
-    "render_yaw": 15.0,
-    "render_pitch": -25.0,
+    "render_target_position": np.array([-0.25, 0.0, 0.25]),
+    "render_distance": 0.95,
+    "render_yaw": 20.0,
+    "render_pitch": -50.0,
 }
 #: the example's perception settings (every other value is the project's default)
 CONFIG = PerceptionConfig(
     # three velocity channels instead of a skin's 99 accelerometer axes: each alarm must say more
     motion=MotionConfig(p_change_moving=0.3, p_change_still=0.01, hold=3, min_variance=1e-6),
-    # the cube is about 5 pixels wide: segmented at the image's full width, not at the default half width
-    attention=AttentionConfig(work_width=WIDTH),
+    # the cube is about 5 pixels wide: segmented at the image's full width, not at the default half width;
+    # four lightness bins, not five: the shading of each of the Panda's white links spans two of five
+    attention=AttentionConfig(work_width=WIDTH, value_bins=4),
 )
 #: what the perception reads; the signals panda-gym lacks are derived by PandaSignals
-OPTIONAL = ("ee_uv", "arm_uv", "force", "proximity")
+OPTIONAL = ("ee_uv", "arm_uv", "force", "proximity", "depth")
+#: metres: the clip planes of panda-gym's projection (its PyBullet.render), with which the depth buffer is linearised
+NEAR, FAR = 0.1, 100.0
 #: metres: a finger's proximity cell reads 0 at this distance from the cube and 1 in contact
 PROXIMITY_RANGE = 0.05
 #: the Panda's links whose frames make its chain in arm_uv (panda-gym's ee_link is 11)
@@ -114,17 +118,23 @@ class PandaSignals:
             roll=u.render_roll,
             upAxisIndex=2,
         )
-        self.proj = pc.computeProjectionMatrixFOV(fov=60, aspect=WIDTH / HEIGHT, nearVal=0.1, farVal=100.0)
+        self.proj = pc.computeProjectionMatrixFOV(fov=60, aspect=WIDTH / HEIGHT, nearVal=NEAR, farVal=FAR)
         # pybullet's matrices are column-major
         self._clip = np.reshape(self.proj, (4, 4)).T @ np.reshape(self.view, (4, 4)).T
         self._labels = np.zeros(max(ids.values()) + 2, dtype=np.int64)  # body id + 1 -> label (-1: none)
         for name, label in (("panda", ROBOT), ("table", TABLE), ("object", CUBE), ("target", TARGET)):
             self._labels[ids[name] + 1] = label
+        self._seg: np.ndarray | None = None  # the segmentation mask of the depth sensor's render of this step
 
     def pixel(self, xyz: np.ndarray) -> np.ndarray:
         """(u, v): a world point's pixel in the camera image."""
         x, y, _, w = self._clip @ np.append(np.asarray(xyz, dtype=np.float64), 1.0)
         return np.array([(1.0 + x / w) * 0.5 * WIDTH, (1.0 - y / w) * 0.5 * HEIGHT])
+
+    def image_right(self) -> np.ndarray:
+        """The unit vector along the table (z = 0) that points to the camera image's right."""
+        right = np.reshape(self.view, (4, 4))[:3, 0] * [1.0, 1.0, 0.0]  # the view matrix's first row
+        return right / np.linalg.norm(right)
 
     def shoulder_uv(self) -> np.ndarray:
         """The pixel of the arm's shoulder (its second joint), where the arm enters the image."""
@@ -152,10 +162,23 @@ class PandaSignals:
         d = np.array([min((c[8] for c in points), default=PROXIMITY_RANGE) for points in near])
         return np.clip(1.0 - d / PROXIMITY_RANGE, 0.0, 1.0)
 
+    def _render(self) -> tuple[np.ndarray, np.ndarray]:
+        """(depth buffer, segmentation mask), each (H, W), of one render of the camera without shadows."""
+        _, _, _, zbuf, seg = self.client.getCameraImage(WIDTH, HEIGHT, self.view, self.proj, shadow=False)
+        return np.reshape(zbuf, (HEIGHT, WIDTH)), np.reshape(seg, (HEIGHT, WIDTH))
+
+    def depth(self, obs: dict[str, Any]) -> np.ndarray:
+        """(H, W) metres along the optical axis: pybullet's depth buffer d of the camera, linearised with the
+        projection's clip planes, z = far near / (far - (far - near) d)."""
+        zbuf, self._seg = self._render()
+        d = np.asarray(zbuf, dtype=np.float32)
+        return np.float32(FAR * NEAR) / (np.float32(FAR) - np.float32(FAR - NEAR) * d)
+
     def truth(self) -> np.ndarray:
-        """(H, W) labels of the camera's pixels from pybullet's segmentation mask (for the score only)."""
-        seg = self.client.getCameraImage(WIDTH, HEIGHT, self.view, self.proj, shadow=False)[4]
-        return self._labels[np.reshape(seg, (HEIGHT, WIDTH)).astype(np.int64) + 1]
+        """(H, W) labels of the camera's pixels from pybullet's segmentation mask (for the score only): the
+        mask of the depth sensor's render of this step when it made one, else a render of its own."""
+        seg, self._seg = (self._render()[1] if self._seg is None else self._seg), None
+        return self._labels[seg.astype(np.int64) + 1]
 
 
 def _ease(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
@@ -164,15 +187,15 @@ def _ease(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
 
 
 def scripted_path(
-    ee: np.ndarray, cube: np.ndarray, sweep: int, rest: int, move: int, settle: int
+    ee: np.ndarray, cube: np.ndarray, d: np.ndarray, sweep: int, rest: int, move: int, settle: int
 ) -> tuple[np.ndarray, list[str]]:
     """The end effector's target per frame and each frame's phase: loops above the table (``sweep`` frames),
-    a rest, a push of the cube across the table, 12 cm towards its middle line (each leg of the push and of
-    the withdrawal about ``move`` frames), a withdrawal to above the robot's base and a rest."""
+    a rest, a push of the cube along the table in the direction ``d`` (a unit vector), the hand travelling
+    12 cm from 7 cm behind the cube's centre (each leg of the push and of the withdrawal about ``move``
+    frames), a withdrawal to above the robot's base and a rest."""
     home = np.array([0.0, 0.0, 0.2])
     t = np.arange(sweep) / 50.0 * 2.0 * np.pi  # one loop in 2 s, in the camera's image plane (x, z)
     swept = home + np.stack([0.15 * np.sin(t), 0.05 * np.sin(t / 2), 0.1 * (1.0 - np.cos(t))], axis=1)
-    d = np.array([0.0, -1.0 if cube[1] > 0 else 1.0, 0.0])  # across, towards y = 0: the cube stays on the table
     above, behind, end = cube - 0.07 * d + [0, 0, 0.12], cube - 0.07 * d, cube + 0.05 * d
     lifted, away = end - 0.03 * d + [0, 0, 0.15], np.array([-0.25, 0.0, 0.3])
     parts = [
@@ -253,6 +276,7 @@ def run(
         "arm_uv": signals.arm_uv,
         "force": signals.force,
         "proximity": signals.proximity,
+        "depth": signals.depth,
     }
     env = SelfPerception(
         AddRenderObservation(panda, render_only=False),
@@ -262,7 +286,9 @@ def run(
     )
     obs, info = env.reset(seed=seed)
     cube0 = np.asarray(obs["observation"][6:9], dtype=np.float64)
-    path, phases = scripted_path(np.asarray(obs["observation"][:3], dtype=np.float64), cube0, sweep, rest, move, settle)
+    # the push goes to the image's right: the hand is beside the cube in the camera's view, not over it
+    ee0 = np.asarray(obs["observation"][:3], dtype=np.float64)
+    path, phases = scripted_path(ee0, cube0, signals.image_right(), sweep, rest, move, settle)
     res = Result(seed)
     res.counts = {lv: np.zeros((2, 3), dtype=np.int64) for lv in LEVELS}
     res.p_on = {lv: {CUBE: [], TABLE: []} for lv in LEVELS}
