@@ -60,7 +60,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import panda_gym  # noqa: F401  (registers PandaPush-v3)
-from gymnasium.wrappers import AddRenderObservation
+import pybullet
 from selfdisc_gym.agents.evaluation.metrics import DiscoveryTracker, classify, confusion_counts, matching_e
 from selfdisc_gym.wrappers import AttentionConfig, MotionConfig, PerceptionConfig, SelfPerception
 
@@ -121,10 +121,10 @@ class PandaSignals:
         self.proj = pc.computeProjectionMatrixFOV(fov=60, aspect=WIDTH / HEIGHT, nearVal=NEAR, farVal=FAR)
         # pybullet's matrices are column-major
         self._clip = np.reshape(self.proj, (4, 4)).T @ np.reshape(self.view, (4, 4)).T
-        self._labels = np.zeros(max(ids.values()) + 2, dtype=np.int64)  # body id + 1 -> label (-1: none)
+        #: the score's label of each body id + 1 (0: a pixel of no body or of the floor)
+        self.labels = np.zeros(max(ids.values()) + 2, dtype=np.int64)
         for name, label in (("panda", ROBOT), ("table", TABLE), ("object", CUBE), ("target", TARGET)):
-            self._labels[ids[name] + 1] = label
-        self._seg: np.ndarray | None = None  # the segmentation mask of the depth sensor's render of this step
+            self.labels[ids[name] + 1] = label
 
     def pixel(self, xyz: np.ndarray) -> np.ndarray:
         """(u, v): a world point's pixel in the camera image."""
@@ -162,23 +162,44 @@ class PandaSignals:
         d = np.array([min((c[8] for c in points), default=PROXIMITY_RANGE) for points in near])
         return np.clip(1.0 - d / PROXIMITY_RANGE, 0.0, 1.0)
 
-    def _render(self) -> tuple[np.ndarray, np.ndarray]:
-        """(depth buffer, segmentation mask), each (H, W), of one render of the camera without shadows."""
-        _, _, _, zbuf, seg = self.client.getCameraImage(WIDTH, HEIGHT, self.view, self.proj, shadow=False)
-        return np.reshape(zbuf, (HEIGHT, WIDTH)), np.reshape(seg, (HEIGHT, WIDTH))
 
-    def depth(self, obs: dict[str, Any]) -> np.ndarray:
-        """(H, W) metres along the optical axis: pybullet's depth buffer d of the camera, linearised with the
-        projection's clip planes, z = far near / (far - (far - near) d)."""
-        zbuf, self._seg = self._render()
-        d = np.asarray(zbuf, dtype=np.float32)
-        return np.float32(FAR * NEAR) / (np.float32(FAR) - np.float32(FAR - NEAR) * d)
+class PandaCamera(gym.ObservationWrapper):
+    """panda-gym's camera frame beside its observation (``pixels``), with the same render's depth image
+    (``depth``, metres along the optical axis) and, for the score only, its segmentation mask (``seg``).
+
+    One ``getCameraImage`` call per observation with the arguments of panda-gym's own ``PyBullet.render``
+    (its view and projection matrices, shadows, its renderer), so ``pixels`` is the frame
+    ``env.render()`` returns, as ``AddRenderObservation`` would add it; the depth buffer d is linearised
+    with the projection's clip planes, z = far near / (far - (far - near) d)."""
+
+    def __init__(self, env: gym.Env, signals: PandaSignals) -> None:
+        super().__init__(env)
+        self.signals = signals
+        self.observation_space = gym.spaces.Dict(
+            {
+                **env.observation_space.spaces,  # type: ignore[attr-defined]
+                "pixels": gym.spaces.Box(0, 255, (HEIGHT, WIDTH, 3), np.uint8),
+                "depth": gym.spaces.Box(0.0, np.inf, (HEIGHT, WIDTH), np.float32),
+            }
+        )
+        self.seg = np.zeros((HEIGHT, WIDTH), dtype=np.int64)  # the last render's body id per pixel (-1: none)
+
+    def observation(self, observation: dict[str, Any]) -> dict[str, Any]:
+        s = self.signals
+        _, _, rgba, zbuf, seg = s.client.getCameraImage(
+            WIDTH, HEIGHT, s.view, s.proj, shadow=True, renderer=pybullet.ER_BULLET_HARDWARE_OPENGL
+        )
+        d = np.reshape(np.asarray(zbuf, dtype=np.float32), (HEIGHT, WIDTH))
+        self.seg = np.reshape(np.asarray(seg), (HEIGHT, WIDTH)).astype(np.int64)
+        return {
+            **observation,
+            "pixels": np.reshape(np.asarray(rgba, dtype=np.uint8), (HEIGHT, WIDTH, 4))[..., :3],
+            "depth": np.float32(FAR * NEAR) / (np.float32(FAR) - np.float32(FAR - NEAR) * d),
+        }
 
     def truth(self) -> np.ndarray:
-        """(H, W) labels of the camera's pixels from pybullet's segmentation mask (for the score only): the
-        mask of the depth sensor's render of this step when it made one, else a render of its own."""
-        seg, self._seg = (self._render()[1] if self._seg is None else self._seg), None
-        return self._labels[seg.astype(np.int64) + 1]
+        """(H, W) labels of the last frame's pixels from its segmentation mask (for the score only)."""
+        return self.signals.labels[self.seg + 1]
 
 
 def _ease(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
@@ -225,7 +246,6 @@ class Result:
     cube_moved: float = 0.0  # metres
     wall: float = 0.0  # seconds, the whole episode
     perception: float = 0.0  # seconds in the perception's layers
-    truth: float = 0.0  # seconds in the ground truth's render
     phases: list[str] = field(default_factory=list)  # per frame
     p_body_moving: list[float] = field(default_factory=list)  # per frame
     p_touch: list[float] = field(default_factory=list)  # per frame
@@ -250,13 +270,11 @@ def run(
     rest: int = 30,
     move: int = 25,
     settle: int = 60,
-    score_every: int = 1,
     without: tuple[str, ...] = (),
     config: PerceptionConfig = CONFIG,
     verbose: bool = False,
 ) -> Result:
-    """One scored episode. The segmentation mask is rendered every ``score_every`` frames and on every frame
-    where a protoobject's P(usable) exceeds 0.5 (so that no discovery, true or false, goes unmatched)."""
+    """One scored episode, every frame against the segmentation mask of its own render."""
     t_start = time.perf_counter()
     panda = gym.make(
         "PandaPush-v3",
@@ -276,10 +294,10 @@ def run(
         "arm_uv": signals.arm_uv,
         "force": signals.force,
         "proximity": signals.proximity,
-        "depth": signals.depth,
+        "depth": "depth",
     }
     env = SelfPerception(
-        AddRenderObservation(panda, render_only=False),
+        camera := PandaCamera(panda, signals),
         sensors={k: v for k, v in sensors.items() if k not in without},
         config=config,
         timings=True,
@@ -303,11 +321,7 @@ def run(
         res.p_body_moving.append(p["p_body_moving"])
         res.p_touch.append(p["p_touch"])
         res.frames = step
-        if step % score_every and all(po["p_usable"] <= 0.5 for po in p["protoobjects"]):
-            continue
-        t0 = time.perf_counter()
-        seg = signals.truth()
-        res.truth += time.perf_counter() - t0
+        seg = camera.truth()
         u, v = np.clip(np.round(signals.ee_uv(obs)).astype(int), 0, (WIDTH - 1, HEIGHT - 1))
         res.ee_on_robot.append(bool((seg[max(v - 2, 0) : v + 3, max(u - 2, 0) : u + 3] == ROBOT).any()))
         moving = float(np.linalg.norm(obs["observation"][3:6])) > 0.02
@@ -332,8 +346,8 @@ def run(
     return res
 
 
-#: the test's short episode: one loop, a quicker push, the mask every 4th frame
-SHORT: dict[str, int] = {"sweep": 50, "rest": 15, "move": 12, "settle": 12, "score_every": 4}
+#: the test's short episode: part of a loop, a quicker push, a short rest after it (100 frames)
+SHORT: dict[str, int] = {"sweep": 30, "rest": 15, "move": 8, "settle": 8}
 
 
 def report(r: Result) -> str:
@@ -344,8 +358,7 @@ def report(r: Result) -> str:
         f"P(self) on the cube {r.mean_p(vis, CUBE):.2f} / {r.mean_p(td, CUBE):.2f}, on the table "
         f"{r.mean_p(vis, TABLE):.2f} / {r.mean_p(td, TABLE):.2f}; cube (moved {100 * r.cube_moved:.0f} cm) "
         f"discovered at step {r.discovered}; false discoveries {r.false or 'none'}; {r.frames} frames in "
-        f"{r.wall:.1f} s, perception {r.perception:.1f} s ({100 * r.perception / r.wall:.0f} %), "
-        f"ground truth {r.truth:.1f} s"
+        f"{r.wall:.1f} s, perception {r.perception:.1f} s ({100 * r.perception / r.wall:.0f} %)"
     )
 
 

@@ -29,11 +29,26 @@ def example() -> ModuleType:
 
 @pytest.fixture(scope="module")
 def episode(example: ModuleType) -> Any:
-    return example.run(0, **example.SHORT)
+    # seed 2, panda-gym's target marker beside the cube (the example's docstring has all three seeds)
+    return example.run(2, **example.SHORT)
+
+
+def test_the_camera_frame_is_panda_gyms_render(example: ModuleType) -> None:
+    panda = example.gym.make(
+        "PandaPush-v3", render_mode="rgb_array", render_width=160, render_height=120, **example.CAMERA
+    )
+    camera = example.PandaCamera(panda, example.PandaSignals(panda))
+    obs, _ = camera.reset(seed=0)
+    assert np.array_equal(obs["pixels"], panda.render())
+    # the depth image in metres along the optical axis: on the cube, its centre's depth less at most its 2 cm
+    view = np.reshape(camera.signals.view, (4, 4)).T  # pybullet's matrices are column-major
+    centre = -(view @ np.append(obs["observation"][6:9], 1.0))[2]  # the camera looks down its -z axis
+    assert -0.03 < centre - float(np.median(obs["depth"][camera.truth() == example.CUBE])) < 0.03
+    camera.close()
 
 
 def test_the_end_effector_pixel_lies_on_the_panda_in_the_segmentation_mask(episode: Any) -> None:
-    assert len(episode.ee_on_robot) >= 30 and all(episode.ee_on_robot)
+    assert len(episode.ee_on_robot) == episode.frames and all(episode.ee_on_robot)
 
 
 def test_arm_motion_follows_the_scripted_motion(episode: Any) -> None:
@@ -61,6 +76,8 @@ def test_the_cube_and_the_table_are_not_self_in_the_visual_field(example: Module
     assert episode.mean_p(level, example.TABLE) <= 0.3
 
 
-def test_the_top_down_self_map_overlaps_the_moving_panda(episode: Any) -> None:
-    # the measured level with a margin (0.28 on this episode), below the 0.5 (the example's docstring)
-    assert episode.iou("pixel_self") > 0.2
+def test_the_self_maps_overlap_the_moving_panda(episode: Any) -> None:
+    # the measured levels with a margin (the example's docstring): 0.52 at the top-down level, 0.23 in the
+    # visual field, which sees the arm against the floor (against the sky of a lower view it read 0.05)
+    assert episode.iou("pixel_self") > 0.45
+    assert episode.iou("pixel_self_visual") > 0.15
