@@ -2,11 +2,12 @@
 
     python examples/reuse_panda.py [--seeds 0 1 2] [--without ee_uv arm_uv force proximity depth] [--short]
 
-panda-gym (a test dependency: ``pip install panda-gym``) renders its scene with ``render_mode="rgb_array"``;
-``AddRenderObservation(render_only=False)`` puts the 160x120 frame beside panda-gym's own observation,
-and the camera (``CAMERA``, panda-gym's render settings) looks at the arm from its right, over the table.
-The perception reads (``run``; the ones panda-gym does not observe come from its pybullet client, in
-``PandaSignals``):
+panda-gym (a test dependency: ``pip install panda-gym``) renders its scene with ``render_mode="rgb_array"``
+at 160x120; ``PandaCamera`` puts that frame beside panda-gym's own observation, with the depth image of
+the same render (one ``getCameraImage`` call with the arguments of panda-gym's ``PyBullet.render``, so the
+frame is the one ``env.render()`` returns). The camera (``CAMERA``, panda-gym's render settings) looks
+down on the arm from its right at 50 degrees. The perception reads (``run``; the signals panda-gym does
+not observe come from its pybullet client, in ``PandaSignals``):
 
 - ``image``: the rendered frame;
 - ``motion``: the end effector's velocity, ``observation[3:6]`` (three CUSUM channels, Eq. 1);
@@ -17,37 +18,46 @@ The perception reads (``run``; the ones panda-gym does not observe come from its
 - ``proximity``: per finger, 1 - d / 5 cm with d its closest distance to the cube (pybullet's closest
   points). Contact points exist only at the last of panda-gym's 20 physics substeps of a step; a push
   knocks the cube ahead and the finger catches up, so most frames of a push show none, and force alone
-  missed every contact of the short episode.
+  missed every contact of the short episode;
+- ``depth``: the render's depth buffer linearised to metres with the projection's clip planes (0.1 and
+  100 m), the same formula as the project's own camera.
 
-The scripted motion loops the end effector above the table in the camera's image plane, rests, pushes the
-cube 12 cm across the table, withdraws above the robot's base and rests (``scripted_path``). Ground truth,
-for the score only: pybullet's segmentation mask from the same camera, the Panda's pixels self, the cube
-usable, the table and panda-gym's target marker not. The example's settings (``CONFIG``; every other value
-is the project's default): the CUSUM's per-channel likelihoods and variance floor (three noiseless
-velocity channels instead of a skin's 99 accelerometer axes), segmentation at the full 160 pixels (at the
-default 80 the 5-pixel cube is never attended), and the line prior from the shoulder's pixel.
+The scripted motion loops the end effector above the table, rests, pushes the cube along the table to the
+image's right (the hand beside the cube in the camera's view: pushed along the view, the hand hides the
+cube from this camera during the push, and it is never attended), withdraws above the robot's base and rests
+(``scripted_path``). Ground truth, for the score only: the render's segmentation mask, the Panda's pixels
+self, the cube usable, the table and panda-gym's target marker not. The example's settings (``CAMERA``,
+``CONFIG``; every other value is the project's default): a camera steep enough that the arm is seen
+against the dark floor and the table, not the white sky (seen from 25 degrees its upper links fall into
+one lightness bin with the sky, the sky's segment moves with the arm and the visual field reads it as
+self: self IoU 0.10); the CUSUM's per-channel likelihoods and variance floor (three noiseless
+velocity channels instead of a skin's 99 accelerometer axes); segmentation at the full 160 pixels (at the
+default 80 the 5-pixel cube is never attended); four lightness bins, not five (the shading of each white
+link spans two of five, and the arm is attended in smaller pieces; without depth that cost a fifth of the
+top-down self IoU, with it little: 0.23 / 0.50 against 0.21 / 0.49 on seed 0's short episode); the line
+prior from the shoulder's pixel.
 
-Measured (``python examples/reuse_panda.py``, seeds 0, 1, 2; visual field / top-down level):
+Measured (``python examples/reuse_panda.py``, seeds 0, 1, 2, 320 frames; visual field / top-down level):
 
 | seed | self IoU while moving | P(self) cube | P(self) table | cube discovered | false discoveries |
 |---|---|---|---|---|---|
-| 0 | 0.10 / 0.37 | 0.02 / 0.38 | 0.02 / 0.26 | step 257 | none |
-| 1 | 0.10 / 0.34 | 0.02 / 0.36 | 0.02 / 0.26 | step 249 | none |
-| 2 | 0.10 / 0.35 | 0.02 / 0.36 | 0.02 / 0.26 | no | the target marker, step 253 |
+| 0 | 0.23 / 0.51 | 0.02 / 0.44 | 0.02 / 0.29 | no | none |
+| 1 | 0.24 / 0.51 | 0.03 / 0.33 | 0.03 / 0.30 | step 248 | none |
+| 2 | 0.24 / 0.52 | 0.02 / 0.42 | 0.02 / 0.29 | step 258 | none |
 
-320 frames took 299-322 s on a shared two-core machine running six such episodes at once (125-160 s with
-three), the perception's layers 6-7 % of it; panda-gym's render
-(TinyRenderer with shadows, about 60 ms a frame) and the ground truth's render take the rest.
+An episode took 65-75 s on a shared two-core machine running three at once (25 s of CPU each), the
+perception's layers 2.0 s of it (3 % of the wall time, 8 % of the CPU time); panda-gym's render (TinyRenderer
+with shadows, about 60 ms a frame, one per frame) takes most of the rest.
 
-What is not reached, traced frame by frame: (1) the self IoU of 0.5: the Panda's white and grey links and
-panda-gym's table (RGB 210, 210, 210) fall into one lightness bin, so the arm is not segmented from the
-table and is attended only in pieces; the visual field sees motion only on the arm's outline and its
-moving pieces (a fifth to a third of its pixels change per frame), and the top-down level follows
-``arm_uv``'s chain; (2) P(self) on the cube at the top-down level: the body prior P(E) is raised there
-whenever the hand is near (its mean on the cube is about 0.45 against its floor of 0.3; the visual
-field's P(self) there is 0.02); (3) seed 2: the cube is never attended, and panda-gym's target marker,
-drawn by TinyRenderer in the cube's own green (the renderer ignores its alpha), reads displaced after the
-push, which leaves the cube 5 cm from it.
+What is not reached, traced frame by frame: (1) P(self) on the cube at the top-down level, 0.33-0.44
+against 0.3: the top-down map is 0.2 P(S) + 0.8 P(E), and the body prior P(E) is raised
+along the arm's chain, so on the cube whenever the hand is near it (its mean there is 0.41-0.55 against
+its floor of 0.3; the visual field's P(self) on the cube is 0.02-0.03); (2) seed 0: the cube is not
+attended during the push: the six working-memory slots hold panda-gym's target marker (attended from the
+first frame, never read usable), the table top and four pieces of the arm. Depth cuts the table, the arm
+and the cube from the floor, not the arm from the table: the floor is the largest plane in view (about
+half the image, the table a quarter to a third), so the support plane fitted is the floor's and the
+table stands on it as a whole; it raises the self IoU a little (``--without depth`` in README.md).
 """
 
 from __future__ import annotations
