@@ -45,9 +45,9 @@ Measured (``python examples/reuse_panda.py``, seeds 0, 1, 2, 320 frames; visual 
 | 1 | 0.24 / 0.51 | 0.03 / 0.33 | 0.03 / 0.30 | step 248 | none |
 | 2 | 0.24 / 0.52 | 0.02 / 0.42 | 0.02 / 0.29 | step 258 | none |
 
-An episode took 65-75 s on a shared two-core machine running three at once (25 s of CPU each), the
-perception's layers 2.0 s of it (3 % of the wall time, 8 % of the CPU time); panda-gym's render (TinyRenderer
-with shadows, about 60 ms a frame, one per frame) takes most of the rest.
+An episode takes 25 s of CPU time (24-75 s of wall time on a shared two-core machine, with one to three
+episodes at once), the perception's layers 1.7-2.1 s of it (8 % of the CPU time); panda-gym's render
+(TinyRenderer with shadows, about 60 ms a frame, one per frame) takes most of the rest.
 
 What is not reached, traced frame by frame: (1) P(self) on the cube at the top-down level, 0.33-0.44
 against 0.3: the top-down map is 0.2 P(S) + 0.8 P(E), and the body prior P(E) is raised
