@@ -24,7 +24,7 @@ not observe come from its pybullet client, in ``PandaSignals``):
 
 The scripted motion loops the end effector above the table, rests, pushes the cube along the table to the
 image's right (the hand beside the cube in the camera's view: pushed along the view, the hand hides the
-cube from this camera during the push, and it is never attended), withdraws above the robot's base and rests
+cube from this camera during the push of seeds 0 and 2, never attended), withdraws above the robot's base and rests
 (``scripted_path``). Ground truth, for the score only: the render's segmentation mask, the Panda's pixels
 self, the cube usable, the table and panda-gym's target marker not. The example's settings (``CAMERA``,
 ``CONFIG``; every other value is the project's default): a camera steep enough that the arm is seen
@@ -175,7 +175,7 @@ class PandaSignals:
 
 class PandaCamera(gym.ObservationWrapper):
     """panda-gym's camera frame beside its observation (``pixels``), with the same render's depth image
-    (``depth``, metres along the optical axis) and, for the score only, its segmentation mask (``seg``).
+    (``depth``, metres along the optical axis) and, for the score only, its segmentation mask (``truth``).
 
     One ``getCameraImage`` call per observation with the arguments of panda-gym's own ``PyBullet.render``
     (its view and projection matrices, shadows, its renderer), so ``pixels`` is the frame
@@ -225,7 +225,7 @@ def scripted_path(
     12 cm from 7 cm behind the cube's centre (each leg of the push and of the withdrawal about ``move``
     frames), a withdrawal to above the robot's base and a rest."""
     home = np.array([0.0, 0.0, 0.2])
-    t = np.arange(sweep) / 50.0 * 2.0 * np.pi  # one loop in 2 s, in the camera's image plane (x, z)
+    t = np.arange(sweep) / 50.0 * 2.0 * np.pi  # one loop in 2 s, mostly in the robot's x-z plane
     swept = home + np.stack([0.15 * np.sin(t), 0.05 * np.sin(t / 2), 0.1 * (1.0 - np.cos(t))], axis=1)
     above, behind, end = cube - 0.07 * d + [0, 0, 0.12], cube - 0.07 * d, cube + 0.05 * d
     lifted, away = end - 0.03 * d + [0, 0, 0.15], np.array([-0.25, 0.0, 0.3])
