@@ -1,12 +1,13 @@
 """SelfPerception on panda-gym's PandaPush-v3: a Franka arm, a cube and a table it was not built for.
 
-    python examples/reuse_panda.py [--seeds 0 1 2] [--without ee_uv arm_uv force proximity] [--short]
+    python examples/reuse_panda.py [--seeds 0 1 2] [--without ee_uv arm_uv force proximity depth] [--short]
 
-panda-gym (a test dependency: ``pip install panda-gym``) renders its scene with ``render_mode="rgb_array"``;
-``AddRenderObservation(render_only=False)`` puts the 160x120 frame beside panda-gym's own observation,
-and the camera (``CAMERA``, panda-gym's render settings) looks at the arm from its right, over the table.
-The perception reads (``run``; the ones panda-gym does not observe come from its pybullet client, in
-``PandaSignals``):
+panda-gym (a test dependency: ``pip install panda-gym``) renders its scene with ``render_mode="rgb_array"``
+at 160x120; ``PandaCamera`` puts that frame beside panda-gym's own observation, with the depth image of
+the same render (one ``getCameraImage`` call with the arguments of panda-gym's ``PyBullet.render``, so the
+frame is the one ``env.render()`` returns). The camera (``CAMERA``, panda-gym's render settings) looks
+down on the arm from its right at 50 degrees. The perception reads (``run``; the signals panda-gym does
+not observe come from its pybullet client, in ``PandaSignals``):
 
 - ``image``: the rendered frame;
 - ``motion``: the end effector's velocity, ``observation[3:6]`` (three CUSUM channels, Eq. 1);
@@ -17,37 +18,46 @@ The perception reads (``run``; the ones panda-gym does not observe come from its
 - ``proximity``: per finger, 1 - d / 5 cm with d its closest distance to the cube (pybullet's closest
   points). Contact points exist only at the last of panda-gym's 20 physics substeps of a step; a push
   knocks the cube ahead and the finger catches up, so most frames of a push show none, and force alone
-  missed every contact of the short episode.
+  missed every contact of the short episode;
+- ``depth``: the render's depth buffer linearised to metres with the projection's clip planes (0.1 and
+  100 m), the same formula as the project's own camera.
 
-The scripted motion loops the end effector above the table in the camera's image plane, rests, pushes the
-cube 12 cm across the table, withdraws above the robot's base and rests (``scripted_path``). Ground truth,
-for the score only: pybullet's segmentation mask from the same camera, the Panda's pixels self, the cube
-usable, the table and panda-gym's target marker not. The example's settings (``CONFIG``; every other value
-is the project's default): the CUSUM's per-channel likelihoods and variance floor (three noiseless
-velocity channels instead of a skin's 99 accelerometer axes), segmentation at the full 160 pixels (at the
-default 80 the 5-pixel cube is never attended), and the line prior from the shoulder's pixel.
+The scripted motion loops the end effector above the table, rests, pushes the cube along the table to the
+image's right (the hand beside the cube in the camera's view: pushed along the view, the hand hides the
+cube from this camera during the push of seeds 0 and 2, never attended), withdraws above the robot's base and rests
+(``scripted_path``). Ground truth, for the score only: the render's segmentation mask, the Panda's pixels
+self, the cube usable, the table and panda-gym's target marker not. The example's settings (``CAMERA``,
+``CONFIG``; every other value is the project's default): a camera steep enough that the arm is seen
+against the dark floor and the table, not the white sky (seen from 25 degrees its upper links fall into
+one lightness bin with the sky, the sky's segment moves with the arm and the visual field reads it as
+self: self IoU 0.10); the CUSUM's per-channel likelihoods and variance floor (three noiseless
+velocity channels instead of a skin's 99 accelerometer axes); segmentation at the full 160 pixels (at the
+default 80 the 5-pixel cube is never attended); four lightness bins, not five (the shading of each white
+link spans two of five, and the arm is attended in smaller pieces; without depth that cost a fifth of the
+top-down self IoU, with it little: 0.23 / 0.50 against 0.21 / 0.49 on seed 0's short episode); the line
+prior from the shoulder's pixel.
 
-Measured (``python examples/reuse_panda.py``, seeds 0, 1, 2; visual field / top-down level):
+Measured (``python examples/reuse_panda.py``, seeds 0, 1, 2, 320 frames; visual field / top-down level):
 
 | seed | self IoU while moving | P(self) cube | P(self) table | cube discovered | false discoveries |
 |---|---|---|---|---|---|
-| 0 | 0.10 / 0.37 | 0.02 / 0.38 | 0.02 / 0.26 | step 257 | none |
-| 1 | 0.10 / 0.34 | 0.02 / 0.36 | 0.02 / 0.26 | step 249 | none |
-| 2 | 0.10 / 0.35 | 0.02 / 0.36 | 0.02 / 0.26 | no | the target marker, step 253 |
+| 0 | 0.23 / 0.51 | 0.02 / 0.44 | 0.02 / 0.29 | no | none |
+| 1 | 0.24 / 0.51 | 0.03 / 0.33 | 0.03 / 0.30 | step 248 | none |
+| 2 | 0.24 / 0.52 | 0.02 / 0.42 | 0.02 / 0.29 | step 258 | none |
 
-320 frames took 299-322 s on a shared two-core machine running six such episodes at once (125-160 s with
-three), the perception's layers 6-7 % of it; panda-gym's render
-(TinyRenderer with shadows, about 60 ms a frame) and the ground truth's render take the rest.
+An episode takes 25 s of CPU time (24-75 s of wall time on a shared two-core machine, with one to three
+episodes at once), the perception's layers 1.7-2.1 s of it (8 % of the CPU time); panda-gym's render
+(TinyRenderer with shadows, about 60 ms a frame, one per frame) takes most of the rest.
 
-What is not reached, traced frame by frame: (1) the self IoU of 0.5: the Panda's white and grey links and
-panda-gym's table (RGB 210, 210, 210) fall into one lightness bin, so the arm is not segmented from the
-table and is attended only in pieces; the visual field sees motion only on the arm's outline and its
-moving pieces (a fifth to a third of its pixels change per frame), and the top-down level follows
-``arm_uv``'s chain; (2) P(self) on the cube at the top-down level: the body prior P(E) is raised there
-whenever the hand is near (its mean on the cube is about 0.45 against its floor of 0.3; the visual
-field's P(self) there is 0.02); (3) seed 2: the cube is never attended, and panda-gym's target marker,
-drawn by TinyRenderer in the cube's own green (the renderer ignores its alpha), reads displaced after the
-push, which leaves the cube 5 cm from it.
+What is not reached, traced frame by frame: (1) P(self) on the cube at the top-down level, 0.33-0.44
+against 0.3: the top-down map is 0.2 P(S) + 0.8 P(E), and the body prior P(E) is raised
+along the arm's chain, so on the cube whenever the hand is near it (its mean there is 0.41-0.55 against
+its floor of 0.3; the visual field's P(self) on the cube is 0.02-0.03); (2) seed 0: the cube is not
+attended during the push: the six working-memory slots hold panda-gym's target marker (attended from the
+first frame, never read usable), the table top and four pieces of the arm. Depth cuts the table, the arm
+and the cube from the floor, not the arm from the table: the floor is the largest plane in view (about
+half the image, the table a quarter to a third), so the support plane fitted is the floor's and the
+table stands on it as a whole; it raises the self IoU a little (``--without depth`` in README.md).
 """
 
 from __future__ import annotations
@@ -60,28 +70,32 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import panda_gym  # noqa: F401  (registers PandaPush-v3)
-from gymnasium.wrappers import AddRenderObservation
+import pybullet
 from selfdisc_gym.agents.evaluation.metrics import DiscoveryTracker, classify, confusion_counts, matching_e
 from selfdisc_gym.wrappers import AttentionConfig, MotionConfig, PerceptionConfig, SelfPerception
 
 WIDTH, HEIGHT = 160, 120
-#: panda-gym's render settings: the camera looks at the arm from its right, over the table, the arm mostly
-#: against the dark floor, the cube's 4 cm about 5 pixels wide
+#: panda-gym's render settings: the camera looks down on the arm from its right at 50 degrees, steep enough
+#: that the arm is seen against the dark floor and the table, never against the white sky above the
+#: horizon, close enough that the cube's 4 cm are about 5 pixels wide
 CAMERA: dict[str, Any] = {
-    "render_target_position": np.array([-0.2, 0.0, 0.2]),
-    "render_distance": 1.0,
-    "render_yaw": 15.0,
-    "render_pitch": -25.0,
+    "render_target_position": np.array([-0.25, 0.0, 0.25]),
+    "render_distance": 0.95,
+    "render_yaw": 20.0,
+    "render_pitch": -50.0,
 }
 #: the example's perception settings (every other value is the project's default)
 CONFIG = PerceptionConfig(
     # three velocity channels instead of a skin's 99 accelerometer axes: each alarm must say more
     motion=MotionConfig(p_change_moving=0.3, p_change_still=0.01, hold=3, min_variance=1e-6),
-    # the cube is about 5 pixels wide: segmented at the image's full width, not at the default half width
-    attention=AttentionConfig(work_width=WIDTH),
+    # the cube is about 5 pixels wide: segmented at the image's full width, not at the default half width;
+    # four lightness bins, not five: the shading of each of the Panda's white links spans two of five
+    attention=AttentionConfig(work_width=WIDTH, value_bins=4),
 )
 #: what the perception reads; the signals panda-gym lacks are derived by PandaSignals
-OPTIONAL = ("ee_uv", "arm_uv", "force", "proximity")
+OPTIONAL = ("ee_uv", "arm_uv", "force", "proximity", "depth")
+#: metres: the clip planes of panda-gym's projection (its PyBullet.render), with which the depth buffer is linearised
+NEAR, FAR = 0.1, 100.0
 #: metres: a finger's proximity cell reads 0 at this distance from the cube and 1 in contact
 PROXIMITY_RANGE = 0.05
 #: the Panda's links whose frames make its chain in arm_uv (panda-gym's ee_link is 11)
@@ -114,17 +128,23 @@ class PandaSignals:
             roll=u.render_roll,
             upAxisIndex=2,
         )
-        self.proj = pc.computeProjectionMatrixFOV(fov=60, aspect=WIDTH / HEIGHT, nearVal=0.1, farVal=100.0)
+        self.proj = pc.computeProjectionMatrixFOV(fov=60, aspect=WIDTH / HEIGHT, nearVal=NEAR, farVal=FAR)
         # pybullet's matrices are column-major
         self._clip = np.reshape(self.proj, (4, 4)).T @ np.reshape(self.view, (4, 4)).T
-        self._labels = np.zeros(max(ids.values()) + 2, dtype=np.int64)  # body id + 1 -> label (-1: none)
+        #: the score's label of each body id + 1 (0: a pixel of no body or of the floor)
+        self.labels = np.zeros(max(ids.values()) + 2, dtype=np.int64)
         for name, label in (("panda", ROBOT), ("table", TABLE), ("object", CUBE), ("target", TARGET)):
-            self._labels[ids[name] + 1] = label
+            self.labels[ids[name] + 1] = label
 
     def pixel(self, xyz: np.ndarray) -> np.ndarray:
         """(u, v): a world point's pixel in the camera image."""
         x, y, _, w = self._clip @ np.append(np.asarray(xyz, dtype=np.float64), 1.0)
         return np.array([(1.0 + x / w) * 0.5 * WIDTH, (1.0 - y / w) * 0.5 * HEIGHT])
+
+    def image_right(self) -> np.ndarray:
+        """The unit vector along the table (z = 0) that points to the camera image's right."""
+        right = np.reshape(self.view, (4, 4))[:3, 0] * [1.0, 1.0, 0.0]  # the view matrix's first row
+        return right / np.linalg.norm(right)
 
     def shoulder_uv(self) -> np.ndarray:
         """The pixel of the arm's shoulder (its second joint), where the arm enters the image."""
@@ -152,10 +172,44 @@ class PandaSignals:
         d = np.array([min((c[8] for c in points), default=PROXIMITY_RANGE) for points in near])
         return np.clip(1.0 - d / PROXIMITY_RANGE, 0.0, 1.0)
 
+
+class PandaCamera(gym.ObservationWrapper):
+    """panda-gym's camera frame beside its observation (``pixels``), with the same render's depth image
+    (``depth``, metres along the optical axis) and, for the score only, its segmentation mask (``truth``).
+
+    One ``getCameraImage`` call per observation with the arguments of panda-gym's own ``PyBullet.render``
+    (its view and projection matrices, shadows, its renderer), so ``pixels`` is the frame
+    ``env.render()`` returns, as ``AddRenderObservation`` would add it; the depth buffer d is linearised
+    with the projection's clip planes, z = far near / (far - (far - near) d)."""
+
+    def __init__(self, env: gym.Env, signals: PandaSignals) -> None:
+        super().__init__(env)
+        self.signals = signals
+        self.observation_space = gym.spaces.Dict(
+            {
+                **env.observation_space.spaces,  # type: ignore[attr-defined]
+                "pixels": gym.spaces.Box(0, 255, (HEIGHT, WIDTH, 3), np.uint8),
+                "depth": gym.spaces.Box(0.0, np.inf, (HEIGHT, WIDTH), np.float32),
+            }
+        )
+        self.seg = np.zeros((HEIGHT, WIDTH), dtype=np.int64)  # the last render's body id per pixel (-1: none)
+
+    def observation(self, observation: dict[str, Any]) -> dict[str, Any]:
+        s = self.signals
+        _, _, rgba, zbuf, seg = s.client.getCameraImage(
+            WIDTH, HEIGHT, s.view, s.proj, shadow=True, renderer=pybullet.ER_BULLET_HARDWARE_OPENGL
+        )
+        d = np.reshape(np.asarray(zbuf, dtype=np.float32), (HEIGHT, WIDTH))
+        self.seg = np.reshape(np.asarray(seg), (HEIGHT, WIDTH)).astype(np.int64)
+        return {
+            **observation,
+            "pixels": np.reshape(np.asarray(rgba, dtype=np.uint8), (HEIGHT, WIDTH, 4))[..., :3],
+            "depth": np.float32(FAR * NEAR) / (np.float32(FAR) - np.float32(FAR - NEAR) * d),
+        }
+
     def truth(self) -> np.ndarray:
-        """(H, W) labels of the camera's pixels from pybullet's segmentation mask (for the score only)."""
-        seg = self.client.getCameraImage(WIDTH, HEIGHT, self.view, self.proj, shadow=False)[4]
-        return self._labels[np.reshape(seg, (HEIGHT, WIDTH)).astype(np.int64) + 1]
+        """(H, W) labels of the last frame's pixels from its segmentation mask (for the score only)."""
+        return self.signals.labels[self.seg + 1]
 
 
 def _ease(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
@@ -164,15 +218,15 @@ def _ease(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
 
 
 def scripted_path(
-    ee: np.ndarray, cube: np.ndarray, sweep: int, rest: int, move: int, settle: int
+    ee: np.ndarray, cube: np.ndarray, d: np.ndarray, sweep: int, rest: int, move: int, settle: int
 ) -> tuple[np.ndarray, list[str]]:
     """The end effector's target per frame and each frame's phase: loops above the table (``sweep`` frames),
-    a rest, a push of the cube across the table, 12 cm towards its middle line (each leg of the push and of
-    the withdrawal about ``move`` frames), a withdrawal to above the robot's base and a rest."""
+    a rest, a push of the cube along the table in the direction ``d`` (a unit vector), the hand travelling
+    12 cm from 7 cm behind the cube's centre (each leg of the push and of the withdrawal about ``move``
+    frames), a withdrawal to above the robot's base and a rest."""
     home = np.array([0.0, 0.0, 0.2])
-    t = np.arange(sweep) / 50.0 * 2.0 * np.pi  # one loop in 2 s, in the camera's image plane (x, z)
+    t = np.arange(sweep) / 50.0 * 2.0 * np.pi  # one loop in 2 s, mostly in the robot's x-z plane
     swept = home + np.stack([0.15 * np.sin(t), 0.05 * np.sin(t / 2), 0.1 * (1.0 - np.cos(t))], axis=1)
-    d = np.array([0.0, -1.0 if cube[1] > 0 else 1.0, 0.0])  # across, towards y = 0: the cube stays on the table
     above, behind, end = cube - 0.07 * d + [0, 0, 0.12], cube - 0.07 * d, cube + 0.05 * d
     lifted, away = end - 0.03 * d + [0, 0, 0.15], np.array([-0.25, 0.0, 0.3])
     parts = [
@@ -202,7 +256,6 @@ class Result:
     cube_moved: float = 0.0  # metres
     wall: float = 0.0  # seconds, the whole episode
     perception: float = 0.0  # seconds in the perception's layers
-    truth: float = 0.0  # seconds in the ground truth's render
     phases: list[str] = field(default_factory=list)  # per frame
     p_body_moving: list[float] = field(default_factory=list)  # per frame
     p_touch: list[float] = field(default_factory=list)  # per frame
@@ -227,13 +280,11 @@ def run(
     rest: int = 30,
     move: int = 25,
     settle: int = 60,
-    score_every: int = 1,
     without: tuple[str, ...] = (),
     config: PerceptionConfig = CONFIG,
     verbose: bool = False,
 ) -> Result:
-    """One scored episode. The segmentation mask is rendered every ``score_every`` frames and on every frame
-    where a protoobject's P(usable) exceeds 0.5 (so that no discovery, true or false, goes unmatched)."""
+    """One scored episode, every frame against the segmentation mask of its own render."""
     t_start = time.perf_counter()
     panda = gym.make(
         "PandaPush-v3",
@@ -253,16 +304,19 @@ def run(
         "arm_uv": signals.arm_uv,
         "force": signals.force,
         "proximity": signals.proximity,
+        "depth": "depth",
     }
     env = SelfPerception(
-        AddRenderObservation(panda, render_only=False),
+        camera := PandaCamera(panda, signals),
         sensors={k: v for k, v in sensors.items() if k not in without},
         config=config,
         timings=True,
     )
     obs, info = env.reset(seed=seed)
     cube0 = np.asarray(obs["observation"][6:9], dtype=np.float64)
-    path, phases = scripted_path(np.asarray(obs["observation"][:3], dtype=np.float64), cube0, sweep, rest, move, settle)
+    # the push goes to the image's right: the hand is beside the cube in the camera's view, not over it
+    ee0 = np.asarray(obs["observation"][:3], dtype=np.float64)
+    path, phases = scripted_path(ee0, cube0, signals.image_right(), sweep, rest, move, settle)
     res = Result(seed)
     res.counts = {lv: np.zeros((2, 3), dtype=np.int64) for lv in LEVELS}
     res.p_on = {lv: {CUBE: [], TABLE: []} for lv in LEVELS}
@@ -277,11 +331,7 @@ def run(
         res.p_body_moving.append(p["p_body_moving"])
         res.p_touch.append(p["p_touch"])
         res.frames = step
-        if step % score_every and all(po["p_usable"] <= 0.5 for po in p["protoobjects"]):
-            continue
-        t0 = time.perf_counter()
-        seg = signals.truth()
-        res.truth += time.perf_counter() - t0
+        seg = camera.truth()
         u, v = np.clip(np.round(signals.ee_uv(obs)).astype(int), 0, (WIDTH - 1, HEIGHT - 1))
         res.ee_on_robot.append(bool((seg[max(v - 2, 0) : v + 3, max(u - 2, 0) : u + 3] == ROBOT).any()))
         moving = float(np.linalg.norm(obs["observation"][3:6])) > 0.02
@@ -306,8 +356,8 @@ def run(
     return res
 
 
-#: the test's short episode: one loop, a quicker push, the mask every 4th frame
-SHORT: dict[str, int] = {"sweep": 50, "rest": 15, "move": 12, "settle": 12, "score_every": 4}
+#: the test's short episode: part of a loop, a quicker push, a short rest after it (100 frames)
+SHORT: dict[str, int] = {"sweep": 30, "rest": 15, "move": 8, "settle": 8}
 
 
 def report(r: Result) -> str:
@@ -318,8 +368,7 @@ def report(r: Result) -> str:
         f"P(self) on the cube {r.mean_p(vis, CUBE):.2f} / {r.mean_p(td, CUBE):.2f}, on the table "
         f"{r.mean_p(vis, TABLE):.2f} / {r.mean_p(td, TABLE):.2f}; cube (moved {100 * r.cube_moved:.0f} cm) "
         f"discovered at step {r.discovered}; false discoveries {r.false or 'none'}; {r.frames} frames in "
-        f"{r.wall:.1f} s, perception {r.perception:.1f} s ({100 * r.perception / r.wall:.0f} %), "
-        f"ground truth {r.truth:.1f} s"
+        f"{r.wall:.1f} s, perception {r.perception:.1f} s ({100 * r.perception / r.wall:.0f} %)"
     )
 
 
