@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 from selfdisc_gym.agents.evaluation.evaluate import EvalSettings, evaluate
 from selfdisc_gym.agents.evaluation.plan import plan_scenes, suite_of
+from selfdisc_gym.agents.evaluation.records import RecordWarning
 
 from selfdisc_gym.scenes import PAPER_SCENE_NAMES, scene_specs
 
@@ -133,7 +134,8 @@ def test_a_file_scene_is_recorded_with_its_specs_and_resumed_only_for_the_same_s
     assert evaluate(settings) == 0
     assert json.loads((out / "results.json").read_text())["settings"]["resumed_runs"] == 1
     _file(tmp_path, "one.json", {"box": [{**RED, "xy": [0.05, 0.0]}]})  # the same name, another scene
-    assert evaluate(settings) == 0
+    with pytest.warns(RecordWarning, match="made with scene_specs"):  # named, then made again
+        assert evaluate(settings) == 0
     again = json.loads((out / "runs" / "box__s0__naive.json").read_text())
     assert json.loads((out / "results.json").read_text())["settings"]["resumed_runs"] == 0
     assert again["scene_specs"][0]["xy"] == [0.05, 0.0]
