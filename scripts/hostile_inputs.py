@@ -127,6 +127,8 @@ def made_up_records(rec: dict[str, Any]) -> dict[str, tuple[bytes, str]]:
         "frames-over": (_set(rec, "frames_saved", n + 1), "more frames saved than steps"),
         "n-steps-over": (_set(rec, "n_steps", 10**9), "`n_steps` beyond the steps asked for"),
         "steps-to-all": (_set(rec, "steps_to_all", -3), "`steps_to_all` negative"),
+        "kept-over": (_set(rec, "persistence.read", rec["persistence"]["frames"] + 1), "more frames read than counted"),
+        "kept-negative": (_set(rec, "persistence.frames", -1), "a negative persistence count"),
         "e-over-one": (_set(rec, "E.top_down", [1.5] * n), "E above 1"),
         "bool-count": (_set(rec, "discovered", True), "a count that is `true`"),
         "huge-int": (_set(rec, "false_protoobjects", 10**400), "a 400-digit count"),

@@ -85,7 +85,8 @@ class SelfPerception(gym.Wrapper, gym.utils.RecordConstructorArgs):
       ``pixel_self_visual`` (H, W) float32; ``p_body_moving``, ``p_touch`` floats; ``protoobjects``:
       a list of dicts ``slot, id, mask (H, W) bool, visible, p_self, p_usable, p_moving, bbox (x, y, w,
       h)`` for the valid slots (``visible`` False: remembered, not seen this frame, mask all False);
-      ``saliency`` (H, W) float32 in [0, 1]; ``v_m`` (Gh, Gw) motion evidence;
+      ``saliency`` (H, W) float32 in [0, 1]; ``usable_map`` (H, W) float32, each pixel the highest P(usable)
+      of the protoobjects covering it (0 where none does); ``v_m`` (Gh, Gw) motion evidence;
       ``reward_terms`` the raw intrinsic terms; with ``timings=True`` also ``timings``, CPU
       seconds per layer (off by default: the same seed and actions then give the same info, as
       Gymnasium's ``check_env`` requires).
@@ -207,6 +208,11 @@ class SelfPerception(gym.Wrapper, gym.utils.RecordConstructorArgs):
             }
             for i in np.flatnonzero(p.valid)
         ]
+        usable = np.zeros(shape, dtype=np.float32)  # each pixel the highest P(usable) of the masks covering it
+        for po in protos:
+            if po["visible"]:
+                m = po["mask"]
+                usable[m] = np.maximum(usable[m], np.float32(po["p_usable"]))
         return {
             "self_map": p.self_map.astype(np.float32),
             "self_map_visual": p.self_map_visual.astype(np.float32),
@@ -216,6 +222,7 @@ class SelfPerception(gym.Wrapper, gym.utils.RecordConstructorArgs):
             "p_touch": p.p_touch,
             "protoobjects": protos,
             "saliency": p.saliency,
+            "usable_map": usable,
             "v_m": p.v_m.astype(np.float32),
             "reward_terms": dict(terms),
         }

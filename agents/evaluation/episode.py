@@ -22,11 +22,13 @@ from selfdisc_gym.agents.evaluation.metrics import (
     LEVELS,
     DiscoveryTracker,
     MetricsConfig,
+    PersistenceTracker,
     classify,
     confusion_counts,
     matching_e,
     object_traces_step,
     protoobject_prediction,
+    usable_map,
 )
 from selfdisc_gym.agents.policies.controllers import control_period
 from selfdisc_gym.agents.policies.oracle import reads_ground_truth
@@ -65,6 +67,7 @@ class EpisodeScorer:
         self.sample_every = sample_every
         self.objects = [dict(o) for o in objects]
         self.discovery = DiscoveryTracker(self.objects, config)
+        self.persistence = PersistenceTracker(config)
         self.counts = {lvl: np.zeros((2, 3), np.int64) for lvl in SCORED}
         self.counts_1hz = {lvl: np.zeros((2, 3), np.int64) for lvl in SCORED}
         self.true_totals = np.zeros(2, np.int64)  # true self / out pixels over all frames
@@ -107,6 +110,10 @@ class EpisodeScorer:
         for lbl, row in object_traces_step(perception["protoobjects"], seg, self.labels).items():
             self.object_traces[lbl].append(row)
         events = self.discovery.update(step, perception["protoobjects"], seg)
+        usable = perception.get("usable_map")
+        if usable is None:
+            usable = usable_map(perception["protoobjects"], seg.shape)
+        self.persistence.update(seg, np.asarray(usable), self.discovery.discovered, step)
         for kind, lbl, pid in events:
             self.events.append(
                 {"step": step, "event": kind, "label": lbl, "what": self.discovery.describe(lbl), "protoobject_id": pid}
@@ -148,6 +155,7 @@ class EpisodeScorer:
             ],
             "false_protoobjects": len(d.false_ids),
             "steps_to_all": d.steps_to_all,
+            "persistence": {"frames": self.persistence.frames, "read": self.persistence.read},
             "events": self.events,
             "traces": {
                 "step": self.steps,

@@ -19,6 +19,11 @@ never in the perception path. Declared choices (summarised in ``docs/ARCHITECTUR
   a protoobject matched to it has P(usable) > 0.5; a protoobject matched to anything else (a fixed
   object, a sticker, the background or the robot) passing 0.5 is a *false discovery*, counted once per
   (episode, label).
+- Persistence: after an object's discovery step, every later frame in which at least
+  ``persistence_min_pixels`` of its pixels are in view is counted, and it is *read* in that frame when at
+  least half of those pixels read P(usable) > 0.5 in the usable map (``info["perception"]["usable_map"]``:
+  each pixel the highest P(usable) of the protoobjects covering it). The share read over all counted
+  frames says how much of what was learned stays learned.
 """
 
 from __future__ import annotations
@@ -46,6 +51,7 @@ class MetricsConfig:
     usable_threshold: float = 0.5  # P(usable) above -> discovered (module docstring)
     background_label: int = 0  # seg label of the background; docs/ARCHITECTURE.md info["seg"]
     robot_label: int = 1  # seg label of the robot (the true self); docs/ARCHITECTURE.md info["seg"]
+    persistence_min_pixels: int = 20  # visible pixels for a frame to count in persistence (module docstring)
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.out_threshold <= self.self_threshold <= 1.0:
@@ -196,6 +202,47 @@ class DiscoveryTracker:
         if self.steps_to_all is None and len(self.discovered) == len(self.usable):
             self.steps_to_all = step
         return events
+
+
+def usable_map(protoobjects: Sequence[Mapping[str, Any]], shape: tuple[int, int]) -> np.ndarray:
+    """(H, W) float32: each pixel the highest P(usable) of the protoobjects whose mask covers it (0 where
+    none does); what ``info["perception"]["usable_map"]`` holds, for an ``info`` without it."""
+    out = np.zeros(shape, dtype=np.float32)
+    for po in protoobjects:
+        if np.size(po["mask"]) == 0:
+            continue
+        mask = _check_map("protoobject mask", po["mask"], shape).astype(bool, copy=False)
+        out[mask] = np.maximum(out[mask], np.float32(po["p_usable"]))
+    return out
+
+
+class PersistenceTracker:
+    """How often a discovered object reads usable afterwards (module docstring, "Persistence")."""
+
+    def __init__(self, config: MetricsConfig = DEFAULT) -> None:
+        self.config = config
+        self.frames = 0  # frames counted: a discovered object in view after its discovery step
+        self.read = 0  # of those, the frames in which it read usable
+        self.per_label: dict[int, list[int]] = {}  # label -> [frames, read]
+
+    def update(self, seg: np.ndarray, usable: np.ndarray, discovered: Mapping[int, tuple[int, int]], step: int) -> None:
+        """Count this frame for every object discovered before ``step``."""
+        labels = [lbl for lbl, (first, _) in discovered.items() if first < step]
+        if not labels:
+            return
+        n_lab = int(seg.max()) + 1
+        in_view = np.bincount(seg.ravel(), minlength=n_lab)
+        on = np.bincount(seg[usable > self.config.usable_threshold], minlength=n_lab)
+        for lbl in labels:
+            n = int(in_view[lbl]) if lbl < n_lab else 0
+            if n < self.config.persistence_min_pixels:
+                continue
+            ok = 2 * int(on[lbl]) >= n
+            row = self.per_label.setdefault(lbl, [0, 0])
+            row[0] += 1
+            row[1] += int(ok)
+            self.frames += 1
+            self.read += int(ok)
 
 
 def object_traces_step(

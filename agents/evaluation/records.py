@@ -15,7 +15,8 @@ last, each atomically (``agents/storage.py``), so a record on disk means its fra
   false discoveries' protoobjects and at most `MAX_PROTOOBJECTS` a step; every step lies in
   ``1..n_steps`` and ``n_steps`` is at most the steps asked for; every per-step list is ``n_steps``
   long; probabilities and E lie in [0, 1]; the confusion counts' rows sum to ``true_pixels``;
-  ``frames_saved`` lies in ``0..n_steps``;
+  ``frames_saved`` lies in ``0..n_steps``; ``persistence`` counts at most ``n_steps`` frames per
+  object and reads at most the frames it counts;
 - when the run keeps frames, its ``.frames.npz`` reads back whole within its declared sizes
   (``episode.load_snapshots``) and holds ``frames_saved`` frames of steps within the run.
 
@@ -54,6 +55,7 @@ FIELDS: dict[str, tuple[type, ...]] = {
     "false": (list,),
     "false_protoobjects": (int,),
     "steps_to_all": (int, type(None)),
+    "persistence": (dict,),
     "events": (list,),
     "traces": (dict,),
     "timing": (dict,),
@@ -181,6 +183,9 @@ def _check(rec: dict[str, Any], steps: int) -> None:
     _int(rec["false_protoobjects"], "false_protoobjects", len(false_ids), n * MAX_PROTOOBJECTS)
     if rec["steps_to_all"] is not None:
         _int(rec["steps_to_all"], "steps_to_all", 0, n)
+    kept = _dict(rec["persistence"], "persistence", ("frames", "read"))
+    frames = _int(kept["frames"], "persistence.frames", 0, n * MAX_OBJECTS)
+    _int(kept["read"], "persistence.read", 0, frames)
     for i, ev in enumerate(rec["events"]):
         _dict(ev, f"events[{i}]", ("step", "event", "label"))
         _int(ev["step"], f"events[{i}].step", 1, n)

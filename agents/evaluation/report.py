@@ -139,6 +139,9 @@ def aggregate(
         ],
     }
     results: dict[str, Any] = {"layers": layers, "discovery": discovery, "illusion": illusion_flags(illusion)}
+    # what stays learned: the paper scenes' runs and every run of the held-out procedural suite
+    held_out = [r for rs in (suites or {}).get("proc-test", {}).values() for r in rs]
+    results["persistence"] = persistence_figures([*records, *held_out])
     results["per_scene"] = per_scene(records)
     results["per_seed"] = per_scene(records, key="seed")
     results["policies"] = {name: policy_figures(recs) for name, recs in by_policy.items()}
@@ -172,6 +175,14 @@ def false_kind(record: Mapping[str, Any], label: int) -> str:
     return kinds.get(int(label), "robot" if int(label) == 1 else "background")
 
 
+def persistence_figures(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """{"share", "frames"}: of the frames in which a discovered object was in view after its discovery,
+    the share in which it read usable (metrics.py, "Persistence"); share None without such frames."""
+    frames = sum(int(r["persistence"]["frames"]) for r in records)
+    read = sum(int(r["persistence"]["read"]) for r in records)
+    return {"share": float(read / frames) if frames else None, "frames": int(frames)}
+
+
 def median_steps_to_all(records: Sequence[Mapping[str, Any]]) -> float | None:
     """Median over runs of the steps to discover every usable object, a run that never did counting as
     infinitely long: None when more than half never did (or there are no runs)."""
@@ -197,6 +208,7 @@ def suite_figures(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
         "false": int(sum(len(r["false"]) for r in records)),
         "false_by_kind": by_kind,
         "median_steps_to_all": median_steps_to_all(records),
+        "persistence": persistence_figures(records),
         "runs": len(records),
         "scenes": len({str(r["scene"]) for r in records}),
     }
@@ -290,6 +302,7 @@ def policy_figures(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
         "discovery_rate": float(found / total) if total else None,
         "median_steps_to_all": median_steps_to_all(records),
         "false": int(sum(len(r["false"]) for r in records)),
+        "persistence": persistence_figures(records),
         "runs": len(records),
         "discovered": int(found),
         "total": int(total),

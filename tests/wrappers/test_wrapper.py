@@ -20,6 +20,7 @@ INFO_KEYS = {
     "p_touch",
     "protoobjects",
     "saliency",
+    "usable_map",
 }
 PROTO_KEYS = {"slot", "id", "mask", "visible", "p_self", "p_usable", "p_moving", "bbox"}
 
@@ -116,9 +117,13 @@ def test_info_perception_carries_the_contract_keys(episode) -> None:
     p = info["perception"]
     assert INFO_KEYS <= set(p)
     assert p["self_map"].shape == (24, 32) and p["self_map_visual"].shape == (24, 32)
-    for key in ("pixel_self", "pixel_self_visual", "saliency"):
+    for key in ("pixel_self", "pixel_self_visual", "saliency", "usable_map"):
         assert p[key].shape == (H, W) and p[key].dtype == np.float32
         assert 0.0 <= p[key].min() and p[key].max() <= 1.0
+    want = np.zeros((H, W), np.float32)  # the usable map: each pixel the highest P(usable) over visible masks
+    for po in p["protoobjects"]:
+        want[po["mask"]] = np.maximum(want[po["mask"]], po["p_usable"])
+    np.testing.assert_array_equal(p["usable_map"], want)
     assert isinstance(p["p_body_moving"], float) and isinstance(p["p_touch"], float)
     assert len(p["protoobjects"]) >= 1
     for po in p["protoobjects"]:

@@ -11,6 +11,7 @@ from selfdisc_gym.agents.evaluation.metrics import (
     UNKNOWN,
     DiscoveryTracker,
     MetricsConfig,
+    PersistenceTracker,
     classify,
     confusion_counts,
     confusion_rows,
@@ -18,6 +19,7 @@ from selfdisc_gym.agents.evaluation.metrics import (
     matching_e,
     object_traces_step,
     protoobject_prediction,
+    usable_map,
 )
 
 
@@ -157,6 +159,38 @@ def test_discovery_needs_the_mask_to_be_mostly_the_object() -> None:
     tr = DiscoveryTracker([{"label": 2, "name": "box", "kind": "movable", "usable": True}])
     assert tr.update(1, [_po(0, m, 0.1, 0.9, pid=3)], seg) == [("false", 0, 3)]
     assert tr.discovered == {}
+
+
+def test_usable_map_takes_the_highest_belief_of_the_masks_covering_a_pixel() -> None:
+    a = np.zeros((3, 4), bool)
+    a[0, :3] = True
+    b = np.zeros((3, 4), bool)
+    b[0, 2:] = True
+    got = usable_map([_po(0, a, 0.1, 0.3), _po(1, b, 0.1, 0.8), _po(2, np.zeros(0, bool), 0.1, 0.9)], (3, 4))
+    want = np.zeros((3, 4), np.float32)
+    want[0] = [0.3, 0.3, 0.8, 0.8]
+    np.testing.assert_array_equal(got, want)
+
+
+def test_persistence_counts_in_view_frames_after_discovery_and_reads_half_the_pixels() -> None:
+    seg = np.zeros((10, 10), np.int32)
+    seg[:5, :5] = 2  # 25 pixels: counted (>= 20)
+    seg[8:, 8:] = 3  # 4 pixels: too few to count
+    tr = PersistenceTracker(MetricsConfig(persistence_min_pixels=20))
+    usable = np.zeros((10, 10), np.float32)
+    tr.update(seg, usable, {}, 1)  # nothing discovered yet
+    tr.update(seg, usable, {2: (2, 7), 3: (2, 8)}, 2)  # the discovery step itself does not count
+    assert (tr.frames, tr.read) == (0, 0)
+    usable[:5, :3] = 0.9  # 15 of 25 pixels read usable: read
+    tr.update(seg, usable, {2: (2, 7), 3: (2, 8)}, 3)
+    usable[:5, :3] = 0.0
+    usable[:2, :5] = 0.9  # 10 of 25 (and 0.5 is not above the threshold elsewhere): not read
+    usable[2, :5] = 0.5
+    tr.update(seg, usable, {2: (2, 7), 3: (2, 8)}, 4)
+    assert (tr.frames, tr.read) == (2, 1)
+    assert tr.per_label == {2: [2, 1]}
+    tr.update(np.zeros((10, 10), np.int32), usable, {2: (2, 7)}, 5)  # out of view: not counted
+    assert tr.frames == 2
 
 
 def test_object_traces_pick_the_matched_protoobject_with_highest_usability() -> None:
