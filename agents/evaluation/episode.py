@@ -110,10 +110,8 @@ class EpisodeScorer:
         for lbl, row in object_traces_step(perception["protoobjects"], seg, self.labels).items():
             self.object_traces[lbl].append(row)
         events = self.discovery.update(step, perception["protoobjects"], seg)
-        usable = perception.get("usable_map")
-        if usable is None:
-            usable = usable_map(perception["protoobjects"], seg.shape)
-        self.persistence.update(seg, np.asarray(usable), self.discovery.discovered, step)
+        usable, attended = usable_map(perception["protoobjects"], seg.shape)
+        self.persistence.update(seg, usable, attended, self.discovery.discovered, step)
         for kind, lbl, pid in events:
             self.events.append(
                 {"step": step, "event": kind, "label": lbl, "what": self.discovery.describe(lbl), "protoobject_id": pid}

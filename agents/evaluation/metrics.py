@@ -20,10 +20,14 @@ never in the perception path. Declared choices (summarised in ``docs/ARCHITECTUR
   object, a sticker, the background or the robot) passing 0.5 is a *false discovery*, counted once per
   (episode, label).
 - Persistence: after an object's discovery step, every later frame in which at least
-  ``persistence_min_pixels`` of its pixels are in view is counted, and it is *read* in that frame when at
-  least half of those pixels read P(usable) > 0.5 in the usable map (``info["perception"]["usable_map"]``:
-  each pixel the highest P(usable) of the protoobjects covering it). The share read over all counted
-  frames says how much of what was learned stays learned.
+  ``persistence_min_pixels`` of its pixels are in view is counted, and it is *read* in that frame when
+  some of its pixels are attended (covered by a visible protoobject's mask) and at least half of its
+  attended pixels read P(usable) > 0.5 in the usable map (``info["perception"]["usable_map"]``: each
+  pixel the highest P(usable) of the protoobjects covering it). An object in view but unattended, or
+  attended under a protoobject that starts again from the prior, is not read. Attended pixels, not all
+  pixels, are the base because a mask may hold one face of an object (the segmentation's share is scored
+  by the layers' confusion counts, not here). The share read over all counted frames says how much of
+  what was learned stays learned.
 """
 
 from __future__ import annotations
@@ -204,16 +208,18 @@ class DiscoveryTracker:
         return events
 
 
-def usable_map(protoobjects: Sequence[Mapping[str, Any]], shape: tuple[int, int]) -> np.ndarray:
-    """(H, W) float32: each pixel the highest P(usable) of the protoobjects whose mask covers it (0 where
-    none does); what ``info["perception"]["usable_map"]`` holds, for an ``info`` without it."""
+def usable_map(protoobjects: Sequence[Mapping[str, Any]], shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """((H, W) float32, (H, W) bool): each pixel the highest P(usable) of the protoobjects whose mask
+    covers it (0 where none does: what ``info["perception"]["usable_map"]`` holds), and whether any does."""
     out = np.zeros(shape, dtype=np.float32)
+    attended = np.zeros(shape, dtype=bool)
     for po in protoobjects:
         if np.size(po["mask"]) == 0:
             continue
         mask = _check_map("protoobject mask", po["mask"], shape).astype(bool, copy=False)
         out[mask] = np.maximum(out[mask], np.float32(po["p_usable"]))
-    return out
+        attended |= mask
+    return out, attended
 
 
 class PersistenceTracker:
@@ -225,19 +231,27 @@ class PersistenceTracker:
         self.read = 0  # of those, the frames in which it read usable
         self.per_label: dict[int, list[int]] = {}  # label -> [frames, read]
 
-    def update(self, seg: np.ndarray, usable: np.ndarray, discovered: Mapping[int, tuple[int, int]], step: int) -> None:
-        """Count this frame for every object discovered before ``step``."""
+    def update(
+        self,
+        seg: np.ndarray,
+        usable: np.ndarray,
+        attended: np.ndarray,
+        discovered: Mapping[int, tuple[int, int]],
+        step: int,
+    ) -> None:
+        """Count this frame for every object discovered before ``step`` (``usable``, ``attended``: the
+        pair `usable_map` returns)."""
         labels = [lbl for lbl, (first, _) in discovered.items() if first < step]
         if not labels:
             return
         n_lab = int(seg.max()) + 1
         in_view = np.bincount(seg.ravel(), minlength=n_lab)
-        on = np.bincount(seg[usable > self.config.usable_threshold], minlength=n_lab)
+        seen = np.bincount(seg[attended], minlength=n_lab)
+        on = np.bincount(seg[attended & (usable > self.config.usable_threshold)], minlength=n_lab)
         for lbl in labels:
-            n = int(in_view[lbl]) if lbl < n_lab else 0
-            if n < self.config.persistence_min_pixels:
+            if lbl >= n_lab or int(in_view[lbl]) < self.config.persistence_min_pixels:
                 continue
-            ok = 2 * int(on[lbl]) >= n
+            ok = int(seen[lbl]) > 0 and 2 * int(on[lbl]) >= int(seen[lbl])
             row = self.per_label.setdefault(lbl, [0, 0])
             row[0] += 1
             row[1] += int(ok)

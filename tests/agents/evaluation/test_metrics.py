@@ -166,31 +166,35 @@ def test_usable_map_takes_the_highest_belief_of_the_masks_covering_a_pixel() -> 
     a[0, :3] = True
     b = np.zeros((3, 4), bool)
     b[0, 2:] = True
-    got = usable_map([_po(0, a, 0.1, 0.3), _po(1, b, 0.1, 0.8), _po(2, np.zeros(0, bool), 0.1, 0.9)], (3, 4))
+    got, attended = usable_map([_po(0, a, 0.1, 0.3), _po(1, b, 0.1, 0.8), _po(2, np.zeros(0, bool), 0.1, 0.9)], (3, 4))
     want = np.zeros((3, 4), np.float32)
     want[0] = [0.3, 0.3, 0.8, 0.8]
     np.testing.assert_array_equal(got, want)
+    np.testing.assert_array_equal(attended, want > 0)
 
 
-def test_persistence_counts_in_view_frames_after_discovery_and_reads_half_the_pixels() -> None:
+def test_persistence_reads_half_the_attended_pixels_of_an_object_in_view_after_discovery() -> None:
     seg = np.zeros((10, 10), np.int32)
     seg[:5, :5] = 2  # 25 pixels: counted (>= 20)
     seg[8:, 8:] = 3  # 4 pixels: too few to count
+    found = {2: (2, 7), 3: (2, 8)}
     tr = PersistenceTracker(MetricsConfig(persistence_min_pixels=20))
     usable = np.zeros((10, 10), np.float32)
-    tr.update(seg, usable, {}, 1)  # nothing discovered yet
-    tr.update(seg, usable, {2: (2, 7), 3: (2, 8)}, 2)  # the discovery step itself does not count
+    attended = np.zeros((10, 10), bool)
+    tr.update(seg, usable, attended, {}, 1)  # nothing discovered yet
+    tr.update(seg, usable, attended, found, 2)  # the discovery step itself does not count
     assert (tr.frames, tr.read) == (0, 0)
-    usable[:5, :3] = 0.9  # 15 of 25 pixels read usable: read
-    tr.update(seg, usable, {2: (2, 7), 3: (2, 8)}, 3)
-    usable[:5, :3] = 0.0
-    usable[:2, :5] = 0.9  # 10 of 25 (and 0.5 is not above the threshold elsewhere): not read
-    usable[2, :5] = 0.5
-    tr.update(seg, usable, {2: (2, 7), 3: (2, 8)}, 4)
-    assert (tr.frames, tr.read) == (2, 1)
-    assert tr.per_label == {2: [2, 1]}
-    tr.update(np.zeros((10, 10), np.int32), usable, {2: (2, 7)}, 5)  # out of view: not counted
-    assert tr.frames == 2
+    tr.update(seg, usable, attended, found, 3)  # in view, unattended: counted, not read
+    attended[:2, :5] = True  # one face attended (10 pixels), 6 of them read usable: read
+    usable[:2, :3] = 0.9
+    usable[:2, 3:] = 0.1
+    tr.update(seg, usable, attended, found, 4)
+    usable[1, :3] = 0.5  # 3 of 10 above 0.5 (0.5 is not above): not read
+    tr.update(seg, usable, attended, found, 5)
+    assert (tr.frames, tr.read) == (3, 1)
+    assert tr.per_label == {2: [3, 1]}
+    tr.update(np.zeros((10, 10), np.int32), usable, attended, found, 6)  # out of view: not counted
+    assert tr.frames == 3
 
 
 def test_object_traces_pick_the_matched_protoobject_with_highest_usability() -> None:
