@@ -100,6 +100,8 @@ class AttentionConfig:
         150  # frames a forgotten protoobject is remembered to re-identify it (0: off); chosen, docs/RESULTS.md
     )
     recall_beliefs: bool = False  # a re-identified protoobject also takes back P(self), P(usable); chosen, idem
+    recall_known: float = 0.5  # a protoobject whose P(usable) was above this (discovered) is remembered without
+    # end and, re-identified, takes back its P(self) and P(usable) (1: off; working_memory.py, docs/METHOD.md)
     recall_dist: float = 0.1  # centroid distance (fraction of diagonal) to re-identify it; chosen
     recall_over_ior: bool = True  # a re-identified protoobject is exempt from inhibition of return; chosen
     elevation: float = 0.01  # with a depth image: a pixel nearer than the support plane by this share of the
@@ -162,6 +164,7 @@ class AttentionConfig:
         "fringe_reach": Int(0, 50),
         "recall_frames": FRAMES,
         "recall_beliefs": FLAG,
+        "recall_known": PROBABILITY,
         "recall_dist": NON_NEGATIVE,
         "recall_over_ior": FLAG,
         "elevation": Real(0.0, 1.0),

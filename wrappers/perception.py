@@ -86,9 +86,9 @@ class BeliefStore:
     frames, self-motion score), for a re-identified protoobject to take back.
 
     Bounded: only the ids that can still come back are kept, those in working memory and those it
-    remembers for re-identification (``recall_frames``); any other id can never be restored, so
-    dropping it changes no output, and the store never holds more than the slots plus the remembered
-    protoobjects."""
+    remembers for re-identification (``recall_frames``, or without end for a known protoobject); any
+    other id can never be restored, so dropping it changes no output, and the store never holds more
+    than the slots plus the remembered protoobjects (the known ones at most one per discovery)."""
 
     def __init__(self) -> None:
         self._beliefs: dict[int, tuple[float, float, int, float]] = {}
@@ -125,6 +125,10 @@ class BeliefStore:
         keep = {ids_l[i] for i in slots}.union(recallable)
         if len(self._beliefs) > len(keep):
             self._beliefs = {pid: b for pid, b in self._beliefs.items() if pid in keep}
+
+    def known(self, threshold: float) -> list[int]:
+        """The ids whose P(usable) is above ``threshold``: the protoobjects discovered usable."""
+        return [pid for pid, b in self._beliefs.items() if b[1] > threshold]
 
 
 def _lab_at(image: np.ndarray, size: tuple[int, int]) -> np.ndarray:
@@ -205,9 +209,11 @@ class PerceptionStack:
         self.protoobject.start(att.new, p_vis)
         self.usability.start(att.new)
         back = np.flatnonzero(att.restored) if len(att.restored) else np.zeros(0, dtype=np.int64)
-        if cfg.attention.recall_beliefs:
-            for i in back:  # a re-identified protoobject takes back its beliefs
-                self.protoobject.p[i], self.usability.p[i] = self.beliefs[int(att.ids[i])][:2]
+        every, known = cfg.attention.recall_beliefs, cfg.attention.recall_known
+        for i in back:  # a re-identified protoobject takes back its beliefs: all, or a known one's
+            p_self, p_usable = self.beliefs[int(att.ids[i])][:2]
+            if every or p_usable > known:
+                self.protoobject.p[i], self.usability.p[i] = p_self, p_usable
         self.protoobject.update(seen, att.valid, att.p_moving, self.p_body_moving, p_touch, p_vis)
         return back
 
@@ -319,10 +325,12 @@ class PerceptionStack:
             free,
         )
         gate = self.usability.gate
-        recallable = self.attention.memory.remembered_ids()
+        memory = self.attention.memory
         self.beliefs.remember(
-            att.ids, att.valid, self.p_self, self.p_usable, gate.outbody_frames, gate.self_motion, recallable
+            att.ids, att.valid, self.p_self, self.p_usable, gate.outbody_frames, gate.self_motion, memory.remembered_ids()
         )
+        if self.config.attention.recall_known < 1.0:
+            memory.hold(self.beliefs.known(self.config.attention.recall_known))
         tm["usability"] = time.thread_time() - t6
 
         return Percept(

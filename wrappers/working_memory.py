@@ -15,7 +15,11 @@
   memory is remembered that many frames, and a new slot within ``recall_dist`` of its place and of its
   colour takes back its id and age instead of starting anew (``recall_over_ior``: exempt from
   inhibition of return); in ``PerceptionStack`` it also takes back the usability gate's counts, and its
-  P(self) and P(usable) only with ``recall_beliefs`` (off: they start afresh).
+  P(self) and P(usable) with ``recall_beliefs`` (off: they start afresh) or when it is *known*.
+* **Known protoobjects** (`hold`): the ids the stack names, those discovered usable (P(usable) above
+  ``recall_known``), are remembered without end once forgotten, at the place and colour they were last
+  attended, so what was learned of an object survives the arm covering it, a change of slot and any
+  time out of attention while it stays where it was left.
 * **O_M** per protoobject: a soft ramp of the rigid translation of its box over ``history`` frames
   (``rigid_shift``: edges on the image border do not count, and the two edges of an axis must move
   together, so an arm covering one side of a still object is not motion).
@@ -64,7 +68,12 @@ class WorkingMemory:
         self._hist_n = np.zeros(k, dtype=np.int64)
         self._ior: list[tuple[np.ndarray, int]] = []  # (centre u, v), frames left
         self._recall: list[Recalled] = []
+        self._held: frozenset[int] = frozenset()
         self.last_displacement = np.zeros(k)
+
+    def hold(self, ids: list[int]) -> None:
+        """Remember these ids without end once forgotten (the known protoobjects; the module docstring)."""
+        self._held = frozenset(ids)
 
     def remembered_ids(self) -> list[int]:
         """Ids of the forgotten protoobjects still remembered for re-identification."""
@@ -79,7 +88,8 @@ class WorkingMemory:
         k = self.config.n_slots
         assigned, taken = self._associate(segs)
         self._ior = [(p, t - 1) for p, t in self._ior if t > 1]
-        self._recall = [r[:5] + (r[5] - 1,) for r in self._recall if r[5] > 1]
+        held = self._held
+        self._recall = [r if r[0] in held else r[:5] + (r[5] - 1,) for r in self._recall if r[5] > 1 or r[0] in held]
         new = np.zeros(k, dtype=bool)
         restored = np.zeros(k, dtype=bool)
         self._age_slots(segs, assigned, new, restored)

@@ -1,7 +1,8 @@
 """Re-identification: a forgotten protoobject that reappears near its place with its colour takes back
-its id and tracking age, and (``recall_beliefs``) its beliefs (attention.py ``recall_frames``/
+its id and tracking age, and (``recall_beliefs``, or when known) its beliefs (attention.py ``recall_frames``/
 ``recall_dist``/``recall_over_ior``/``recall_beliefs``; perception.py). It is on by default
-(``recall_frames = 150``, beliefs not restored); ``recall_frames = 0`` turns it off."""
+(``recall_frames = 150``, beliefs restored for a known protoobject only); ``recall_frames = 0`` turns it
+off."""
 
 from __future__ import annotations
 
@@ -121,38 +122,50 @@ def test_reidentified_protoobject_is_discovered_by_a_push_soon_after_it_reappear
     assert np.nanmax(no_recall) <= cfg.usability.prior + 1e-9
 
 
-def _usable_then_hidden(recall_beliefs: bool) -> tuple[float, float, int, int]:
-    """Arm moves throughout; red box still 0-39, pushed (touch) 40-59, hidden 60-74 (forgotten), shown
-    still again 75-79. P(U) of the box's protoobject before hiding and on reappearing, and its age then."""
+def _usable_then_hidden(hidden: int = 15, **attention: object) -> tuple[float, float, int, int]:
+    """Arm moves throughout; red box still 0-39, pushed (touch) 40-59, hidden for ``hidden`` frames
+    (forgotten), shown still again. P(U) of the box's protoobject before hiding and when it is attended
+    again, and its age then (``attention``: AttentionConfig fields)."""
     cfg = PER_FRAME
-    stack = PerceptionStack((H, W), 1, replace(cfg, attention=replace(cfg.attention, recall_beliefs=recall_beliefs)))
+    stack = PerceptionStack((H, W), 1, replace(cfg, attention=replace(cfg.attention, **attention)))
     stack.motion = _ScriptedMotion()
     x = 40.0
     before = after = np.nan
     age_before = age_after = -1
-    for k in range(80):
+    back = 60 + hidden
+    for k in range(back + 60):
         touching = 40 <= k < 60
         x += 1.5 if touching else 0.0
         force = np.zeros(8)
         force[0] = 3.0 if touching else 0.0
-        p = stack.step(_frame([] if 60 <= k < 75 else [(x, 40, RED)]), np.array([0.99]), force, None, None)
+        p = stack.step(_frame([] if 60 <= k < back else [(x, 40, RED)]), np.array([0.99]), force, None, None)
         ages = stack.attention.age
         if k == 59:
             before, age_before = float(p.p_usable[p.valid][0]), int(ages[p.valid][0])
-        if k == 75:
+        if k >= back and age_after < 0 and p.valid.any():  # attended again (a new one after inhibition of return)
             assert p.valid.sum() == 1
             after, age_after = float(p.p_usable[p.valid][0]), int(ages[p.valid][0])
     return before, after, age_before, age_after
 
 
-def test_reidentified_protoobject_keeps_its_history_and_its_beliefs_only_when_asked() -> None:
-    before, after, age_before, age_after = _usable_then_hidden(recall_beliefs=False)  # the default
+def test_a_reidentified_protoobject_keeps_its_history_and_its_beliefs_when_known_or_asked() -> None:
+    before, after, age_before, age_after = _usable_then_hidden(recall_known=1.0)  # neither known nor asked
     assert before > 0.9  # discovered by the push
     assert age_after > age_before  # its tracking history is back ...
     # ... its P(usable) starts afresh: the prior (0.1) after one frame's update, not the 0.9+ it had
     assert abs(after - PER_FRAME.usability.prior) < 0.02
-    before, after, _, _ = _usable_then_hidden(recall_beliefs=True)
-    assert after > 0.9 and abs(after - before) < 0.02  # the belief it had when forgotten (one frame on)
+    for attention in ({"recall_known": 1.0, "recall_beliefs": True}, {}):  # asked; known (the default)
+        before, after, _, _ = _usable_then_hidden(**attention)
+        assert after > 0.9 and abs(after - before) < 0.02, attention  # the belief it had when forgotten
+
+
+def test_a_known_protoobject_is_remembered_past_recall_frames_and_another_is_not() -> None:
+    """Hidden 25 frames with recall_frames = 5: the discovered box comes back with its id's beliefs
+    (known, held without end); with recall_known = 1 it is a new protoobject at the prior."""
+    before, after, age_before, age_after = _usable_then_hidden(hidden=25, recall_frames=5)
+    assert before > 0.9 and after > 0.9 and age_after > age_before
+    before, after, age_before, age_after = _usable_then_hidden(hidden=25, recall_frames=5, recall_known=1.0)
+    assert before > 0.9 and abs(after - PER_FRAME.usability.prior) < 0.02 and age_after <= 1
 
 
 def test_a_slot_drifting_back_onto_a_remembered_protoobject_takes_back_its_id() -> None:
