@@ -327,7 +327,13 @@ class PerceptionStack:
         gate = self.usability.gate
         memory = self.attention.memory
         self.beliefs.remember(
-            att.ids, att.valid, self.p_self, self.p_usable, gate.outbody_frames, gate.self_motion, memory.remembered_ids()
+            att.ids,
+            att.valid,
+            self.p_self,
+            self.p_usable,
+            gate.outbody_frames,
+            gate.self_motion,
+            memory.remembered_ids(),
         )
         if self.config.attention.recall_known < 1.0:
             memory.hold(self.beliefs.known(self.config.attention.recall_known))

@@ -86,6 +86,8 @@ class UsabilityConfig:
     self_motion_veto: float = 1.0  # score above which a protoobject gains no usability; chosen, docstring
     s_term_needs_touch: bool = True  # P(S|U) only in the touching branch; chosen, module docstring
     self_motion_is_body: bool = True  # object motion uninformative when s = 1; chosen, module docstring
+    keep_known: float = 0.5  # an armlike slot whose P(U) is above this (discovered) keeps it (1: none does,
+    # every armlike slot is held at the prior); chosen on proc-val (`Usability.update`)
 
     RULES: ClassVar[dict[str, Rule]] = {
         "prior": OPEN_PROBABILITY,
@@ -97,6 +99,7 @@ class UsabilityConfig:
         "self_motion_veto": Real(0.0, math.inf),
         "s_term_needs_touch": FLAG,
         "self_motion_is_body": FLAG,
+        "keep_known": PROBABILITY,
     }
 
     ORDER: ClassVar[tuple[tuple[str, str, bool], ...]] = (
@@ -265,7 +268,10 @@ class Usability:
         outcome; the others keep their P(U), except that a slot believed self (P(self) > 0.5) or lying
         mostly in the arm region (``on_arm`` (K,), its share there, > 0.5) is held at the prior; ``free``
         (K,) marks slots seen moving on their own clear of the arm's kinematic chain after a contact, which
-        are outbody in Eq. 5 and in the first test whatever their P(self)."""
+        are outbody in Eq. 5 and in the first test whatever their P(self). A slot whose P(U) is above
+        ``keep_known`` is not held at the prior: it was discovered usable clear of the arm, and the working
+        memory gives a slot another id when its colour drifts (the arm merging with it), so the arm
+        passing over it or resting beside it hides nothing of what was learned."""
         cfg = self.config
         self.gate.restart(new | ~valid)
         for i, out, sm in recalled:
@@ -286,6 +292,7 @@ class Usability:
             armlike = (np.asarray(p_self) > 0.5) & ~outbody
             if on_arm is not None:
                 armlike |= np.asarray(on_arm) > 0.5
+            armlike &= self.p <= cfg.keep_known
             self.p = np.where(seen & armlike, cfg.prior, self.p)
         self.p[~valid] = cfg.prior
         return self.p
