@@ -32,7 +32,8 @@ widened mask) is read as
   changes the sticker's ring where it now stands, and the covered print reads as a place of the
   sticker's colour left behind, yet the sticker did not move (traced on proc-train-17);
 - **stayed** (O_M = 0) when they stay below ``still_frac`` and it lies in the reached area: the arm
-  reached it and it did not move (a fixed object, a sticker under the hand);
+  reached it and it did not move (a fixed object, a sticker under the hand); not when its mask meets
+  the image border (unless ``stayed_on_border``): part of it lies out of view, where it may have moved;
 - nothing otherwise.
 
 *Moving away.* A protoobject that has moved (P(O_M) >= 0.5) for ``moving_frames`` frames in a row and
@@ -98,6 +99,8 @@ class InteractionConfig:
     candidate_margin: int = 3  # working pixels the area the arm reached while touching is widened by; chosen
     entry_radius: float = 0.12  # border this near (width fraction) the band's border pixels: the arm's entry; chosen
     others_cover: bool = True  # pixels another seen protoobject covers now count as covered (no change); 0.9
+    stayed_on_border: bool = False  # a mask meeting the image border may be read stayed (False: it may have
+    # moved out of view, and is not); chosen on the paper scenes' naive runs (docs/METHOD.md)
 
     RULES: ClassVar[dict[str, Rule]] = {
         "enabled": FLAG,
@@ -120,6 +123,7 @@ class InteractionConfig:
         "candidate_margin": Int(0, 50),
         "entry_radius": Real(0.0, 1.0),
         "others_cover": FLAG,
+        "stayed_on_border": FLAG,
     }
 
     ORDER: ClassVar[tuple[tuple[str, str, bool], ...]] = (
@@ -365,6 +369,11 @@ class InteractionCheck:
                 out[i] = DISPLACED
                 if free:
                     self.moved_clear.add(pid)
-            elif not free and frac <= c.still_frac and (masks[i] & self.reached).any():
+            elif (
+                not free
+                and frac <= c.still_frac
+                and (masks[i] & self.reached).any()
+                and (c.stayed_on_border or not (masks[i] & self._border).any())
+            ):
                 out[i] = STAYED
         return out
