@@ -52,6 +52,19 @@ def run(
     return out
 
 
+def test_a_reached_block_cut_by_the_image_border_reads_nothing_unless_asked() -> None:
+    """Part of it lies out of view, where it may have moved: no stayed reading (``stayed_on_border``)."""
+    for on_border, want in ((False, NO_READING), (True, STAYED)):
+        check = InteractionCheck((H, W), InteractionConfig(stayed_on_border=on_border))
+        lab, no_arm = scene([(0, 10, RED)])  # rows 0-5: the top border
+        mask = block_mask(0, 10)
+        frames = [(lab, no_arm, False, [mask])] * 3
+        covered, arm = scene([], arm=(0, 10, 6, 20))  # the hand over it
+        frames += [(covered, arm, True, [np.zeros((H, W), bool)])] * 10
+        frames += [(lab, no_arm, False, [mask])] * 8
+        assert run(check, frames)[-1][0] == want, on_border
+
+
 def test_object_hidden_during_its_push_and_displaced_after_reads_displaced() -> None:
     check = InteractionCheck((H, W))
     before, no_arm = scene([(10, 10, RED)])
