@@ -34,6 +34,9 @@ widened mask) is read as
 - **stayed** (O_M = 0) when they stay below ``still_frac`` and it lies in the reached area: the arm
   reached it and it did not move (a fixed object, a sticker under the hand); not when its mask meets
   the image border (unless ``stayed_on_border``): part of it lies out of view, where it may have moved;
+  and once per contact (``stayed_once``): the touch is the arm's, wherever it touched, so "reached while
+  the arm touched something, and did not move" is one weak observation of the contact, not one per frame
+  of the window (a discovered object the hand brushed over lost its use in four frames);
 - nothing otherwise.
 
 *Moving away.* A protoobject that has moved (P(O_M) >= 0.5) for ``moving_frames`` frames in a row and
@@ -99,6 +102,8 @@ class InteractionConfig:
     candidate_margin: int = 3  # working pixels the area the arm reached while touching is widened by; chosen
     entry_radius: float = 0.12  # border this near (width fraction) the band's border pixels: the arm's entry; chosen
     others_cover: bool = True  # pixels another seen protoobject covers now count as covered (no change); 0.9
+    stayed_once: bool = True  # a protoobject reads stayed at most once per contact (False: every frame of the
+    # window it qualifies, as displaced does); chosen on the paper scenes' naive runs (docs/METHOD.md)
     stayed_on_border: bool = False  # a mask meeting the image border may be read stayed (False: it may have
     # moved out of view, and is not); chosen on the paper scenes' naive runs (docs/METHOD.md)
 
@@ -123,6 +128,7 @@ class InteractionConfig:
         "candidate_margin": Int(0, 50),
         "entry_radius": Real(0.0, 1.0),
         "others_cover": FLAG,
+        "stayed_once": FLAG,
         "stayed_on_border": FLAG,
     }
 
@@ -180,6 +186,7 @@ class InteractionCheck:
         self.last_frac = np.zeros(0)
         #: ids read displaced while moving clear of the arm's kinematic chain (see ``update``'s ``chain``)
         self.moved_clear: set[int] = set()
+        self.stayed: set[int] = set()  # ids read stayed since the last touch onset (``stayed_once``)
         self._chain: np.ndarray | None = None
         self._body: np.ndarray | None = None
         self._drawn = False  # `_body` was drawn by this frame's `arm_region`
@@ -304,6 +311,8 @@ class InteractionCheck:
             self._moving = {pid: n for pid, n in self._moving.items() if pid in keep}
             self.moved_clear &= keep
         if touching:  # no readings while touching
+            if not self.touching:
+                self.stayed.clear()  # a new contact: its outcome may be read stayed once more
             if not self.touching and self.window_left <= 0:  # onset: freeze the scene as it was before
                 self.before = self.memory.copy()
                 self.reached[:] = False
@@ -374,6 +383,8 @@ class InteractionCheck:
                 and frac <= c.still_frac
                 and (masks[i] & self.reached).any()
                 and (c.stayed_on_border or not (masks[i] & self._border).any())
+                and not (c.stayed_once and pid in self.stayed)
             ):
                 out[i] = STAYED
+                self.stayed.add(pid)
         return out

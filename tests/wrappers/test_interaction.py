@@ -54,7 +54,7 @@ def run(
 
 def test_a_reached_block_cut_by_the_image_border_reads_nothing_unless_asked() -> None:
     """Part of it lies out of view, where it may have moved: no stayed reading (``stayed_on_border``)."""
-    for on_border, want in ((False, NO_READING), (True, STAYED)):
+    for on_border, stayed in ((False, 0), (True, 1)):
         check = InteractionCheck((H, W), InteractionConfig(stayed_on_border=on_border))
         lab, no_arm = scene([(0, 10, RED)])  # rows 0-5: the top border
         mask = block_mask(0, 10)
@@ -62,7 +62,7 @@ def test_a_reached_block_cut_by_the_image_border_reads_nothing_unless_asked() ->
         covered, arm = scene([], arm=(0, 10, 6, 20))  # the hand over it
         frames += [(covered, arm, True, [np.zeros((H, W), bool)])] * 10
         frames += [(lab, no_arm, False, [mask])] * 8
-        assert run(check, frames)[-1][0] == want, on_border
+        assert [r[0] for r in run(check, frames)].count(STAYED) == stayed, on_border
 
 
 def test_object_hidden_during_its_push_and_displaced_after_reads_displaced() -> None:
@@ -87,8 +87,11 @@ def test_sticker_under_the_arm_reads_stayed_and_a_far_object_reads_nothing() -> 
     frames += [(covered, arm, True, [np.zeros((H, W), bool), masks[1]])] * 10
     frames += [(lab, no_arm, False, masks)] * 8
     readings = run(check, frames)
-    assert readings[-1][0] == STAYED  # touched, came back unchanged
-    assert readings[-1][1] == NO_READING  # never near the arm: the global touch says nothing about it
+    first = [r[0] for r in readings].index(STAYED)  # touched, came back unchanged: read once per contact
+    assert all(r[0] == NO_READING for r in readings[first + 1 :])
+    assert all(r[1] == NO_READING for r in readings)  # never near the arm: the global touch says nothing about it
+    again = InteractionCheck((H, W), InteractionConfig(stayed_once=False))
+    assert [r[0] for r in run(again, frames)].count(STAYED) == len(readings) - first  # every frame of the window
 
 
 def test_no_reading_while_the_arm_is_next_to_the_object_or_before_it_rests() -> None:
