@@ -330,7 +330,7 @@ class PerceptionStack:
             att.ids,
             att.valid,
             self.p_self,
-            self.p_usable,
+            self.usability.belief,
             gate.outbody_frames,
             gate.self_motion,
             memory.remembered_ids(),

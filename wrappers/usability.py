@@ -86,8 +86,8 @@ class UsabilityConfig:
     self_motion_veto: float = 1.0  # score above which a protoobject gains no usability; chosen, docstring
     s_term_needs_touch: bool = True  # P(S|U) only in the touching branch; chosen, module docstring
     self_motion_is_body: bool = True  # object motion uninformative when s = 1; chosen, module docstring
-    keep_known: float = 0.5  # an armlike slot whose P(U) is above this (discovered) keeps it (1: none does,
-    # every armlike slot is held at the prior); chosen on proc-val (`Usability.update`)
+    hold_armlike: bool = True  # an armlike slot's P(U) is set aside, not lost, and given back when it is clear
+    # of the arm again (False: it restarts from the prior); chosen on proc-val and the paper scenes (`update`)
 
     RULES: ClassVar[dict[str, Rule]] = {
         "prior": OPEN_PROBABILITY,
@@ -99,7 +99,7 @@ class UsabilityConfig:
         "self_motion_veto": Real(0.0, math.inf),
         "s_term_needs_touch": FLAG,
         "self_motion_is_body": FLAG,
-        "keep_known": PROBABILITY,
+        "hold_armlike": FLAG,
     }
 
     ORDER: ClassVar[tuple[tuple[str, str, bool], ...]] = (
@@ -238,11 +238,18 @@ class Usability:
 
     def reset(self) -> None:
         self.p = np.full(self.n_slots, self.config.prior)
+        self.aside = np.full(self.n_slots, np.nan)  # the P(U) an armlike slot had (NaN: none set aside)
         self.gate.reset()
+
+    @property
+    def belief(self) -> np.ndarray:
+        """(K,) what each slot has learned: its P(U), or the P(U) set aside while it is armlike."""
+        return np.where(np.isnan(self.aside), self.p, self.aside)
 
     def start(self, new: np.ndarray) -> None:
         """Newly attended protoobjects start from the prior."""
         self.p[new] = self.config.prior
+        self.aside[new] = np.nan
 
     def update(
         self,
@@ -268,10 +275,10 @@ class Usability:
         outcome; the others keep their P(U), except that a slot believed self (P(self) > 0.5) or lying
         mostly in the arm region (``on_arm`` (K,), its share there, > 0.5) is held at the prior; ``free``
         (K,) marks slots seen moving on their own clear of the arm's kinematic chain after a contact, which
-        are outbody in Eq. 5 and in the first test whatever their P(self). A slot whose P(U) is above
-        ``keep_known`` is not held at the prior: it was discovered usable clear of the arm, and the working
-        memory gives a slot another id when its colour drifts (the arm merging with it), so the arm
-        passing over it or resting beside it hides nothing of what was learned."""
+        are outbody in Eq. 5 and in the first test whatever their P(self). With ``hold_armlike`` the P(U)
+        a slot had when it became armlike is set aside (`belief`) and given back the first frame it is
+        seen clear of the arm again: the arm passing over or resting beside a discovered object hides
+        what was learned of it while the two cannot be told apart, and does not erase it."""
         cfg = self.config
         self.gate.restart(new | ~valid)
         for i, out, sm in recalled:
@@ -284,15 +291,23 @@ class Usability:
             read = seen & (np.asarray(readings) >= 0)
             # what moves on its own clear of the arm's chain is outbody, whatever the visual field says
             outbody = np.zeros(len(self.p), dtype=bool) if free is None else np.asarray(free, dtype=bool)
-            p_s = np.where(outbody, 0.0, p_self)
-            upd = usability_update(self.p, 1.0, 1.0, np.where(read, readings, 0.0), p_s, self.tensor, cfg)
-            self.p = np.where(read, upd, self.p)
             # use is a property of outbody protoobjects: a slot believed to be the arm, or lying mostly where
             # the arm is (it merged with it), holds no usable object
             armlike = (np.asarray(p_self) > 0.5) & ~outbody
             if on_arm is not None:
                 armlike |= np.asarray(on_arm) > 0.5
-            armlike &= self.p <= cfg.keep_known
-            self.p = np.where(seen & armlike, cfg.prior, self.p)
+            hidden = seen & armlike
+            if cfg.hold_armlike:  # clear of the arm again: what was set aside comes back
+                clear = seen & ~armlike & ~np.isnan(self.aside)
+                self.p = np.where(clear, self.aside, self.p)
+                self.aside[clear] = np.nan
+            p_s = np.where(outbody, 0.0, p_self)
+            upd = usability_update(self.p, 1.0, 1.0, np.where(read, readings, 0.0), p_s, self.tensor, cfg)
+            self.p = np.where(read, upd, self.p)
+            if cfg.hold_armlike:
+                aside = hidden & np.isnan(self.aside)
+                self.aside[aside] = self.p[aside]
+            self.p = np.where(hidden, cfg.prior, self.p)
         self.p[~valid] = cfg.prior
+        self.aside[~valid] = np.nan
         return self.p

@@ -123,12 +123,11 @@ def test_gate_function_entry_by_entry() -> None:
 def test_free_slot_is_outbody_but_a_free_slot_lying_on_the_arm_is_held_at_the_prior() -> None:
     """``free``: seen moving on its own clear of the arm's chain (interaction.py). Such a slot's displaced
     reading raises P(U) though the visual field believes it self; once its segment lies mostly on the arm
-    (it merged with the hand coming back) it is held at the prior like any arm-like slot (with
-    ``keep_known`` off: a discovered slot keeps its P(U), the next test)."""
+    (it merged with the hand coming back) it is held at the prior like any arm-like slot."""
     from selfdisc_gym.wrappers.usability import Usability
 
     one = np.ones(1, dtype=bool)
-    u = Usability(1, UsabilityConfig(keep_known=1.0))
+    u = Usability(1)
     u.start(one)
     args = dict(seen=one, valid=one, new=~one, age=np.full(1, 50), p_moving=np.ones(1), p_self=np.full(1, 0.95),
                 p_body_moving=0.9, p_touch=0.0, recalled=[], readings=np.ones(1, dtype=np.int64))  # fmt: skip
@@ -141,16 +140,24 @@ def test_free_slot_is_outbody_but_a_free_slot_lying_on_the_arm_is_held_at_the_pr
     assert u.update(**args, on_arm=np.full(1, 0.8), free=one)[0] == pytest.approx(u.config.prior)
 
 
-def test_an_armlike_slot_is_held_at_the_prior_unless_it_was_discovered() -> None:
-    """A slot lying mostly in the arm region (``on_arm`` > 0.5) holds no usable object, unless its P(U)
-    is above ``keep_known``: discovered clear of the arm, it keeps what was learned while the arm passes."""
+def test_an_armlike_slot_shows_the_prior_and_takes_back_its_belief_when_clear_of_the_arm() -> None:
+    """A slot lying mostly in the arm region (``on_arm`` > 0.5) holds no usable object while it does; with
+    ``hold_armlike`` what it had learned is set aside (`belief`) and comes back once it is clear."""
     from selfdisc_gym.wrappers.usability import Usability
 
     one = np.ones(1, dtype=bool)
     args = dict(seen=one, valid=one, new=~one, age=np.full(1, 50), p_moving=np.zeros(1), p_self=np.full(1, 0.05),
                 p_body_moving=0.9, p_touch=0.0, recalled=[], readings=np.full(1, -1, dtype=np.int64))  # fmt: skip
-    for p0, keep, want in ((0.9, 0.5, 0.9), (0.4, 0.5, None), (0.9, 1.0, None)):
-        u = Usability(1, UsabilityConfig(keep_known=keep))
-        u.p[:] = p0
-        got = u.update(**args, on_arm=np.full(1, 0.8), free=~one)[0]
-        assert got == pytest.approx(u.config.prior if want is None else want), (p0, keep)
+    for hold, back in ((True, 0.9), (False, None)):
+        u = Usability(1, UsabilityConfig(hold_armlike=hold))
+        u.p[:] = 0.9
+        for _ in range(3):  # the arm over it
+            assert u.update(**args, on_arm=np.full(1, 0.8), free=~one)[0] == pytest.approx(u.config.prior)
+        assert u.belief[0] == pytest.approx(0.9 if hold else u.config.prior)
+        got = u.update(**args, on_arm=np.zeros(1), free=~one)[0]  # clear again
+        assert got == pytest.approx(u.config.prior if back is None else back), hold
+    u = Usability(1)
+    u.p[:] = 0.9
+    u.update(**args, on_arm=np.full(1, 0.8), free=~one)
+    u.start(one)  # another protoobject in the slot: nothing set aside comes back to it
+    assert u.update(**args, on_arm=np.zeros(1), free=~one)[0] == pytest.approx(u.config.prior)
