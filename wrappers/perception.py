@@ -229,9 +229,10 @@ class PerceptionStack:
         ee_uv: np.ndarray | None,
         arm_uv: np.ndarray | None,
         p_touch: float,
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Each slot's before/after contact reading (interaction.py), its mask's share in the arm region
-        at the working size, and whether it was seen moving on its own clear of the arm's chain."""
+        at the working size, whether it was seen moving on its own clear of the arm's chain, and its
+        mask's share where the robot believes itself (the arm region without the chain's band)."""
         labels = att.labels_work
         hw, ww = labels.shape
         check = self._check((hw, ww))
@@ -249,6 +250,9 @@ class PerceptionStack:
         segment, seen = att.segment.tolist(), att.seen.tolist()
         masks = [labels == s if ok else np.zeros(0, dtype=bool) for s, ok in zip(segment, seen, strict=True)]
         on_arm = np.array([np.count_nonzero(m & arm) / (np.count_nonzero(m) or 1) if m.size else 0.0 for m in masks])
+        # the share of each mask that the robot believes itself (top-down P(self), widened), the band aside
+        body = check.arm_region(p_self, None)
+        on_self = np.array([np.count_nonzero(m & body) / (np.count_nonzero(m) or 1) if m.size else 0.0 for m in masks])
         ids = np.where(att.valid, att.ids, -1)
         readings = check.update(lab, arm, p_touch > 0.5, ids, masks, att.p_moving, self.p_self, chain)
         # a protoobject seen moving on its own clear of the arm's chain is no part of the arm (interaction.py)
@@ -259,7 +263,7 @@ class PerceptionStack:
         for i in np.flatnonzero(free):
             m = masks[i]
             on_arm[i] = np.count_nonzero(m & check.body_mask()) / (np.count_nonzero(m) or 1) if m.size else 0.0
-        return readings, on_arm, free
+        return readings, on_arm, free, on_self
 
     def step(
         self,
@@ -307,9 +311,9 @@ class PerceptionStack:
         tm["top_down"] = t6 - t5
 
         recalled = [(int(i), *self.beliefs[int(att.ids[i])][2:]) for i in back]
-        readings = on_arm = free = None
+        readings = on_arm = free = on_self = None
         if self.config.interaction.enabled:
-            readings, on_arm, free = self._readings(att, pix_td, ee_uv, arm_uv, p_touch_held)
+            readings, on_arm, free, on_self = self._readings(att, pix_td, ee_uv, arm_uv, p_touch_held)
         self.usability.update(
             seen,
             att.valid,
@@ -323,6 +327,7 @@ class PerceptionStack:
             readings,
             on_arm,
             free,
+            on_self,
         )
         gate = self.usability.gate
         memory = self.attention.memory

@@ -86,6 +86,8 @@ class UsabilityConfig:
     self_motion_veto: float = 1.0  # score above which a protoobject gains no usability; chosen, docstring
     s_term_needs_touch: bool = True  # P(S|U) only in the touching branch; chosen, module docstring
     self_motion_is_body: bool = True  # object motion uninformative when s = 1; chosen, module docstring
+    known_self_share: float = 0.25  # a discovered slot (P(U) > 0.5) near the arm is armlike only when more than
+    # this share of its mask is believed self (top-down), not for lying in the chain's band (1: off); chosen idem
     hold_armlike: bool = True  # an armlike slot's P(U) is set aside, not lost, and given back when it is clear
     # of the arm again (False: it restarts from the prior); chosen on proc-val and the paper scenes (`update`)
 
@@ -99,6 +101,7 @@ class UsabilityConfig:
         "self_motion_veto": Real(0.0, math.inf),
         "s_term_needs_touch": FLAG,
         "self_motion_is_body": FLAG,
+        "known_self_share": PROBABILITY,
         "hold_armlike": FLAG,
     }
 
@@ -265,6 +268,7 @@ class Usability:
         readings: np.ndarray | None = None,
         on_arm: np.ndarray | None = None,
         free: np.ndarray | None = None,
+        on_self: np.ndarray | None = None,
     ) -> np.ndarray:
         """Eq. 5 on the slots seen this frame; empty slots return to the prior. Returns P(usable).
 
@@ -278,7 +282,10 @@ class Usability:
         are outbody in Eq. 5 and in the first test whatever their P(self). With ``hold_armlike`` the P(U)
         a slot had when it became armlike is set aside (`belief`) and given back the first frame it is
         seen clear of the arm again: the arm passing over or resting beside a discovered object hides
-        what was learned of it while the two cannot be told apart, and does not erase it."""
+        what was learned of it while the two cannot be told apart, and does not erase it. ``on_self``
+        (K,): each mask's share where the robot believes itself (top-down P(self), without the chain's
+        band); a discovered slot (P(U) or what is set aside > 0.5) lying in the band is armlike only when
+        that share exceeds ``known_self_share``: beside the arm it is the object, merged with the hand not."""
         cfg = self.config
         self.gate.restart(new | ~valid)
         for i, out, sm in recalled:
@@ -295,7 +302,12 @@ class Usability:
             # the arm is (it merged with it), holds no usable object
             armlike = (np.asarray(p_self) > 0.5) & ~outbody
             if on_arm is not None:
-                armlike |= np.asarray(on_arm) > 0.5
+                near = np.asarray(on_arm) > 0.5
+                if on_self is not None and cfg.known_self_share < 1.0:
+                    # a discovered slot beside the arm is the object, unless its mask holds what the robot
+                    # believes itself (the hand merged with it)
+                    near &= ~((self.belief > 0.5) & (np.asarray(on_self) <= cfg.known_self_share))
+                armlike |= near
             hidden = seen & armlike
             if cfg.hold_armlike:  # clear of the arm again: what was set aside comes back
                 clear = seen & ~armlike & ~np.isnan(self.aside)
