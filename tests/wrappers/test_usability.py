@@ -161,3 +161,20 @@ def test_an_armlike_slot_shows_the_prior_and_takes_back_its_belief_when_clear_of
     u.update(**args, on_arm=np.full(1, 0.8), free=~one)
     u.start(one)  # another protoobject in the slot: nothing set aside comes back to it
     assert u.update(**args, on_arm=np.zeros(1), free=~one)[0] == pytest.approx(u.config.prior)
+
+
+def test_a_discovered_slot_beside_the_arm_is_shown_unless_its_mask_holds_what_the_robot_believes_itself() -> None:
+    """In the chain's band (``on_arm`` > 0.5) a discovered slot keeps showing its P(U) while at most
+    ``known_self_share`` of its mask is believed self; more (the hand merged with it), and it is hidden."""
+    from selfdisc_gym.wrappers.usability import Usability
+
+    one = np.ones(1, dtype=bool)
+    args = dict(seen=one, valid=one, new=~one, age=np.full(1, 50), p_moving=np.zeros(1), p_self=np.full(1, 0.05),
+                p_body_moving=0.9, p_touch=0.0, recalled=[], readings=np.full(1, -1, dtype=np.int64),
+                on_arm=np.full(1, 0.8), free=~one)  # fmt: skip
+    for p0, on_self, share, shown in ((0.9, 0.1, 0.25, True), (0.9, 0.4, 0.25, False), (0.4, 0.1, 0.25, False),
+                                      (0.9, 0.1, 1.0, False)):  # fmt: skip
+        u = Usability(1, UsabilityConfig(known_self_share=share))
+        u.p[:] = p0
+        got = u.update(**args, on_self=np.full(1, on_self))[0]
+        assert got == pytest.approx(p0 if shown else u.config.prior), (p0, on_self, share)
