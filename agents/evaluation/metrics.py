@@ -19,8 +19,10 @@ never in the perception path. Declared choices (summarised in ``docs/ARCHITECTUR
   a protoobject matched to it has P(usable) > 0.5; a protoobject matched to anything else (a fixed
   object, a sticker, the background or the robot) passing 0.5 is a *false discovery*, counted once per
   (episode, label).
-- Persistence: after an object's discovery step, every later frame in which at least
-  ``persistence_min_pixels`` of its pixels are in view is counted, and it is *read* in that frame when
+- Persistence: after an object's discovery step, every later frame in which it is mostly in view is
+  counted (at least ``persistence_min_pixels`` of its pixels, and at least ``persistence_min_share`` of
+  the most it has shown in the episode so far: an object the arm covers but for a sliver, or pushed
+  mostly out of the image, is not in view for a user either), and it is *read* in that frame when
   some of its pixels are attended (covered by a visible protoobject's mask) and at least half of its
   attended pixels read P(usable) > 0.5 in the usable map (``info["perception"]["usable_map"]``: each
   pixel the highest P(usable) of the protoobjects covering it). An object in view but unattended, or
@@ -56,6 +58,7 @@ class MetricsConfig:
     background_label: int = 0  # seg label of the background; docs/ARCHITECTURE.md info["seg"]
     robot_label: int = 1  # seg label of the robot (the true self); docs/ARCHITECTURE.md info["seg"]
     persistence_min_pixels: int = 20  # visible pixels for a frame to count in persistence (module docstring)
+    persistence_min_share: float = 0.5  # share of its most pixels shown so far, idem
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.out_threshold <= self.self_threshold <= 1.0:
@@ -63,6 +66,10 @@ class MetricsConfig:
                 f"thresholds: expected 0 <= out_threshold <= self_threshold <= 1, got "
                 f"out_threshold={self.out_threshold}, self_threshold={self.self_threshold}"
             )
+        if not 0.0 <= self.persistence_min_share <= 1.0:
+            raise ValueError(f"persistence_min_share: expected a share in [0, 1], got {self.persistence_min_share}")
+        if self.persistence_min_pixels < 1:
+            raise ValueError(f"persistence_min_pixels: expected at least 1, got {self.persistence_min_pixels}")
 
 
 DEFAULT = MetricsConfig()
@@ -230,6 +237,7 @@ class PersistenceTracker:
         self.frames = 0  # frames counted: a discovered object in view after its discovery step
         self.read = 0  # of those, the frames in which it read usable
         self.per_label: dict[int, list[int]] = {}  # label -> [frames, read]
+        self.most: dict[int, int] = {}  # label -> the most pixels it has shown so far
 
     def update(
         self,
@@ -241,15 +249,19 @@ class PersistenceTracker:
     ) -> None:
         """Count this frame for every object discovered before ``step`` (``usable``, ``attended``: the
         pair `usable_map` returns)."""
-        labels = [lbl for lbl, (first, _) in discovered.items() if first < step]
-        if not labels:
-            return
         n_lab = int(seg.max()) + 1
         in_view = np.bincount(seg.ravel(), minlength=n_lab)
+        for lbl in np.flatnonzero(in_view).tolist():
+            self.most[lbl] = max(self.most.get(lbl, 0), int(in_view[lbl]))
+        labels = [lbl for lbl, (first, _) in discovered.items() if first < step and lbl < n_lab]
+        if not labels:
+            return
         seen = np.bincount(seg[attended], minlength=n_lab)
         on = np.bincount(seg[attended & (usable > self.config.usable_threshold)], minlength=n_lab)
+        c = self.config
         for lbl in labels:
-            if lbl >= n_lab or int(in_view[lbl]) < self.config.persistence_min_pixels:
+            n = int(in_view[lbl])
+            if n < c.persistence_min_pixels or n < c.persistence_min_share * self.most[lbl]:
                 continue
             ok = int(seen[lbl]) > 0 and 2 * int(on[lbl]) >= int(seen[lbl])
             row = self.per_label.setdefault(lbl, [0, 0])

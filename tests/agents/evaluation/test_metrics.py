@@ -195,6 +195,24 @@ def test_persistence_reads_half_the_attended_pixels_of_an_object_in_view_after_d
     assert tr.per_label == {2: [3, 1]}
     tr.update(np.zeros((10, 10), np.int32), usable, attended, found, 6)  # out of view: not counted
     assert tr.frames == 3
+    with pytest.raises(ValueError, match="persistence_min_share"):
+        MetricsConfig(persistence_min_share=1.5)
+
+
+def test_persistence_counts_a_frame_only_while_the_object_shows_half_the_most_it_has_shown() -> None:
+    seg = np.zeros((4, 10), np.int32)
+    seg[:, :10] = 2  # 40 pixels
+    usable = np.full((4, 10), 0.9, np.float32)
+    attended = np.ones((4, 10), bool)
+    tr = PersistenceTracker(MetricsConfig(persistence_min_pixels=5))
+    tr.update(seg, usable, attended, {2: (1, 0)}, 1)  # the discovery step: the most it showed is 40
+    covered = seg.copy()
+    covered[:, :6] = 1  # the arm over 24 of its 40 pixels: 16 < 20, not in view
+    tr.update(covered, usable, attended, {2: (1, 0)}, 2)
+    assert tr.frames == 0
+    covered[:, 5] = 2  # 20 of 40: in view, and read
+    tr.update(covered, usable, attended, {2: (1, 0)}, 3)
+    assert (tr.frames, tr.read) == (1, 1)
 
 
 def test_object_traces_pick_the_matched_protoobject_with_highest_usability() -> None:
