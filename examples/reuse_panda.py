@@ -57,7 +57,7 @@ attended during the push: the six working-memory slots hold panda-gym's target m
 first frame, never read usable), the table top and four pieces of the arm. Depth cuts the table, the arm
 and the cube from the floor, not the arm from the table: the floor is the largest plane in view (about
 half the image, the table a quarter to a third), so the support plane fitted is the floor's and the
-table stands on it as a whole; it raises the self IoU a little (``--without depth`` in README.md).
+table stands on it as a whole; it raises the self IoU a little (``--without depth`` in docs/USAGE.md).
 """
 
 from __future__ import annotations

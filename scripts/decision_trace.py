@@ -13,7 +13,7 @@ decision of the reach options is recorded with
   and whether that object had been pushed before in the episode (under any protoobject id).
 
 Printed per policy: usable objects discovered, the median steps to all (`selfdisc eval`'s), the
-counts of both classifications, and the pushes of an object pushed before. docs/TRAINING.md's trace of version 0.5 came from
+counts of both classifications, and the pushes of an object pushed before. docs/history/TRAINING-0.2-0.14.md's trace of version 0.5 came from
 
     python scripts/decision_trace.py --policy slot-clone,systematic,RUN/checkpoints/ppo_1000_steps.zip \
         --scenes proc-val-0..proc-val-19 --seed 1000 --steps 900

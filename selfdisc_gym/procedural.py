@@ -1,7 +1,7 @@
 """Procedural scene suites: ``proc-train-<i>`` (i in 0..999), ``proc-val-<i>`` (0..99), ``proc-test-<i>`` (0..99).
 
 A suite scene is a pure function of its name: the name gives a seed (split offset + i: train 0..999,
-val 1,000,000.., test 2,000,000..; disjoint ranges, so no two names share a seed), the seed a generator
+val 1,000,000.., test 13,000,000.. (``SPLITS``); disjoint ranges, so no two names share a seed), the seed a generator
 ``np.random.default_rng([ROOT_ENTROPY, seed])`` of its own, and the generator the specs. The same name
 gives the same specs on every machine and every call; the env's ``reset(seed=...)`` varies only the
 image noise, the light and the home-pose jitter, never the layout. Nothing may be tuned or trained on
@@ -59,12 +59,10 @@ from selfdisc_gym.objects import FLOOR_RGBA, TABLE_RGBA
 from selfdisc_gym.scene_checks import CHAIN_GAP, Body, problems_of
 from selfdisc_gym.scenes import OBJECT_AREA, validate_scene
 
-#: Split -> (number of scenes, seed offset). The seed ranges are disjoint by construction. proc-test was
-#: redrawn in 0.3 (offset 2,000,000 -> 3,000,000), in 0.4 (-> 4,000,000), in 0.5 (-> 5,000,000), in 0.7
-#: (-> 6,000,000), in 0.8 (-> 7,000,000), in 0.9 (-> 8,000,000), in 0.10 (-> 9,000,000), in 0.11
-#: (-> 10,000,000), in 0.12 (-> 11,000,000), in 0.13 (-> 12,000,000) and in 0.14 (-> 13,000,000): each time a change to the perception
-#: came after the split's figures had been looked at, so they could no longer be held out (CHANGELOG,
-#: docs/METHOD.md "Held-out splits").
+#: Split -> (number of scenes, seed offset). The seed ranges are disjoint by construction. proc-test's
+#: offset moves (a redrawn split) whenever a change to the perception comes after the split's figures
+#: had been looked at, so that they are held out again (CHANGELOG lists each redraw; docs/METHOD.md
+#: "Held-out splits").
 SPLITS: dict[str, tuple[int, int]] = {
     "proc-train": (1000, 0),
     "proc-val": (100, 1_000_000),

@@ -8,9 +8,9 @@ reads them unchanged). ``spec`` is ``"naive"`` (the paper's preprogrammed non-go
 scripted rule: push every attended protoobject not yet pushed, then sweep; ``systematic.py``), ``"oracle"``
 (every object pushed, a movable one until it moved, read from the ground truth the evaluation hands it: ``oracle.py``, the upper
 bound of exploration), the name of a shipped model
-(``"ppo-reach"``, the file ``agents/models/ppo_reach_seed1.zip``: the MLP of version 0.1; ``"slot-clone"``,
+(``"ppo-reach"``, the file ``agents/models/ppo_reach_seed1.zip``: an MLP; ``"slot-clone"``,
 ``agents/models/slot_clone_seed0.zip``: the slot scorer cloned from ``systematic``, observing ``pushed``
-and ``swept``, version 0.6's choice on proc-val, docs/TRAINING.md; read through package resources), or the
+and ``swept``, chosen on proc-val; each with its model card beside it; read through package resources), or the
 path of a model saved by ``selfdisc train``, which ``learned.load_policy`` loads.
 """
 

@@ -11,8 +11,8 @@ second push is worth it):
    policy's own observation: the object table, and the pushes so far
    from ``pushed`` (``min(n, 3) / 3`` is exact for the rule's at most two pushes). Ties go to the lower
    slot where `SystematicReach` takes the lower protoobject id; a retry waits for a sweep, which the
-   teacher reads, as the slot policy does, from ``swept`` (since 0.6; before it, 25 of the clone's 31
-   departures from the rule on proc-val were sweeps after a sweep, where the rule retried).
+   teacher reads, as the slot policy does, from ``swept`` (without it the clone could not tell a
+   retry's moment from a sweep's and swept twice; CHANGELOG, 0.6.0).
 2. **Cloning.** The rule ranks several options first when several candidates have had as few
    pushes (`systematic.equally_good`); it plays the first attended, an order a slot-symmetric scorer
    cannot see and that carries no meaning. So the actor is fitted to the set A_n of those options, by

@@ -39,9 +39,9 @@ REWARDS = ("belief", "rnd")
 #: Reward terms computed by the training env from the decisions, not by the perception (``ControllerAction``).
 DECISION_TERMS = ("push_novelty",)
 #: Default reward terms: a protoobject id believed usable for the first time (certain_bonus at
-#: REWARD_THRESHOLDS), and the novelty of pushing a protoobject not yet believed usable. Until 0.4 the
-#: default also paid new_knowledge and certain_bonus at 0.9, certainty gained beyond the discovery,
-#: and PPO learned to push what was already discovered (docs/TRAINING.md).
+#: REWARD_THRESHOLDS), and the novelty of pushing a protoobject not yet believed usable. Certainty gained
+#: beyond the discovery (new_knowledge, certain_bonus at 0.9) is not paid: PPO learned to push what was
+#: already discovered (CHANGELOG, 0.5.0).
 REWARD_TERMS = ("certain_bonus", "push_novelty")
 #: Default P(usable) levels of certain_bonus: the discovery itself (P(usable) > 1/2) only.
 REWARD_THRESHOLDS = (0.5,)
