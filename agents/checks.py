@@ -10,7 +10,7 @@ import math
 from collections.abc import Iterable, Sequence
 from typing import Any
 
-from selfdisc_gym.scenes import is_scene_name, unknown_scene_message
+from selfdisc_gym.scenes import is_scene_name, suite_names, unknown_scene_message
 
 #: Most seeds one command accepts (a count N gives seeds 0..N-1).
 MAX_SEEDS = 1000
@@ -66,12 +66,21 @@ def finite(value: Any, option: str) -> float:
     return float(value)
 
 
+def training_scenes(settings: Any) -> tuple[str, ...]:
+    """The scenes a training draws from (a `TrainSettings`'): the suite's names, then ``scenes``; at least
+    one. Here, below both `selfdisc train` (``training/settings.py`` re-exports it) and
+    `train_settings`, so that this module imports nothing of ``training``."""
+    suite = tuple(suite_names(settings.suite)) if settings.suite is not None else ()
+    scenes = tuple(dict.fromkeys(suite + settings.scenes))
+    if not scenes:
+        raise ValueError("training scenes: --suite none needs at least one scene in --scenes")
+    return scenes
+
+
 def train_settings(settings: Any, scenes: bool = True) -> None:
     """Every field of a `TrainSettings` that can be checked without building an env (``scenes``: also
     the training and held-out scene names, when the default env factory will build them)."""
     if scenes:
-        from selfdisc_gym.agents.training.settings import training_scenes  # the suite, then --scenes
-
         scene_names(training_scenes(settings), "--suite / --scenes")
         scene_names(settings.eval_scenes, "--eval-scenes")
     seed_values(list(settings.eval_seeds), "--eval-seeds")

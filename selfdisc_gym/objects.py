@@ -3,7 +3,7 @@
 Movable objects are dynamic rigid bodies (mass from the spec; maximal coordinates, which cost the
 solver about half of a one-link multibody), fixed objects are static bodies (mass 0), a
 sticker is a static 1 mm plate whose visual is the perspective drawing of the shape as seen from the
-head camera (see scenes.py). The truck is a chassis with cabin, cargo bed and four wheels, one rigid
+head camera (see specs.py). The truck is a chassis with cabin, cargo bed and four wheels, one rigid
 body of fixed-joint links so each part keeps its colour. Visuals are low-polygon meshes (meshes.py).
 """
 
@@ -14,13 +14,11 @@ from typing import Any
 import numpy as np
 
 from selfdisc_gym import meshes
-from selfdisc_gym.scenes import TABLE_CENTER, TABLE_HALF, TABLE_TOP, ObjectSpec, table_to_world
+from selfdisc_gym.specs import FLOOR_RGBA, TABLE_CENTER, TABLE_HALF, TABLE_RGBA, TABLE_TOP, ObjectSpec, table_to_world
 
 _TABLE_FRICTION = 0.8  # lateral friction coefficient of the table (pybullet multiplies the two bodies')
 _OBJECT_FRICTION = 0.6  # ... of the objects: 0.48 combined, wood on plastic
 _TABLE_THICK = 0.02  # m, half-thickness of the table top
-FLOOR_RGBA = (0.32, 0.33, 0.36, 1.0)  # grey floor
-TABLE_RGBA = (0.62, 0.52, 0.40, 1.0)  # wooden table top
 
 
 def build_stage(c: Any, group: int, mask: int) -> tuple[int, int]:

@@ -7,7 +7,7 @@ gives the same specs on every machine and every call; the env's ``reset(seed=...
 image noise, the light and the home-pose jitter, never the layout. Nothing may be tuned or trained on
 ``proc-test``.
 
-Distributions (lengths in m, half-extents for boxes; table frame, see scenes.py):
+Distributions (lengths in m, half-extents for boxes; table frame, see specs.py):
 
 - Objects per scene: 2 to 5, uniform. The scene is filled with *items* until it holds that many
   objects: a movable object (probability 0.5), a fixed one (0.2), a sticker (0.15), or a chain
@@ -26,12 +26,12 @@ Distributions (lengths in m, half-extents for boxes; table frame, see scenes.py)
   from the table's y axis (left-right in the camera's view), each its own colour.
 - Colour: with probability 0.3 a look-alike, within +-0.03 per channel of the table's top (``tan``),
   the floor (``charcoal``), the arm's links (``silver``), the hand (``steel blue``) or the torso
-  (``slate``) (``objects.TABLE_RGBA``, ``objects.FLOOR_RGBA``, the materials of
+  (``slate``) (``specs.TABLE_RGBA``, ``specs.FLOOR_RGBA``, the materials of
   ``assets/humanoid_left_arm.urdf``); otherwise one of twelve named colours, within +-0.03 per channel.
   A sticker is never table-coloured (a print the colour of the table is no drawing).
-- Place: each item's centre uniform over ``scenes.OBJECT_AREA``, redrawn (at most 30 times, then the
+- Place: each item's centre uniform over ``specs.OBJECT_AREA``, redrawn (at most 30 times, then the
   item is redrawn; after 40 failed items the whole scene) until the layout passes ``scene_checks.layout_problems``:
-  footprints at least ``GAP`` apart (chain members: touching, within ``scenes.OVERLAP_TOLERANCE``; a
+  footprints at least ``GAP`` apart (chain members: touching, within ``specs.OVERLAP_TOLERANCE``; a
   sticker's footprint is its whole printed drawing); every object *visible*: its outline, top and
   bottom, projects inside the default 160x120 image with a ``IMAGE_MARGIN_PX`` margin through the head
   camera (``scene_geometry.project``), and the rays from the eye to its top's centre and to at least
@@ -55,9 +55,8 @@ from typing import Any
 
 import numpy as np
 
-from selfdisc_gym.objects import FLOOR_RGBA, TABLE_RGBA
 from selfdisc_gym.scene_checks import CHAIN_GAP, Body, problems_of
-from selfdisc_gym.scenes import OBJECT_AREA, validate_scene
+from selfdisc_gym.specs import FLOOR_RGBA, OBJECT_AREA, TABLE_RGBA, validate_scene
 
 #: Split -> (number of scenes, seed offset). The seed ranges are disjoint by construction. proc-test's
 #: offset moves (a redrawn split) whenever a change to the perception comes after the split's figures
@@ -77,7 +76,7 @@ _PALETTE = {
     "orange": (0.95, 0.5, 0.1), "purple": (0.55, 0.2, 0.7), "cyan": (0.1, 0.8, 0.85), "magenta": (0.9, 0.2, 0.6),
     "white": (0.95, 0.95, 0.92), "pink": (1.0, 0.6, 0.7), "teal": (0.0, 0.5, 0.5), "brown": (0.45, 0.3, 0.15),
 }  # fmt: skip
-#: Colours close to the stage's and the robot's (objects.py; the materials of assets/humanoid_left_arm.urdf).
+#: Colours close to the stage's and the robot's (specs.py; the materials of assets/humanoid_left_arm.urdf).
 LOOKALIKES = {
     "tan": TABLE_RGBA[:3], "charcoal": FLOOR_RGBA[:3], "silver": (0.80, 0.80, 0.84),
     "steel blue": (0.30, 0.45, 0.75), "slate": (0.55, 0.57, 0.62),

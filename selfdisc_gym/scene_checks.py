@@ -4,7 +4,7 @@
 until the list is empty); the geometry is ``scene_geometry.py``'s, numpy only:
 
 - *apart*: footprints at least ``GAP`` apart, except neighbours in one chain (names ending in
-  ``(chain N)``), which touch (within ``scenes.OVERLAP_TOLERANCE``); a sticker's footprint is its
+  ``(chain N)``), which touch (within ``specs.OVERLAP_TOLERANCE``); a sticker's footprint is its
   whole printed drawing (a box's base and its top as seen from the eye).
 - *visible*: the object's outline, at the table and at its top, projects inside the default 160x120
   image with an ``IMAGE_MARGIN_PX`` margin (``scene_geometry.project``, pybullet's own camera
@@ -39,7 +39,7 @@ from selfdisc_gym.scene_geometry import (
     segment_distance,
     segment_hits_prism,
 )
-from selfdisc_gym.scenes import OVERLAP_TOLERANCE, TABLE_CENTER, TABLE_HALF, TABLE_TOP, ObjectSpec, validate_scene
+from selfdisc_gym.specs import OVERLAP_TOLERANCE, TABLE_CENTER, TABLE_HALF, TABLE_TOP, ObjectSpec, validate_scene
 
 GAP = 0.015  # m, least gap between the footprints of two objects that are not in one chain
 CHAIN_GAP = 0.001  # m, between neighbours of a chain: touching

@@ -16,7 +16,7 @@ is used as given: no ``~`` or variable expansion) by ``selfdisc_gym.files``: a r
 
     {"two-boxes": [{...}, {...}], "sticker-only": [{...}], "paper-3": "paper-3", "my-val": "proc-val-7"}
 
-Object specs are those of ``scenes.py`` (``shape``, ``size``, ``rgba``, ``xy``, ``kind``, optional
+Object specs are those of ``specs.py`` (``shape``, ``size``, ``rgba``, ``xy``, ``kind``, optional
 ``mass``, ``yaw``, ``name``), validated as the env validates them, overlaps included. A scene name is
 1 to 64 characters: letters, digits, space, ``_ . + -``, starting with a letter or digit; a built-in
 scene's name may only map to that very scene. A scene holds 1 to 20 objects. Duplicate names in one

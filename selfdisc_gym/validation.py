@@ -118,7 +118,7 @@ def render_mode(value: Any, modes: Sequence[str]) -> str | None:
 
 
 def scene_type(name: str, value: Any) -> None:
-    """A scene is a name (str) or a list/tuple of object specs; its content is checked by scenes.py."""
+    """A scene is a name (str) or a list/tuple of object specs; its content is checked by specs.py."""
     if not isinstance(value, (str, list, tuple)):
         raise TypeError(
             f"{name} must be a scene name (str) or a list of object spec dicts, got {type(value).__name__}: "

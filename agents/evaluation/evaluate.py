@@ -32,6 +32,8 @@ from typing import Any
 from selfdisc_gym.agents import checks, storage
 from selfdisc_gym.agents.evaluation import records as records_io
 from selfdisc_gym.agents.evaluation.episode import load_snapshots
+from selfdisc_gym.agents.evaluation.eval_env import make_env as make_env  # re-exported: its old home
+from selfdisc_gym.agents.evaluation.parallel import run_all
 from selfdisc_gym.agents.evaluation.plan import DEFAULT_SCENES, PAPER, expand_range, parse_seeds, plan_scenes
 from selfdisc_gym.agents.fields import option
 from selfdisc_gym.agents.policies import BUILTIN, model_path, policy_name
@@ -133,16 +135,6 @@ def _command(args: EvalSettings) -> str:
     if args.notes:
         parts.append(f"--notes {args.notes}")
     return " ".join(parts)
-
-
-def make_env(steps: int) -> Any:
-    """The registered env (default noise, with its depth image) inside the perception wrapper."""
-    import gymnasium as gym
-    from selfdisc_gym.wrappers import SelfPerception
-
-    import selfdisc_gym  # noqa: F401  (registration)
-
-    return SelfPerception(gym.make("SelfDiscover-v0", max_episode_steps=steps, depth=True))
 
 
 def policy_digest(spec: str) -> str | None:
@@ -257,7 +249,6 @@ def _evaluate(
                 make_policy(spec, check_env, 0)
         finally:
             check_env.close()
-    from selfdisc_gym.agents.evaluation.parallel import run_all
 
     note = f"resuming: {len(records)} of {len(plan)} runs already saved in {runs_dir}" if records else ""
     records.update(run_all(todo, args.steps, digests, use_ray=args.ray, workers=args.ray_workers, note=note))

@@ -22,6 +22,7 @@ from collections.abc import Iterator, Mapping, Sequence
 from typing import Any, NamedTuple
 
 from selfdisc_gym.agents.evaluation.episode import Snapshots, run_episode, steps_per_second
+from selfdisc_gym.agents.evaluation.eval_env import make_env
 
 
 class Run(NamedTuple):
@@ -74,7 +75,6 @@ def run_serial(
     runs: Sequence[Run], steps: int, digests: Mapping[str, str | None], bar: Any
 ) -> Iterator[tuple[Run, dict]]:
     """The runs one after another on one env in this process; yields (run, record) as each is saved."""
-    from selfdisc_gym.agents.evaluation.evaluate import make_env
 
     if not runs:
         return
@@ -100,7 +100,6 @@ def run_serial(
 def _task(run: Run, steps: int, digest: str | None) -> tuple[dict, Snapshots | None]:
     """One run inside a Ray worker, on an env of its own."""
     import cv2
-    from selfdisc_gym.agents.evaluation.evaluate import make_env
 
     cv2.setNumThreads(1)  # one CPU per task
     env = make_env(steps)

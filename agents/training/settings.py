@@ -22,12 +22,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from selfdisc_gym.agents.checks import training_scenes as training_scenes  # defined below both users
 from selfdisc_gym.agents.fields import command_line, float_pairs, integers, literal_pair, names, option
 from selfdisc_gym.agents.policies.actions import ACTIONS
 from selfdisc_gym.agents.policies.controllers import PUSHED, SWEPT
 from selfdisc_gym.agents.policies.observation import POLICY_KEYS
 
-from selfdisc_gym.scenes import SUITES, suite_names
+from selfdisc_gym.scenes import SUITES
 
 #: Default split: train on the procedural training suite ...
 TRAIN_SUITE = "proc-train"
@@ -208,15 +209,6 @@ class TrainSettings:
     torch_threads: int = option(1, "torch threads of the learner (the workers take the other cores)")
     progress_bar: bool = option(True, "no progress bar", flag="--no-progress")
     verbose: int = option(0, "SB3 verbosity")
-
-
-def training_scenes(settings: TrainSettings) -> tuple[str, ...]:
-    """The scenes training draws from: the suite's names, then ``scenes``; at least one."""
-    suite = tuple(suite_names(settings.suite)) if settings.suite is not None else ()
-    scenes = tuple(dict.fromkeys(suite + settings.scenes))
-    if not scenes:
-        raise ValueError("training scenes: --suite none needs at least one scene in --scenes")
-    return scenes
 
 
 def _check_reward(settings: TrainSettings) -> None:

@@ -198,8 +198,9 @@ def test_an_object_the_physics_loses_ends_the_episode_naming_scene_and_object(
 ) -> None:
     """5e-324 kg is refused by the spec check; let it through to see the guard behind it."""
     import selfdisc_gym.scenes as scenes
+    import selfdisc_gym.specs as vocabulary
 
-    monkeypatch.setattr(scenes, "_MIN_MASS", 0.0)
+    monkeypatch.setattr(vocabulary, "_MIN_MASS", 0.0)
     specs = [dict(s) for s in scenes.scene_specs("paper-1")]
     specs[0]["mass"] = 5e-324
     env.reset(seed=0, options={"scene": specs})

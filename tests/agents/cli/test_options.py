@@ -51,3 +51,23 @@ def test_a_bad_option_value_is_a_usage_error_naming_the_text(capsys: pytest.Capt
     with pytest.raises(SystemExit):
         _parse(["train", "--hp", "n_steps"])
     assert "expected name=value" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("command", ["eval", "demo"])
+def test_the_policy_help_lists_every_registered_policy(command: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    from selfdisc_gym.agents.policies import BUILTIN, NAMES, SHIPPED
+
+    monkeypatch.setenv("COLUMNS", "1000")  # no wrapping inside a name such as random-reach
+    parser = build_parser()._subparsers._group_actions[0].choices[command]
+    (action,) = [a for a in parser._actions if "--policy" in a.option_strings]
+    help_text = parser._get_formatter()._expand_help(action)
+    assert set(NAMES) == set(BUILTIN) | set(SHIPPED)
+    for name in NAMES:
+        assert f"{name}," in help_text or f"{name} " in help_text, (command, name, help_text)
+    assert "model" in help_text
+
+
+def test_the_demo_says_it_takes_a_policy() -> None:
+    demo = build_parser()._subparsers._group_actions[0].choices["demo"]
+    assert "with naive motion" not in (demo.description or "")
+    assert "policy" in (demo.description or "")
