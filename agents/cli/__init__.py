@@ -22,7 +22,7 @@ from selfdisc_gym.agents.extras import MissingExtra
 COMMANDS = {
     "demo": (
         "selfdisc_gym.agents.cli.demo",
-        "one scene with naive motion and perception: video, summary picture, account",
+        "one scene, a policy (default: the paper's naive motion) and the perception: video, summary picture, account",
     ),
     "eval": ("selfdisc_gym.agents.cli.eval", "the paper's experiments in simulation: results.json, results.md, plots"),
     "train": ("selfdisc_gym.agents.cli.train", "curiosity-driven training with Stable-Baselines3"),

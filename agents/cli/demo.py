@@ -6,6 +6,7 @@ import argparse
 import os
 
 from selfdisc_gym.agents.pictures.video import FORMATS
+from selfdisc_gym.agents.policies import NAMES
 
 DEFAULT_SCENE = "paper-8"  # the paper's Fig. 4: one push makes two objects move
 
@@ -15,7 +16,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="episode seed (default: 0)")
     parser.add_argument("--steps", type=int, default=900, help="steps at 30 Hz (default: 900 = 30 s)")
     parser.add_argument("--out", default=os.path.join("out", "demo"), help="output directory (default: out/demo)")
-    parser.add_argument("--policy", default="naive", help="naive, random or a saved SB3 model (default: naive)")
+    parser.add_argument(
+        "--policy",
+        default="naive",
+        help=f"{', '.join(NAMES)} (the registered policies) or a saved SB3 model (default: naive)",
+    )
     parser.add_argument(
         "--format",
         "--video-format",

@@ -36,7 +36,7 @@ from selfdisc_gym.agents.evaluation.eval_env import make_env as make_env  # re-e
 from selfdisc_gym.agents.evaluation.parallel import run_all
 from selfdisc_gym.agents.evaluation.plan import DEFAULT_SCENES, PAPER, expand_range, parse_seeds, plan_scenes
 from selfdisc_gym.agents.fields import option
-from selfdisc_gym.agents.policies import BUILTIN, model_path, policy_name
+from selfdisc_gym.agents.policies import BUILTIN, NAMES, model_path, policy_name
 
 from selfdisc_gym.files import read_bytes, read_text
 
@@ -73,7 +73,7 @@ class EvalSettings:
     steps: int = option(900, "steps per run (900 = 30 s at the registered 30 Hz, its time limit)")
     policy: str = option(
         "naive",
-        "comma-separated: naive, random, random-reach, ppo-reach (the shipped model) or "
+        f"comma-separated: {', '.join(NAMES)} (the registered policies) or "
         "a saved SB3 model path; the first makes the Fig. 7 table",
     )
     resume: bool = option(False, "skip runs already saved in OUT/runs/")
@@ -101,13 +101,13 @@ def parse_policies(text: str) -> list[tuple[str, str]]:
     "learned" ("learned_2" for a second one)."""
     specs = [s.strip() for s in text.split(",") if s.strip()]
     if not specs:
-        raise ValueError(f"--policy: expected 'naive', 'random' or a model path, got {text!r}")
+        raise ValueError(f"--policy: expected {', '.join(NAMES)} or a model path, got {text!r}")
     out: list[tuple[str, str]] = []
     for spec in dict.fromkeys(specs):
         name = policy_name(spec)
         if name == "learned" and model_path(spec) is None:
             raise ValueError(
-                f"--policy: {spec!r} is neither 'naive' nor 'random' nor an existing model file "
+                f"--policy: {spec!r} is neither one of {list(NAMES)} nor an existing model file "
                 "(expected the path of a .zip saved by `selfdisc train`)"
             )
         n = sum(1 for nm, _ in out if nm.split("_")[0] == name)

@@ -1,4 +1,5 @@
-"""``selfdisc demo``: one scene, the naive motion, the perception stack; a video and an account.
+"""``selfdisc demo``: one scene, a policy (``--policy``, default the naive motion), the perception stack; a
+video and an account.
 
 Writes ``OUT/demo.mp4`` (H.264, plays in a browser; ``--format gif`` for ``OUT/demo.gif``): camera |
 visual-field self-detection | with top-down | working memory, each panel at twice the camera's

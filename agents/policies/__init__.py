@@ -30,6 +30,8 @@ Policy = Callable[[Any], np.ndarray]
 BUILTIN = ("naive", "random", "random-reach", "oracle", "systematic")
 #: shipped models by name -> file in the package's ``models/`` folder
 SHIPPED = {"ppo-reach": "ppo_reach_seed1.zip", "slot-clone": "slot_clone_seed0.zip"}
+#: every policy name ``make_policy`` knows, builtin then shipped (the CLI's ``--policy`` help lists them)
+NAMES = (*BUILTIN, *SHIPPED)
 #: where the shipped model lived before 0.2.0 (still accepted, with a DeprecationWarning)
 LEGACY_PATHS = {"agents/policies/ppo_reach_seed1.zip": "ppo-reach"}
 
