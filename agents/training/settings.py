@@ -172,7 +172,7 @@ class TrainSettings:
     reward_terms: tuple[str, ...] | None = option(
         REWARD_TERMS,
         "intrinsic terms to switch on, the others off, or 'wrapper' for the "
-        "wrapper's own switches; docs/TRAINING.md ablation",
+        "wrapper's own switches; docs/TRAINING.md, Reward",
         parse=_reward_terms,
         show=_show_terms,
     )
