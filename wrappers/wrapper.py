@@ -209,10 +209,10 @@ class SelfPerception(gym.Wrapper, gym.utils.RecordConstructorArgs):
             for i in np.flatnonzero(p.valid)
         ]
         usable = np.zeros(shape, dtype=np.float32)  # each pixel the highest P(usable) of the masks covering it
-        for po in protos:
-            if po["visible"]:
-                m = po["mask"]
-                usable[m] = np.maximum(usable[m], np.float32(po["p_usable"]))
+        for i in np.flatnonzero(p.valid):
+            m = p.masks[i]
+            if m.shape == shape:
+                usable[m] = np.maximum(usable[m], np.float32(p.p_usable[i]))
         return {
             "self_map": p.self_map.astype(np.float32),
             "self_map_visual": p.self_map_visual.astype(np.float32),

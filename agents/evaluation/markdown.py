@@ -30,6 +30,17 @@ def _paper_row(p: Mapping[str, Any], row: str) -> str:
     return " / ".join(f"{p[row][c]:.2f}" for c in cols)
 
 
+def _persistence(p: Mapping[str, Any] | None) -> str:
+    """The persistence paragraph (metrics.py, "Persistence")."""
+    if not p or p.get("share") is None:
+        return "Persistence: no discovered object was in view after its discovery."
+    return (
+        f"Persistence: in {100 * p['share']:.1f} % of the {p['frames']} frames in which a discovered object was "
+        "mostly in view after its discovery (the paper scenes' runs and every proc-test run), at least half "
+        "of its attended pixels read P(usable) > 0.5 in the usable map."
+    )
+
+
 def markdown(results: Mapping[str, Any], command: str, figures: Sequence[str], notes: str = "", *, rate: int) -> str:
     """results.md: the Fig. 7 table, ours beside the paper's, the 1 Hz figure, shortfalls in words.
     ``rate``: the runs' control steps per second (their records' ``sample_every``)."""
@@ -95,6 +106,8 @@ def markdown(results: Mapping[str, Any], command: str, figures: Sequence[str], n
         "object is discovered when a protoobject matched to it (plurality of its mask pixels in the "
         "segmentation) passes P(usable) > 0.5; a protoobject matched to a fixed object, a sticker, the "
         "background or the robot passing 0.5 is a false discovery.",
+        "",
+        _persistence(results.get("persistence")),
         "",
         "| scene | seed | discovered | false | steps to all |",
         "|---|---|---|---|---|",

@@ -96,6 +96,7 @@ def test_results_have_a_suites_section_beside_the_unchanged_paper_sections(runs:
         "false",
         "false_by_kind",
         "median_steps_to_all",
+        "persistence",
         "runs",
         "scenes",
     }
