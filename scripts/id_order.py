@@ -43,7 +43,7 @@ class Ordered:
         self.rng = np.random.default_rng(seed)
         self.frame = 0
         self.ties: list[tuple[int, bool]] = []
-        policy.decide = self.decide  # type: ignore[method-assign]
+        policy.decide = self.decide
 
     def reset(self, seed: int | None = None) -> None:
         self.policy.reset(seed=seed)

@@ -5,7 +5,9 @@
 reads them unchanged). ``spec`` is ``"naive"`` (the paper's preprogrammed non-goal-directed motion,
 ``naive.py``), ``"random"`` (uniform random actions), ``"random-reach"`` (the reach-and-push options of
 ``reach.py`` chosen at random: a learned reach policy's control), ``"systematic"`` (the same options by a
-scripted rule: push every attended protoobject not yet pushed, then sweep; ``systematic.py``), ``"oracle"``
+scripted rule: push every attended protoobject not yet pushed, then sweep; ``systematic.py``), ``"curious"``
+(the same candidates, pushed in the order of their expected information gain about usability per
+expected frame under a push-outcome model learned from the perception's own readings; ``curious.py``), ``"oracle"``
 (every object pushed, a movable one until it moved, read from the ground truth the evaluation hands it: ``oracle.py``, the upper
 bound of exploration), the name of a shipped model
 (``"ppo-reach"``, the file ``agents/models/ppo_reach_seed1.zip``: the MLP of version 0.1; ``"slot-clone"``,
@@ -27,7 +29,7 @@ import numpy as np
 Policy = Callable[[Any], np.ndarray]
 
 #: names accepted besides a model
-BUILTIN = ("naive", "random", "random-reach", "oracle", "systematic")
+BUILTIN = ("naive", "random", "random-reach", "oracle", "systematic", "curious")
 #: shipped models by name -> file in the package's ``models/`` folder
 SHIPPED = {"ppo-reach": "ppo_reach_seed1.zip", "slot-clone": "slot_clone_seed0.zip"}
 #: where the shipped model lived before 0.2.0 (still accepted, with a DeprecationWarning)
@@ -100,6 +102,25 @@ def make_policy(spec: str, env: Any, seed: int) -> Policy:
             raise ValueError("policy 'systematic' needs SelfPerception's observation (an 'objects' table)")
         return SystematicReach(
             camera_unproject(env), object_slots(space), perception_ids(env), seed=seed, dt=control_period(env)
+        )
+    if spec == "curious":
+        from selfdisc_gym.agents.policies.controllers import control_period, object_slots, perception_ids
+        from selfdisc_gym.agents.policies.curious import CuriousReach
+        from selfdisc_gym.agents.policies.reach import camera_unproject
+        from selfdisc_gym.agents.policies.slot_features import PerceptionSlots
+
+        space = getattr(env, "observation_space", None)
+        if space is None or "objects" not in getattr(space, "spaces", {}):
+            raise ValueError("policy 'curious' needs SelfPerception's observation (an 'objects' table)")
+        ids = perception_ids(env)
+        return CuriousReach(
+            camera_unproject(env),
+            object_slots(space),
+            ids,
+            PerceptionSlots(env, ids),
+            env.get_wrapper_attr("config"),
+            seed=seed,
+            dt=control_period(env),
         )
     path = model_path(spec)
     if path is None:

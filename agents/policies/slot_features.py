@@ -147,9 +147,9 @@ def slot_features(
     if img.ndim != 3 or img.shape[2] != 3 or img.dtype != np.uint8:
         raise ValueError(f"slot_features: image must be (H, W, 3) uint8, got {img.dtype} of shape {img.shape}")
     h, w = img.shape[:2]
-    for name, arr in (("depth", depth), ("plane_inv_depth", plane_inv_depth)):
-        if arr is not None and np.shape(arr) != (h, w):
-            raise ValueError(f"slot_features: {name} must be the image's (H, W) = ({h}, {w}), got {np.shape(arr)}")
+    for name, maybe in (("depth", depth), ("plane_inv_depth", plane_inv_depth)):
+        if maybe is not None and np.shape(maybe) != (h, w):
+            raise ValueError(f"slot_features: {name} must be the image's (H, W) = ({h}, {w}), got {np.shape(maybe)}")
     if not isinstance(max_unseen, (int, np.integer)) or max_unseen < 1:
         raise ValueError(f"slot_features: max_unseen must be an integer >= 1, got {max_unseen!r}")
     if not ring > 0:
@@ -187,13 +187,7 @@ def slot_features(
     out[:, col["area"]] = rows[:, _W] * rows[:, _H]
     m = contact * w
     for i in np.flatnonzero(valid):
-        meet = (
-            valid
-            & (x0 - m <= x1[i] + m)
-            & (x1 + m >= x0[i] - m)
-            & (y0 - m <= y1[i] + m)
-            & (y1 + m >= y0[i] - m)
-        )
+        meet = valid & (x0 - m <= x1[i] + m) & (x1 + m >= x0[i] - m) & (y0 - m <= y1[i] + m) & (y1 + m >= y0[i] - m)
         meet[i] = False
         out[i, col["neighbours"]] = min(int(meet.sum()), COUNT_CAP) / COUNT_CAP
     if ee_uv is not None and np.all(np.isfinite(ee_uv)):
