@@ -147,3 +147,12 @@ def test_curious_is_a_policy_name_and_plays_on_the_real_env() -> None:
         assert np.isfinite(policy.scores).any()  # it scored at least one candidate
     finally:
         env.close()
+
+
+def test_the_shipped_outcome_model_loads_and_reads_the_inputs() -> None:
+    from selfdisc_gym.agents.policies.curious import shipped_outcome_model
+    from selfdisc_gym.agents.policies.push_outcome import INPUTS
+
+    model = shipped_outcome_model()
+    assert model.read.prior.shape == (5, len(INPUTS) + 1) and model.displace.prior.shape == (5, len(INPUTS) + 1)
+    assert np.isfinite(model.read.prior).all() and np.abs(model.read.prior).max() > 0  # fitted, not fresh
