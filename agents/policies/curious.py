@@ -52,7 +52,7 @@ class CuriousConfig:
     """The explorer's parameters (module docstring)."""
 
     reading_frames: int = 10  # frames of reading a push's outcome gives Eq. 5 (p1, p0), of the check's 150; chosen
-    bonus: float = 0.5  # bits per unit of ensemble spread (the disagreement bonus); chosen on proc-train
+    bonus: float = 0.0  # bits per unit of ensemble spread (the disagreement bonus); chosen on proc-train (0.5 measured)
     min_gain: float = 0.0  # bits per frame below which the sweep is played; chosen on proc-train
     stayed_below: float = 0.075  # P(usable) at or below which a push reads "stayed" (under the prior 0.1); chosen
     max_self: float = 0.5  # as SystematicConfig
