@@ -1,9 +1,10 @@
 """A paired comparison of two policies' runs from one `selfdisc eval` output folder (its ``runs/``).
 
-For every (scene, seed) both policies ran: each one's steps to discover every usable object (a run that
+For every (scene, seed) both policies ran (all seeds together, then each seed): each one's steps to discover every usable object (a run that
 never did counts as the episode's length + 1, as `selfdisc eval`'s median counts it as longer than any),
 discovered and false discoveries. Prints each policy's totals and median steps to all, every pair's
-difference, the median of the paired differences (A - B) and its percentile-bootstrap 95 % interval
+difference, the median and the mean of the paired differences (A - B), each with its percentile-bootstrap
+95 % interval
 (resampling the pairs, ``--boot`` draws from a generator seeded by ``--seed``), and the wins each way.
 
     python scripts/paired.py OUT curious systematic
@@ -38,22 +39,30 @@ def main() -> None:
     pairs = sorted(set(runs[args.a]) & set(runs[args.b]))
     if not pairs:
         raise SystemExit(f"no (scene, seed) with runs of both {args.a!r} and {args.b!r} in {args.out}/runs")
-    for name in (args.a, args.b):
-        recs = [runs[name][p] for p in pairs]
-        found = sum(int(r["discovered"]) for r in recs)
-        usable = sum(int(r["usable_total"]) for r in recs)
-        false = sum(len(r["false"]) for r in recs)
-        steps = [_steps(r) for r in recs]
-        print(f"{name}: {found} of {usable} discovered, {false} false, median steps to all {np.median(steps):.1f}")
+    seeds = sorted({seed for _, seed in pairs})
+    for which in [None, *seeds] if len(seeds) > 1 else [None]:
+        chosen = [p for p in pairs if which is None or p[1] == which]
+        for name in (args.a, args.b):
+            recs = [runs[name][p] for p in chosen]
+            found = sum(int(r["discovered"]) for r in recs)
+            usable = sum(int(r["usable_total"]) for r in recs)
+            false = sum(len(r["false"]) for r in recs)
+            steps = [_steps(r) for r in recs]
+            print(
+                f"{'all seeds' if which is None else f'seed {which}'}, {name}: {found} of {usable} discovered, "
+                f"{false} false, median steps to all {np.median(steps):.1f}"
+            )
     diff = np.array([_steps(runs[args.a][p]) - _steps(runs[args.b][p]) for p in pairs])
     print("pairs (scene, seed, A - B):", [(s, seed, int(d)) for (s, seed), d in zip(pairs, diff, strict=True)])
     rng = np.random.default_rng(args.seed)
-    boot = np.median(diff[rng.integers(0, len(diff), size=(args.boot, len(diff)))], axis=1)
-    lo, hi = np.percentile(boot, [2.5, 97.5])
+    draws = diff[rng.integers(0, len(diff), size=(args.boot, len(diff)))]
+    lo, hi = np.percentile(np.median(draws, axis=1), [2.5, 97.5])
+    mlo, mhi = np.percentile(draws.mean(axis=1), [2.5, 97.5])
     print(
         f"{len(pairs)} pairs: median difference ({args.a} - {args.b}) {np.median(diff):.1f} steps, "
-        f"95 % bootstrap CI [{lo:.1f}, {hi:.1f}]; {args.a} faster in {(diff < 0).sum()}, slower in "
-        f"{(diff > 0).sum()}, tied in {(diff == 0).sum()}"
+        f"95 % bootstrap CI [{lo:.1f}, {hi:.1f}]; mean difference {diff.mean():.1f} steps, 95 % bootstrap CI "
+        f"[{mlo:.1f}, {mhi:.1f}]; {args.a} faster in {(diff < 0).sum()}, slower in {(diff > 0).sum()}, "
+        f"tied in {(diff == 0).sum()}"
     )
 
 
