@@ -98,3 +98,24 @@ def test_bad_inputs_name_the_field() -> None:
         slot_features(**scene, depth=np.ones((2, 2)), plane_inv_depth=np.ones((H, W)))
     with pytest.raises(ValueError, match="max_unseen"):
         slot_features(**{**scene, "max_unseen": 0})
+
+
+def test_the_perception_slots_of_the_real_env_are_bounded_and_something_stands() -> None:
+    import gymnasium as gym
+    from selfdisc_gym.agents.policies.controllers import perception_ids
+    from selfdisc_gym.agents.policies.slot_features import PerceptionSlots
+    from selfdisc_gym.wrappers import SelfPerception
+
+    env = SelfPerception(gym.make("selfdisc_gym:SelfDiscover-v0", max_episode_steps=100, depth=True))
+    try:
+        slots = PerceptionSlots(env, perception_ids(env))
+        obs, _ = env.reset(seed=0, options={"scene": "proc-val-3"})
+        for _ in range(30):
+            obs, *_ = env.step(np.zeros(6, np.float32))
+        table = slots(obs)
+        assert table.shape == (obs["objects"].shape[0], len(FEATURES))
+        assert (table >= 0).all() and (table <= 1).all()
+        valid = table[:, COLUMN["valid"]] > 0
+        assert valid.any() and (table[valid, COLUMN["height"]] > 0.01).any()  # an object stands on the table
+    finally:
+        env.close()
