@@ -32,7 +32,7 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=900)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--members", type=int, default=5)
-    parser.add_argument("--l2", type=float, default=1.0)
+    parser.add_argument("--l2", type=float, default=0.1)
     parser.add_argument("--out", required=True)
     parser.add_argument("--data", default=None, help="save the labelled pushes to this .npz")
     parser.add_argument("--from-data", default=None, help="fit to the labelled pushes of this .npz")
