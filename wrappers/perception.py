@@ -86,9 +86,9 @@ class BeliefStore:
     frames, self-motion score), for a re-identified protoobject to take back.
 
     Bounded: only the ids that can still come back are kept, those in working memory and those it
-    remembers for re-identification (``recall_frames``); any other id can never be restored, so
-    dropping it changes no output, and the store never holds more than the slots plus the remembered
-    protoobjects."""
+    remembers for re-identification (``recall_frames``, or without end for a known protoobject); any
+    other id can never be restored, so dropping it changes no output, and the store never holds more
+    than the slots plus the remembered protoobjects (the known ones at most one per discovery)."""
 
     def __init__(self) -> None:
         self._beliefs: dict[int, tuple[float, float, int, float]] = {}
@@ -125,6 +125,10 @@ class BeliefStore:
         keep = {ids_l[i] for i in slots}.union(recallable)
         if len(self._beliefs) > len(keep):
             self._beliefs = {pid: b for pid, b in self._beliefs.items() if pid in keep}
+
+    def known(self, threshold: float) -> list[int]:
+        """The ids whose P(usable) is above ``threshold``: the protoobjects discovered usable."""
+        return [pid for pid, b in self._beliefs.items() if b[1] > threshold]
 
 
 def _lab_at(image: np.ndarray, size: tuple[int, int]) -> np.ndarray:
@@ -205,9 +209,11 @@ class PerceptionStack:
         self.protoobject.start(att.new, p_vis)
         self.usability.start(att.new)
         back = np.flatnonzero(att.restored) if len(att.restored) else np.zeros(0, dtype=np.int64)
-        if cfg.attention.recall_beliefs:
-            for i in back:  # a re-identified protoobject takes back its beliefs
-                self.protoobject.p[i], self.usability.p[i] = self.beliefs[int(att.ids[i])][:2]
+        every, known = cfg.attention.recall_beliefs, cfg.attention.recall_known
+        for i in back:  # a re-identified protoobject takes back its beliefs: all, or a known one's
+            p_self, p_usable = self.beliefs[int(att.ids[i])][:2]
+            if every or p_usable > known:
+                self.protoobject.p[i], self.usability.p[i] = p_self, p_usable
         self.protoobject.update(seen, att.valid, att.p_moving, self.p_body_moving, p_touch, p_vis)
         return back
 
@@ -223,9 +229,10 @@ class PerceptionStack:
         ee_uv: np.ndarray | None,
         arm_uv: np.ndarray | None,
         p_touch: float,
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Each slot's before/after contact reading (interaction.py), its mask's share in the arm region
-        at the working size, and whether it was seen moving on its own clear of the arm's chain."""
+        at the working size, whether it was seen moving on its own clear of the arm's chain, and its
+        mask's share where the robot believes itself (the arm region without the chain's band)."""
         labels = att.labels_work
         hw, ww = labels.shape
         check = self._check((hw, ww))
@@ -243,6 +250,9 @@ class PerceptionStack:
         segment, seen = att.segment.tolist(), att.seen.tolist()
         masks = [labels == s if ok else np.zeros(0, dtype=bool) for s, ok in zip(segment, seen, strict=True)]
         on_arm = np.array([np.count_nonzero(m & arm) / (np.count_nonzero(m) or 1) if m.size else 0.0 for m in masks])
+        # the share of each mask that the robot believes itself (top-down P(self), widened), the band aside
+        body = check.arm_region(p_self, None)
+        on_self = np.array([np.count_nonzero(m & body) / (np.count_nonzero(m) or 1) if m.size else 0.0 for m in masks])
         ids = np.where(att.valid, att.ids, -1)
         readings = check.update(lab, arm, p_touch > 0.5, ids, masks, att.p_moving, self.p_self, chain)
         # a protoobject seen moving on its own clear of the arm's chain is no part of the arm (interaction.py)
@@ -253,7 +263,7 @@ class PerceptionStack:
         for i in np.flatnonzero(free):
             m = masks[i]
             on_arm[i] = np.count_nonzero(m & check.body_mask()) / (np.count_nonzero(m) or 1) if m.size else 0.0
-        return readings, on_arm, free
+        return readings, on_arm, free, on_self
 
     def step(
         self,
@@ -301,9 +311,9 @@ class PerceptionStack:
         tm["top_down"] = t6 - t5
 
         recalled = [(int(i), *self.beliefs[int(att.ids[i])][2:]) for i in back]
-        readings = on_arm = free = None
+        readings = on_arm = free = on_self = None
         if self.config.interaction.enabled:
-            readings, on_arm, free = self._readings(att, pix_td, ee_uv, arm_uv, p_touch_held)
+            readings, on_arm, free, on_self = self._readings(att, pix_td, ee_uv, arm_uv, p_touch_held)
         self.usability.update(
             seen,
             att.valid,
@@ -317,12 +327,21 @@ class PerceptionStack:
             readings,
             on_arm,
             free,
+            on_self,
         )
         gate = self.usability.gate
-        recallable = self.attention.memory.remembered_ids()
+        memory = self.attention.memory
         self.beliefs.remember(
-            att.ids, att.valid, self.p_self, self.p_usable, gate.outbody_frames, gate.self_motion, recallable
+            att.ids,
+            att.valid,
+            self.p_self,
+            self.usability.belief,
+            gate.outbody_frames,
+            gate.self_motion,
+            memory.remembered_ids(),
         )
+        if self.config.attention.recall_known < 1.0:
+            memory.hold(self.beliefs.known(self.config.attention.recall_known))
         tm["usability"] = time.thread_time() - t6
 
         return Percept(

@@ -22,12 +22,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from selfdisc_gym.agents.checks import training_scenes as training_scenes  # defined below both users
 from selfdisc_gym.agents.fields import command_line, float_pairs, integers, literal_pair, names, option
 from selfdisc_gym.agents.policies.actions import ACTIONS
 from selfdisc_gym.agents.policies.controllers import PUSHED, SWEPT
 from selfdisc_gym.agents.policies.observation import POLICY_KEYS
 
-from selfdisc_gym.scenes import SUITES, suite_names
+from selfdisc_gym.scenes import SUITES
 
 #: Default split: train on the procedural training suite ...
 TRAIN_SUITE = "proc-train"
@@ -39,9 +40,9 @@ REWARDS = ("belief", "rnd")
 #: Reward terms computed by the training env from the decisions, not by the perception (``ControllerAction``).
 DECISION_TERMS = ("push_novelty",)
 #: Default reward terms: a protoobject id believed usable for the first time (certain_bonus at
-#: REWARD_THRESHOLDS), and the novelty of pushing a protoobject not yet believed usable. Until 0.4 the
-#: default also paid new_knowledge and certain_bonus at 0.9, certainty gained beyond the discovery,
-#: and PPO learned to push what was already discovered (docs/TRAINING.md).
+#: REWARD_THRESHOLDS), and the novelty of pushing a protoobject not yet believed usable. Certainty gained
+#: beyond the discovery (new_knowledge, certain_bonus at 0.9) is not paid: PPO learned to push what was
+#: already discovered (CHANGELOG, 0.5.0).
 REWARD_TERMS = ("certain_bonus", "push_novelty")
 #: Default P(usable) levels of certain_bonus: the discovery itself (P(usable) > 1/2) only.
 REWARD_THRESHOLDS = (0.5,)
@@ -171,7 +172,7 @@ class TrainSettings:
     reward_terms: tuple[str, ...] | None = option(
         REWARD_TERMS,
         "intrinsic terms to switch on, the others off, or 'wrapper' for the "
-        "wrapper's own switches; docs/TRAINING.md ablation",
+        "wrapper's own switches; docs/TRAINING.md, Reward",
         parse=_reward_terms,
         show=_show_terms,
     )
@@ -208,15 +209,6 @@ class TrainSettings:
     torch_threads: int = option(1, "torch threads of the learner (the workers take the other cores)")
     progress_bar: bool = option(True, "no progress bar", flag="--no-progress")
     verbose: int = option(0, "SB3 verbosity")
-
-
-def training_scenes(settings: TrainSettings) -> tuple[str, ...]:
-    """The scenes training draws from: the suite's names, then ``scenes``; at least one."""
-    suite = tuple(suite_names(settings.suite)) if settings.suite is not None else ()
-    scenes = tuple(dict.fromkeys(suite + settings.scenes))
-    if not scenes:
-        raise ValueError("training scenes: --suite none needs at least one scene in --scenes")
-    return scenes
 
 
 def _check_reward(settings: TrainSettings) -> None:

@@ -11,6 +11,7 @@ from selfdisc_gym.agents.evaluation.metrics import (
     UNKNOWN,
     DiscoveryTracker,
     MetricsConfig,
+    PersistenceTracker,
     classify,
     confusion_counts,
     confusion_rows,
@@ -18,6 +19,7 @@ from selfdisc_gym.agents.evaluation.metrics import (
     matching_e,
     object_traces_step,
     protoobject_prediction,
+    usable_map,
 )
 
 
@@ -157,6 +159,60 @@ def test_discovery_needs_the_mask_to_be_mostly_the_object() -> None:
     tr = DiscoveryTracker([{"label": 2, "name": "box", "kind": "movable", "usable": True}])
     assert tr.update(1, [_po(0, m, 0.1, 0.9, pid=3)], seg) == [("false", 0, 3)]
     assert tr.discovered == {}
+
+
+def test_usable_map_takes_the_highest_belief_of_the_masks_covering_a_pixel() -> None:
+    a = np.zeros((3, 4), bool)
+    a[0, :3] = True
+    b = np.zeros((3, 4), bool)
+    b[0, 2:] = True
+    got, attended = usable_map([_po(0, a, 0.1, 0.3), _po(1, b, 0.1, 0.8), _po(2, np.zeros(0, bool), 0.1, 0.9)], (3, 4))
+    want = np.zeros((3, 4), np.float32)
+    want[0] = [0.3, 0.3, 0.8, 0.8]
+    np.testing.assert_array_equal(got, want)
+    np.testing.assert_array_equal(attended, want > 0)
+
+
+def test_persistence_reads_half_the_attended_pixels_of_an_object_in_view_after_discovery() -> None:
+    seg = np.zeros((10, 10), np.int32)
+    seg[:5, :5] = 2  # 25 pixels: counted (>= 20)
+    seg[8:, 8:] = 3  # 4 pixels: too few to count
+    found = {2: (2, 7), 3: (2, 8)}
+    tr = PersistenceTracker(MetricsConfig(persistence_min_pixels=20))
+    usable = np.zeros((10, 10), np.float32)
+    attended = np.zeros((10, 10), bool)
+    tr.update(seg, usable, attended, {}, 1)  # nothing discovered yet
+    tr.update(seg, usable, attended, found, 2)  # the discovery step itself does not count
+    assert (tr.frames, tr.read) == (0, 0)
+    tr.update(seg, usable, attended, found, 3)  # in view, unattended: counted, not read
+    attended[:2, :5] = True  # one face attended (10 pixels), 6 of them read usable: read
+    usable[:2, :3] = 0.9
+    usable[:2, 3:] = 0.1
+    tr.update(seg, usable, attended, found, 4)
+    usable[1, :3] = 0.5  # 3 of 10 above 0.5 (0.5 is not above): not read
+    tr.update(seg, usable, attended, found, 5)
+    assert (tr.frames, tr.read) == (3, 1)
+    assert tr.per_label == {2: [3, 1]}
+    tr.update(np.zeros((10, 10), np.int32), usable, attended, found, 6)  # out of view: not counted
+    assert tr.frames == 3
+    with pytest.raises(ValueError, match="persistence_min_share"):
+        MetricsConfig(persistence_min_share=1.5)
+
+
+def test_persistence_counts_a_frame_only_while_the_object_shows_half_the_most_it_has_shown() -> None:
+    seg = np.zeros((4, 10), np.int32)
+    seg[:, :10] = 2  # 40 pixels
+    usable = np.full((4, 10), 0.9, np.float32)
+    attended = np.ones((4, 10), bool)
+    tr = PersistenceTracker(MetricsConfig(persistence_min_pixels=5))
+    tr.update(seg, usable, attended, {2: (1, 0)}, 1)  # the discovery step: the most it showed is 40
+    covered = seg.copy()
+    covered[:, :6] = 1  # the arm over 24 of its 40 pixels: 16 < 20, not in view
+    tr.update(covered, usable, attended, {2: (1, 0)}, 2)
+    assert tr.frames == 0
+    covered[:, 5] = 2  # 20 of 40: in view, and read
+    tr.update(covered, usable, attended, {2: (1, 0)}, 3)
+    assert (tr.frames, tr.read) == (1, 1)
 
 
 def test_object_traces_pick_the_matched_protoobject_with_highest_usability() -> None:
