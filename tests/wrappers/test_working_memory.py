@@ -154,7 +154,8 @@ def test_a_reidentified_protoobject_keeps_its_history_and_its_beliefs_when_known
     assert age_after > age_before  # its tracking history is back ...
     # ... its P(usable) starts afresh: the prior (0.1) after one frame's update, not the 0.9+ it had
     assert abs(after - PER_FRAME.usability.prior) < 0.02
-    for attention in ({"recall_known": 1.0, "recall_beliefs": True}, {}):  # asked; known (the default)
+    attentions: list[dict[str, object]] = [{"recall_known": 1.0, "recall_beliefs": True}, {}]  # asked; known
+    for attention in attentions:
         before, after, _, _ = _usable_then_hidden(**attention)
         assert after > 0.9 and abs(after - before) < 0.02, attention  # the belief it had when forgotten
 
