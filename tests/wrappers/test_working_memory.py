@@ -122,12 +122,12 @@ def test_reidentified_protoobject_is_discovered_by_a_push_soon_after_it_reappear
     assert np.nanmax(no_recall) <= cfg.usability.prior + 1e-9
 
 
-def _usable_then_hidden(hidden: int = 15, **attention: object) -> tuple[float, float, int, int]:
+def _usable_then_hidden(hidden: int = 15, attention: dict[str, object] | None = None) -> tuple[float, float, int, int]:
     """Arm moves throughout; red box still 0-39, pushed (touch) 40-59, hidden for ``hidden`` frames
     (forgotten), shown still again. P(U) of the box's protoobject before hiding and when it is attended
-    again, and its age then (``attention``: AttentionConfig fields)."""
+    again, and its age then (``attention``: AttentionConfig fields to set)."""
     cfg = PER_FRAME
-    stack = PerceptionStack((H, W), 1, replace(cfg, attention=replace(cfg.attention, **attention)))
+    stack = PerceptionStack((H, W), 1, replace(cfg, attention=replace(cfg.attention, **(attention or {}))))
     stack.motion = _ScriptedMotion()
     x = 40.0
     before = after = np.nan
@@ -149,23 +149,25 @@ def _usable_then_hidden(hidden: int = 15, **attention: object) -> tuple[float, f
 
 
 def test_a_reidentified_protoobject_keeps_its_history_and_its_beliefs_when_known_or_asked() -> None:
-    before, after, age_before, age_after = _usable_then_hidden(recall_known=1.0)  # neither known nor asked
+    before, after, age_before, age_after = _usable_then_hidden(
+        attention={"recall_known": 1.0}
+    )  # neither known nor asked
     assert before > 0.9  # discovered by the push
     assert age_after > age_before  # its tracking history is back ...
     # ... its P(usable) starts afresh: the prior (0.1) after one frame's update, not the 0.9+ it had
     assert abs(after - PER_FRAME.usability.prior) < 0.02
     attentions: list[dict[str, object]] = [{"recall_known": 1.0, "recall_beliefs": True}, {}]  # asked; known
     for attention in attentions:
-        before, after, _, _ = _usable_then_hidden(**attention)
+        before, after, _, _ = _usable_then_hidden(attention=attention)
         assert after > 0.9 and abs(after - before) < 0.02, attention  # the belief it had when forgotten
 
 
 def test_a_known_protoobject_is_remembered_past_recall_frames_and_another_is_not() -> None:
     """Hidden 25 frames with recall_frames = 5: the discovered box comes back with its id's beliefs
     (known, held without end); with recall_known = 1 it is a new protoobject at the prior."""
-    before, after, age_before, age_after = _usable_then_hidden(hidden=25, recall_frames=5)
+    before, after, age_before, age_after = _usable_then_hidden(25, {"recall_frames": 5})
     assert before > 0.9 and after > 0.9 and age_after > age_before
-    before, after, age_before, age_after = _usable_then_hidden(hidden=25, recall_frames=5, recall_known=1.0)
+    before, after, age_before, age_after = _usable_then_hidden(25, {"recall_frames": 5, "recall_known": 1.0})
     assert before > 0.9 and abs(after - PER_FRAME.usability.prior) < 0.02 and age_after <= 1
 
 
