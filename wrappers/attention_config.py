@@ -104,6 +104,9 @@ class AttentionConfig:
     # end and, re-identified, takes back its P(self) and P(usable) (1: off; working_memory.py, docs/METHOD.md)
     recall_dist: float = 0.1  # centroid distance (fraction of diagonal) to re-identify it; chosen
     recall_over_ior: bool = True  # a re-identified protoobject is exempt from inhibition of return; chosen
+    recall_max_growth: float = 3.0  # a forgotten protoobject is re-identified only on a segment at most this
+    # many times the largest area it has shown, and a known one's slot grown beyond it starts another
+    # protoobject: not the arm or the table around its place (inf: off; working_memory.py); chosen on proc-val
     elevation: float = 0.01  # with a depth image: a pixel nearer than the support plane by this share of the
     # plane's depth stands on it (an object, the arm) and is never background; 0: depth unused (segmentation.py)
     w_elevation: float = 0.2  # saliency weight of height contrast (a segment's standing share less its
@@ -167,6 +170,7 @@ class AttentionConfig:
         "recall_known": PROBABILITY,
         "recall_dist": NON_NEGATIVE,
         "recall_over_ior": FLAG,
+        "recall_max_growth": Real(1.0, math.inf),
         "elevation": Real(0.0, 1.0),
         "w_elevation": NON_NEGATIVE,
         "elevation_refit": FRAMES,

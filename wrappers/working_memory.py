@@ -14,12 +14,15 @@
 * **Re-identification** (``recall_frames`` > 0, on by default; 0 turns it off): a protoobject that left
   memory is remembered that many frames, and a new slot within ``recall_dist`` of its place and of its
   colour takes back its id and age instead of starting anew (``recall_over_ior``: exempt from
-  inhibition of return); in ``PerceptionStack`` it also takes back the usability gate's counts, and its
+  inhibition of return), if the new segment is at most ``recall_max_growth`` times the largest area it
+  had shown (an arm, or the table, covering its place is not it); in ``PerceptionStack`` it also takes back the usability gate's counts, and its
   P(self) and P(usable) with ``recall_beliefs`` (off: they start afresh) or when it is *known*.
 * **Known protoobjects** (`hold`): the ids the stack names, those discovered usable (P(usable) above
   ``recall_known``), are remembered without end once forgotten, at the place and colour they were last
   attended, so what was learned of an object survives the arm covering it, a change of slot and any
-  time out of attention while it stays where it was left.
+  time out of attention while it stays where it was left. A known protoobject's slot whose segment grows
+  beyond ``recall_max_growth`` times the largest area it has shown has slid onto what lies around or
+  over it (the table it fell from, the arm): like a colour drift, the slot starts another protoobject.
 * **O_M** per protoobject: a soft ramp of the rigid translation of its box over ``history`` frames
   (``rigid_shift``: edges on the image border do not count, and the two edges of an axis must move
   together, so an arm covering one side of a still object is not motion).
@@ -35,8 +38,8 @@ from .segmentation import Segments, norm_rows, rigid_shift
 
 __all__ = ["WorkingMemory", "box_iou"]
 
-#: A forgotten protoobject: (id, centroid, last colour, first colour, age, frames left).
-Recalled = tuple[int, np.ndarray, np.ndarray, np.ndarray, int, int]
+#: A forgotten protoobject: (id, centroid, last colour, first colour, age, frames left, area).
+Recalled = tuple[int, np.ndarray, np.ndarray, np.ndarray, int, int, float]
 
 
 class WorkingMemory:
@@ -58,6 +61,7 @@ class WorkingMemory:
         self.bbox = np.zeros((k, 4))
         self.centroid = np.zeros((k, 2))
         self.area = np.zeros(k)
+        self.area_max = np.zeros(k)  # the largest area the slot's protoobject has shown (since it is known)
         self.colour = np.zeros((k, 3))
         self.colour0 = np.zeros((k, 3))  # colour when the slot's protoobject was first attended
         self.sal = np.zeros(k)
@@ -72,8 +76,15 @@ class WorkingMemory:
         self.last_displacement = np.zeros(k)
 
     def hold(self, ids: list[int]) -> None:
-        """Remember these ids without end once forgotten (the known protoobjects; the module docstring)."""
-        self._held = frozenset(ids)
+        """Remember these ids without end once forgotten (the known protoobjects; the module docstring).
+
+        A slot whose id is newly held measures its largest area from now: what it showed before it was
+        known (a segment merged with the table or the arm while it was being learned) is not its size."""
+        held = frozenset(ids)
+        if held != self._held:
+            newly = self.valid & np.isin(self.ids, list(held - self._held))
+            self.area_max[newly] = self.area[newly]
+        self._held = held
 
     def remembered_ids(self) -> list[int]:
         """Ids of the forgotten protoobjects still remembered for re-identification."""
@@ -89,7 +100,9 @@ class WorkingMemory:
         assigned, taken = self._associate(segs)
         self._ior = [(p, t - 1) for p, t in self._ior if t > 1]
         held = self._held
-        self._recall = [r if r[0] in held else r[:5] + (r[5] - 1,) for r in self._recall if r[5] > 1 or r[0] in held]
+        self._recall = [
+            r if r[0] in held else (*r[:5], r[5] - 1, r[6]) for r in self._recall if r[5] > 1 or r[0] in held
+        ]
         new = np.zeros(k, dtype=bool)
         restored = np.zeros(k, dtype=bool)
         self._age_slots(segs, assigned, new, restored)
@@ -134,6 +147,9 @@ class WorkingMemory:
         if len(segs.ids):
             dist = norm_rows(segs.lab[np.maximum(assigned, 0)] - self.colour0, 1)
             drift = (assigned >= 0) & (dist > c.match_max_colour)
+            if self._held:  # a known protoobject's slot grown onto what covers its place: not it any more
+                grown = segs.area[np.maximum(assigned, 0)] > c.recall_max_growth * self.area_max
+                drift |= (assigned >= 0) & grown & np.isin(self.ids, list(self._held))
         for i in range(c.n_slots):
             if not self.valid[i]:
                 continue
@@ -143,7 +159,7 @@ class WorkingMemory:
                 # protoobject, new or one remembered there (the arm leaving an object it covered)
                 left = int(self.ids[i])
                 self._forget(i)
-                if self._take(i, segs.centroid[j], segs.lab[j], exclude=left):
+                if self._take(i, segs.centroid[j], segs.lab[j], float(segs.area[j]), exclude=left):
                     restored[i] = True
                     self.age[i] -= 1  # aged below with every slot
                 else:
@@ -175,7 +191,7 @@ class WorkingMemory:
             dd = norm_rows(segs.centroid[cand][:, None, :] - centres[None], 2) / self.diag
             free_of_ior = (dd >= c.match_max_dist).all(axis=1)
             if c.recall_over_ior and self._recall:  # a forgotten protoobject back: not inhibited
-                free_of_ior |= self._recallable(segs.centroid[cand], segs.lab[cand])
+                free_of_ior |= self._recallable(segs.centroid[cand], segs.lab[cand], segs.area[cand])
             cand = cand[free_of_ior]
         if self.valid.any() and len(cand):  # not on an attended protoobject
             inside = box_iou(segs.box[cand], self.bbox[self.valid]) > 0.2
@@ -202,25 +218,27 @@ class WorkingMemory:
             self.missing[i] = 0
             self._hist_n[i] = 0
             # assigned, not or-ed: a slot that took back an id by a colour drift this frame may be replaced
-            restored[i] = self._take(i, segs.centroid[j], segs.lab[j])
+            restored[i] = self._take(i, segs.centroid[j], segs.lab[j], float(segs.area[j]))
             new[i] = True
             assigned[i] = j
             self._set_slot(segs, i, j)
 
-    def _take(self, i: int, cent: np.ndarray, lab: np.ndarray, exclude: int = -1) -> bool:
+    def _take(self, i: int, cent: np.ndarray, lab: np.ndarray, area: float, exclude: int = -1) -> bool:
         """Give slot ``i`` a new id, or a forgotten protoobject's id (not ``exclude``), age and first
         colour if it is back near its place, of its colour (then True)."""
-        r = self._recall_match(cent, lab, exclude)
+        r = self._recall_match(cent, lab, area, exclude)
         if r is None:
             self.ids[i] = self._next_id
             self._next_id += 1
             self.age[i] = 0
             self.colour0[i] = lab
+            self.area_max[i] = area
             return False
         rec = self._recall.pop(r)
         self.ids[i] = rec[0]
         self.age[i] = rec[4]
         self.colour0[i] = rec[3]
+        self.area_max[i] = max(rec[6], area)
         return True
 
     def _forget(self, i: int) -> None:
@@ -235,16 +253,17 @@ class WorkingMemory:
                     self.colour0[i].copy(),
                     int(self.age[i]),
                     c.recall_frames,
+                    float(self.area_max[i]),
                 )
             )
 
-    def _recall_match(self, cent: np.ndarray, lab: np.ndarray, exclude: int = -1) -> int | None:
-        """Index of the nearest remembered protoobject (other than id ``exclude``) within ``recall_dist``
-        and of the same colour."""
+    def _recall_match(self, cent: np.ndarray, lab: np.ndarray, area: float, exclude: int = -1) -> int | None:
+        """Index of the nearest remembered protoobject (other than id ``exclude``) within ``recall_dist``,
+        of the same colour and at most ``recall_max_growth`` times smaller than ``area``."""
         c = self.config
         best, best_d = None, np.inf
-        for n, (pid, rc, col, col0, _, _) in enumerate(self._recall):
-            if pid == exclude:
+        for n, (pid, rc, col, col0, _, _, a) in enumerate(self._recall):
+            if pid == exclude or area > c.recall_max_growth * a:
                 continue
             d = float(np.linalg.norm(cent - rc)) / self.diag
             cd = min(float(np.linalg.norm(lab - col)), float(np.linalg.norm(lab - col0)))
@@ -252,22 +271,24 @@ class WorkingMemory:
                 best, best_d = n, d
         return best
 
-    def _recallable(self, cent: np.ndarray, lab: np.ndarray) -> np.ndarray:
-        """(n,) bool: ``_recall_match(cent[n], lab[n]) is not None`` for n points at once (the same
-        distances, by ``norm_rows``)."""
+    def _recallable(self, cent: np.ndarray, lab: np.ndarray, area: np.ndarray) -> np.ndarray:
+        """(n,) bool: ``_recall_match(cent[n], lab[n], area[n]) is not None`` for n points at once (the
+        same distances, by ``norm_rows``)."""
         c = self.config
         rc = np.array([r[1] for r in self._recall])
         col = np.array([r[2] for r in self._recall])
         col0 = np.array([r[3] for r in self._recall])
+        grown = area[:, None] > c.recall_max_growth * np.array([r[6] for r in self._recall])[None]
         d = norm_rows(cent[:, None, :] - rc[None], 2) / self.diag
         cd = np.minimum(norm_rows(lab[:, None, :] - col[None], 2), norm_rows(lab[:, None, :] - col0[None], 2))
-        return ((d < c.recall_dist) & (cd < c.match_max_colour)).any(axis=1)
+        return ((d < c.recall_dist) & (cd < c.match_max_colour) & ~grown).any(axis=1)
 
     def _set_slot(self, segs: Segments, i: int | np.ndarray, j: int | np.ndarray) -> None:
         """Slot(s) ``i`` take segment(s) ``j`` (an index each, or arrays of distinct slots and their segments)."""
         self.bbox[i] = segs.box[j]
         self.centroid[i] = segs.centroid[j]
         self.area[i] = segs.area[j]
+        self.area_max[i] = np.maximum(self.area_max[i], segs.area[j])
         self.colour[i] = segs.lab[j]
         self.sal[i] = segs.seg_score[j]
         self._hist[i, 1:] = self._hist[i, :-1].copy()

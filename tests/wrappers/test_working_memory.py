@@ -80,6 +80,44 @@ def test_reidentified_protoobject_is_not_held_back_by_inhibition_of_return() -> 
             assert out.restored[out.valid].all() and out.ids[out.valid][0] == first.ids[first.valid][0]
 
 
+def _box_frame(x: int, y: int, w: int, h: int, rgb: tuple[int, int, int] = RED) -> np.ndarray:
+    img = np.empty((H, W, 3), dtype=np.uint8)
+    img[:] = TABLE
+    img[y : y + h, x : x + w] = rgb
+    return img
+
+
+def test_a_segment_many_times_the_forgotten_protoobjects_size_does_not_take_its_id() -> None:
+    """A 16x16 box forgotten, then a box of its colour 4x its area over its place (the arm or the table
+    covering it): a new protoobject at recall_max_growth = 3, the old id at inf (the rule off)."""
+    for growth, same in ((3.0, False), (np.inf, True)):
+        att = Attention((H, W), replace(RECALL, recall_max_growth=growth))
+        for _ in range(20):
+            out = att.update(_box_frame(40, 40, 16, 16))
+        first = int(out.ids[out.valid][0])
+        for _ in range(15):
+            out = att.update(_frame([]))
+        for _ in range(40):  # past inhibition of return at its place
+            out = att.update(_box_frame(32, 32, 32, 32))
+        assert out.valid.sum() == 1
+        assert (int(out.ids[out.valid][0]) == first) is same
+
+
+def test_a_known_protoobjects_slot_grown_onto_its_surroundings_starts_another() -> None:
+    """The same box, held as known, then one frame later 4x its area of its colour around it: its slot
+    takes another id; a box not known keeps its id (the arm entering the view grows and stays itself)."""
+    for known in (True, False):
+        att = Attention((H, W), RECALL)
+        for _ in range(20):
+            out = att.update(_box_frame(40, 40, 16, 16))
+        first = int(out.ids[out.valid][0])
+        att.memory.hold([first] if known else [])
+        out = att.update(_box_frame(40, 40, 16, 16))
+        out = att.update(_box_frame(32, 32, 32, 32))
+        assert out.valid.sum() == 1
+        assert (int(out.ids[out.valid][0]) != first) is known
+
+
 class _ScriptedMotion:
     """Stands in for ArmMotionFilter: P(B_M) read from the script."""
 
