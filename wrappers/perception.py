@@ -75,6 +75,7 @@ class Percept:
     centroid: np.ndarray  # (K, 2) pixels
     p_self: np.ndarray  # (K,)
     p_usable: np.ndarray  # (K,)
+    learned_usable: np.ndarray  # (K,) what each slot has learned: p_usable, or the P(U) set aside while armlike
     p_moving: np.ndarray  # (K,)
     saliency: np.ndarray  # (H, W) float32
     v_m: np.ndarray  # (Gh, Gw) visual motion evidence per node
@@ -358,6 +359,7 @@ class PerceptionStack:
             centroid=att.centroid,
             p_self=self.p_self.copy(),
             p_usable=self.p_usable.copy(),
+            learned_usable=self.usability.belief,
             p_moving=att.p_moving.copy(),
             saliency=att.saliency,
             v_m=v_m,

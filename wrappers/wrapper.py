@@ -18,6 +18,9 @@ from .reward import IntrinsicReward
 from .sensors import DEFAULT_SENSORS, OPTIONAL_DEFAULTS, SensorReader
 from .validation import is_real
 
+#: the usable map shows nothing on a pixel whose top-down P(self) is above this (the arm is never usable)
+SELF_READ = 0.5
+
 __all__ = ["SelfPerception", "DEFAULT_SENSORS", "OBJECT_COLUMNS"]
 
 #: The columns of the ``objects`` observation, one row per working-memory slot (class docstring); a
@@ -83,10 +86,13 @@ class SelfPerception(gym.Wrapper, gym.utils.RecordConstructorArgs):
     ## info
     - ``info["perception"]``: ``self_map``, ``self_map_visual`` (Gh, Gw); ``pixel_self``,
       ``pixel_self_visual`` (H, W) float32; ``p_body_moving``, ``p_touch`` floats; ``protoobjects``:
-      a list of dicts ``slot, id, mask (H, W) bool, visible, p_self, p_usable, p_moving, bbox (x, y, w,
-      h)`` for the valid slots (``visible`` False: remembered, not seen this frame, mask all False);
-      ``saliency`` (H, W) float32 in [0, 1]; ``usable_map`` (H, W) float32, each pixel the highest P(usable)
-      of the protoobjects covering it (0 where none does); ``v_m`` (Gh, Gw) motion evidence;
+      a list of dicts ``slot, id, mask (H, W) bool, visible, p_self, p_usable, learned_usable, p_moving,
+      bbox (x, y, w, h)`` for the valid slots (``visible`` False: remembered, not seen this frame, mask
+      all False; ``learned_usable``: what has been learned of the protoobject, its ``p_usable`` or, while
+      the slot may be the arm and ``p_usable`` is held at the prior, the P(usable) it had before);
+      ``saliency`` (H, W) float32 in [0, 1]; ``usable_map`` (H, W) float32, each pixel the highest
+      ``learned_usable`` of the protoobjects covering it, 0 where none does and where ``pixel_self`` > 0.5
+      (what has been learned, never shown on the arm); ``v_m`` (Gh, Gw) motion evidence;
       ``reward_terms`` the raw intrinsic terms; with ``timings=True`` also ``timings``, CPU
       seconds per layer (off by default: the same seed and actions then give the same info, as
       Gymnasium's ``check_env`` requires).
@@ -203,16 +209,19 @@ class SelfPerception(gym.Wrapper, gym.utils.RecordConstructorArgs):
                 "visible": p.masks[i].shape == shape,
                 "p_self": float(p.p_self[i]),
                 "p_usable": float(p.p_usable[i]),
+                "learned_usable": float(p.learned_usable[i]),
                 "p_moving": float(p.p_moving[i]),
                 "bbox": tuple(int(x) for x in p.bbox[i]),
             }
             for i in np.flatnonzero(p.valid)
         ]
-        usable = np.zeros(shape, dtype=np.float32)  # each pixel the highest P(usable) of the masks covering it
+        # each pixel the highest learned P(usable) of the masks covering it, none on what reads self
+        usable = np.zeros(shape, dtype=np.float32)
         for i in np.flatnonzero(p.valid):
             m = p.masks[i]
             if m.shape == shape:
-                usable[m] = np.maximum(usable[m], np.float32(p.p_usable[i]))
+                usable[m] = np.maximum(usable[m], np.float32(p.learned_usable[i]))
+        usable[p.pixel_self > SELF_READ] = 0.0
         return {
             "self_map": p.self_map.astype(np.float32),
             "self_map_visual": p.self_map_visual.astype(np.float32),

@@ -110,7 +110,7 @@ class EpisodeScorer:
         for lbl, row in object_traces_step(perception["protoobjects"], seg, self.labels).items():
             self.object_traces[lbl].append(row)
         events = self.discovery.update(step, perception["protoobjects"], seg)
-        usable, attended = usable_map(perception["protoobjects"], seg.shape)
+        usable, attended = usable_map(perception["protoobjects"], seg.shape, perception["pixel_self"])
         self.persistence.update(seg, usable, attended, self.discovery.discovered, step)
         for kind, lbl, pid in events:
             self.events.append(

@@ -25,8 +25,9 @@ never in the perception path. Declared choices (summarised in ``docs/ARCHITECTUR
   mostly out of the image, is not in view for a user either), and it is *read* in that frame when
   some of its pixels are attended (covered by a visible protoobject's mask) and at least half of its
   attended pixels read P(usable) > 0.5 in the usable map (``info["perception"]["usable_map"]``: each
-  pixel the highest P(usable) of the protoobjects covering it). An object in view but unattended, or
-  attended under a protoobject that starts again from the prior, is not read. Attended pixels, not all
+  pixel the highest learned P(usable) of the protoobjects covering it, none on pixels the top-down level
+  reads self). An object in view but unattended, attended under a protoobject that starts again from the
+  prior, or read as self, is not read. Attended pixels, not all
   pixels, are the base because a mask may hold one face of an object (the segmentation's share is scored
   by the layers' confusion counts, not here). The share read over all counted frames says how much of
   what was learned stays learned.
@@ -39,6 +40,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from selfdisc_gym.wrappers.wrapper import SELF_READ
 
 #: predicted-class codes; also the column order of the self row
 SELF, OUT, UNKNOWN = 0, 1, 2
@@ -215,17 +217,22 @@ class DiscoveryTracker:
         return events
 
 
-def usable_map(protoobjects: Sequence[Mapping[str, Any]], shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
-    """((H, W) float32, (H, W) bool): each pixel the highest P(usable) of the protoobjects whose mask
-    covers it (0 where none does: what ``info["perception"]["usable_map"]`` holds), and whether any does."""
+def usable_map(
+    protoobjects: Sequence[Mapping[str, Any]], shape: tuple[int, int], pixel_self: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """((H, W) float32, (H, W) bool): what ``info["perception"]["usable_map"]`` holds, each pixel the
+    highest learned P(usable) (``learned_usable``, else ``p_usable``) of the protoobjects whose mask covers
+    it, 0 where none does and where ``pixel_self`` > ``SELF_READ``; and whether any mask covers it."""
     out = np.zeros(shape, dtype=np.float32)
     attended = np.zeros(shape, dtype=bool)
     for po in protoobjects:
         if np.size(po["mask"]) == 0:
             continue
         mask = _check_map("protoobject mask", po["mask"], shape).astype(bool, copy=False)
-        out[mask] = np.maximum(out[mask], np.float32(po["p_usable"]))
+        out[mask] = np.maximum(out[mask], np.float32(po.get("learned_usable", po["p_usable"])))
         attended |= mask
+    if pixel_self is not None:
+        out[_check_map("pixel_self", pixel_self, shape) > SELF_READ] = 0.0
     return out, attended
 
 

@@ -22,7 +22,7 @@ INFO_KEYS = {
     "saliency",
     "usable_map",
 }
-PROTO_KEYS = {"slot", "id", "mask", "visible", "p_self", "p_usable", "p_moving", "bbox"}
+PROTO_KEYS = {"slot", "id", "mask", "visible", "p_self", "p_usable", "learned_usable", "p_moving", "bbox"}
 
 
 class BarArmEnv(gym.Env):
@@ -120,9 +120,11 @@ def test_info_perception_carries_the_contract_keys(episode) -> None:
     for key in ("pixel_self", "pixel_self_visual", "saliency", "usable_map"):
         assert p[key].shape == (H, W) and p[key].dtype == np.float32
         assert 0.0 <= p[key].min() and p[key].max() <= 1.0
-    want = np.zeros((H, W), np.float32)  # the usable map: each pixel the highest P(usable) over visible masks
-    for po in p["protoobjects"]:
-        want[po["mask"]] = np.maximum(want[po["mask"]], po["p_usable"])
+    want = np.zeros((H, W), np.float32)  # the usable map: the highest learned P(usable) over visible masks,
+    for po in p["protoobjects"]:  # none on what reads self
+        want[po["mask"]] = np.maximum(want[po["mask"]], po["learned_usable"])
+        assert po["learned_usable"] == po["p_usable"] or po["p_usable"] == pytest.approx(0.1)
+    want[p["pixel_self"] > 0.5] = 0.0
     np.testing.assert_array_equal(p["usable_map"], want)
     assert isinstance(p["p_body_moving"], float) and isinstance(p["p_touch"], float)
     assert len(p["protoobjects"]) >= 1

@@ -173,6 +173,19 @@ def test_usable_map_takes_the_highest_belief_of_the_masks_covering_a_pixel() -> 
     np.testing.assert_array_equal(attended, want > 0)
 
 
+def test_usable_map_shows_what_was_learned_and_nothing_on_what_reads_self() -> None:
+    """A slot held at the prior (p_usable 0.1) that had learned 0.9 shows 0.9, but not on the pixel the
+    top-down level reads self (the hand over the object)."""
+    a = np.zeros((2, 3), bool)
+    a[0] = True
+    po = {**_po(0, a, 0.1, 0.1), "learned_usable": 0.9}
+    pixel_self = np.zeros((2, 3), np.float32)
+    pixel_self[0, 2] = 0.7
+    got, attended = usable_map([po], (2, 3), pixel_self)
+    np.testing.assert_array_equal(got[0], np.float32([0.9, 0.9, 0.0]))
+    assert attended[0].all() and not attended[1].any()
+
+
 def test_persistence_reads_half_the_attended_pixels_of_an_object_in_view_after_discovery() -> None:
     seg = np.zeros((10, 10), np.int32)
     seg[:5, :5] = 2  # 25 pixels: counted (>= 20)
