@@ -135,11 +135,16 @@ def step_stack(stack: Any, obs: dict[str, Any]) -> Any:
     return stack.step(*args, depth=obs["depth"]) if deep else stack.step(*args)
 
 
+#: percept fields added after 0.14: a digest to compare with an older stack's leaves them out
+NEWER_FIELDS = ("learned_usable",)
+
+
 def digest(x: Any) -> str:
-    """SHA-256 (16 hex digits) of a percept's fields or of an observation (arrays: dtype, shape and bytes)."""
+    """SHA-256 (16 hex digits) of a percept's fields (but ``timings`` and `NEWER_FIELDS`) or of an
+    observation (arrays: dtype, shape and bytes)."""
     h = hashlib.sha256()
     if dataclasses.is_dataclass(x):
-        x = {f.name: getattr(x, f.name) for f in dataclasses.fields(x) if f.name != "timings"}
+        x = {f.name: getattr(x, f.name) for f in dataclasses.fields(x) if f.name not in ("timings", *NEWER_FIELDS)}
     for key in sorted(x):
         for a in x[key] if isinstance(x[key], list) else [x[key]]:
             a = np.ascontiguousarray(a)
