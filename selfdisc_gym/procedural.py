@@ -1,7 +1,7 @@
 """Procedural scene suites: ``proc-train-<i>`` (i in 0..999), ``proc-val-<i>`` (0..99), ``proc-test-<i>`` (0..99).
 
 A suite scene is a pure function of its name: the name gives a seed (split offset + i: train 0..999,
-val 1,000,000.., test 13,000,000.. (``SPLITS``); disjoint ranges, so no two names share a seed), the seed a generator
+val 1,000,000.., test 14,000,000.. (``SPLITS``); disjoint ranges, so no two names share a seed), the seed a generator
 ``np.random.default_rng([ROOT_ENTROPY, seed])`` of its own, and the generator the specs. The same name
 gives the same specs on every machine and every call; the env's ``reset(seed=...)`` varies only the
 image noise, the light and the home-pose jitter, never the layout. Nothing may be tuned or trained on
@@ -65,7 +65,7 @@ from selfdisc_gym.specs import FLOOR_RGBA, OBJECT_AREA, TABLE_RGBA, validate_sce
 SPLITS: dict[str, tuple[int, int]] = {
     "proc-train": (1000, 0),
     "proc-val": (100, 1_000_000),
-    "proc-test": (100, 13_000_000),
+    "proc-test": (100, 14_000_000),
 }
 #: Fixed root of every suite generator (with the scene's seed): changing it changes every suite.
 ROOT_ENTROPY = 0x5E1F_D15C
