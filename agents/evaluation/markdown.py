@@ -109,13 +109,14 @@ def markdown(results: Mapping[str, Any], command: str, figures: Sequence[str], n
         "",
         _persistence(results.get("persistence")),
         "",
-        "| scene | seed | discovered | false | steps to all |",
-        "|---|---|---|---|---|",
+        "| scene | seed | discovered | false | steps to all | AUDC |",
+        "|---|---|---|---|---|---|",
     ]
     for r in d["per_run"]:
         lines.append(
             f"| {r['scene']} | {r['seed']} | {r['discovered']} of {r['total']} | "
-            f"{', '.join(r['false']) or '-'} | {r['steps_to_all'] if r['steps_to_all'] is not None else 'never'} |"
+            f"{', '.join(r['false']) or '-'} | {r['steps_to_all'] if r['steps_to_all'] is not None else 'never'} | "
+            f"{_f(r.get('audc'), 3)} |"
         )
     g = d["diagnosis"]
     fb = ", ".join(
@@ -149,16 +150,16 @@ def markdown(results: Mapping[str, Any], command: str, figures: Sequence[str], n
         "",
         "## Policies (same scenes and seeds)",
         "",
-        "| policy | discovery rate | median steps to all | false | self / out correct % (top-down) | "
+        "| policy | discovery rate | median steps to all | AUDC | false | self / out correct % (top-down) | "
         "E top-down mov / still | runs |",
-        "|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for name, p in results["policies"].items():
         med = "never (over half the runs)" if p["median_steps_to_all"] is None else f"{p['median_steps_to_all']:.0f}"
         td = p["perception"]["top_down"]
         lines.append(
             f"| {name} | {_f(100 * p['discovery_rate'] if p['discovery_rate'] is not None else None)} % "
-            f"({p['discovered']} of {p['total']}) | {med} | {p['false']} | {_f(td['self_correct'])} / "
+            f"({p['discovered']} of {p['total']}) | {med} | {_f(p.get('audc'), 3)} | {p['false']} | {_f(td['self_correct'])} / "
             f"{_f(td['out_correct'])} | {_f(td['E_moving'], 3)} / {_f(td['E_still'], 3)} | {p['runs']} |"
         )
     lines += _suites(results.get("suites", {}), s.get("suites", {}))
@@ -219,7 +220,9 @@ def _suites(suites: Mapping[str, Any], names: Mapping[str, Sequence[str]]) -> li
         "",
         "Per suite and policy, pooled over its runs: usable objects discovered, false discoveries (distinct "
         "wrong labels per run) by what they were matched to, and the median steps to discover every usable "
-        "object (a run that never did counts as infinitely long; 'never' when half the runs or more never did).",
+        "object (a run that never did counts as infinitely long; 'never' when half the runs or more never did), "
+        "and the AUDC, the mean over runs of the area under the discovery curve (the mean over a run's steps of "
+        "the share of its usable objects discovered so far; `agents/evaluation/metrics.py`).",
     ]
     for suite, per in suites.items():
         scenes = names.get(suite, [])
@@ -228,15 +231,17 @@ def _suites(suites: Mapping[str, Any], names: Mapping[str, Sequence[str]]) -> li
             "",
             f"### {suite}" + (f" ({shown})" if shown else ""),
             "",
-            "| policy | discovered | rate | false | robot / background / fixed / sticker | median steps to all | runs |",
-            "|---|---|---|---|---|---|---|",
+            "| policy | discovered | rate | false | robot / background / fixed / sticker | median steps to all | AUDC "
+            "| runs |",
+            "|---|---|---|---|---|---|---|---|",
         ]
         for name, f in per.items():
             kinds = " / ".join(str(f["false_by_kind"].get(k, 0)) for k in ("robot", "background", "fixed", "sticker"))
             med = "never" if f["median_steps_to_all"] is None else f"{f['median_steps_to_all']:.0f}"
             rate = _f(100 * f["discovery_rate"] if f["discovery_rate"] is not None else None)
             lines.append(
-                f"| {name} | {f['discovered']} of {f['usable']} | {rate} % | {f['false']} | {kinds} | {med} | {f['runs']} |"
+                f"| {name} | {f['discovered']} of {f['usable']} | {rate} % | {f['false']} | {kinds} | {med} | "
+                f"{_f(f.get('audc'), 3)} | {f['runs']} |"
             )
     return lines
 

@@ -30,6 +30,12 @@ never in the perception path. Declared choices (summarised in ``docs/ARCHITECTUR
   pixels, are the base because a mask may hold one face of an object (the segmentation's share is scored
   by the layers' confusion counts, not here). The share read over all counted frames says how much of
   what was learned stays learned.
+- AUDC, the area under the discovery curve: the mean over the episode's steps 1..n of the share of
+  the scene's usable objects discovered by that step (an object discovered at step d counts from step d
+  on), ``sum over discovered objects of (n - d + 1) / (n * usable)`` (`audc`). 1 would be every object
+  discovered at the first step, 0 none ever; it rewards finding objects early and finding more of them,
+  and is defined when not everything is found (where the steps to all are not). None for a scene
+  without usable objects. A policy's AUDC is the mean of its runs' (`audc_of_runs`).
 """
 
 from __future__ import annotations
@@ -285,3 +291,35 @@ def object_traces_step(
         if np.isnan(best[label][1]) or row[1] > best[label][1]:
             best[label] = row
     return best
+
+
+def audc(discovered_steps: Iterable[int | None], n_steps: int, usable: int) -> float | None:
+    """The area under the discovery curve (module docstring, "AUDC") of one run: ``discovered_steps`` the
+    discovery step (1..``n_steps``) of each usable object discovered (None entries, the undiscovered, are
+    skipped), ``n_steps`` the episode's length, ``usable`` the number of usable objects; None if 0."""
+    if isinstance(n_steps, bool) or not isinstance(n_steps, (int, np.integer)) or n_steps < 1:
+        raise ValueError(f"n_steps: expected the episode's length, an integer >= 1, got {n_steps!r}")
+    if isinstance(usable, bool) or not isinstance(usable, (int, np.integer)) or usable < 0:
+        raise ValueError(f"usable: expected a number of usable objects >= 0, got {usable!r}")
+    steps = [d for d in discovered_steps if d is not None]
+    if len(steps) > usable:
+        raise ValueError(f"discovered_steps: {len(steps)} discoveries, more than the {usable} usable objects")
+    for d in steps:
+        if isinstance(d, bool) or not isinstance(d, (int, np.integer)) or not 1 <= d <= n_steps:
+            raise ValueError(f"discovered_steps: expected steps in 1..{n_steps} (n_steps), got {d!r}")
+    if usable == 0:
+        return None
+    return float(sum(n_steps - int(d) + 1 for d in steps) / (n_steps * usable))
+
+
+def record_audc(record: Mapping[str, Any]) -> float | None:
+    """`audc` of a run record (``episode.py``'s): its objects' ``discovered_step``, ``n_steps`` and
+    ``usable_total``, which every record holds (``records.py`` checks them), so no run is made again."""
+    steps = [o["discovered_step"] for o in record["objects"] if o["usable"]]
+    return audc(steps, int(record["n_steps"]), int(record["usable_total"]))
+
+
+def audc_of_runs(records: Iterable[Mapping[str, Any]]) -> float | None:
+    """The mean of the runs' AUDC over the runs with usable objects (None if none has any)."""
+    values = [v for v in (record_audc(r) for r in records) if v is not None]
+    return float(np.mean(values)) if values else None

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 from selfdisc_gym.agents import storage
-from selfdisc_gym.agents.evaluation.metrics import LEVELS, confusion_rows
+from selfdisc_gym.agents.evaluation.metrics import LEVELS, audc_of_runs, confusion_rows, record_audc
 
 #: the paper's Fig. 7 (naive motion, 10 experiments); scored as evaluation/metrics.py declares
 PAPER: dict[str, Any] = {
@@ -125,6 +125,7 @@ def aggregate(
         "false": int(sum(len(r["false"]) for r in records)),
         "false_protoobjects": int(sum(r["false_protoobjects"] for r in records)),
         "rate_spread": _mean_sd(per_run_rate)[1],
+        "audc": audc_of_runs(records),
         "diagnosis": discovery_diagnosis(records),
         "per_run": [
             {
@@ -134,6 +135,7 @@ def aggregate(
                 "total": r["usable_total"],
                 "false": [f["what"] for f in r["false"]],
                 "steps_to_all": r["steps_to_all"],
+                "audc": record_audc(r),
             }
             for r in records
         ],
@@ -193,7 +195,8 @@ def median_steps_to_all(records: Sequence[Mapping[str, Any]]) -> float | None:
 
 def suite_figures(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     """One policy's runs of one suite: discovered of usable, discovery_rate, false (distinct wrong labels
-    per run) and false_by_kind, median_steps_to_all (`median_steps_to_all`), runs."""
+    per run) and false_by_kind, median_steps_to_all (`median_steps_to_all`), audc (the mean of the runs'
+    area under the discovery curve, metrics.py), runs."""
     usable = sum(int(r["usable_total"]) for r in records)
     found = sum(int(r["discovered"]) for r in records)
     by_kind = dict.fromkeys(FALSE_KINDS, 0)
@@ -208,6 +211,7 @@ def suite_figures(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
         "false": int(sum(len(r["false"]) for r in records)),
         "false_by_kind": by_kind,
         "median_steps_to_all": median_steps_to_all(records),
+        "audc": audc_of_runs(records),
         "persistence": persistence_figures(records),
         "runs": len(records),
         "scenes": len({str(r["scene"]) for r in records}),
@@ -289,7 +293,7 @@ def illusion_flags(runs: Sequence[Mapping[str, Any]]) -> dict[str, Any] | None:
 
 
 def policy_figures(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
-    """discovery_rate, median_steps_to_all (None if over half the runs never find all), false."""
+    """discovery_rate, median_steps_to_all (None if over half the runs never find all), audc (metrics.py), false."""
     total = sum(r["usable_total"] for r in records)
     found = sum(r["discovered"] for r in records)
     perception: dict[str, Any] = {}
@@ -301,6 +305,7 @@ def policy_figures(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     return {
         "discovery_rate": float(found / total) if total else None,
         "median_steps_to_all": median_steps_to_all(records),
+        "audc": audc_of_runs(records),
         "false": int(sum(len(r["false"]) for r in records)),
         "persistence": persistence_figures(records),
         "runs": len(records),

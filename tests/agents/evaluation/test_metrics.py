@@ -10,6 +10,7 @@ from selfdisc_gym.agents.evaluation.metrics import (
     UNATTENDED,
     UNKNOWN,
     DiscoveryTracker,
+    audc,
     MetricsConfig,
     PersistenceTracker,
     classify,
@@ -224,3 +225,26 @@ def test_object_traces_pick_the_matched_protoobject_with_highest_usability() -> 
     tr = object_traces_step([_po(0, m1, 0.2, 0.3), _po(1, m2, 0.4, 0.6)], seg, [2, 5])
     assert tr[2] == pytest.approx((0.4, 0.6, 0.0))
     assert all(np.isnan(v) for v in tr[5])
+
+
+def test_audc_is_the_mean_over_steps_of_the_share_discovered_so_far() -> None:
+    # 4 steps, 2 usable, one found at step 1, one at step 3: shares 1/2, 1/2, 1, 1 -> mean 3/4
+    assert audc([1, 3], 4, 2) == 0.75
+    curve = [np.mean([d <= t for d in (2, 5)] + [False]) for t in range(1, 11)]  # 3 usable, 10 steps
+    assert audc([2, None, 5], 10, 3) == pytest.approx(float(np.mean(curve)))  # (9 + 6) / 30
+    assert audc([4], 4, 1) == 0.25  # found at the last step: one step of it
+    assert audc([None, None], 4, 2) == 0.0
+    assert audc([], 4, 0) is None  # nothing to discover
+
+
+def test_audc_refuses_steps_outside_the_episode_and_more_discoveries_than_usable() -> None:
+    with pytest.raises(ValueError, match=r"discovered_steps: expected steps in 1..4"):
+        audc([5], 4, 1)
+    with pytest.raises(ValueError, match=r"discovered_steps: expected steps in 1..4"):
+        audc([0], 4, 1)
+    with pytest.raises(ValueError, match="more than the 1 usable"):
+        audc([1, 2], 4, 1)
+    with pytest.raises(ValueError, match="n_steps: expected"):
+        audc([], 0, 1)
+    with pytest.raises(ValueError, match="usable: expected"):
+        audc([], 4, -1)

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from selfdisc_gym.agents.evaluation.episode import EpisodeScorer
 from selfdisc_gym.agents.evaluation.markdown import markdown
+from selfdisc_gym.agents.evaluation.metrics import record_audc
 from selfdisc_gym.agents.evaluation.report import aggregate, median_steps_to_all, suite_figures
 
 #: one row of pixels: background, robot, then the objects labelled 2..5
@@ -66,6 +67,22 @@ def test_suite_figures_total_the_runs(runs: list[dict[str, Any]]) -> None:
     assert f["median_steps_to_all"] == 6.0  # steps to all: 4, 6, never (infinitely long)
 
 
+def test_audc_of_each_run_and_of_a_policy_from_the_records_discovery_steps(runs: list[dict[str, Any]]) -> None:
+    # 8 steps, 2 usable: found at steps 2 and 4 -> (7 + 5) / 16; 1 and 6 -> (8 + 3) / 16; 2 and never -> 7 / 16
+    assert [record_audc(r) for r in runs] == [0.75, 0.6875, 0.4375]
+    assert suite_figures(runs)["audc"] == pytest.approx(30 / 48)
+    assert suite_figures(runs[2:])["audc"] == 0.4375  # defined where steps to all is not
+    paper = [_run("paper-1", {3: [2, 3]})]  # both at step 3: (6 + 6) / 16
+    settings = {"scenes": ["paper-1"], "seeds": [0], "steps": STEPS, "policies": ["oracle"], "n_runs_paper": 1}
+    res = aggregate(paper, [], {"oracle": paper}, settings, suites={"proc-val": {"oracle": runs}})
+    assert res["policies"]["oracle"]["audc"] == res["discovery"]["audc"] == 0.75
+    assert res["discovery"]["per_run"][0]["audc"] == 0.75
+    assert res["suites"]["proc-val"]["oracle"]["audc"] == pytest.approx(0.625)
+    md = markdown(res, "selfdisc eval", [], rate=4)
+    assert "| paper-1 | 0 | 2 of 2 | - | 3 | 0.750 |" in md
+    assert "| oracle | 100.0 % (2 of 2) | 3 | 0.750 | 0 |" in md
+
+
 def test_the_median_counts_a_run_that_never_found_all_as_infinitely_long(runs: list[dict[str, Any]]) -> None:
     never = runs[2]
     assert [r["steps_to_all"] for r in runs] == [4, 6, None]
@@ -96,6 +113,7 @@ def test_results_have_a_suites_section_beside_the_unchanged_paper_sections(runs:
         "false",
         "false_by_kind",
         "median_steps_to_all",
+        "audc",
         "persistence",
         "runs",
         "scenes",
@@ -107,5 +125,5 @@ def test_results_have_a_suites_section_beside_the_unchanged_paper_sections(runs:
         rate=4,
     )
     assert "## Suites" in md and "### proc-val (proc-val-0, proc-val-1, proc-val-2)" in md
-    assert "| oracle | 5 of 6 | 83.3 % | 5 | 1 / 1 / 1 / 2 | 6 | 3 |" in md
-    assert "| naive | 2 of 2 | 100.0 % | 1 | 0 / 0 / 0 / 1 | 4 | 1 |" in md
+    assert "| oracle | 5 of 6 | 83.3 % | 5 | 1 / 1 / 1 / 2 | 6 | 0.625 | 3 |" in md
+    assert "| naive | 2 of 2 | 100.0 % | 1 | 0 / 0 / 0 / 1 | 4 | 0.750 | 1 |" in md
