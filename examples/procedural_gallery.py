@@ -1,6 +1,7 @@
 """Contact sheet of the head camera's first frame in the first scenes of a procedural suite.
 
     python examples/procedural_gallery.py --suite proc-val --count 12 --out docs/figures/procedural_val.png
+    python examples/procedural_gallery.py --suite proc-clutter-val --count 8 --out docs/figures/procedural_clutter_val.png
 
 Each tile is the camera image at reset (no image noise, the default light), scaled up, with the
 scene's name and its objects' names (the ground-truth segmentation's outline of each object drawn in
@@ -18,15 +19,16 @@ import cv2
 import numpy as np
 
 from selfdisc_gym.env import SelfDiscoverEnv
-from selfdisc_gym.scenes import suite_names
+from selfdisc_gym.scenes import SUITES, scene_specs, suite_names
 
 _SCALE = 3  # image pixels per camera pixel
 _COLUMNS = 4
 _TEXT = 14  # pixels per text line under a tile
 
 
-def tile(env: SelfDiscoverEnv, scene: str) -> np.ndarray:
-    """One tile: the scaled camera image, the objects' outlines, the scene's and objects' names."""
+def tile(env: SelfDiscoverEnv, scene: str, lines_below: int = 6) -> np.ndarray:
+    """One tile: the scaled camera image, the objects' outlines, the scene's and objects' names
+    (``lines_below`` lines of text under the image: the scene's name and at least as many objects)."""
     obs, info = env.reset(seed=0, options={"scene": scene})
     img = cv2.resize(obs["image"], None, fx=_SCALE, fy=_SCALE, interpolation=cv2.INTER_NEAREST)
     seg = cv2.resize(info["seg"].astype(np.uint8), None, fx=_SCALE, fy=_SCALE, interpolation=cv2.INTER_NEAREST)
@@ -35,7 +37,7 @@ def tile(env: SelfDiscoverEnv, scene: str) -> np.ndarray:
         contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
         cv2.drawContours(img, contours, -1, (255, 255, 255), 1)
     lines = [scene] + [f"{o['label']}: {o['name']}" for o in info["objects"]]
-    panel = np.full((_TEXT * 6 + 4, img.shape[1], 3), 24, np.uint8)
+    panel = np.full((_TEXT * max(lines_below, len(lines)) + 4, img.shape[1], 3), 24, np.uint8)
     for k, text in enumerate(lines):
         cv2.putText(panel, text, (4, _TEXT * (k + 1)), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (235, 235, 235), 1, cv2.LINE_AA)
     return np.vstack([img, panel])
@@ -61,7 +63,7 @@ def write_png_atomically(path: Path, rgb: np.ndarray) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--suite", default="proc-val", choices=["proc-train", "proc-val", "proc-test"])
+    parser.add_argument("--suite", default="proc-val", choices=list(SUITES))
     parser.add_argument("--count", type=int, default=12, help="the first COUNT scenes of the suite")
     parser.add_argument("--out", type=Path, default=Path("docs/figures/procedural_val.png"))
     args = parser.parse_args()
@@ -71,8 +73,11 @@ def main() -> None:
     env = SelfDiscoverEnv(image_noise=0.0, light_variation=0.0)
     try:
         tiles = []
-        for k, scene in enumerate(names[: args.count]):
-            tiles.append(tile(env, scene))
+        shown = names[: args.count]
+        lines = 1 + max(len(scene_specs(scene)) for scene in shown)  # one height for every tile
+        lines = max(lines, 6)
+        for k, scene in enumerate(shown):
+            tiles.append(tile(env, scene, lines))
             print(f"[{k + 1}/{args.count}] {scene}", flush=True)
     finally:
         env.close()

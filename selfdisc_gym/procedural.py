@@ -1,4 +1,5 @@
-"""Procedural scene suites: ``proc-train-<i>`` (i in 0..999), ``proc-val-<i>`` (0..99), ``proc-test-<i>`` (0..99).
+"""Procedural scene suites: ``proc-train-<i>`` (i in 0..999), ``proc-val-<i>`` (0..99), ``proc-test-<i>`` (0..99),
+and the cluttered ``proc-clutter-train-<i>`` (0..999), ``proc-clutter-val-<i>``, ``proc-clutter-test-<i>`` (0..99).
 
 A suite scene is a pure function of its name: the name gives a seed (split offset + i: train 0..999,
 val 1,000,000.., test 13,000,000.. (``SPLITS``); disjoint ranges, so no two names share a seed), the seed a generator
@@ -43,6 +44,23 @@ Distributions (lengths in m, half-extents for boxes; table frame, see specs.py):
   ``HAND_RADIUS``) is clear of the other solid objects. At least one object is movable.
 - Names say what an object is: ``"red box"``, ``"grey post (fixed)"``, ``"blue disc sticker"``,
   ``"tan cylinder (chain 1)"``; a repeated name gets a number: ``"red box 2"``, ``"red box 2 (chain 1)"``. Every number is rounded to 4 decimals (0.1 mm).
+
+Clutter (``proc-clutter-*``, `generate_clutter`; seeds 100,000,000.., 101,000,000.., 102,000,000.., disjoint
+from the other splits' and from every proc-test offset used so far; episodes of ``EPISODE_STEPS`` = 1,800
+steps by default, where the order in which things are pushed matters): the same objects, colours, names
+and layout checks as above, in other proportions.
+
+- Objects per scene: 7 to 10, uniform (drawn once per seed, kept when the scene is redrawn): always more than the six working-memory slots
+  (``AttentionConfig.n_slots``), so that not everything is attended at once.
+- Distractors: a third to a half of them, uniform in ``ceil(n / 3)..floor(n / 2)``, each a fixed post
+  (0.35; as above), a fixed block (0.15), a sticker (0.3; as above) or a table-tone print (0.2: a box or
+  disc sticker, 0.6 / 0.4, the table's colour made lighter or darker by U[0.06, 0.12] per channel, named
+  ``"table-tone box sticker"``: a faint print on the table that segments like a flat thing of its own).
+- The rest are movable: one chain (3 members with probability 0.3 when at least 4 movable objects are
+  left, else 2), a second chain with probability 0.4 when at least 4 are left after the first, then
+  single movable objects (as above).
+- Place: chains first, then the other items in a shuffled order, each as above (30 places an item,
+  then the item is redrawn; after 40 failed items the whole scene is redrawn).
 """
 
 from __future__ import annotations
@@ -66,10 +84,18 @@ SPLITS: dict[str, tuple[int, int]] = {
     "proc-train": (1000, 0),
     "proc-val": (100, 1_000_000),
     "proc-test": (100, 13_000_000),
+    "proc-clutter-train": (1000, 100_000_000),
+    "proc-clutter-val": (100, 101_000_000),
+    "proc-clutter-test": (100, 102_000_000),
 }
+#: The cluttered splits (`generate_clutter`); the others are made by `generate`.
+CLUTTER = ("proc-clutter-train", "proc-clutter-val", "proc-clutter-test")
+#: Steps of an episode on a split's scenes unless the caller asks for others (``selfdisc eval --steps``);
+#: a split not named here has no default of its own (the caller's, 900 in ``selfdisc eval``).
+EPISODE_STEPS: dict[str, int] = dict.fromkeys(CLUTTER, 1800)
 #: Fixed root of every suite generator (with the scene's seed): changing it changes every suite.
 ROOT_ENTROPY = 0x5E1F_D15C
-_NAME = re.compile(r"(proc-train|proc-val|proc-test)-(0|[1-9][0-9]{0,6})")
+_NAME = re.compile(r"(proc-train|proc-val|proc-test|proc-clutter-train|proc-clutter-val|proc-clutter-test)-(0|[1-9][0-9]{0,6})")
 
 _PALETTE = {
     "red": (0.85, 0.15, 0.12), "green": (0.15, 0.65, 0.2), "blue": (0.15, 0.3, 0.85), "yellow": (0.95, 0.85, 0.1),
@@ -108,14 +134,22 @@ def scene_seed(name: str) -> int:
     return SPLITS[parsed[0]][1] + parsed[1]
 
 
+def episode_steps(name: str) -> int | None:
+    """The default episode length of a suite scene's split (``EPISODE_STEPS``), None when it has none."""
+    parsed = parse_name(name)
+    return None if parsed is None else EPISODE_STEPS.get(parsed[0])
+
+
 def scene_specs(name: str) -> list[dict[str, Any]]:
     """The object specs (a new list of new dicts) of a suite scene, e.g. ``scene_specs("proc-test-3")``."""
-    return json.loads(_generated(scene_seed(name)))
+    seed = scene_seed(name)
+    parsed = parse_name(name)
+    return json.loads(_generated(seed, parsed is not None and parsed[0] in CLUTTER))
 
 
 @functools.lru_cache(maxsize=4096)
-def _generated(seed: int) -> str:
-    return json.dumps(generate(seed))
+def _generated(seed: int, clutter: bool = False) -> str:
+    return json.dumps(generate_clutter(seed) if clutter else generate(seed))
 
 
 # ---------------------------------------------------------------- the generator
@@ -159,9 +193,10 @@ def _movable(rng: np.random.Generator) -> dict[str, Any]:
     return {"name": f"{colour} {noun}", **spec}
 
 
-def _fixed(rng: np.random.Generator) -> dict[str, Any]:
+def _fixed(rng: np.random.Generator, post: bool | None = None) -> dict[str, Any]:
+    """A fixed block or post (``post``: which; None: one of them, 0.5 each)."""
     colour, rgba = _colour(rng)
-    if rng.random() < 0.5:
+    if (rng.random() < 0.5) if post is None else not post:
         size = [_u(rng, 0.025, 0.05), _u(rng, 0.025, 0.05), _u(rng, 0.025, 0.06)]
         return {
             "name": f"{colour} block (fixed)",
@@ -196,8 +231,9 @@ def _sticker(rng: np.random.Generator) -> dict[str, Any]:
     }
 
 
-def _chain(rng: np.random.Generator, room: int, number: int) -> list[dict[str, Any]]:
-    n = 3 if room >= 3 and rng.random() < 0.3 else 2
+def _chain(rng: np.random.Generator, room: int, number: int, size: int | None = None) -> list[dict[str, Any]]:
+    """Chain ``number``: ``size`` members (None: 3 with probability 0.3 when ``room`` >= 3, else 2)."""
+    n = size if size is not None else 3 if room >= 3 and rng.random() < 0.3 else 2
     boxes = rng.random() < 0.75
     theta = _u(rng, -0.35, 0.35)
     direction = np.array([-math.sin(theta), math.cos(theta)])
@@ -260,12 +296,7 @@ def _try_scene(rng: np.random.Generator) -> list[dict[str, Any]] | None:
             failures += 1
     if len(placed) < n or not any(s["kind"] == "movable" for s in placed):
         return None
-    seen: dict[str, int] = {}
-    for s in placed:  # "red box", "red box 2", "red box 2 (chain 1)": the number before the remark
-        seen[s["name"]] = count = seen.get(s["name"], 0) + 1
-        if count > 1:
-            base, sep, remark = s["name"].partition(" (")
-            s["name"] = f"{base} {count}{sep}{remark}"
+    _number_repeats(placed)
     return placed
 
 
@@ -277,3 +308,108 @@ def generate(seed: int) -> list[dict[str, Any]]:
         if specs is not None:
             return specs
     raise RuntimeError(f"no suite scene found for seed {seed} in 200 attempts")  # pragma: no cover
+
+
+# ---------------------------------------------------------------- clutter
+def _table_print(rng: np.random.Generator) -> dict[str, Any]:
+    """A table-tone print: a box or disc sticker in the table's colour made lighter or darker."""
+    sign = 1.0 if rng.random() < 0.5 else -1.0
+    shift = sign * rng.uniform(0.06, 0.12, 3)
+    rgba = [*(round(float(v), 4) for v in np.clip(np.asarray(TABLE_RGBA[:3]) + shift, 0.0, 1.0)), 1.0]
+    if rng.random() < 0.6:
+        size = [_u(rng, 0.025, 0.04) for _ in range(3)]
+        return {
+            "name": "table-tone box sticker",
+            "shape": "box",
+            "size": size,
+            "rgba": rgba,
+            "kind": "sticker",
+            "yaw": _u(rng, -1.5708, 1.5708),
+        }
+    return {
+        "name": "table-tone disc sticker",
+        "shape": "cylinder",
+        "size": [_u(rng, 0.025, 0.045), 0.01],
+        "rgba": rgba,
+        "kind": "sticker",
+    }
+
+
+def _distractor(rng: np.random.Generator) -> dict[str, Any]:
+    what = _pick(rng, {"post": 0.35, "block": 0.15, "sticker": 0.3, "print": 0.2})
+    if what in ("post", "block"):
+        return _fixed(rng, post=what == "post")
+    return _sticker(rng) if what == "sticker" else _table_print(rng)
+
+
+def _place(
+    rng: np.random.Generator, group: list[dict[str, Any]], bodies: list[Body]
+) -> tuple[list[dict[str, Any]], list[Body]] | None:
+    """The group (members' ``xy`` relative to its centre) placed where the layout with ``bodies`` passes
+    the checks, in at most 30 draws of its centre; None if none passed."""
+    for _ in range(30):
+        ox, oy = (
+            rng.uniform(OBJECT_AREA[0][0], OBJECT_AREA[0][1]),
+            rng.uniform(OBJECT_AREA[1][0], OBJECT_AREA[1][1]),
+        )
+        cand = [{**g, "xy": [round(float(ox + g["xy"][0]), 4), round(float(oy + g["xy"][1]), 4)]} for g in group]
+        if not all(
+            OBJECT_AREA[0][0] <= c["xy"][0] <= OBJECT_AREA[0][1] and OBJECT_AREA[1][0] <= c["xy"][1] <= OBJECT_AREA[1][1]
+            for c in cand
+        ):
+            continue
+        new = [Body(s) for s in validate_scene(cand)]
+        if not problems_of(bodies + new, require_movable=False):
+            return cand, new
+    return None
+
+
+def _try_clutter(rng: np.random.Generator, n: int) -> list[dict[str, Any]] | None:
+    n_distractors = int(rng.integers(math.ceil(n / 3), n // 2 + 1))
+    movable = n - n_distractors
+    first = 3 if movable >= 4 and rng.random() < 0.3 else 2
+    chains = [first]
+    if movable - first >= 4 and rng.random() < 0.4:
+        chains.append(2)
+    singles = ["movable"] * (movable - sum(chains)) + ["distractor"] * n_distractors
+    order = [singles[int(k)] for k in rng.permutation(len(singles))]
+    placed: list[dict[str, Any]] = []
+    bodies: list[Body] = []
+    failures = 0
+    items: list[tuple[str, int]] = [("chain", size) for size in chains] + [(kind, 1) for kind in order]
+    for number, (kind, size) in enumerate(items, start=1):
+        while True:
+            if kind == "chain":
+                group = _chain(rng, size, number, size)
+            else:
+                group = [{**(_movable(rng) if kind == "movable" else _distractor(rng)), "xy": [0.0, 0.0]}]
+            done = _place(rng, group, bodies)
+            if done is not None:
+                placed, bodies = placed + done[0], bodies + done[1]
+                break
+            failures += 1
+            if failures >= 40:
+                return None
+    _number_repeats(placed)
+    return placed
+
+
+def _number_repeats(placed: list[dict[str, Any]]) -> None:
+    seen: dict[str, int] = {}
+    for s in placed:  # "red box", "red box 2", "red box 2 (chain 1)": the number before the remark
+        seen[s["name"]] = count = seen.get(s["name"], 0) + 1
+        if count > 1:
+            base, sep, remark = s["name"].partition(" (")
+            s["name"] = f"{base} {count}{sep}{remark}"
+
+
+def generate_clutter(seed: int) -> list[dict[str, Any]]:
+    """The specs of the cluttered suite scene with this seed (a pure function of ``seed``; module docstring,
+    "Clutter")."""
+    rng = np.random.default_rng([ROOT_ENTROPY, int(seed)])
+    n = int(rng.integers(7, 11))  # drawn once: a scene redrawn keeps its number of objects
+    for _ in range(200):
+        specs = _try_clutter(rng, n)
+        if specs is not None:
+            return specs
+    raise RuntimeError(f"no cluttered suite scene found for seed {seed} in 200 attempts")  # pragma: no cover

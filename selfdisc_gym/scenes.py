@@ -16,7 +16,11 @@ two or three touching movable objects, colours that include look-alikes of the t
 the arm -- every object apart from the others, visible from the head camera and reachable by the hand.
 A suite scene is a pure function of its name (its own generator, seeded from the name; the splits'
 seeds are disjoint), so ``reset(seed=...)`` varies only noise, light and the home jitter. Nothing is
-tuned or trained on ``proc-test``.
+tuned or trained on ``proc-test``. The cluttered suites ``proc-clutter-train-<i>`` (0..999),
+``proc-clutter-val-<i>`` and ``proc-clutter-test-<i>`` (0..99) hold 7 to 10 objects each, a third to a
+half of them distractors (fixed posts and blocks, stickers, table-tone prints), and one or two chains,
+under the same checks; their episodes last 1,800 steps by default (``procedural.EPISODE_STEPS``).
+Nothing is tuned or trained on ``proc-clutter-test`` either.
 
 Names: :func:`is_scene_name` (any of the above), :func:`scene_specs` (the specs of a named scene),
 :func:`suite_names` (all names of a suite). Scenes from JSON files: ``scene_files.load_scene_file``.
@@ -96,8 +100,9 @@ ILLUSION_SCENE: list[dict[str, Any]] = [
 #: The paper's ten discovery experiments, in order: "paper-1" ... "paper-10".
 PAPER_SCENE_NAMES = tuple(PAPER_SCENES)
 SCENE_NAMES = (*PAPER_SCENES, "illusion", "random")
-#: The procedural suites (procedural.py): ``proc-train-<i>`` (i < 1000), ``proc-val-<i>``, ``proc-test-<i>`` (i < 100).
-SUITES = ("proc-train", "proc-val", "proc-test")
+#: The procedural suites (procedural.py): ``proc-train-<i>`` (i < 1000), ``proc-val-<i>``, ``proc-test-<i>`` (i < 100),
+#: and the cluttered ones, ``proc-clutter-train-<i>`` (i < 1000), ``proc-clutter-val-<i>``, ``proc-clutter-test-<i>``.
+SUITES = ("proc-train", "proc-val", "proc-test", "proc-clutter-train", "proc-clutter-val", "proc-clutter-test")
 
 
 def is_scene_name(name: Any) -> bool:
@@ -109,12 +114,13 @@ def unknown_scene_message(name: Any) -> str:
     """The error text for a name that ``is_scene_name`` refuses: it lists the known names."""
     return (
         f"unknown scene {name!r}; known scenes: {', '.join(SCENE_NAMES)}, "
-        "proc-train-<0..999>, proc-val-<0..99>, proc-test-<0..99>"
+        "proc-train-<0..999>, proc-val-<0..99>, proc-test-<0..99>, "
+        "proc-clutter-train-<0..999>, proc-clutter-val-<0..99>, proc-clutter-test-<0..99>"
     )
 
 
 def suite_names(split: str) -> list[str]:
-    """All scene names of a suite (``"proc-train"``, ``"proc-val"`` or ``"proc-test"``), in index order."""
+    """All scene names of a suite (one of ``SUITES``: ``"proc-train"``, ``"proc-clutter-val"``, ...), in index order."""
     return procedural.suite_names(split)
 
 

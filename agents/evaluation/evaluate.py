@@ -34,7 +34,14 @@ from selfdisc_gym.agents.evaluation import records as records_io
 from selfdisc_gym.agents.evaluation.episode import load_snapshots
 from selfdisc_gym.agents.evaluation.eval_env import make_env as make_env  # re-exported: its old home
 from selfdisc_gym.agents.evaluation.parallel import run_all
-from selfdisc_gym.agents.evaluation.plan import DEFAULT_SCENES, PAPER, expand_range, parse_seeds, plan_scenes
+from selfdisc_gym.agents.evaluation.plan import (
+    DEFAULT_SCENES,
+    DEFAULT_STEPS,
+    PAPER,
+    expand_range,
+    parse_seeds,
+    plan_scenes,
+)
 from selfdisc_gym.agents.fields import option
 from selfdisc_gym.agents.policies import BUILTIN, NAMES, model_path, policy_name
 
@@ -60,7 +67,8 @@ class EvalSettings:
     )
     suite: str | None = option(
         None,
-        "comma-separated suites run whole: paper, proc-train, proc-val, proc-test, or a range (proc-val:0..19)",
+        "comma-separated suites run whole: paper, proc-train, proc-val, proc-test, proc-clutter-train, "
+        "proc-clutter-val, proc-clutter-test, or a range (proc-val:0..19)",
         parse=str,
     )
     limit: int | None = option(None, "run only the first N scenes of each --suite", parse=int)
@@ -70,7 +78,12 @@ class EvalSettings:
     seeds: str | None = option(
         None, "a count N (seeds 0..N-1) or a comma-separated list; none: 3 per scene, 1 per procedural scene", parse=str
     )
-    steps: int = option(900, "steps per run (900 = 30 s at the registered 30 Hz, its time limit)")
+    steps: int | None = option(
+        None,
+        "steps per run, for every scene; none: each scene's suite's own (1,800 for proc-clutter-*), else 900 "
+        "(30 s at the registered 30 Hz, its time limit)",
+        parse=int,
+    )
     policy: str = option(
         "naive",
         f"comma-separated: {', '.join(NAMES)} (the registered policies) or "
@@ -127,7 +140,9 @@ def _command(args: EvalSettings) -> str:
         parts.append(f"--suite-policy {args.suite_policy}")
     if args.seeds is not None or not args.suite:
         parts.append(f"--seeds {args.seeds or 3}")
-    parts += [f"--steps {args.steps}", f"--policy {args.policy}"]
+    if args.steps is not None:
+        parts.append(f"--steps {args.steps}")
+    parts.append(f"--policy {args.policy}")
     if args.no_illusion:
         parts.append("--no-illusion")
     if args.report_name != "results.md":
@@ -163,9 +178,11 @@ def evaluate(args: EvalSettings, draw: Draw | None = None) -> int:
     notes = ""
     if args.notes:
         notes = read_text(args.notes, MAX_NOTES_BYTES, f"--notes {args.notes}")
-    checks.integer(args.steps, "--steps", 1, checks.MAX_STEPS)
+    if args.steps is not None:
+        checks.integer(args.steps, "--steps", 1, checks.MAX_STEPS)
     report_path = storage.inside(args.out, args.report_name, "--report-name")
-    planned = plan_scenes(args.scenes, args.suite, args.limit, args.seeds)  # every scene checked before a run
+    # every scene checked before a run
+    planned = plan_scenes(args.scenes, args.suite, args.limit, args.seeds, args.steps)
     policies = parse_policies(args.policy)
     on_suites = _suite_policies(args, policies)
     with storage.owned(args.out, "--out"):  # one evaluation at a time writes into --out
@@ -221,7 +238,7 @@ def _evaluate(
             for sd in ill_seeds
             if f"{ILLUSION}__s{sd}__{name}" not in keys
         ]
-        by_name.setdefault(ILLUSION, plan_scenes(ILLUSION)[0])
+        by_name.setdefault(ILLUSION, plan_scenes(ILLUSION, steps=args.steps)[0])
 
     records: dict[str, dict[str, Any]] = {}
     digests = {spec: policy_digest(spec) for _, spec in policies}  # once per model file
@@ -231,19 +248,20 @@ def _evaluate(
         path = os.path.join(runs_dir, key + ".json")
         specs = by_name[scene].specs
         expect = {"key": key, "scene": scene, "seed": seed, "policy": name, "policy_spec": spec}
-        expect |= {"policy_digest": digests[spec], "steps_requested": args.steps, "scene_specs": specs}
+        steps = by_name[scene].steps
+        expect |= {"policy_digest": digests[spec], "steps_requested": steps, "scene_specs": specs}
         done = records_io.load_record(path, expect, frames) if args.resume else None
         if done is not None:
             records[key] = done
         else:
             # a file's scene: its specs make the run reproducible (kept in the record)
             extra = {} if specs is None else {"scene_file": by_name[scene].file, "scene_specs": specs}
-            todo.append((key, path, scene, seed, name, spec, frames, by_name[scene].target, extra))
+            todo.append((key, path, scene, seed, name, spec, frames, by_name[scene].target, extra, steps))
 
     if todo:  # every policy is built (a model file read and matched to an env) before the first run
         from selfdisc_gym.agents.policies import make_policy
 
-        check_env = make_env(args.steps)
+        check_env = make_env(max(by_name[run[2]].steps for run in todo))
         try:
             for _, spec in dict.fromkeys(policies):
                 make_policy(spec, check_env, 0)
@@ -251,7 +269,7 @@ def _evaluate(
             check_env.close()
 
     note = f"resuming: {len(records)} of {len(plan)} runs already saved in {runs_dir}" if records else ""
-    records.update(run_all(todo, args.steps, digests, use_ray=args.ray, workers=args.ray_workers, note=note))
+    records.update(run_all(todo, DEFAULT_STEPS, digests, use_ray=args.ray, workers=args.ray_workers, note=note))
 
     on_main = [
         n for n, _ in policies if all(n in runs_on[p.name] for p in main)
@@ -276,7 +294,8 @@ def _evaluate(
         "command": _command(args),
         "scenes": scenes,
         "seeds": seeds,
-        "steps": args.steps,
+        "steps": max(p.steps for p in main),
+        "suite_steps": {sn: sorted({p.steps for p in planned if p.suite == sn}) for sn in suites},
         "policies": [spec for _, spec in policies],
         "suites": {sn: [p.name for p in planned if p.suite == sn] for sn in suites},
         "n_runs_paper": len(paper_runs),

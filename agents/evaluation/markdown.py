@@ -162,7 +162,7 @@ def markdown(results: Mapping[str, Any], command: str, figures: Sequence[str], n
             f"({p['discovered']} of {p['total']}) | {med} | {_f(p.get('audc'), 3)} | {p['false']} | {_f(td['self_correct'])} / "
             f"{_f(td['out_correct'])} | {_f(td['E_moving'], 3)} / {_f(td['E_still'], 3)} | {p['runs']} |"
         )
-    lines += _suites(results.get("suites", {}), s.get("suites", {}))
+    lines += _suites(results.get("suites", {}), s.get("suites", {}), s.get("suite_steps", {}))
     lines += ["", "## Against the paper's figures", ""]
     short = []
     for key, t in results["targets"].items():
@@ -210,8 +210,11 @@ def _which(scenes: Sequence[str]) -> str:
     return "paper" if all(str(sc).startswith("paper-") for sc in scenes) else "main"
 
 
-def _suites(suites: Mapping[str, Any], names: Mapping[str, Sequence[str]]) -> list[str]:
-    """One table per suite: per policy, discovered of usable, false by kind, median steps to all."""
+def _suites(
+    suites: Mapping[str, Any], names: Mapping[str, Sequence[str]], steps: Mapping[str, Sequence[int]] | None = None
+) -> list[str]:
+    """One table per suite: per policy, discovered of usable, false by kind, median steps to all, AUDC;
+    the heading names its first scenes and, when known, its runs' steps."""
     if not suites:
         return []
     lines = [
@@ -227,6 +230,9 @@ def _suites(suites: Mapping[str, Any], names: Mapping[str, Sequence[str]]) -> li
     for suite, per in suites.items():
         scenes = names.get(suite, [])
         shown = ", ".join(scenes[:3]) + (f", ... ({len(scenes)} scenes)" if len(scenes) > 3 else "")
+        per_run = (steps or {}).get(suite)
+        if per_run:
+            shown += ("; " if shown else "") + " or ".join(f"{n:,}" for n in per_run) + " steps a run"
         lines += [
             "",
             f"### {suite}" + (f" ({shown})" if shown else ""),

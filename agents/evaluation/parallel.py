@@ -39,6 +39,12 @@ class Run(NamedTuple):
     target: Any = None
     #: fields the record gains after the run's own (e.g. a file scene's ``scene_file`` and ``scene_specs``)
     extra: Mapping[str, Any] | None = None
+    #: the run's steps (None: the ``steps`` its executor is given for every run)
+    steps: int | None = None
+
+    def steps_or(self, steps: int) -> int:
+        """This run's steps: its own, else ``steps``."""
+        return steps if self.steps is None else self.steps
 
 
 def execute(env: Any, run: Run, steps: int, digest: str | None, on_step: Any = None) -> tuple[dict, Snapshots | None]:
@@ -78,7 +84,7 @@ def run_serial(
 
     if not runs:
         return
-    env = make_env(steps)
+    env = make_env(max(run.steps_or(steps) for run in runs))  # a run stops at its own steps
     try:
         for run in runs:
             bar.set_postfix_str(f"{run.scene} seed {run.seed} {run.name}")
@@ -89,8 +95,8 @@ def run_serial(
                     bar.update(step - done_steps[0])
                     done_steps[0] = step
 
-            rec, snaps = execute(env, run, steps, digests[run.spec], on_step=tick)
-            bar.update(steps - done_steps[0])
+            rec, snaps = execute(env, run, run.steps_or(steps), digests[run.spec], on_step=tick)
+            bar.update(run.steps_or(steps) - done_steps[0])
             save(run, rec, snaps)
             yield run, rec
     finally:
@@ -102,9 +108,9 @@ def _task(run: Run, steps: int, digest: str | None) -> tuple[dict, Snapshots | N
     import cv2
 
     cv2.setNumThreads(1)  # one CPU per task
-    env = make_env(steps)
+    env = make_env(run.steps_or(steps))
     try:
-        return execute(env, run, steps, digest)
+        return execute(env, run, run.steps_or(steps), digest)
     finally:
         env.close()
 
@@ -167,7 +173,8 @@ def run_all(
     workers: int = 0,
     note: str = "",
 ) -> dict[str, dict]:
-    """Execute ``runs`` (`Run` or tuples of its fields) serially or with Ray; the records by key.
+    """Execute ``runs`` (`Run` or tuples of its fields) serially or with Ray, each for its own steps or
+    else ``steps``; the records by key.
 
     ``note`` is written above the progress bar (e.g. how many runs were resumed).
     """
@@ -177,7 +184,7 @@ def run_all(
     if use_ray:
         bar = tqdm(total=len(plan), unit="run", desc="selfdisc eval (ray)", dynamic_ncols=True, mininterval=0.5)
     else:
-        bar = tqdm(total=len(plan) * steps, unit="step", desc="selfdisc eval", dynamic_ncols=True, mininterval=0.5)
+        bar = tqdm(total=sum(r.steps_or(steps) for r in plan), unit="step", desc="selfdisc eval", dynamic_ncols=True, mininterval=0.5)
     if note:
         bar.write(note)
     records: dict[str, dict] = {}

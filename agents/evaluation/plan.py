@@ -6,14 +6,17 @@ Scenes come from two options:
   (``paper-1..paper-10``, ``proc-val-0..proc-val-19``) and scene files (an item ending in ``.json``, read
   by ``selfdisc_gym.scene_files.load_scene_file``: a list of specs, or scene names to spec lists);
 - ``--suite``: comma-separated suites, each ``paper`` (the paper scenes) or a procedural split
-  (``proc-train``, ``proc-val``, ``proc-test``: ``selfdisc_gym.scenes.suite_names``), optionally with a range
-  of its indices (``proc-val:20..39``); ``--limit N`` keeps the first N scenes of each.
+  (``proc-train``, ``proc-val``, ``proc-test``, ``proc-clutter-train``, ``proc-clutter-val``,
+  ``proc-clutter-test``: ``selfdisc_gym.scenes.suite_names``), optionally with a range of its indices
+  (``proc-val:20..39``); ``--limit N`` keeps the first N scenes of each.
 
 Without ``--scenes`` the paper scenes are run, unless ``--suite`` is given. A scene's suite, the section
 of results.json it is reported under (`suite_of`): ``paper`` for ``paper-N``, the split for a procedural
 scene, the file's stem for a scene from a file, ``illusion`` and ``random`` for themselves. Seeds:
 ``--seeds`` for every scene when given; otherwise 3 (seeds 0, 1, 2) for each scene, 1 (seed 0) for a
-procedural scene (`DEFAULT_SEEDS`).
+procedural scene (`DEFAULT_SEEDS`). Steps per run: ``--steps`` for every scene when given; otherwise
+the scene's split's own (``procedural.EPISODE_STEPS``: 1,800 for the ``proc-clutter-*`` scenes) or
+`DEFAULT_STEPS` (900, the registered time limit).
 
 Every name is checked and every file read and validated before the first run: an error is a ValueError
 naming the option, and for a file the file, the scene and the object (``scene_files.py``).
@@ -28,7 +31,7 @@ from typing import Any
 
 from selfdisc_gym.agents import checks
 
-from selfdisc_gym.procedural import parse_name
+from selfdisc_gym.procedural import episode_steps, parse_name
 from selfdisc_gym.scene_files import load_scene_file
 from selfdisc_gym.scenes import PAPER_SCENE_NAMES, SUITES, is_scene_name, suite_names, unknown_scene_message
 
@@ -38,6 +41,8 @@ DEFAULT_SCENES = f"{PAPER_SCENE_NAMES[0]}..{PAPER_SCENE_NAMES[-1]}"
 PAPER = "paper"
 #: Seeds per scene when ``--seeds`` is not given: a procedural scene's layout is its own draw, one seed each.
 DEFAULT_SEEDS = {"scene": 3, "procedural": 1}
+#: Steps per run when ``--steps`` is not given and the scene's split has no length of its own: 30 s at 30 Hz.
+DEFAULT_STEPS = 900
 _RANGE = re.compile(r"(.*?)(\d+)\.\.(.*?)(\d+)")
 _SAFE = re.compile(r"[^A-Za-z0-9_.+-]")
 
@@ -45,13 +50,15 @@ _SAFE = re.compile(r"[^A-Za-z0-9_.+-]")
 @dataclass(frozen=True)
 class PlannedScene:
     """One scene of the plan: ``name`` (its key in the run files), what ``env.reset`` takes (``target``: the
-    name, or the specs of a file's scene), its ``suite``, its ``seeds`` and the ``file`` it came from."""
+    name, or the specs of a file's scene), its ``suite``, its ``seeds``, the ``file`` it came from and the
+    ``steps`` of each of its runs."""
 
     name: str
     target: str | list[dict[str, Any]]
     suite: str
     seeds: tuple[int, ...]
     file: str | None = None
+    steps: int = DEFAULT_STEPS
 
     @property
     def specs(self) -> list[dict[str, Any]] | None:
@@ -128,11 +135,25 @@ def _suite(item: str, limit: int | None) -> list[str]:
     return names[:limit] if limit is not None else names
 
 
+def scene_steps(target: str | list[dict[str, Any]], steps: int | None = None) -> int:
+    """The steps of a run on ``target`` (a scene name or a file's specs): ``steps`` (``--steps``) when
+    given, else its split's own length (``procedural.episode_steps``), else `DEFAULT_STEPS`."""
+    if steps is not None:
+        return steps
+    own = episode_steps(target) if isinstance(target, str) else None
+    return DEFAULT_STEPS if own is None else own
+
+
 def plan_scenes(
-    scenes: str | None, suite: str | None = None, limit: int | None = None, seeds: str | None = None
+    scenes: str | None,
+    suite: str | None = None,
+    limit: int | None = None,
+    seeds: str | None = None,
+    steps: int | None = None,
 ) -> list[PlannedScene]:
     """The scenes of ``--scenes`` (None: the paper scenes unless ``suite`` is given), then those of
-    ``--suite``, each once, with its seeds; every name checked and every file validated here."""
+    ``--suite``, each once, with its seeds and steps (`scene_steps`: ``steps`` when given); every name
+    checked and every file validated here."""
     if limit is not None and (isinstance(limit, bool) or not isinstance(limit, int) or limit < 1):
         raise ValueError(f"--limit: expected a number of scenes >= 1 per suite, got {limit!r}")
     if limit is not None and not suite:
@@ -153,7 +174,8 @@ def plan_scenes(
             return
         procedural = isinstance(target, str) and parse_name(target) is not None
         n = DEFAULT_SEEDS["procedural" if procedural else "scene"]
-        out[key] = PlannedScene(key, target, group, fixed if fixed is not None else tuple(range(n)), file)
+        chosen = fixed if fixed is not None else tuple(range(n))
+        out[key] = PlannedScene(key, target, group, chosen, file, scene_steps(target, steps))
 
     for item in (s.strip() for s in (scenes or "").split(",")):
         if not item:

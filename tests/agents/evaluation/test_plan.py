@@ -7,9 +7,11 @@ from pathlib import Path
 
 import pytest
 from selfdisc_gym.agents.evaluation.evaluate import EvalSettings, evaluate
+from selfdisc_gym.agents.evaluation import plan
 from selfdisc_gym.agents.evaluation.plan import plan_scenes, suite_of
 from selfdisc_gym.agents.evaluation.records import RecordWarning
 
+from selfdisc_gym import procedural
 from selfdisc_gym.scenes import PAPER_SCENE_NAMES, scene_specs
 
 RED = {"shape": "box", "size": [0.03, 0.03, 0.04], "rgba": [0.9, 0.1, 0.1, 1], "xy": [0.0, 0.05], "kind": "movable"}
@@ -158,3 +160,40 @@ def test_suite_policies_run_only_on_the_suite_scenes_they_are_given(tmp_path: Pa
         evaluate(EvalSettings(**{**settings.__dict__, "suite_policy": "random"}))
     with pytest.raises(ValueError, match=r"--suite-policy: applies to the scenes of --suite"):
         evaluate(EvalSettings(**{**settings.__dict__, "suite": None}))
+
+
+def test_a_clutter_suite_runs_its_own_steps_unless_steps_are_given() -> None:
+    mixed = plan_scenes("paper-1", "proc-clutter-val:0..1,proc-val:0..0")
+    assert [(p.name, p.suite, p.steps) for p in mixed] == [
+        ("paper-1", "paper", 900),
+        ("proc-clutter-val-0", "proc-clutter-val", 1800),
+        ("proc-clutter-val-1", "proc-clutter-val", 1800),
+        ("proc-val-0", "proc-val", 900),
+    ]
+    assert {p.steps for p in plan_scenes("paper-1", "proc-clutter-test:0..0", steps=300)} == {300}
+    assert [p.name for p in plan_scenes("proc-clutter-train-998..proc-clutter-train-999")] == [
+        "proc-clutter-train-998",
+        "proc-clutter-train-999",
+    ]
+    with pytest.raises(ValueError, match=r"within 0..99 after 'proc-clutter-val:'"):
+        plan_scenes(None, "proc-clutter-val:0..100")
+
+
+def test_each_run_is_made_and_resumed_with_its_scenes_steps(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(plan, "DEFAULT_STEPS", 30)  # short runs: the paper scene 30 steps, the clutter scene 40
+    monkeypatch.setitem(procedural.EPISODE_STEPS, "proc-clutter-val", 40)
+    out = tmp_path / "out"
+    settings = EvalSettings(
+        out=str(out), scenes="paper-1", suite="proc-clutter-val:3..3", seeds="1", no_illusion=True, resume=True
+    )
+    assert evaluate(settings) == 0
+    for key, steps in (("paper-1__s0__naive", 30), ("proc-clutter-val-3__s0__naive", 40)):
+        rec = json.loads((out / "runs" / f"{key}.json").read_text())
+        assert (rec["n_steps"], rec["steps_requested"]) == (steps, steps), key
+    results = json.loads((out / "results.json").read_text())
+    assert "--steps" not in results["settings"]["command"]
+    assert results["settings"]["suite_steps"] == {"paper": [30], "proc-clutter-val": [40]}
+    assert results["suites"]["proc-clutter-val"]["naive"]["audc"] is not None
+    assert "### proc-clutter-val (proc-clutter-val-3; 40 steps a run)" in (out / "results.md").read_text()
+    assert evaluate(settings) == 0
+    assert json.loads((out / "results.json").read_text())["settings"]["resumed_runs"] == 2
