@@ -95,7 +95,9 @@ CLUTTER = ("proc-clutter-train", "proc-clutter-val", "proc-clutter-test")
 EPISODE_STEPS: dict[str, int] = dict.fromkeys(CLUTTER, 1800)
 #: Fixed root of every suite generator (with the scene's seed): changing it changes every suite.
 ROOT_ENTROPY = 0x5E1F_D15C
-_NAME = re.compile(r"(proc-train|proc-val|proc-test|proc-clutter-train|proc-clutter-val|proc-clutter-test)-(0|[1-9][0-9]{0,6})")
+_NAME = re.compile(
+    r"(proc-train|proc-val|proc-test|proc-clutter-train|proc-clutter-val|proc-clutter-test)-(0|[1-9][0-9]{0,6})"
+)
 
 _PALETTE = {
     "red": (0.85, 0.15, 0.12), "green": (0.15, 0.65, 0.2), "blue": (0.15, 0.3, 0.85), "yellow": (0.95, 0.85, 0.1),
@@ -275,23 +277,10 @@ def _try_scene(rng: np.random.Generator) -> list[dict[str, Any]] | None:
                     "xy": [0.0, 0.0],
                 }
             ]
-        for _ in range(30):
-            ox, oy = (
-                rng.uniform(OBJECT_AREA[0][0], OBJECT_AREA[0][1]),
-                rng.uniform(OBJECT_AREA[1][0], OBJECT_AREA[1][1]),
-            )
-            cand = [{**g, "xy": [round(float(ox + g["xy"][0]), 4), round(float(oy + g["xy"][1]), 4)]} for g in group]
-            if not all(
-                OBJECT_AREA[0][0] <= c["xy"][0] <= OBJECT_AREA[0][1]
-                and OBJECT_AREA[1][0] <= c["xy"][1] <= OBJECT_AREA[1][1]
-                for c in cand
-            ):
-                continue
-            new = [Body(s) for s in validate_scene(cand)]
-            if not problems_of(bodies + new, require_movable=False):
-                placed, bodies = placed + cand, bodies + new
-                chains += len(group) > 1
-                break
+        done = _place(rng, group, bodies)
+        if done is not None:
+            placed, bodies = placed + done[0], bodies + done[1]
+            chains += len(group) > 1
         else:
             failures += 1
     if len(placed) < n or not any(s["kind"] == "movable" for s in placed):
@@ -354,7 +343,8 @@ def _place(
         )
         cand = [{**g, "xy": [round(float(ox + g["xy"][0]), 4), round(float(oy + g["xy"][1]), 4)]} for g in group]
         if not all(
-            OBJECT_AREA[0][0] <= c["xy"][0] <= OBJECT_AREA[0][1] and OBJECT_AREA[1][0] <= c["xy"][1] <= OBJECT_AREA[1][1]
+            OBJECT_AREA[0][0] <= c["xy"][0] <= OBJECT_AREA[0][1]
+            and OBJECT_AREA[1][0] <= c["xy"][1] <= OBJECT_AREA[1][1]
             for c in cand
         ):
             continue

@@ -184,7 +184,13 @@ def run_all(
     if use_ray:
         bar = tqdm(total=len(plan), unit="run", desc="selfdisc eval (ray)", dynamic_ncols=True, mininterval=0.5)
     else:
-        bar = tqdm(total=sum(r.steps_or(steps) for r in plan), unit="step", desc="selfdisc eval", dynamic_ncols=True, mininterval=0.5)
+        bar = tqdm(
+            total=sum(r.steps_or(steps) for r in plan),
+            unit="step",
+            desc="selfdisc eval",
+            dynamic_ncols=True,
+            mininterval=0.5,
+        )
     if note:
         bar.write(note)
     records: dict[str, dict] = {}

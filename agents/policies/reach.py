@@ -16,6 +16,13 @@ K + 1 options:
   rather than with pieces of the arm, and the camera sees what the push did. A push that stalls against
   something fixed lifts and goes on ``hop`` further. An empty slot holds the arm still ``wait_frames``
   frames (a wasted decision).
+  With ``ReachConfig.end_on_reading`` (off by default) a push ends as soon as the perception has read
+  its outcome, instead of after the withdrawal: once the hand has lowered to the push start, the first
+  frame at which the pushed slot's P(usable) has passed 0.5 (read displaced; it was not above 0.5 when
+  the push began) or fallen to ``reading_stayed`` or under (read stayed; it was above) drops the rest of
+  the plan, and the policy decides again from where the hand is (the next option lifts from there).
+  The slot is watched by index: a slot whose protoobject is replaced during the push is read as its
+  new one.
 - ``i = K``, **sweep**: one lateral sweep of the hand just above the table, across the whole objects'
   area at a random depth (the option's own generator), as the naive motion's sweeps, then the same
   withdrawal; it finds objects that are not in the working memory yet.
@@ -43,11 +50,14 @@ import numpy as np
 from gymnasium import spaces
 from selfdisc_gym.agents.policies.controllers import PUSHED, DrivenPolicy, Driver, PushMemory, camera_model
 from selfdisc_gym.agents.policies.hand import velocity_towards
+from selfdisc_gym.wrappers.wrapper import OBJECT_COLUMNS
 
 from selfdisc_gym.robot import N_JOINTS, hand_tip_fk
 from selfdisc_gym.scenes import TABLE_CENTER, TABLE_TOP, object_area_world
 
 __all__ = ["PUSHED", "PushMemory", "RandomReach", "ReachConfig", "ReachOptions", "camera_unproject"]
+#: the object table's column of P(usable) (`OBJECT_COLUMNS`)
+_P_USABLE = OBJECT_COLUMNS.index("p_usable")
 #: Pixel (u, v) and a height (m) to world (x, y): the robot's model of its head camera.
 Unproject = Callable[[np.ndarray, float], np.ndarray]
 
@@ -82,6 +92,8 @@ class ReachConfig:
         0.90,
     )  # m, world: the hand out of the camera's view (0 arm pixels); measured
     roll: float = 0.0  # rad, wrist 3 during the options; chosen (the roll made little difference to trial pushes)
+    end_on_reading: bool = False  # end a push once its outcome is read (module docstring); off: 0.15's pushes
+    reading_stayed: float = 0.075  # P(usable) at or below which a push reads "stayed"; curious.py's stayed_below
 
     def __post_init__(self) -> None:
         if min(self.approach, self.through, self.travel_speed, self.push_speed, self.tolerance) <= 0:
@@ -94,6 +106,8 @@ class ReachConfig:
             )
         if self.hop <= 0 or self.stall_distance < 0:
             raise ValueError("ReachConfig: hop > 0 and stall_distance >= 0 are required")
+        if not 0 < self.reading_stayed < 0.5:
+            raise ValueError(f"ReachConfig: reading_stayed must be in (0, 0.5), got {self.reading_stayed}")
 
 
 class ReachOptions:
@@ -133,6 +147,9 @@ class ReachOptions:
         self._frames = 0  # frames spent on the current waypoint
         self._elapsed = 0  # frames spent on the current option
         self._tips: list[np.ndarray] = []  # tip positions on the current waypoint (stall detection)
+        self._watch: int | None = None  # the pushed slot whose reading ends the push (end_on_reading)
+        self._p_start = 0.0  # its P(usable) when the push began
+        self._approach = 0  # waypoints left before the hand is down at the push start
 
     @property
     def n_options(self) -> int:
@@ -152,6 +169,7 @@ class ReachOptions:
         if seed is not None:
             self.rng = np.random.default_rng(seed)
         self._plan, self._wait, self._frames, self._elapsed, self._tips = [], 0, 0, 0, []
+        self._watch, self._approach = None, 0
 
     def start(self, option: Any, obs: Mapping[str, Any]) -> int:
         """`begin` from `SelfPerception`'s observation (its ``objects``, ``image`` and ``joint_pos``)."""
@@ -171,6 +189,7 @@ class ReachOptions:
         c = self.config
         tip = hand_tip_fk(np.asarray(joint_pos, dtype=np.float64))
         self._plan, self._wait, self._frames, self._elapsed, self._tips = [], 0, 0, 0, []
+        self._watch, self._approach = None, 0
         (ax0, ax1), (ay0, ay1) = object_area_world()
         mid_y = TABLE_CENTER[1]
         if k == self.n_slots:  # sweep across the area at a random depth, from the side the hand is nearer
@@ -189,7 +208,10 @@ class ReachOptions:
             # does not hide it; an object already pushed far to -y is pushed back (+y) instead
             side = 1.0 if p[1] < TABLE_CENTER[1] + c.back_y else -1.0
             start, end = p - [0.0, side * c.approach], p + [0.0, side * c.through]
+            if c.end_on_reading and rows.shape[1] > _P_USABLE:
+                self._watch, self._p_start = k, float(rows[k, _P_USABLE])
         self._plan_push(tip, start, end, c.push_height)
+        self._approach = 3  # lift, travel, lower
         return k
 
     def _plan_push(self, tip: np.ndarray, start: np.ndarray, end: np.ndarray, height: float) -> None:
@@ -218,6 +240,18 @@ class ReachOptions:
         """Drop the current waypoint."""
         self._plan.pop(0)
         self._frames, self._tips = 0, []
+        self._approach = max(0, self._approach - 1)
+
+    def _read(self, obs: Mapping[str, Any]) -> bool:
+        """The watched slot's outcome is read in ``obs`` (module docstring, ``end_on_reading``)."""
+        if self._watch is None or self._approach > 0 or "objects" not in obs:
+            return False
+        row = np.asarray(obs["objects"], dtype=np.float64)[self._watch]
+        p = float(row[_P_USABLE])
+        if row[0] < 0.5 or not np.isfinite(p):
+            return False
+        c = self.config
+        return (p > 0.5 >= self._p_start) or (p <= c.reading_stayed < self._p_start)
 
     def act(self, obs: Mapping[str, Any]) -> np.ndarray:
         """The env's joint velocity action for this frame from ``obs["joint_pos"]`` (zeros when the option
@@ -225,6 +259,9 @@ class ReachOptions:
         self._elapsed += 1
         if self._wait > 0:
             self._wait -= 1
+            return np.zeros(N_JOINTS, dtype=np.float32)
+        if self._plan and self._read(obs):  # the outcome is read: the push is over
+            self._plan, self._watch = [], None
             return np.zeros(N_JOINTS, dtype=np.float32)
         q = np.asarray(obs["joint_pos"], dtype=np.float64)
         c = self.config

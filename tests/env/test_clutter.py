@@ -11,12 +11,12 @@ from collections.abc import Iterator
 
 import numpy as np
 import pytest
+from selfdisc_gym.wrappers.attention_config import AttentionConfig
 
 from selfdisc_gym import procedural, scene_checks
 from selfdisc_gym.env import SelfDiscoverEnv
 from selfdisc_gym.objects import TABLE_RGBA
 from selfdisc_gym.scenes import SUITES, is_scene_name, scene_specs, suite_names, validate_scene
-from selfdisc_gym.wrappers.attention_config import AttentionConfig
 
 CLUTTER_VAL = suite_names("proc-clutter-val")
 #: the first 30 validation scenes, generated once for the module
@@ -36,7 +36,9 @@ def _digest(names: list[str]) -> str:
 
 def test_the_other_suites_are_unchanged_by_the_clutter_suites() -> None:
     """Digests of the specs before the clutter suites existed (main at e13f6f9)."""
-    assert _digest(suite_names("proc-train")[:100]) == "0fc9cd00ed4ecc4ad058c00afe71de147b6f46ce9553a45c73f83a750eb807ed"
+    assert (
+        _digest(suite_names("proc-train")[:100]) == "0fc9cd00ed4ecc4ad058c00afe71de147b6f46ce9553a45c73f83a750eb807ed"
+    )
     assert _digest(suite_names("proc-val")) == "11857afb49e6279f8ac96b6f07d14d2dfbe57933a0710ed0dc63f6621def4f1e"
     assert _digest(suite_names("proc-test")) == "4f2a4f4919b361e14e5eb99e0e331bbb2954407798fe2890702db359f601860c"
 

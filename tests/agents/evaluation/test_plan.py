@@ -6,8 +6,8 @@ import json
 from pathlib import Path
 
 import pytest
-from selfdisc_gym.agents.evaluation.evaluate import EvalSettings, evaluate
 from selfdisc_gym.agents.evaluation import plan
+from selfdisc_gym.agents.evaluation.evaluate import EvalSettings, evaluate
 from selfdisc_gym.agents.evaluation.plan import plan_scenes, suite_of
 from selfdisc_gym.agents.evaluation.records import RecordWarning
 

@@ -323,3 +323,49 @@ def test_object_height_is_where_a_centroid_pixel_hits_the_objects_centres(env: A
     rms = {z: float(np.sqrt(np.mean(np.square(e)))) for z, e in errors.items()}
     assert len(errors[0.0]) >= 15
     assert rms[ReachConfig().object_height] < 0.02 < 0.03 < rms[0.0]
+
+
+def _push_frames(env: Any, cfg: ReachConfig, reading: Any) -> tuple[int, int | None, np.ndarray, float]:
+    """Push paper-6's tower (slot 0); ``reading(frame, moved)`` gives slot 0's P(usable) in the object
+    table at each frame (frame -1: when the push begins). Returns (frames, first frame read or None, the tip at the end, the tower's travel)."""
+    obs, info = env.reset(seed=0, options={"scene": "paper-6"})
+    body = env.unwrapped.object_uids[0]
+    client = env.unwrapped.world.client
+    before = np.array(client.getBasePositionAndOrientation(body)[0])
+    ys, xs = np.nonzero(info["seg"] == 2)
+    rows = _row(xs.mean(), ys.mean())
+    rows[0, 6] = reading(-1, 0.0)
+    opts = ReachOptions(camera_unproject(env), K, cfg, dt=env.unwrapped.dt)
+    opts.begin(0, rows, (120, 160), obs["joint_pos"])
+    frames, moved, first = 0, 0.0, None
+    while not opts.done:
+        rows[0, 6] = reading(frames, moved)
+        if first is None and (rows[0, 6] > 0.5 or rows[0, 6] <= cfg.reading_stayed):
+            first = frames
+        obs, _, _, _, info = env.step(opts.act({**obs, "objects": rows}))
+        frames += 1
+        moved = float(np.linalg.norm(np.array(client.getBasePositionAndOrientation(body)[0]) - before))
+    return frames, first, hand_tip_fk(obs["joint_pos"]), moved
+
+
+def test_end_on_reading_ends_a_push_at_the_frame_its_outcome_is_read(env: Any) -> None:
+    def displaced(frame: int, moved: float) -> float:  # the perception reads it displaced once it moved 1 cm
+        return 0.9 if moved > 0.01 else 0.1
+
+    full, _, tip_full, moved_full = _push_frames(env, ReachConfig(), displaced)
+    early, first, tip, moved = _push_frames(env, ReachConfig(end_on_reading=True), displaced)
+    assert first is not None and early == first + 1  # the frame it is read is the option's last
+    assert early <= full - 30 and moved > 0.01  # the withdrawal (~35 frames) is saved; the tower was pushed
+    np.testing.assert_allclose(tip_full, ReachConfig().rest, atol=0.02)
+    assert np.linalg.norm(tip - np.asarray(ReachConfig().rest)) > 0.1  # not withdrawn
+    # a reading before the hand is down at the push start does not count: the option ends when it is down
+    read_at_once = ReachConfig(end_on_reading=True)
+    always, first_always, tip_always, _ = _push_frames(env, read_at_once, lambda f, m: 0.9 if f >= 0 else 0.1)
+    assert first_always == 0 and 10 < always <= early and tip_always[2] < TABLE_TOP + 0.03
+    # a stayed reading ends it too; a belief already above 0.5 when the push began reads nothing new
+    stayed, _, _, _ = _push_frames(env, ReachConfig(end_on_reading=True), lambda f, m: 0.05 if f > 40 else 0.1)
+    assert stayed == max(42, always)
+    known, _, _, _ = _push_frames(env, ReachConfig(end_on_reading=True), lambda f, m: 0.9 if f >= 0 else 0.8)
+    assert known == full
+    with pytest.raises(ValueError, match="reading_stayed"):
+        ReachConfig(reading_stayed=0.5)
