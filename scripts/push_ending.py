@@ -6,15 +6,19 @@ perception reads its outcome: the pushed slot's P(usable) passing 0.5 or falling
 with the same seeds, and prints per setting `selfdisc eval`'s figures: usable objects discovered, false
 discoveries, the median steps to all, the AUDC, and the runs paired per scene (steps to all: faster,
 slower, tied; the mean difference of the AUDC). Steps per run: ``--steps``, else each scene's suite's own
-(900; 1,800 for proc-clutter-*). issue 31's figures came from
+(900; 1,800 for proc-clutter-*). ``--against OUT`` takes the shipped runs from a `selfdisc eval` output
+(``OUT/runs/<scene>__s<seed>__<policy>.json``, the same seed and steps) instead of running them again.
+issue 31's figures came from
 
     python scripts/push_ending.py --scenes proc-val-0..proc-val-19
-    python scripts/push_ending.py --scenes proc-clutter-val-0..proc-clutter-val-9
+    selfdisc eval --out val --suite proc-clutter-val:0..9 --policy systematic,oracle --no-illusion
+    python scripts/push_ending.py --scenes proc-clutter-val-0..proc-clutter-val-9 --against val
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 from typing import Any
 
 import numpy as np
@@ -22,6 +26,7 @@ from selfdisc_gym.agents.evaluation.episode import run_episode
 from selfdisc_gym.agents.evaluation.evaluate import make_env, parse_scenes
 from selfdisc_gym.agents.evaluation.metrics import audc_of_runs, record_audc
 from selfdisc_gym.agents.evaluation.plan import scene_steps
+from selfdisc_gym.agents.evaluation.records import load_record
 from selfdisc_gym.agents.evaluation.report import median_steps_to_all
 from selfdisc_gym.agents.policies.controllers import control_period, object_slots, perception_ids
 from selfdisc_gym.agents.policies.reach import RandomReach, ReachConfig, camera_unproject
@@ -49,6 +54,16 @@ def make(name: str, env: Any, seed: int, reach: ReachConfig) -> Any:
     raise ValueError(f"--policy: expected one of {list(POLICIES)}, got {name!r}")
 
 
+def saved(out: str, scene: str, seed: int, policy: str, steps: int) -> dict[str, Any]:
+    """The run of ``scene`` saved by `selfdisc eval --out out`, checked to be whole and of ``steps`` steps."""
+    key = f"{scene}__s{seed}__{policy}"
+    expect = {"key": key, "scene": scene, "seed": seed, "policy": policy, "steps_requested": steps}
+    rec = load_record(os.path.join(out, "runs", key + ".json"), expect, need_frames=False)
+    if rec is None:
+        raise SystemExit(f"--against {out}: no whole run {key} of {steps} steps there")
+    return rec
+
+
 def summary(records: list[dict[str, Any]]) -> str:
     found = sum(r["discovered"] for r in records)
     usable = sum(r["usable_total"] for r in records)
@@ -67,6 +82,7 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=None, help="steps per run (none: each scene's suite's own)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--policy", default="systematic", choices=POLICIES)
+    parser.add_argument("--against", default=None, help="a selfdisc eval --out holding the shipped runs")
     args = parser.parse_args()
     scenes = parse_scenes(args.scenes)
     steps = {scene: scene_steps(scene, args.steps) for scene in scenes}
@@ -76,6 +92,9 @@ def main() -> None:
         for early in (False, True):
             runs[early] = []
             for scene in scenes:
+                if args.against is not None and not early:
+                    runs[early].append(saved(args.against, scene, args.seed, args.policy, steps[scene]))
+                    continue
                 policy = make(args.policy, env, args.seed, ReachConfig(end_on_reading=early))
                 rec = run_episode(env, policy, scene, args.seed, steps[scene])
                 runs[early].append(rec)
