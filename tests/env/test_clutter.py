@@ -68,7 +68,7 @@ def test_clutter_names_sizes_seeds_and_steps() -> None:
 def test_clutter_scenes_hold_more_objects_than_slots_a_third_distractors_and_a_chain() -> None:
     slots = AttentionConfig().n_slots
     counts: Counter[str] = Counter()
-    sizes = Counter()
+    sizes: Counter[int] = Counter()
     for name, specs in SAMPLE.items():
         n = len(specs)
         distractors = sum(s["kind"] != "movable" for s in specs)
