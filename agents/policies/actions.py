@@ -46,8 +46,9 @@ def config_from(action: str, fields: Mapping[str, Any] | None) -> Any:
 
     Raises:
         TypeError: a field the config does not have.
-        ValueError: a field's value is not of its default's kind: a finite number (an integer where the
-            default is one), or as many finite numbers as the default holds.
+        ValueError: a field's value is not of its default's kind: true or false where the default is a
+            bool, a finite number (an integer where the default is one), or as many finite numbers as the
+            default holds.
     """
     _check(action)
     cls = CONFIGS[action]
@@ -59,6 +60,10 @@ def config_from(action: str, fields: Mapping[str, Any] | None) -> Any:
         default = defaults.get(name)
         if default is None:
             continue  # an unknown field: the constructor's TypeError names it
+        if isinstance(default, bool):
+            if not isinstance(value, bool):
+                raise ValueError(f"{cls.__name__}.{name} must be true or false, got {value!r:.80}")
+            continue
         values = value if isinstance(value, tuple) else (value,)
         shape = len(default) if isinstance(default, tuple) else None
         ok = (shape is None) != isinstance(value, tuple) and (shape is None or len(values) == shape)
