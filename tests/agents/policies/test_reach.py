@@ -369,3 +369,14 @@ def test_end_on_reading_ends_a_push_at_the_frame_its_outcome_is_read(env: Any) -
     assert known == full
     with pytest.raises(ValueError, match="reading_stayed"):
         ReachConfig(reading_stayed=0.5)
+
+
+def test_end_on_reading_is_saved_with_a_model_and_read_back_as_a_bool() -> None:
+    from selfdisc_gym.agents.policies.actions import config_from, controller_config
+
+    saved = controller_config("reach", ReachConfig(end_on_reading=True))
+    assert saved is not None and saved["end_on_reading"] is True
+    assert config_from("reach", saved) == ReachConfig(end_on_reading=True)
+    assert config_from("reach", {}).end_on_reading is False  # a model saved before the field: off
+    with pytest.raises(ValueError, match="end_on_reading must be true or false, got 1"):
+        config_from("reach", {"end_on_reading": 1})
