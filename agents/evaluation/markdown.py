@@ -109,13 +109,14 @@ def markdown(results: Mapping[str, Any], command: str, figures: Sequence[str], n
         "",
         _persistence(results.get("persistence")),
         "",
-        "| scene | seed | discovered | false | steps to all |",
-        "|---|---|---|---|---|",
+        "| scene | seed | discovered | false | steps to all | AUDC |",
+        "|---|---|---|---|---|---|",
     ]
     for r in d["per_run"]:
         lines.append(
             f"| {r['scene']} | {r['seed']} | {r['discovered']} of {r['total']} | "
-            f"{', '.join(r['false']) or '-'} | {r['steps_to_all'] if r['steps_to_all'] is not None else 'never'} |"
+            f"{', '.join(r['false']) or '-'} | {r['steps_to_all'] if r['steps_to_all'] is not None else 'never'} | "
+            f"{_f(r.get('audc'), 3)} |"
         )
     g = d["diagnosis"]
     fb = ", ".join(
@@ -149,19 +150,19 @@ def markdown(results: Mapping[str, Any], command: str, figures: Sequence[str], n
         "",
         "## Policies (same scenes and seeds)",
         "",
-        "| policy | discovery rate | median steps to all | false | self / out correct % (top-down) | "
+        "| policy | discovery rate | median steps to all | AUDC | false | self / out correct % (top-down) | "
         "E top-down mov / still | runs |",
-        "|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for name, p in results["policies"].items():
         med = "never (over half the runs)" if p["median_steps_to_all"] is None else f"{p['median_steps_to_all']:.0f}"
         td = p["perception"]["top_down"]
         lines.append(
             f"| {name} | {_f(100 * p['discovery_rate'] if p['discovery_rate'] is not None else None)} % "
-            f"({p['discovered']} of {p['total']}) | {med} | {p['false']} | {_f(td['self_correct'])} / "
+            f"({p['discovered']} of {p['total']}) | {med} | {_f(p.get('audc'), 3)} | {p['false']} | {_f(td['self_correct'])} / "
             f"{_f(td['out_correct'])} | {_f(td['E_moving'], 3)} / {_f(td['E_still'], 3)} | {p['runs']} |"
         )
-    lines += _suites(results.get("suites", {}), s.get("suites", {}))
+    lines += _suites(results.get("suites", {}), s.get("suites", {}), s.get("suite_steps", {}))
     lines += ["", "## Against the paper's figures", ""]
     short = []
     for key, t in results["targets"].items():
@@ -209,8 +210,11 @@ def _which(scenes: Sequence[str]) -> str:
     return "paper" if all(str(sc).startswith("paper-") for sc in scenes) else "main"
 
 
-def _suites(suites: Mapping[str, Any], names: Mapping[str, Sequence[str]]) -> list[str]:
-    """One table per suite: per policy, discovered of usable, false by kind, median steps to all."""
+def _suites(
+    suites: Mapping[str, Any], names: Mapping[str, Sequence[str]], steps: Mapping[str, Sequence[int]] | None = None
+) -> list[str]:
+    """One table per suite: per policy, discovered of usable, false by kind, median steps to all, AUDC;
+    the heading names its first scenes and, when known, its runs' steps."""
     if not suites:
         return []
     lines = [
@@ -219,24 +223,31 @@ def _suites(suites: Mapping[str, Any], names: Mapping[str, Sequence[str]]) -> li
         "",
         "Per suite and policy, pooled over its runs: usable objects discovered, false discoveries (distinct "
         "wrong labels per run) by what they were matched to, and the median steps to discover every usable "
-        "object (a run that never did counts as infinitely long; 'never' when half the runs or more never did).",
+        "object (a run that never did counts as infinitely long; 'never' when half the runs or more never did), "
+        "and the AUDC, the mean over runs of the area under the discovery curve (the mean over a run's steps of "
+        "the share of its usable objects discovered so far; `agents/evaluation/metrics.py`).",
     ]
     for suite, per in suites.items():
         scenes = names.get(suite, [])
         shown = ", ".join(scenes[:3]) + (f", ... ({len(scenes)} scenes)" if len(scenes) > 3 else "")
+        per_run = (steps or {}).get(suite)
+        if per_run:
+            shown += ("; " if shown else "") + " or ".join(f"{n:,}" for n in per_run) + " steps a run"
         lines += [
             "",
             f"### {suite}" + (f" ({shown})" if shown else ""),
             "",
-            "| policy | discovered | rate | false | robot / background / fixed / sticker | median steps to all | runs |",
-            "|---|---|---|---|---|---|---|",
+            "| policy | discovered | rate | false | robot / background / fixed / sticker | median steps to all | AUDC "
+            "| runs |",
+            "|---|---|---|---|---|---|---|---|",
         ]
         for name, f in per.items():
             kinds = " / ".join(str(f["false_by_kind"].get(k, 0)) for k in ("robot", "background", "fixed", "sticker"))
             med = "never" if f["median_steps_to_all"] is None else f"{f['median_steps_to_all']:.0f}"
             rate = _f(100 * f["discovery_rate"] if f["discovery_rate"] is not None else None)
             lines.append(
-                f"| {name} | {f['discovered']} of {f['usable']} | {rate} % | {f['false']} | {kinds} | {med} | {f['runs']} |"
+                f"| {name} | {f['discovered']} of {f['usable']} | {rate} % | {f['false']} | {kinds} | {med} | "
+                f"{_f(f.get('audc'), 3)} | {f['runs']} |"
             )
     return lines
 
