@@ -72,7 +72,7 @@ import numpy as np
 import panda_gym  # noqa: F401  (registers PandaPush-v3)
 import pybullet
 from selfdisc_gym.agents.evaluation.metrics import DiscoveryTracker, classify, confusion_counts, matching_e
-from selfdisc_gym.wrappers import AttentionConfig, MotionConfig, PerceptionConfig, SelfPerception
+from selfdisc_gym.wrappers import AttentionConfig, MotionConfig, PerceptionConfig, SelfPerception, TopDownConfig
 
 WIDTH, HEIGHT = 160, 120
 #: panda-gym's render settings: the camera looks down on the arm from its right at 50 degrees, steep enough
@@ -90,7 +90,13 @@ CONFIG = PerceptionConfig(
     motion=MotionConfig(p_change_moving=0.3, p_change_still=0.01, hold=3, min_variance=1e-6),
     # the cube is about 5 pixels wide: segmented at the image's full width, not at the default half width;
     # four lightness bins, not five: the shading of each of the Panda's white links spans two of five
-    attention=AttentionConfig(work_width=WIDTH, value_bins=4),
+    # the smallest segment at 0.0004 of the image (7.7 pixels), not the default 0.0008 (15.4): the cube's
+    # segment (its 19-29 pixels less the mixed outline) is 13-16 pixels, and seed 0's was always dropped
+    attention=AttentionConfig(work_width=WIDTH, value_bins=4, min_area_frac=0.0004),
+    # the body prior 1 on the arm's chain (pybullet's link frames through the render's own matrices, exact)
+    # and 0.1 far from it, not the defaults 0.9 and 0.3: with those every outbody pixel reads 0.24 at the
+    # top-down level, and each frame the hand spends beside the cube lifts the cube's mean above 0.3
+    top_down=TopDownConfig(line_peak=1.0, floor=0.1),
 )
 #: what the perception reads; the signals panda-gym lacks are derived by PandaSignals
 OPTIONAL = ("ee_uv", "arm_uv", "force", "proximity", "depth")
@@ -212,6 +218,19 @@ class PandaCamera(gym.ObservationWrapper):
         return self.signals.labels[self.seg + 1]
 
 
+#: metres, panda-gym's world frame (the robot's base at x = -0.6; the cube and the target marker lie within
+#: 15 cm of the table's centre, x = y = 0): the centre of the sweep's loops, over the robot's side of the
+#: table, so the arm moves clear of the objects before it reaches for one
+SWEEP_CENTRE = np.array([-0.3, 0.0, 0.3])
+#: metres: where the hand withdraws to after the push, above the robot's base side of the table, far enough
+#: back that the pushed cube lies outside the arm region (``InteractionConfig.arm_radius``, 19 pixels of
+#: this image around the arm's chain) and its place can be read
+WITHDRAWN = np.array([-0.4, 0.0, 0.35])
+#: metres: the push starts this far behind the cube's centre; after it the hand backs off this far along
+#: the push line, this high above the table, before it withdraws
+APPROACH, BACK_OFF, LIFT = 0.07, 0.12, 0.03
+
+
 def _ease(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
     s = 0.5 - 0.5 * np.cos(np.linspace(0.0, np.pi, n + 1)[1:])
     return a + (b - a) * s[:, None]
@@ -224,11 +243,11 @@ def scripted_path(
     a rest, a push of the cube along the table in the direction ``d`` (a unit vector), the hand travelling
     12 cm from 7 cm behind the cube's centre (each leg of the push and of the withdrawal about ``move``
     frames), a withdrawal to above the robot's base and a rest."""
-    home = np.array([0.0, 0.0, 0.2])
+    home = SWEEP_CENTRE
     t = np.arange(sweep) / 50.0 * 2.0 * np.pi  # one loop in 2 s, mostly in the robot's x-z plane
     swept = home + np.stack([0.15 * np.sin(t), 0.05 * np.sin(t / 2), 0.1 * (1.0 - np.cos(t))], axis=1)
-    above, behind, end = cube - 0.07 * d + [0, 0, 0.12], cube - 0.07 * d, cube + 0.05 * d
-    lifted, away = end - 0.03 * d + [0, 0, 0.15], np.array([-0.25, 0.0, 0.3])
+    above, behind, end = cube - APPROACH * d + [0, 0, 0.12], cube - APPROACH * d, cube + 0.05 * d
+    lifted, away = end - BACK_OFF * d + [0, 0, LIFT], WITHDRAWN
     parts = [
         ("sweep", _ease(ee, swept[0], 10)),
         ("sweep", swept),
