@@ -71,7 +71,13 @@ import gymnasium as gym
 import numpy as np
 import panda_gym  # noqa: F401  (registers PandaPush-v3)
 import pybullet
-from selfdisc_gym.agents.evaluation.metrics import DiscoveryTracker, classify, confusion_counts, matching_e
+from selfdisc_gym.agents.evaluation.metrics import (
+    DiscoveryTracker,
+    classify,
+    confusion_counts,
+    match_label,
+    matching_e,
+)
 from selfdisc_gym.wrappers import AttentionConfig, MotionConfig, PerceptionConfig, SelfPerception, TopDownConfig
 
 WIDTH, HEIGHT = 160, 120
@@ -262,6 +268,12 @@ def scripted_path(
     return np.concatenate([p for _, p in parts]), [name for name, p in parts for _ in range(len(p))]
 
 
+def towards(obs: dict[str, Any], target: np.ndarray) -> np.ndarray:
+    """The action that moves the end effector towards ``target`` (panda-gym moves it 5 cm per unit)."""
+    ee = np.asarray(obs["observation"][:3], dtype=np.float64)
+    return np.clip((target - ee) / 0.05, -1.0, 1.0).astype(np.float32)
+
+
 @dataclass
 class Result:
     """One episode's figures against the segmentation mask."""
@@ -279,6 +291,9 @@ class Result:
     p_body_moving: list[float] = field(default_factory=list)  # per frame
     p_touch: list[float] = field(default_factory=list)  # per frame
     ee_on_robot: list[bool] = field(default_factory=list)  # per scored frame: ee_uv within 2 px of the Panda
+    cube_attended: list[bool] = field(
+        default_factory=list
+    )  # per frame: a protoobject matched to the cube (match_label)
 
     def iou(self, level: str) -> float:
         e = matching_e(self.counts[level])
@@ -295,7 +310,7 @@ LEVELS = ("pixel_self_visual", "pixel_self")
 def run(
     seed: int,
     *,
-    sweep: int = 100,
+    sweep: int = 100,  # FULL's numbers
     rest: int = 30,
     move: int = 25,
     settle: int = 60,
@@ -341,9 +356,7 @@ def run(
     res.p_on = {lv: {CUBE: [], TABLE: []} for lv in LEVELS}
     tracker = DiscoveryTracker(OBJECTS)
     for step, (target, phase) in enumerate(zip(path, phases, strict=True), 1):
-        ee = np.asarray(obs["observation"][:3], dtype=np.float64)
-        action = np.clip((target - ee) / 0.05, -1.0, 1.0).astype(np.float32)  # panda-gym moves 5 cm per unit
-        obs, _, _, _, info = env.step(action)
+        obs, _, _, _, info = env.step(towards(obs, target))
         p = info["perception"]
         res.perception += sum(p["timings"].values())
         res.phases.append(phase)
@@ -361,6 +374,7 @@ def run(
                 on = seg == label
                 if on.any():
                     res.p_on[lv][label].append(float(p[lv][on].mean()))
+        res.cube_attended.append(any(match_label(po["mask"], seg) == CUBE for po in p["protoobjects"]))
         for kind, label, pid in tracker.update(step, p["protoobjects"], seg):
             if verbose:
                 print(f"step {step} ({phase}): {kind} {tracker.describe(label)}, protoobject {pid}")
@@ -375,6 +389,8 @@ def run(
     return res
 
 
+#: the example's episode (``run``'s defaults, 320 frames)
+FULL: dict[str, int] = {"sweep": 100, "rest": 30, "move": 25, "settle": 60}
 #: the test's short episode: part of a loop, a quicker push, a short rest after it (100 frames)
 SHORT: dict[str, int] = {"sweep": 30, "rest": 15, "move": 8, "settle": 8}
 

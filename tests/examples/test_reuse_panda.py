@@ -11,6 +11,8 @@ from typing import Any
 
 import numpy as np
 import pytest
+from selfdisc_gym.wrappers.interaction import InteractionConfig
+from selfdisc_gym.wrappers.top_down import chain_distance
 
 pytest.importorskip("panda_gym", reason="the [test] extra")
 
@@ -27,10 +29,11 @@ def example() -> ModuleType:
     return module
 
 
-@pytest.fixture(scope="module")
-def episode(example: ModuleType) -> Any:
-    # seed 2, panda-gym's target marker beside the cube (the example's docstring has all three seeds)
-    return example.run(2, **example.SHORT)
+@pytest.fixture(scope="module", params=[0, 2], ids=["seed0", "seed2"])
+def episode(example: ModuleType, request: pytest.FixtureRequest) -> Any:
+    # seed 0, the cube small and near the robot's base (its segment is 13-16 pixels); seed 2, panda-gym's
+    # target marker beside the cube (the example's docstring has all three seeds)
+    return example.run(request.param, **example.SHORT)
 
 
 def test_the_camera_frame_is_panda_gyms_render(example: ModuleType) -> None:
@@ -70,14 +73,45 @@ def test_the_pushed_cube_is_discovered_and_nothing_else(example: ModuleType, epi
     assert episode.false == {}
 
 
-def test_the_cube_and_the_table_are_not_self_in_the_visual_field(example: ModuleType, episode: Any) -> None:
-    level = "pixel_self_visual"
+@pytest.mark.parametrize("level", ["pixel_self_visual", "pixel_self"])
+def test_the_cube_and_the_table_are_not_self(example: ModuleType, episode: Any, level: str) -> None:
+    # the issue's bound at both levels; at the top-down level seed 2 read 0.36 on the cube with the default
+    # body prior (floor 0.3, 0.9 on the chain) and the sweep over the table's centre, 0.23 with the example's
     assert episode.mean_p(level, example.CUBE) <= 0.3
     assert episode.mean_p(level, example.TABLE) <= 0.3
 
 
+def test_the_cube_is_attended_before_the_push(episode: Any) -> None:
+    # with the default smallest segment (0.0008 of the image, 15 pixels) seed 0's cube is never attended
+    phases, attended = np.array(episode.phases), np.array(episode.cube_attended)
+    assert attended[np.isin(phases, ["sweep", "rest"])].mean() > 0.8
+
+
+def test_the_withdrawn_hand_leaves_the_pushed_cube_clear_of_the_arm_region(example: ModuleType) -> None:
+    # the example's whole scripted motion on seed 0 (physics only, no render): at rest after the withdrawal
+    # every corner of the cube lies farther from the arm's chain than the interaction check's arm region
+    # reaches (its radius, its margin and the ring around a mask), or the cube's place is never read
+    # (the withdrawal above x = -0.25 left a corner 20.9 pixels from it, inside the 22.2)
+    panda = example.gym.make("PandaPush-v3", max_episode_steps=None, **example.CAMERA)
+    signals = example.PandaSignals(panda)
+    obs, _ = panda.reset(seed=0)
+    cube0 = np.asarray(obs["observation"][6:9], dtype=np.float64)
+    path, phases = example.scripted_path(obs["observation"][:3], cube0, signals.image_right(), **example.FULL)
+    for target in path:
+        obs, *_ = panda.step(example.towards(obs, target))
+    assert phases[-1] == "settle"
+    lo, hi = (np.array(c) for c in signals.client.getAABB(signals.cube))
+    corners = [signals.pixel(np.where([i & 1, i & 2, i & 4], hi, lo)) for i in range(8)]
+    uv = np.array(corners)
+    reach = InteractionConfig()
+    band = reach.arm_radius * example.WIDTH + reach.arm_margin + reach.ring
+    assert chain_distance(signals.arm_uv(obs), uv[:, 0], uv[:, 1]).min() > band
+    assert np.linalg.norm(obs["observation"][6:8] - cube0[:2]) > 0.05  # it was pushed
+    panda.close()
+
+
 def test_the_self_maps_overlap_the_moving_panda(episode: Any) -> None:
-    # the measured levels with a margin (the example's docstring): 0.52 at the top-down level, 0.23 in the
+    # the issue's bound at the top-down level (0.55-0.56 measured on these short episodes); 0.20-0.21 in the
     # visual field, which sees the arm against the floor (against the sky of a lower view it read 0.05)
-    assert episode.iou("pixel_self") > 0.45
+    assert episode.iou("pixel_self") >= 0.5
     assert episode.iou("pixel_self_visual") > 0.15
