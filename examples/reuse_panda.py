@@ -94,11 +94,11 @@ CAMERA: dict[str, Any] = {
 CONFIG = PerceptionConfig(
     # three velocity channels instead of a skin's 99 accelerometer axes: each alarm must say more
     motion=MotionConfig(p_change_moving=0.3, p_change_still=0.01, hold=3, min_variance=1e-6),
-    # the cube is about 5 pixels wide: segmented at the image's full width, not at the default half width;
-    # four lightness bins, not five: the shading of each of the Panda's white links spans two of five
-    # the smallest segment at 0.0004 of the image (7.7 pixels), not the default 0.0008 (15.4): the cube's
-    # segment (its 19-29 pixels less the mixed outline) is 13-16 pixels, and seed 0's was always dropped
-    attention=AttentionConfig(work_width=WIDTH, value_bins=4, min_area_frac=0.0004),
+    # the cube is about 5 pixels wide: segmented at the image's full width, not at the default half width,
+    # and the smallest segment 0.0004 of the image (7.7 pixels), not the default 0.0008 (15.4): the cube's
+    # segment is its pixels less its outline, mixed with the table's colour (seed 0: 19 pixels, a segment
+    # of 13-14, dropped in every frame at the default)
+    attention=AttentionConfig(work_width=WIDTH, min_area_frac=0.0004),
     # the body prior 1 on the arm's chain (pybullet's link frames through the render's own matrices, exact)
     # and 0.1 far from it, not the defaults 0.9 and 0.3: with those every outbody pixel reads 0.24 at the
     # top-down level, and each frame the hand spends beside the cube lifts the cube's mean above 0.3
