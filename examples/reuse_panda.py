@@ -22,42 +22,59 @@ not observe come from its pybullet client, in ``PandaSignals``):
 - ``depth``: the render's depth buffer linearised to metres with the projection's clip planes (0.1 and
   100 m), the same formula as the project's own camera.
 
-The scripted motion loops the end effector above the table, rests, pushes the cube along the table to the
-image's right (the hand beside the cube in the camera's view: pushed along the view, the hand hides the
-cube from this camera during the push of seeds 0 and 2, never attended), withdraws above the robot's base and rests
-(``scripted_path``). Ground truth, for the score only: the render's segmentation mask, the Panda's pixels
-self, the cube usable, the table and panda-gym's target marker not. The example's settings (``CAMERA``,
-``CONFIG``; every other value is the project's default): a camera steep enough that the arm is seen
-against the dark floor and the table, not the white sky (seen from 25 degrees its upper links fall into
-one lightness bin with the sky, the sky's segment moves with the arm and the visual field reads it as
-self: self IoU 0.10); the CUSUM's per-channel likelihoods and variance floor (three noiseless
-velocity channels instead of a skin's 99 accelerometer axes); segmentation at the full 160 pixels (at the
-default 80 the 5-pixel cube is never attended); four lightness bins, not five (the shading of each white
-link spans two of five, and the arm is attended in smaller pieces; without depth that cost a fifth of the
-top-down self IoU, with it little: 0.23 / 0.50 against 0.21 / 0.49 on seed 0's short episode); the line
-prior from the shoulder's pixel.
+The scripted motion (``scripted_path``) loops the end effector above the robot's side of the table
+(panda-gym places the cube and its target marker within 15 cm of the table's centre; the arm moves clear
+of them before it reaches for one), rests, pushes the cube along the table to the image's right (the
+hand beside the cube in the camera's view: pushed along the view, the hand hides the cube from this
+camera), backs off along the push line, withdraws above the robot's side of the table and rests there.
+The withdrawal leaves the pushed cube outside the arm region of the before/after contact check (19
+pixels of this image around the arm's chain, ``InteractionConfig.arm_radius``, and its margin): an
+object inside it is never read, and a hand resting above the table's centre kept seed 0's cube there.
+Ground truth, for the score only: the render's segmentation mask, the Panda's pixels self, the cube
+usable, the table and panda-gym's target marker not.
+
+The example's settings (``CAMERA``, ``CONFIG``; every other value is the project's default):
+
+- a camera steep enough that the arm is seen against the dark floor and the table, not the white sky
+  (seen from 25 degrees its upper links fall into one lightness bin with the sky, the sky's segment moves
+  with the arm and the visual field reads it as self: self IoU 0.10);
+- the CUSUM's per-channel likelihoods and variance floor (three noiseless velocity channels instead of a
+  skin's 99 accelerometer axes);
+- segmentation at the full 160 pixels and the smallest segment 0.0004 of the image (7.7 pixels): the
+  cube is about 5 pixels wide, and its segment is its pixels less an outline mixed with the table's
+  colour (seed 0: 19 pixels, a segment of 13-14, under the default's 15.4 in every frame, so never
+  attended; nor at the default half width, in seed 0's short episode);
+- the body prior P(E) 1 on the arm's chain and 0.1 far from it (``TopDownConfig.line_peak``,
+  ``floor``; the defaults are 0.9 and 0.3): the chain is pybullet's own link frames through the render's
+  own matrices. The top-down map is 0.2 P(S) + 0.8 P(E), so at the default floor every outbody pixel
+  reads 0.24 and each frame the hand spends beside the cube lifts the cube's mean over 0.3 (0.30-0.36
+  on these seeds); chosen on seeds 0-2, held out: seeds 3-5 (``--seeds 3 4 5``) read self IoU 0.55,
+  P(self) on the cube 0.19-0.24 and on the table 0.14-0.15, the cube discovered, no false discovery;
+- the line prior from the shoulder's pixel.
 
 Measured (``python examples/reuse_panda.py``, seeds 0, 1, 2, 320 frames; visual field / top-down level):
 
 | seed | self IoU while moving | P(self) cube | P(self) table | cube discovered | false discoveries |
 |---|---|---|---|---|---|
-| 0 | 0.23 / 0.51 | 0.02 / 0.44 | 0.02 / 0.29 | no | none |
-| 1 | 0.24 / 0.51 | 0.03 / 0.33 | 0.03 / 0.30 | step 248 | none |
-| 2 | 0.24 / 0.52 | 0.02 / 0.42 | 0.02 / 0.29 | step 258 | none |
+| 0 | 0.21 / 0.55 | 0.02 / 0.26 | 0.02 / 0.13 | step 250 | none |
+| 1 | 0.21 / 0.55 | 0.02 / 0.17 | 0.02 / 0.15 | step 245 | none |
+| 2 | 0.21 / 0.55 | 0.02 / 0.24 | 0.02 / 0.14 | step 249 | none |
 
-An episode takes 25 s of CPU time (24-75 s of wall time on a shared two-core machine, with one to three
-episodes at once), the perception's layers 1.7-2.1 s of it (8 % of the CPU time); panda-gym's render
-(TinyRenderer with shadows, about 60 ms a frame, one per frame) takes most of the rest.
+An episode takes 23 s of CPU time (70 s for the three with the imports; 23-25 s of wall time each, one
+episode at a time on a shared two-core machine), the perception's layers 1.7-2.0 s of it (7-8 % of the
+wall time); panda-gym's render (TinyRenderer with shadows, about 60 ms a frame, one per frame) takes most
+of the rest.
 
-What is not reached, traced frame by frame: (1) P(self) on the cube at the top-down level, 0.33-0.44
-against 0.3: the top-down map is 0.2 P(S) + 0.8 P(E), and the body prior P(E) is raised
-along the arm's chain, so on the cube whenever the hand is near it (its mean there is 0.41-0.55 against
-its floor of 0.3; the visual field's P(self) on the cube is 0.02-0.03); (2) seed 0: the cube is not
-attended during the push: the six working-memory slots hold panda-gym's target marker (attended from the
-first frame, never read usable), the table top and four pieces of the arm. Depth cuts the table, the arm
-and the cube from the floor, not the arm from the table: the floor is the largest plane in view (about
-half the image, the table a quarter to a third), so the support plane fitted is the floor's and the
-table stands on it as a whole; it raises the self IoU a little (``--without depth`` in docs/USAGE.md).
+What is not reached: the self IoU of the visual field alone, 0.21, against the issue's 0.5 (met at the
+top-down level, which adds the body prior): the white arm over the white table shows frame differences
+mostly on its outline.
+During the push itself the cube's P(self) at the top-down level is that of the arm: the body prior is a
+distance to the chain, and the cube beside the hand lies as near the chain as the arm's own pixels, so
+no width of the band tells them apart; the episode's mean is under 0.3 because the hand is near the cube
+only while it pushes. Depth cuts the table, the arm and the cube from the floor, not the arm from the
+table: the floor is the largest plane in view (about half the image, the table a quarter to a third), so
+the support plane fitted is the floor's and the table stands on it as a whole; with it the arm's pieces
+stand out from the floor (self IoU 0.18-0.19 / 0.54 without it, docs/USAGE.md).
 """
 
 from __future__ import annotations
