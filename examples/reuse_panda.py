@@ -1,6 +1,7 @@
 """SelfPerception on panda-gym's PandaPush-v3: a Franka arm, a cube and a table it was not built for.
 
     python examples/reuse_panda.py [--seeds 0 1 2] [--without ee_uv arm_uv force proximity depth] [--short]
+        [--default-prior] [--verbose]
 
 panda-gym (a test dependency: ``pip install panda-gym``) renders its scene with ``render_mode="rgb_array"``
 at 160x120; ``PandaCamera`` puts that frame beside panda-gym's own observation, with the depth image of
@@ -47,9 +48,10 @@ The example's settings (``CAMERA``, ``CONFIG``; every other value is the project
 - the body prior P(E) 1 on the arm's chain and 0.1 far from it (``TopDownConfig.line_peak``,
   ``floor``; the defaults are 0.9 and 0.3): the chain is pybullet's own link frames through the render's
   own matrices. The top-down map is 0.2 P(S) + 0.8 P(E), so at the default floor every outbody pixel
-  reads 0.24 and each frame the hand spends beside the cube lifts the cube's mean over 0.3 (0.30-0.36
-  on these seeds); chosen on seeds 0-2, held out: seeds 3-5 (``--seeds 3 4 5``) read self IoU 0.55,
-  P(self) on the cube 0.19-0.24 and on the table 0.14-0.15, the cube discovered, no false discovery;
+  reads 0.24 and each frame the hand spends beside the cube lifts the cube's mean over 0.3 (0.36, 0.30,
+  0.35 on seeds 0-2 with ``--default-prior``). Chosen on seeds 0-2; on seeds 3-5 (``--seeds 3 4 5``,
+  held out) self IoU 0.55, P(self) on the cube 0.19-0.24 and on the table 0.14-0.15, the cube
+  discovered, no false discovery;
 - the line prior from the shoulder's pixel.
 
 Measured (``python examples/reuse_panda.py``, seeds 0, 1, 2, 320 frames; visual field / top-down level):
@@ -429,10 +431,14 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     ap.add_argument("--without", nargs="+", default=[], choices=OPTIONAL, help="leave these sensors out")
     ap.add_argument("--short", action="store_true", help="the test's short episode")
+    ap.add_argument(
+        "--default-prior", action="store_true", help="the project's default body prior (TopDownConfig()), not CONFIG's"
+    )
     ap.add_argument("--verbose", action="store_true", help="beliefs every 10 frames and each discovery")
     args = ap.parse_args(argv)
+    config = replace(CONFIG, top_down=TopDownConfig()) if args.default_prior else CONFIG
     for seed in args.seeds:
-        r = run(seed, without=tuple(args.without), verbose=args.verbose, **(SHORT if args.short else {}))
+        r = run(seed, without=tuple(args.without), config=config, verbose=args.verbose, **(SHORT if args.short else {}))
         print(report(r), flush=True)
 
 

@@ -75,14 +75,16 @@ def test_the_pushed_cube_is_discovered_and_nothing_else(example: ModuleType, epi
 
 @pytest.mark.parametrize("level", ["pixel_self_visual", "pixel_self"])
 def test_the_cube_and_the_table_are_not_self(example: ModuleType, episode: Any, level: str) -> None:
-    # the issue's bound at both levels; at the top-down level seed 2 read 0.36 on the cube with the default
-    # body prior (floor 0.3, 0.9 on the chain) and the sweep over the table's centre, 0.23 with the example's
+    # the issue's bound at both levels; at the top-down level these short episodes read 0.26 (seed 0) and
+    # 0.23 (seed 2) on the cube, 0.36 and 0.34 with the default body prior (``--default-prior``: floor 0.3,
+    # 0.9 on the chain)
     assert episode.mean_p(level, example.CUBE) <= 0.3
     assert episode.mean_p(level, example.TABLE) <= 0.3
 
 
 def test_the_cube_is_attended_before_the_push(episode: Any) -> None:
-    # with the default smallest segment (0.0008 of the image, 15 pixels) seed 0's cube is never attended
+    # with the default smallest segment (0.0008 of the image, 15 pixels) seed 0's cube is attended in 21 of
+    # the 100 frames, with the example's 0.0004 in all of them
     phases, attended = np.array(episode.phases), np.array(episode.cube_attended)
     assert attended[np.isin(phases, ["sweep", "rest"])].mean() > 0.8
 
@@ -111,7 +113,7 @@ def test_the_withdrawn_hand_leaves_the_pushed_cube_clear_of_the_arm_region(examp
 
 
 def test_the_self_maps_overlap_the_moving_panda(episode: Any) -> None:
-    # the issue's bound at the top-down level (0.55-0.56 measured on these short episodes); 0.20-0.21 in the
+    # the issue's bound at the top-down level (0.55 and 0.56 measured on these short episodes); 0.22 in the
     # visual field, which sees the arm against the floor (against the sky of a lower view it read 0.05)
     assert episode.iou("pixel_self") >= 0.5
     assert episode.iou("pixel_self_visual") > 0.15
