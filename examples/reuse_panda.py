@@ -24,13 +24,14 @@ not observe come from its pybullet client, in ``PandaSignals``):
   100 m), the same formula as the project's own camera.
 
 The scripted motion (``scripted_path``) loops the end effector above the robot's side of the table
-(panda-gym places the cube and its target marker within 15 cm of the table's centre; the arm moves clear
-of them before it reaches for one), rests, pushes the cube along the table to the image's right (the
-hand beside the cube in the camera's view: pushed along the view, the hand hides the cube from this
-camera), backs off along the push line, withdraws above the robot's side of the table and rests there.
-The withdrawal leaves the pushed cube outside the arm region of the before/after contact check (19
-pixels of this image around the arm's chain, ``InteractionConfig.arm_radius``, and its margin): an
-object inside it is never read, and a hand resting above the table's centre kept seed 0's cube there.
+(panda-gym places the cube and its target marker within 15 cm of x = y = 0 along each axis, the table's
+far half; the arm moves clear of them before it reaches for one), rests, pushes the cube along the table
+to the image's right (the hand beside the cube in the camera's view: pushed along the view, the hand
+hides the cube from this camera), backs off along the push line, withdraws above the robot's side of the
+table and rests there. The withdrawal leaves the pushed cube outside the arm region of the before/after
+contact check (19 pixels of this image around the arm's chain, ``InteractionConfig.arm_radius``, and its
+margin): an object inside it is never read, and a hand resting above the table's centre kept seed 0's
+cube there.
 Ground truth, for the score only: the render's segmentation mask, the Panda's pixels self, the cube
 usable, the table and panda-gym's target marker not.
 
@@ -243,16 +244,17 @@ class PandaCamera(gym.ObservationWrapper):
         return self.signals.labels[self.seg + 1]
 
 
-#: metres, panda-gym's world frame (the robot's base at x = -0.6; the cube and the target marker lie within
-#: 15 cm of the table's centre, x = y = 0): the centre of the sweep's loops, over the robot's side of the
-#: table, so the arm moves clear of the objects before it reaches for one
+#: metres, panda-gym's world frame (the robot's base at x = -0.6, the table's centre at x = -0.3; the cube
+#: and the target marker are placed within 15 cm of x = y = 0 along each axis): the centre of the sweep's
+#: loops, over the robot's side of the table, so the arm moves clear of the objects before it reaches for one
 SWEEP_CENTRE = np.array([-0.3, 0.0, 0.3])
 #: metres: where the hand withdraws to after the push, above the robot's base side of the table, far enough
 #: back that the pushed cube lies outside the arm region (``InteractionConfig.arm_radius``, 19 pixels of
 #: this image around the arm's chain) and its place can be read
 WITHDRAWN = np.array([-0.4, 0.0, 0.35])
 #: metres: the push starts this far behind the cube's centre; after it the hand backs off this far along
-#: the push line, this high above the table, before it withdraws
+#: the push line, rising this much, before it withdraws (straight up, the hand stays over the cube in this
+#: camera's view)
 APPROACH, BACK_OFF, LIFT = 0.07, 0.12, 0.03
 
 
@@ -264,10 +266,11 @@ def _ease(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
 def scripted_path(
     ee: np.ndarray, cube: np.ndarray, d: np.ndarray, sweep: int, rest: int, move: int, settle: int
 ) -> tuple[np.ndarray, list[str]]:
-    """The end effector's target per frame and each frame's phase: loops above the table (``sweep`` frames),
-    a rest, a push of the cube along the table in the direction ``d`` (a unit vector), the hand travelling
-    12 cm from 7 cm behind the cube's centre (each leg of the push and of the withdrawal about ``move``
-    frames), a withdrawal to above the robot's base and a rest."""
+    """The end effector's target per frame and each frame's phase: loops around ``SWEEP_CENTRE`` (``sweep``
+    frames), a rest, a push of the cube along the table in the direction ``d`` (a unit vector), the hand
+    travelling 12 cm from ``APPROACH`` behind the cube's centre, then backing off ``BACK_OFF`` along the
+    push line ``LIFT`` above the table (each leg of the push and of the withdrawal about ``move`` frames),
+    a withdrawal to ``WITHDRAWN`` and a rest there."""
     home = SWEEP_CENTRE
     t = np.arange(sweep) / 50.0 * 2.0 * np.pi  # one loop in 2 s, mostly in the robot's x-z plane
     swept = home + np.stack([0.15 * np.sin(t), 0.05 * np.sin(t / 2), 0.1 * (1.0 - np.cos(t))], axis=1)
