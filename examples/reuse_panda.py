@@ -63,10 +63,10 @@ Measured (``python examples/reuse_panda.py``, seeds 0, 1, 2, 320 frames; visual 
 | 1 | 0.21 / 0.55 | 0.02 / 0.17 | 0.02 / 0.15 | step 245 | none |
 | 2 | 0.21 / 0.55 | 0.02 / 0.24 | 0.02 / 0.14 | step 249 | none |
 
-An episode takes 23 s of CPU time (70 s for the three with the imports; 23-25 s of wall time each, one
-episode at a time on a shared two-core machine), the perception's layers 1.7-2.0 s of it (7-8 % of the
-wall time); panda-gym's render (TinyRenderer with shadows, about 60 ms a frame, one per frame) takes most
-of the rest.
+An episode takes about 24 s of CPU time (70-73 s for the three with the imports; 23-25 s of wall time
+each, one episode at a time on a shared two-core machine), the perception's layers 1.7-2.0 s of it (7-8 %
+of the wall time); panda-gym's render (TinyRenderer with shadows, about 60 ms a frame, one per frame)
+takes most of the rest.
 
 What is not reached: the self IoU of the visual field alone, 0.21, against the issue's 0.5 (met at the
 top-down level, which adds the body prior): the white arm over the white table shows frame differences
