@@ -1,6 +1,7 @@
 """SelfPerception on panda-gym's PandaPush-v3: a Franka arm, a cube and a table it was not built for.
 
     python examples/reuse_panda.py [--seeds 0 1 2] [--without ee_uv arm_uv force proximity depth] [--short]
+        [--default-prior] [--verbose]
 
 panda-gym (a test dependency: ``pip install panda-gym``) renders its scene with ``render_mode="rgb_array"``
 at 160x120; ``PandaCamera`` puts that frame beside panda-gym's own observation, with the depth image of
@@ -22,42 +23,61 @@ not observe come from its pybullet client, in ``PandaSignals``):
 - ``depth``: the render's depth buffer linearised to metres with the projection's clip planes (0.1 and
   100 m), the same formula as the project's own camera.
 
-The scripted motion loops the end effector above the table, rests, pushes the cube along the table to the
-image's right (the hand beside the cube in the camera's view: pushed along the view, the hand hides the
-cube from this camera during the push of seeds 0 and 2, never attended), withdraws above the robot's base and rests
-(``scripted_path``). Ground truth, for the score only: the render's segmentation mask, the Panda's pixels
-self, the cube usable, the table and panda-gym's target marker not. The example's settings (``CAMERA``,
-``CONFIG``; every other value is the project's default): a camera steep enough that the arm is seen
-against the dark floor and the table, not the white sky (seen from 25 degrees its upper links fall into
-one lightness bin with the sky, the sky's segment moves with the arm and the visual field reads it as
-self: self IoU 0.10); the CUSUM's per-channel likelihoods and variance floor (three noiseless
-velocity channels instead of a skin's 99 accelerometer axes); segmentation at the full 160 pixels (at the
-default 80 the 5-pixel cube is never attended); four lightness bins, not five (the shading of each white
-link spans two of five, and the arm is attended in smaller pieces; without depth that cost a fifth of the
-top-down self IoU, with it little: 0.23 / 0.50 against 0.21 / 0.49 on seed 0's short episode); the line
-prior from the shoulder's pixel.
+The scripted motion (``scripted_path``) loops the end effector above the robot's side of the table
+(panda-gym places the cube and its target marker within 15 cm of x = y = 0 along each axis, the table's
+far half; the arm moves clear of them before it reaches for one), rests, pushes the cube along the table
+to the image's right (the hand beside the cube in the camera's view: pushed along the view, the hand
+hides the cube from this camera), backs off along the push line, withdraws above the robot's side of the
+table and rests there. The withdrawal leaves the pushed cube outside the arm region of the before/after
+contact check (19 pixels of this image around the arm's chain, ``InteractionConfig.arm_radius``, and its
+margin): an object inside it is never read, and a hand resting above the table's centre kept seed 0's
+cube there.
+Ground truth, for the score only: the render's segmentation mask, the Panda's pixels self, the cube
+usable, the table and panda-gym's target marker not.
+
+The example's settings (``CAMERA``, ``CONFIG``; every other value is the project's default):
+
+- a camera steep enough that the arm is seen against the dark floor and the table, not the white sky
+  (seen from 25 degrees its upper links fall into one lightness bin with the sky, the sky's segment moves
+  with the arm and the visual field reads it as self: self IoU 0.10);
+- the CUSUM's per-channel likelihoods and variance floor (three noiseless velocity channels instead of a
+  skin's 99 accelerometer axes);
+- segmentation at the full 160 pixels and the smallest segment 0.0004 of the image (7.7 pixels): the
+  cube is about 5 pixels wide, and its segment is its pixels less an outline mixed with the table's
+  colour (seed 0: 19 pixels, a segment of 13-14, under the default's 15.4 in every frame, so never
+  attended; nor at the default half width, in seed 0's short episode);
+- the body prior P(E) 1 on the arm's chain and 0.1 far from it (``TopDownConfig.line_peak``,
+  ``floor``; the defaults are 0.9 and 0.3): the chain is pybullet's own link frames through the render's
+  own matrices. The top-down map is 0.2 P(S) + 0.8 P(E), so at the default floor every outbody pixel
+  reads 0.24 and each frame the hand spends beside the cube lifts the cube's mean over 0.3 (0.36, 0.30,
+  0.35 on seeds 0-2 with ``--default-prior``). Chosen on seeds 0-2; on seeds 3-5 (``--seeds 3 4 5``,
+  held out) self IoU 0.55, P(self) on the cube 0.19-0.24 and on the table 0.14-0.15, the cube
+  discovered, no false discovery;
+- the line prior from the shoulder's pixel.
 
 Measured (``python examples/reuse_panda.py``, seeds 0, 1, 2, 320 frames; visual field / top-down level):
 
 | seed | self IoU while moving | P(self) cube | P(self) table | cube discovered | false discoveries |
 |---|---|---|---|---|---|
-| 0 | 0.23 / 0.51 | 0.02 / 0.44 | 0.02 / 0.29 | no | none |
-| 1 | 0.24 / 0.51 | 0.03 / 0.33 | 0.03 / 0.30 | step 248 | none |
-| 2 | 0.24 / 0.52 | 0.02 / 0.42 | 0.02 / 0.29 | step 258 | none |
+| 0 | 0.21 / 0.55 | 0.02 / 0.26 | 0.02 / 0.13 | step 250 | none |
+| 1 | 0.21 / 0.55 | 0.02 / 0.17 | 0.02 / 0.15 | step 245 | none |
+| 2 | 0.21 / 0.55 | 0.02 / 0.24 | 0.02 / 0.14 | step 249 | none |
 
-An episode takes 25 s of CPU time (24-75 s of wall time on a shared two-core machine, with one to three
-episodes at once), the perception's layers 1.7-2.1 s of it (8 % of the CPU time); panda-gym's render
-(TinyRenderer with shadows, about 60 ms a frame, one per frame) takes most of the rest.
+An episode takes about 24 s of CPU time (70-73 s for the three with the imports; 23-25 s of wall time
+each, one episode at a time on a shared two-core machine), the perception's layers 1.7-2.0 s of it (7-8 %
+of the wall time); panda-gym's render (TinyRenderer with shadows, about 60 ms a frame, one per frame)
+takes most of the rest.
 
-What is not reached, traced frame by frame: (1) P(self) on the cube at the top-down level, 0.33-0.44
-against 0.3: the top-down map is 0.2 P(S) + 0.8 P(E), and the body prior P(E) is raised
-along the arm's chain, so on the cube whenever the hand is near it (its mean there is 0.41-0.55 against
-its floor of 0.3; the visual field's P(self) on the cube is 0.02-0.03); (2) seed 0: the cube is not
-attended during the push: the six working-memory slots hold panda-gym's target marker (attended from the
-first frame, never read usable), the table top and four pieces of the arm. Depth cuts the table, the arm
-and the cube from the floor, not the arm from the table: the floor is the largest plane in view (about
-half the image, the table a quarter to a third), so the support plane fitted is the floor's and the
-table stands on it as a whole; it raises the self IoU a little (``--without depth`` in docs/USAGE.md).
+What is not reached: the self IoU of the visual field alone, 0.21, against the issue's 0.5 (met at the
+top-down level, which adds the body prior): the white arm over the white table shows frame differences
+mostly on its outline.
+During the push itself the cube's P(self) at the top-down level is that of the arm: the body prior is a
+distance to the chain, and the cube beside the hand lies as near the chain as the arm's own pixels, so
+no width of the band tells them apart; the episode's mean is under 0.3 because the hand is near the cube
+only while it pushes. Depth cuts the table, the arm and the cube from the floor, not the arm from the
+table: the floor is the largest plane in view (about half the image, the table a quarter to a third), so
+the support plane fitted is the floor's and the table stands on it as a whole; with it the arm's pieces
+stand out from the floor (self IoU 0.18-0.19 / 0.54 without it, docs/USAGE.md).
 """
 
 from __future__ import annotations
@@ -71,8 +91,14 @@ import gymnasium as gym
 import numpy as np
 import panda_gym  # noqa: F401  (registers PandaPush-v3)
 import pybullet
-from selfdisc_gym.agents.evaluation.metrics import DiscoveryTracker, classify, confusion_counts, matching_e
-from selfdisc_gym.wrappers import AttentionConfig, MotionConfig, PerceptionConfig, SelfPerception
+from selfdisc_gym.agents.evaluation.metrics import (
+    DiscoveryTracker,
+    classify,
+    confusion_counts,
+    match_label,
+    matching_e,
+)
+from selfdisc_gym.wrappers import AttentionConfig, MotionConfig, PerceptionConfig, SelfPerception, TopDownConfig
 
 WIDTH, HEIGHT = 160, 120
 #: panda-gym's render settings: the camera looks down on the arm from its right at 50 degrees, steep enough
@@ -88,9 +114,15 @@ CAMERA: dict[str, Any] = {
 CONFIG = PerceptionConfig(
     # three velocity channels instead of a skin's 99 accelerometer axes: each alarm must say more
     motion=MotionConfig(p_change_moving=0.3, p_change_still=0.01, hold=3, min_variance=1e-6),
-    # the cube is about 5 pixels wide: segmented at the image's full width, not at the default half width;
-    # four lightness bins, not five: the shading of each of the Panda's white links spans two of five
-    attention=AttentionConfig(work_width=WIDTH, value_bins=4),
+    # the cube is about 5 pixels wide: segmented at the image's full width, not at the default half width,
+    # and the smallest segment 0.0004 of the image (7.7 pixels), not the default 0.0008 (15.4): the cube's
+    # segment is its pixels less its outline, mixed with the table's colour (seed 0: 19 pixels, a segment
+    # of 13-14, dropped in every frame at the default)
+    attention=AttentionConfig(work_width=WIDTH, min_area_frac=0.0004),
+    # the body prior 1 on the arm's chain (pybullet's link frames through the render's own matrices, exact)
+    # and 0.1 far from it, not the defaults 0.9 and 0.3: with those every outbody pixel reads 0.24 at the
+    # top-down level, and each frame the hand spends beside the cube lifts the cube's mean above 0.3
+    top_down=TopDownConfig(line_peak=1.0, floor=0.1),
 )
 #: what the perception reads; the signals panda-gym lacks are derived by PandaSignals
 OPTIONAL = ("ee_uv", "arm_uv", "force", "proximity", "depth")
@@ -212,6 +244,20 @@ class PandaCamera(gym.ObservationWrapper):
         return self.signals.labels[self.seg + 1]
 
 
+#: metres, panda-gym's world frame (the robot's base at x = -0.6, the table's centre at x = -0.3; the cube
+#: and the target marker are placed within 15 cm of x = y = 0 along each axis): the centre of the sweep's
+#: loops, over the robot's side of the table, so the arm moves clear of the objects before it reaches for one
+SWEEP_CENTRE = np.array([-0.3, 0.0, 0.3])
+#: metres: where the hand withdraws to after the push, above the robot's base side of the table, far enough
+#: back that the pushed cube lies outside the arm region (``InteractionConfig.arm_radius``, 19 pixels of
+#: this image around the arm's chain) and its place can be read
+WITHDRAWN = np.array([-0.4, 0.0, 0.35])
+#: metres: the push starts this far behind the cube's centre; after it the hand backs off this far along
+#: the push line, rising this much, before it withdraws (straight up, the hand stays over the cube in this
+#: camera's view)
+APPROACH, BACK_OFF, LIFT = 0.07, 0.12, 0.03
+
+
 def _ease(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
     s = 0.5 - 0.5 * np.cos(np.linspace(0.0, np.pi, n + 1)[1:])
     return a + (b - a) * s[:, None]
@@ -220,15 +266,16 @@ def _ease(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
 def scripted_path(
     ee: np.ndarray, cube: np.ndarray, d: np.ndarray, sweep: int, rest: int, move: int, settle: int
 ) -> tuple[np.ndarray, list[str]]:
-    """The end effector's target per frame and each frame's phase: loops above the table (``sweep`` frames),
-    a rest, a push of the cube along the table in the direction ``d`` (a unit vector), the hand travelling
-    12 cm from 7 cm behind the cube's centre (each leg of the push and of the withdrawal about ``move``
-    frames), a withdrawal to above the robot's base and a rest."""
-    home = np.array([0.0, 0.0, 0.2])
+    """The end effector's target per frame and each frame's phase: loops around ``SWEEP_CENTRE`` (``sweep``
+    frames), a rest, a push of the cube along the table in the direction ``d`` (a unit vector), the hand
+    travelling 12 cm from ``APPROACH`` behind the cube's centre, then backing off ``BACK_OFF`` along the
+    push line ``LIFT`` above the table (each leg of the push and of the withdrawal about ``move`` frames),
+    a withdrawal to ``WITHDRAWN`` and a rest there."""
+    home = SWEEP_CENTRE
     t = np.arange(sweep) / 50.0 * 2.0 * np.pi  # one loop in 2 s, mostly in the robot's x-z plane
     swept = home + np.stack([0.15 * np.sin(t), 0.05 * np.sin(t / 2), 0.1 * (1.0 - np.cos(t))], axis=1)
-    above, behind, end = cube - 0.07 * d + [0, 0, 0.12], cube - 0.07 * d, cube + 0.05 * d
-    lifted, away = end - 0.03 * d + [0, 0, 0.15], np.array([-0.25, 0.0, 0.3])
+    above, behind, end = cube - APPROACH * d + [0, 0, 0.12], cube - APPROACH * d, cube + 0.05 * d
+    lifted, away = end - BACK_OFF * d + [0, 0, LIFT], WITHDRAWN
     parts = [
         ("sweep", _ease(ee, swept[0], 10)),
         ("sweep", swept),
@@ -241,6 +288,12 @@ def scripted_path(
         ("settle", np.repeat(away[None], settle, axis=0)),
     ]
     return np.concatenate([p for _, p in parts]), [name for name, p in parts for _ in range(len(p))]
+
+
+def towards(obs: dict[str, Any], target: np.ndarray) -> np.ndarray:
+    """The action that moves the end effector towards ``target`` (panda-gym moves it 5 cm per unit)."""
+    ee = np.asarray(obs["observation"][:3], dtype=np.float64)
+    return np.clip((target - ee) / 0.05, -1.0, 1.0).astype(np.float32)
 
 
 @dataclass
@@ -260,6 +313,9 @@ class Result:
     p_body_moving: list[float] = field(default_factory=list)  # per frame
     p_touch: list[float] = field(default_factory=list)  # per frame
     ee_on_robot: list[bool] = field(default_factory=list)  # per scored frame: ee_uv within 2 px of the Panda
+    cube_attended: list[bool] = field(
+        default_factory=list
+    )  # per frame: a protoobject matched to the cube (match_label)
 
     def iou(self, level: str) -> float:
         e = matching_e(self.counts[level])
@@ -276,7 +332,7 @@ LEVELS = ("pixel_self_visual", "pixel_self")
 def run(
     seed: int,
     *,
-    sweep: int = 100,
+    sweep: int = 100,  # FULL's numbers
     rest: int = 30,
     move: int = 25,
     settle: int = 60,
@@ -322,9 +378,7 @@ def run(
     res.p_on = {lv: {CUBE: [], TABLE: []} for lv in LEVELS}
     tracker = DiscoveryTracker(OBJECTS)
     for step, (target, phase) in enumerate(zip(path, phases, strict=True), 1):
-        ee = np.asarray(obs["observation"][:3], dtype=np.float64)
-        action = np.clip((target - ee) / 0.05, -1.0, 1.0).astype(np.float32)  # panda-gym moves 5 cm per unit
-        obs, _, _, _, info = env.step(action)
+        obs, _, _, _, info = env.step(towards(obs, target))
         p = info["perception"]
         res.perception += sum(p["timings"].values())
         res.phases.append(phase)
@@ -342,6 +396,7 @@ def run(
                 on = seg == label
                 if on.any():
                     res.p_on[lv][label].append(float(p[lv][on].mean()))
+        res.cube_attended.append(any(match_label(po["mask"], seg) == CUBE for po in p["protoobjects"]))
         for kind, label, pid in tracker.update(step, p["protoobjects"], seg):
             if verbose:
                 print(f"step {step} ({phase}): {kind} {tracker.describe(label)}, protoobject {pid}")
@@ -356,6 +411,8 @@ def run(
     return res
 
 
+#: the example's episode (``run``'s defaults, 320 frames)
+FULL: dict[str, int] = {"sweep": 100, "rest": 30, "move": 25, "settle": 60}
 #: the test's short episode: part of a loop, a quicker push, a short rest after it (100 frames)
 SHORT: dict[str, int] = {"sweep": 30, "rest": 15, "move": 8, "settle": 8}
 
@@ -377,10 +434,14 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     ap.add_argument("--without", nargs="+", default=[], choices=OPTIONAL, help="leave these sensors out")
     ap.add_argument("--short", action="store_true", help="the test's short episode")
+    ap.add_argument(
+        "--default-prior", action="store_true", help="the project's default body prior (TopDownConfig()), not CONFIG's"
+    )
     ap.add_argument("--verbose", action="store_true", help="beliefs every 10 frames and each discovery")
     args = ap.parse_args(argv)
+    config = replace(CONFIG, top_down=TopDownConfig()) if args.default_prior else CONFIG
     for seed in args.seeds:
-        r = run(seed, without=tuple(args.without), verbose=args.verbose, **(SHORT if args.short else {}))
+        r = run(seed, without=tuple(args.without), config=config, verbose=args.verbose, **(SHORT if args.short else {}))
         print(report(r), flush=True)
 
 
