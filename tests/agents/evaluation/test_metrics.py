@@ -183,7 +183,7 @@ def test_usable_map_shows_what_was_learned_and_nothing_on_what_reads_self() -> N
     pixel_self = np.zeros((2, 3), np.float32)
     pixel_self[0, 2] = 0.7
     got, attended = usable_map([po], (2, 3), pixel_self)
-    np.testing.assert_array_equal(got[0], np.float32([0.9, 0.9, 0.0]))
+    np.testing.assert_array_equal(got[0], np.array([0.9, 0.9, 0.0], np.float32))
     assert attended[0].all() and not attended[1].any()
 
 
