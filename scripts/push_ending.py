@@ -26,7 +26,7 @@ from selfdisc_gym.agents.evaluation.episode import run_episode
 from selfdisc_gym.agents.evaluation.evaluate import make_env, parse_scenes
 from selfdisc_gym.agents.evaluation.metrics import audc_of_runs, record_audc
 from selfdisc_gym.agents.evaluation.plan import scene_steps
-from selfdisc_gym.agents.evaluation.records import load_record
+from selfdisc_gym.agents.evaluation.records import load_record, run_key
 from selfdisc_gym.agents.evaluation.report import median_steps_to_all
 from selfdisc_gym.agents.policies.controllers import control_period, object_slots, perception_ids
 from selfdisc_gym.agents.policies.reach import RandomReach, ReachConfig, camera_unproject
@@ -56,7 +56,7 @@ def make(name: str, env: Any, seed: int, reach: ReachConfig) -> Any:
 
 def saved(out: str, scene: str, seed: int, policy: str, steps: int) -> dict[str, Any]:
     """The run of ``scene`` saved by `selfdisc eval --out out`, checked to be whole and of ``steps`` steps."""
-    key = f"{scene}__s{seed}__{policy}"
+    key = run_key(scene, seed, policy)
     expect = {"key": key, "scene": scene, "seed": seed, "policy": policy, "steps_requested": steps}
     rec = load_record(os.path.join(out, "runs", key + ".json"), expect, need_frames=False)
     if rec is None:

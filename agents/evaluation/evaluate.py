@@ -232,11 +232,11 @@ def _evaluate(
     )
     if ill_seeds:
         name, spec = policies[0]
-        keys = {f"{sc}__s{sd}__{nm}" for sc, sd, nm, _, _ in plan}
+        keys = {records_io.run_key(sc, sd, nm) for sc, sd, nm, _, _ in plan}
         plan += [
             (ILLUSION, sd, name, spec, sd == ill_seeds[0])
             for sd in ill_seeds
-            if f"{ILLUSION}__s{sd}__{name}" not in keys
+            if records_io.run_key(ILLUSION, sd, name) not in keys
         ]
         by_name.setdefault(ILLUSION, plan_scenes(ILLUSION, steps=args.steps)[0])
 
@@ -244,7 +244,7 @@ def _evaluate(
     digests = {spec: policy_digest(spec) for _, spec in policies}  # once per model file
     todo = []
     for scene, seed, name, spec, frames in plan:
-        key = f"{scene}__s{seed}__{name}"
+        key = records_io.run_key(scene, seed, name)
         path = os.path.join(runs_dir, key + ".json")
         specs = by_name[scene].specs
         expect = {"key": key, "scene": scene, "seed": seed, "policy": name, "policy_spec": spec}
@@ -274,18 +274,20 @@ def _evaluate(
     on_main = [
         n for n, _ in policies if all(n in runs_on[p.name] for p in main)
     ]  # the policies run on every main scene
-    paper_runs = [records[f"{p.name}__s{sd}__{on_main[0]}"] for p in main for sd in p.seeds]
-    illusion_runs = [records[f"{ILLUSION}__s{sd}__{policies[0][0]}"] for sd in ill_seeds]
-    by_policy = {name: [records[f"{p.name}__s{sd}__{name}"] for p in main for sd in p.seeds] for name in on_main}
+    paper_runs = [records[records_io.run_key(p.name, sd, on_main[0])] for p in main for sd in p.seeds]
+    illusion_runs = [records[records_io.run_key(ILLUSION, sd, policies[0][0])] for sd in ill_seeds]
+    by_policy = {
+        name: [records[records_io.run_key(p.name, sd, name)] for p in main for sd in p.seeds] for name in on_main
+    }
     suites: dict[str, dict[str, list[dict[str, Any]]]] = {}
     for p in planned:
         for name in runs_on[p.name]:
             suites.setdefault(p.suite, {}).setdefault(name, []).extend(
-                records[f"{p.name}__s{sd}__{name}"] for sd in p.seeds
+                records[records_io.run_key(p.name, sd, name)] for sd in p.seeds
             )
     snapshots = {}
     for scene, seed, name, _spec, frames in plan:
-        key = f"{scene}__s{seed}__{name}"
+        key = records_io.run_key(scene, seed, name)
         npz = os.path.join(runs_dir, key + ".frames.npz")
         if frames and os.path.exists(npz):
             snapshots[key] = load_snapshots(npz)

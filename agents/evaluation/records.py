@@ -77,6 +77,11 @@ class _Bad(Exception):
     """One reason a record is not whole (the message); raised by the checks below, caught by `problem`."""
 
 
+def run_key(scene: str, seed: int, policy: str) -> str:
+    """The key of a run, also its record's file name without ``.json``: ``paper-8__s0__naive``."""
+    return f"{scene}__s{seed}__{policy}"
+
+
 def _int(value: Any, where: str, low: int = 0, high: int | None = None) -> int:
     if isinstance(value, bool) or not isinstance(value, int):
         raise _Bad(f"{where} must be an integer, got {_show(value)}")
